@@ -75,16 +75,18 @@ N_LINEAR = 8
 
 # Rows of :func:`outputs` (the task's affine outputs of the state).
 (O_SPEED, O_MOTOR, O_M, O_MC, O_NU1, O_NU, O_NU1D, O_NUD,  # observation entries 0-7
- O_ZS, O_ZG, O_ZP,  # speed error / 2 %, d_g / 5 cm, d_p / 5 cm (reward; tanh'd into obs 8-10)
- O_ZC,  # (Mc - M0) / M_max (reward)
- O_DG, O_DP, O_MCN) = range(15)  # d_g [m], d_p [m], Mc [N m] (info)
-#: Rows 15-22: the oscillation coordinates ``v`` of :func:`oscillation_coordinates` (reward).
-O_OSC = 15
+ O_ZS, O_ZG, O_ZP) = range(11)  # speed error / 2 %, d_g / 5 cm, d_p / 5 cm (reward; tanh'd into obs 8-10)
+#: Rows 11-18: the oscillation coordinates ``v`` of :func:`oscillation_coordinates` (reward),
+#: right after the observation's rows (the vector env computes rows 0-16 in one block).
+O_OSC = 11
 N_OSC = 8
-N_OUT = O_OSC + N_OSC
+(O_ZC,  # (Mc - M0) / M_max (reward)
+ O_DG, O_DP, O_MCN) = range(O_OSC + N_OSC, O_OSC + N_OSC + 4)  # d_g [m], d_p [m], Mc [N m] (info)
+N_OUT = O_MCN + 1
 #: Scale of the reward's linear oscillation term: ``z_o = 20`` is a 1 m payload swing.
 OSC_LIN_SCALE = 20.0
 assert (O_ZS, O_ZG, O_ZP) == tuple(range(N_LINEAR, OBS_DIM))  # output rows 0-10 = observation entries
+assert O_OSC == OBS_DIM and N_OUT == 23
 
 
 # --------------------------------------------------------------------------- outputs
@@ -137,8 +139,8 @@ def outputs(x: np.ndarray, p: CraneParams, target_speed: float) -> np.ndarray:
     """Every quantity the task reads from the state ``x`` ``(..., 9)``, shape ``(..., 23)``.
 
     Affine in ``x``; see the module table for rows 0-7, then ``(beta'/w - 1)/SPEED_TOL``,
-    ``d_g/OFFSET_TOL``, ``d_p/OFFSET_TOL``, ``(Mc - M0)/M_max``, ``d_g``, ``d_p``, ``Mc``, and the
-    8 oscillation coordinates of :func:`oscillation_coordinates`.
+    ``d_g/OFFSET_TOL``, ``d_p/OFFSET_TOL``, the 8 oscillation coordinates of
+    :func:`oscillation_coordinates`, ``(Mc - M0)/M_max``, ``d_g``, ``d_p``, ``Mc`` (rows ``O_*``).
     """
     x = np.asarray(x, dtype=np.float64)
     q, qd, M = x[..., dyn.Q], x[..., dyn.QD], x[..., dyn.I_M]
@@ -160,14 +162,11 @@ def outputs(x: np.ndarray, p: CraneParams, target_speed: float) -> np.ndarray:
             e_speed / SPEED_TOL,
             d_g / OFFSET_TOL,
             d_p / OFFSET_TOL,
-            (Mc - p.M0) / p.M_max,
-            d_g,
-            d_p,
-            Mc,
         ],
         axis=-1,
     )
-    return np.concatenate([y, oscillation_coordinates(x, p)], axis=-1)
+    info = np.stack([(Mc - p.M0) / p.M_max, d_g, d_p, Mc], axis=-1)
+    return np.concatenate([y, oscillation_coordinates(x, p), info], axis=-1)
 
 
 def output_rows(y: np.ndarray) -> np.ndarray:
