@@ -29,11 +29,12 @@ import gymnasium as gym
 import numpy as np
 import yaml
 
+from agents.demo_starts import DemoStarts, demo_config, demo_states
 from agents.policy import VECNORM_SUFFIX
 
 HYPERPARAMS_DIR = Path(__file__).resolve().parent / "hyperparams"
 #: Hyperparameter keys handled here rather than passed to the algorithm's constructor.
-SPECIAL_KEYS = ("n_envs", "n_timesteps", "policy", "normalize", "hold_load_init", "noise_type", "noise_std", "env_kwargs")
+SPECIAL_KEYS = ("n_envs", "n_timesteps", "policy", "normalize", "hold_load_init", "noise_type", "noise_std", "env_kwargs", "demo_starts")
 VEC_ENV_KINDS = ("native", "dummy", "subproc")
 #: Suffix of the replay buffer saved beside a checkpoint (statistics: agents.policy.VECNORM_SUFFIX).
 REPLAY_SUFFIX = "_replay_buffer.pkl"
@@ -112,11 +113,15 @@ def env_kwargs_of(env_id: str, extra: dict[str, Any] | None = None) -> dict[str,
     return {**gym.spec(env_id).kwargs, **(extra or {})}
 
 
-def make_vec_env(env_id: str, n_envs: int, kind: str = "native", seed: int = 0, env_kwargs: dict | None = None):
+def make_vec_env(
+    env_id: str, n_envs: int, kind: str = "native", seed: int = 0, env_kwargs: dict | None = None, demo_starts: Any = None
+):
     """An SB3 ``VecEnv`` of ``n_envs`` copies of ``env_id``, monitored (episode returns and lengths).
 
     ``native`` is the numpy-batched :class:`crane_env.vector_env.SlewCraneSB3VecEnv`; ``dummy`` and
     ``subproc`` wrap single ``gymnasium.make`` envs in SB3's DummyVecEnv / SubprocVecEnv.
+    ``demo_starts`` (``{teacher, fraction}``, see :mod:`agents.demo_starts`) starts that share of
+    the episodes part-way through the teacher's start-up (training envs only).
     """
     import crane_env  # noqa: F401  (registers the envs)
     from stable_baselines3.common.env_util import make_vec_env as sb3_make_vec_env
@@ -127,6 +132,15 @@ def make_vec_env(env_id: str, n_envs: int, kind: str = "native", seed: int = 0, 
     if int(n_envs) < 1:
         raise ValueError(f"n_envs must be >= 1, got {n_envs!r}")
     kwargs = env_kwargs_of(env_id, env_kwargs)
+    demo = demo_config(demo_starts)
+    if demo is not None:
+        if kind == "native":
+            raise ValueError("demo_starts needs vec_env 'dummy' or 'subproc' (the native vector env has no initial_state)")
+        states = demo_states(env_id, env_kwargs, demo["teacher"], demo["teacher_kwargs"])
+        return sb3_make_vec_env(
+            env_id, n_envs=int(n_envs), seed=seed, vec_env_cls=DummyVecEnv if kind == "dummy" else SubprocVecEnv,
+            env_kwargs=env_kwargs, wrapper_class=DemoStarts, wrapper_kwargs={"states": states, "fraction": demo["fraction"]},
+        )  # fmt: skip
     if kind == "native":
         from crane_env.vector_env import SlewCraneSB3VecEnv
 
@@ -389,7 +403,7 @@ def build(cfg: TrainConfig, trial=None):
     run_dir = cfg.run_dir()
     run_dir.mkdir(parents=True, exist_ok=True)
     env_kwargs = hp.get("env_kwargs") or {}
-    venv = make_vec_env(cfg.env_id, n_envs, cfg.vec_env, cfg.seed, env_kwargs)
+    venv = make_vec_env(cfg.env_id, n_envs, cfg.vec_env, cfg.seed, env_kwargs, hp.get("demo_starts"))
     normalize = hp.get("normalize") or {}
     if cfg.resume:
         ckpt = _checkpoint_of(cfg.resume)

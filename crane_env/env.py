@@ -40,6 +40,7 @@ from .task import (
     default_param_ranges,
     episode_setup,
     merge_param_ranges,
+    outputs,
     positive,
     reward_scalar,
     state_from_observation,
@@ -115,6 +116,24 @@ class EnvConfig:
     def maps(self, params: CraneParams, target_speed: float) -> TaskMaps:
         """The cached :func:`~crane_env.task.task_maps` of an episode."""
         return task_maps(params, target_speed, self.dt, self.n_substeps)
+
+
+#: The ``reset`` option that starts the episode from a given plant state instead of rest (eq. 17).
+INITIAL_STATE = "initial_state"
+
+
+def initial_state_value(value: Any) -> np.ndarray:
+    """``options["initial_state"]`` as a float64 state ``(9,)`` (``alpha, beta, phi, psi``, their
+    rates, ``M``: :mod:`crane_env.dynamics`); ``ValueError`` for a wrong shape or a non-finite entry."""
+    try:
+        x = np.array(value, dtype=np.float64)
+    except (TypeError, ValueError):
+        raise ValueError(f"options['{INITIAL_STATE}'] must be {_N} numbers (the plant state), got {value!r}") from None
+    if x.shape != (_N,):
+        raise ValueError(f"options['{INITIAL_STATE}'] must have shape ({_N},), got shape {x.shape}")
+    if not np.isfinite(x).all():
+        raise ValueError(f"options['{INITIAL_STATE}'] must be finite, got {x.tolist()}")
+    return x
 
 
 def action_value(action: Any) -> float:
@@ -252,7 +271,9 @@ class SlewCraneEnv(gym.Env[np.ndarray, np.ndarray]):
     * ``reward_config``: :class:`~crane_env.task.RewardConfig` or a dict of its fields.
 
     ``reset(seed=..., options=...)``: ``options`` may set any CraneParams field, ``target_speed``
-    and ``param_ranges`` for that episode; unknown keys and bad values raise ``ValueError``.
+    and ``param_ranges`` for that episode, and ``initial_state`` (9 numbers: the plant state of
+    :mod:`crane_env.dynamics`, e.g. a swinging load, instead of rest; the single env only);
+    unknown keys and bad values raise ``ValueError``.
     After a reset, ``env.unwrapped.params`` and ``.target_speed`` are the episode's.
 
     ## Version History
@@ -320,9 +341,19 @@ class SlewCraneEnv(gym.Env[np.ndarray, np.ndarray]):
         """Start an episode at rest (eq. 17); see the class docstring for ``options``."""
         super().reset(seed=seed)
         cfg = self.config
+        x0 = None
+        if options is not None and isinstance(options, Mapping) and INITIAL_STATE in options:
+            options = dict(options)
+            x0 = initial_state_value(options.pop(INITIAL_STATE))
         params, target = episode_setup(options, cfg.params, cfg.target_speed, cfg.param_ranges, self.np_random)
         self._begin(cfg.maps(params, target))
-        y = self._maps.y0.tolist()
+        if x0 is None:
+            y = self._maps.y0.tolist()
+        else:  # a given start: the state and its outputs (crane_env.task.outputs)
+            y = np.concatenate([x0, outputs(x0, params, target)])
+            self._z[:_N] = self._X[0] = x0
+            self._m = float(y[_N + O_M])
+            y = y.tolist()
         obs, info = self._obs(y[_N:]), self._info(y, 0.0, False, False)
         if self.render_mode == "human":
             self.render()

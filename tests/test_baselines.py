@@ -15,7 +15,7 @@ from agents.baselines.linear import (
     total_inertia,
 )
 from agents.baselines.lqr import LQRController, lqr_gain
-from agents.baselines.optimal import _solve, lp_limit, lp_plan
+from agents.baselines.optimal import OptimalPlan, PlanLimits, _solve, lp_limit, lp_plan
 from agents.baselines.ramp import RampStart, s_curve_commands, shortest_duration
 from agents.baselines.shapers import (
     ShapedSpeedController,
@@ -100,6 +100,38 @@ def test_lp_limit_is_cached_per_parameter_set():
     assert lp_plan(P) is lp_plan(P)
     heavy = P.replace(m=3000.0)
     assert lp_limit(heavy)[0] > lp_limit(P)[0]  # more inertia, same torque
+
+
+def test_limited_plan_keeps_its_limits_and_is_no_shorter():
+    """The LP limit under a command, swing and elastic-torque limit (PlanLimits): every limit
+    holds at the control steps (the substeps between may exceed a state limit by a little),
+    the plan still ends at rest relative to the steady motion, and it takes longer."""
+    limits = PlanLimits(command=0.96, offset=1.2, elastic=2.0e5)
+    plan = lp_plan(P, limits=limits)
+    free = lp_plan(P)
+    assert plan.steps > free.steps and plan.terminal_error < 1e-6
+    assert np.abs(plan.commands).max() <= 0.96 * P.M_max * (1 + 1e-12)
+    r = simulate_commands(P, np.r_[plan.commands, np.full(400 - plan.steps, P.M0)])
+    steps = np.isclose(np.mod(r.t + 1e-9, 0.05), 0.0, atol=1e-6)
+    assert np.abs(r.d_p[steps]).max() <= 1.2 * (1 + 1e-6)
+    assert np.abs(r.Mc[steps]).max() <= 2.0e5 * (1 + 1e-6)
+    assert np.abs(r.d_p).max() <= 1.2 * 1.01 and np.abs(r.Mc).max() <= 2.0e5 * 1.01
+    after = r.t >= plan.seconds
+    assert np.max(np.abs(r.d_p[after])) < 1e-6 and np.max(np.abs(r.beta_d[after] / W - 1.0)) < 1e-6
+    # a limit that binds nowhere changes nothing; the limits reach the baseline and its description
+    assert lp_plan(P, limits=PlanLimits(offset=100.0)).steps == free.steps
+    ctrl = OptimalPlan(P, limits={"offset": 1.2})
+    assert ctrl.limits == PlanLimits(offset=1.2) and ctrl.describe()["limits"]["offset"] == 1.2
+
+
+@pytest.mark.parametrize(
+    "limits, match",
+    [({"command": 1.5}, "command"), ({"command": 0.0}, "command"), ({"offset": -1.0}, "offset"),
+     ({"elastic": float("nan")}, "elastic"), ({"swing": 1.0}, "unknown"), ("tight", "limits")],
+)  # fmt: skip
+def test_bad_plan_limits_raise(limits, match):
+    with pytest.raises(ValueError, match=match):
+        OptimalPlan(P, limits=limits)
 
 
 # --------------------------------------------------------------------------- shapers

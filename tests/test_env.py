@@ -286,9 +286,33 @@ def test_randomised_parameters_within_ranges_and_overridable():
     assert 20.0 <= env.params.rho <= 21.0
 
 
+def test_initial_state_option_continues_the_trajectory():
+    """A reset to the state an episode reached continues it exactly (observation, reward, state)."""
+    env = SlewCraneEnv()
+    env.reset(seed=0)
+    run(env, [0.8] * 30)
+    x = env.state
+    expected = env.step(act(0.3))
+    env2 = SlewCraneEnv()
+    obs, info = env2.reset(seed=0, options={"initial_state": x, "m": P.m})
+    np.testing.assert_allclose(state_from_observation(obs, P), x, rtol=0, atol=1e-3 * np.abs(x).max())
+    assert info["time"] == 0.0 and info["crane_speed"] == x[5]
+    got = env2.step(act(0.3))
+    np.testing.assert_array_equal(got[0], expected[0])
+    assert got[1] == expected[1]
+    np.testing.assert_array_equal(env2.state, env.state)
+    env2.reset()  # the next reset starts from rest again
+    rest = SlewCraneEnv()
+    rest.reset(seed=0)
+    np.testing.assert_array_equal(env2.state, rest.state)
+
+
 @pytest.mark.parametrize(
     "options, match",
     [
+        ({"initial_state": [0.0] * 8}, "initial_state.*shape"),
+        ({"initial_state": [float("nan")] * 9}, "initial_state.*finite"),
+        ({"initial_state": "rest"}, "initial_state"),
         ({"mass": 1.0}, "unknown reset option"),
         ({"m": -5.0}, "CraneParams.m"),
         ({"m": "heavy"}, "CraneParams.m"),

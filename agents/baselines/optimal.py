@@ -13,10 +13,16 @@ periods preceded by one period of ``M0`` at rest is a plan of ``K+1``). At that 
 objective picks a smooth plan among the feasible ones: the least total variation
 ``sum_k |u_k - u_(k-1)|`` (slack variables; ``u_(-1) = u_K = M0``). After the plan the drive
 holds ``M0`` and, on the plant it was computed for, nothing moves but the steady rotation.
+
+:class:`PlanLimits` adds optional limits, kept at every control step: a smaller command bound,
+the payload's swing ``|d_p|`` and the elastic torque ``|Mc|`` (both affine in the state, so the
+problem stays an LP). They give the shortest start under a swing or a load limit, a design
+figure in its own right and a teacher for :mod:`agents.demo_starts`.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass
 from functools import lru_cache
@@ -28,10 +34,50 @@ from crane_env import CONTROL_DT, N_SUBSTEPS, CraneParams
 from crane_env import dynamics as dyn
 
 from ..base import ScheduleController
-from .linear import relative_model, relative_state, total_inertia
+from .linear import Z_ALPHA_D, Z_BETA_D, Z_GRIP, Z_PAY, Z_TWIST, relative_model, relative_state, total_inertia
 
 #: Longest plan searched [s].
 MAX_PLAN_SECONDS = 60.0
+
+
+@dataclass(frozen=True)
+class PlanLimits:
+    """Limits of a plan besides the terminal state, held at every control step (``None``: none).
+
+    Attributes:
+        command: ``|M_cmd| <= command * M_max`` (1: the drive's limit).
+        offset: ``|d_p| <= offset`` [m], the payload's swing (SPEC §1).
+        elastic: ``|Mc| <= elastic`` [N m], the transmission's load.
+    """
+
+    command: float = 1.0
+    offset: float | None = None
+    elastic: float | None = None
+
+    def __post_init__(self) -> None:
+        if isinstance(self.command, bool) or not (isinstance(self.command, (int, float)) and 0.0 < self.command <= 1.0):
+            raise ValueError(f"PlanLimits.command must be in (0, 1], got {self.command!r}")
+        for name in ("offset", "elastic"):
+            v = getattr(self, name)
+            if v is not None and (isinstance(v, bool) or not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0)):
+                raise ValueError(f"PlanLimits.{name} must be a positive number or None, got {v!r}")
+
+    @classmethod
+    def coerce(cls, value: "PlanLimits | dict | None") -> "PlanLimits":
+        """A ``PlanLimits`` from itself, a dict of its fields, or ``None`` (no extra limits)."""
+        if value is None:
+            return NO_LIMITS
+        if isinstance(value, cls):
+            return value
+        if isinstance(value, dict):
+            unknown = sorted(set(value) - {f.name for f in dataclasses.fields(cls)})
+            if unknown:
+                raise ValueError(f"unknown PlanLimits field(s) {unknown}")
+            return cls(**value)
+        raise ValueError(f"limits must be a PlanLimits, a dict or None, got {value!r}")
+
+
+NO_LIMITS = PlanLimits()
 
 
 @dataclass(frozen=True)
@@ -51,6 +97,43 @@ class LPPlan:
     terminal_error: float
 
 
+def _responses(p: CraneParams, omega: float, K: int, dt: float, n_sub: int):
+    """The relative states ``z_k = Z[k] u + c[k]``, ``k = 0..K``, for commands ``u`` in units of
+    ``M_max``: ``Z`` ``(K+1, 8, K)``, ``c`` ``(K+1, 8)``."""
+    m = relative_model(p, omega, dt, n_sub)
+    Z = np.zeros((K + 1, 8, K))
+    c = np.empty((K + 1, 8))
+    c[0] = relative_state(dyn.initial_state(p, "torque"))
+    g = m.g * p.M_max
+    for k in range(1, K + 1):
+        Z[k] = m.F @ Z[k - 1]
+        Z[k][:, k - 1] += g
+        c[k] = m.F @ c[k - 1] + m.h
+    return Z, c
+
+
+def _limit_rows(p: CraneParams, omega: float, K: int, dt: float, n_sub: int, limits: PlanLimits):
+    """``(A_ub, b_ub)`` of the state limits at steps ``1..K`` (empty without limits), rows scaled to 1."""
+    rows = []
+    if limits.offset is not None:  # d_p = rho ((beta-phi) + (phi-psi)), SPEC §1
+        w = np.zeros(8)
+        w[Z_GRIP] = w[Z_PAY] = p.rho
+        rows.append((w, limits.offset))
+    if limits.elastic is not None:  # Mc = c (alpha-beta) + b2 (alpha'-beta'), SPEC §1
+        w = np.zeros(8)
+        w[Z_TWIST], w[Z_ALPHA_D], w[Z_BETA_D] = p.c, p.b2, -p.b2
+        rows.append((w, limits.elastic))
+    if not rows:
+        return np.zeros((0, K)), np.zeros(0)
+    Z, c = _responses(p, omega, K, dt, n_sub)
+    A, b = [], []
+    for w, bound in rows:
+        a, v = (w @ Z[1:]) / bound, (c[1:] @ w) / bound  # (K, K), (K,)
+        A += [a, -a]
+        b += [1.0 - v, 1.0 + v]
+    return np.concatenate(A), np.concatenate(b)
+
+
 def _terminal_system(p: CraneParams, omega: float, K: int, dt: float, n_sub: int):
     """``(A_eq, b_eq)`` of ``z_K = z*`` in tolerance units, for commands in units of ``M_max``."""
     m = relative_model(p, omega, dt, n_sub)
@@ -67,11 +150,14 @@ def _terminal_system(p: CraneParams, omega: float, K: int, dt: float, n_sub: int
     return A, b
 
 
-def _solve(p: CraneParams, omega: float, K: int, dt: float, n_sub: int, smooth: bool):
+def _solve(p: CraneParams, omega: float, K: int, dt: float, n_sub: int, smooth: bool, limits: PlanLimits = None):
+    limits = NO_LIMITS if limits is None else limits
     A, b = _terminal_system(p, omega, K, dt, n_sub)
-    bounds = [(-1.0, 1.0)] * K
+    L, l = _limit_rows(p, omega, K, dt, n_sub, limits)
+    bounds = [(-limits.command, limits.command)] * K
     if not smooth:
-        return linprog(np.zeros(K), A_eq=A, b_eq=b, bounds=bounds, method="highs")
+        ub = {"A_ub": L, "b_ub": l} if len(l) else {}
+        return linprog(np.zeros(K), A_eq=A, b_eq=b, bounds=bounds, method="highs", **ub)
     # minimise sum s_k with s_k >= |u_k - u_(k-1)|, k = 0..K (u_(-1) = u_K = M0/M_max)
     hold = p.M0 / p.M_max
     D = np.zeros((K + 1, K))
@@ -82,8 +168,8 @@ def _solve(p: CraneParams, omega: float, K: int, dt: float, n_sub: int, smooth: 
     I = np.eye(K + 1)
     res = linprog(
         np.r_[np.zeros(K), np.ones(K + 1)],
-        A_ub=np.block([[D, -I], [-D, -I]]),
-        b_ub=np.r_[d, -d],
+        A_ub=np.block([[D, -I], [-D, -I], [L, np.zeros((len(l), K + 1))]]),
+        b_ub=np.r_[d, -d, l],
         A_eq=np.c_[A, np.zeros((8, K + 1))],
         b_eq=b,
         bounds=bounds + [(0.0, None)] * (K + 1),
@@ -95,16 +181,20 @@ def _solve(p: CraneParams, omega: float, K: int, dt: float, n_sub: int, smooth: 
 
 
 @lru_cache(maxsize=64)
-def lp_plan(p: CraneParams, omega: float | None = None, dt: float = CONTROL_DT, n_sub: int = N_SUBSTEPS) -> LPPlan:
-    """The time-optimal zero-residual plan for parameters ``p`` (cached per parameter set).
+def lp_plan(
+    p: CraneParams, omega: float | None = None, dt: float = CONTROL_DT, n_sub: int = N_SUBSTEPS, limits: PlanLimits = None
+) -> LPPlan:
+    """The time-optimal zero-residual plan for parameters ``p`` (cached per parameter set), under
+    ``limits`` (:class:`PlanLimits`; ``None``: only the drive's ``|M_cmd| <= M_max``).
 
     Raises:
         ValueError: if no plan of at most :data:`MAX_PLAN_SECONDS` exists.
     """
     omega = p.omega_star if omega is None else float(omega)
-    feasible = lambda K: _solve(p, omega, K, dt, n_sub, smooth=False).status == 0  # noqa: E731
-    # lower bound: the rigid body cannot be faster than M_max - M0 allows
-    lo = max(1, int(total_inertia(p) * omega / ((p.M_max - p.M0) * dt)) - 1)
+    limits = NO_LIMITS if limits is None else limits
+    feasible = lambda K: _solve(p, omega, K, dt, n_sub, False, limits).status == 0  # noqa: E731
+    # lower bound: the rigid body cannot be faster than the command bound minus M0 allows
+    lo = max(1, int(total_inertia(p) * omega / ((limits.command * p.M_max - p.M0) * dt)) - 1)
     hi = lo + 1
     while not feasible(hi):
         lo, hi = hi, 2 * hi
@@ -116,10 +206,10 @@ def lp_plan(p: CraneParams, omega: float | None = None, dt: float = CONTROL_DT, 
             hi = mid
         else:
             lo = mid
-    res = _solve(p, omega, hi, dt, n_sub, smooth=True)
+    res = _solve(p, omega, hi, dt, n_sub, True, limits)
     if res.status != 0:  # the smoothing LP should never fail where the feasibility LP did not
-        res = _solve(p, omega, hi, dt, n_sub, smooth=False)
-    u = np.clip(res.x, -1.0, 1.0) * p.M_max
+        res = _solve(p, omega, hi, dt, n_sub, False, limits)
+    u = np.clip(res.x, -limits.command, limits.command) * p.M_max
     A, b = _terminal_system(p, omega, hi, dt, n_sub)
     return LPPlan(commands=u, seconds=hi * dt, steps=hi, terminal_error=float(np.abs(A @ (u / p.M_max) - b).max()))
 
@@ -135,12 +225,16 @@ class OptimalPlan(ScheduleController):
 
     name = "optimal"
 
-    def __init__(self, params: CraneParams | None = None, **kwargs):
+    def __init__(self, params: CraneParams | None = None, limits: "PlanLimits | dict | None" = None, **kwargs):
         from crane_env import DEFAULT_PARAMS
 
         p = DEFAULT_PARAMS if params is None else params
-        self.plan = lp_plan(p, kwargs.get("target_speed"), kwargs.get("dt", CONTROL_DT))
+        self.limits = PlanLimits.coerce(limits)
+        self.plan = lp_plan(p, kwargs.get("target_speed"), kwargs.get("dt", CONTROL_DT), limits=self.limits)
         super().__init__(self.plan.commands, p, **kwargs)
 
     def describe(self):
-        return {"name": self.name, "lp_limit_s": self.plan.seconds, "steps": self.plan.steps, "target_speed": self.target_speed}
+        out = {"name": self.name, "lp_limit_s": self.plan.seconds, "steps": self.plan.steps, "target_speed": self.target_speed}
+        if self.limits != NO_LIMITS:
+            out["limits"] = dataclasses.asdict(self.limits)
+        return out

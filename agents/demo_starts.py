@@ -1,0 +1,135 @@
+"""Demonstration starts: training episodes that begin part-way through a teacher's start-up.
+
+The time-optimal start (SPEC §4, the LP limit) is a bang-bang manoeuvre: full torque, a
+brake that lets the payload swing out to about 2 m, full torque again. A policy that explores
+with small Gaussian steps from rest finds the gentle "lean and release" starts first (offsets
+stay near the quasi-static lean) and stays there, some 2x slower. Starting a share of the
+training episodes from states that a good start passes through (Salimans & Chen 2018,
+"Learning Montezuma's Revenge from a Single Demonstration"; Nair et al. 2018) shows the agent
+how the fast manoeuvre ends, and the value of those states then draws the start from rest
+towards them.
+
+Only the start-state distribution changes: the reward, the dynamics and the action taken
+in every training step stay the agent's own (PPO remains on-policy), and evaluation always
+starts from rest. The teacher's actions are never imitated.
+
+:func:`demo_states` computes the states; :class:`DemoStarts` is the ``gymnasium`` wrapper
+that resets a share of the episodes to one of them (``options["initial_state"]`` of
+:class:`crane_env.env.SlewCraneEnv`).
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+
+#: The hyperparameter key (agents/hyperparams/*.yml) and its defaults.
+DEMO_KEY = "demo_starts"
+DEFAULTS = {"teacher": "optimal", "fraction": 0.5, "teacher_kwargs": None}
+#: The teacher-free choice: states reached by random piecewise-constant commands ("exploring starts").
+RANDOM = "random"
+
+
+def demo_config(value: Any) -> dict[str, Any] | None:
+    """The ``demo_starts`` hyperparameter as ``{teacher, fraction, teacher_kwargs}`` (``None``/``False``: off).
+
+    ``teacher_kwargs`` go to the teacher's constructor, e.g. ``{limits: {offset: 1.2}}`` for the
+    LP plan under a swing limit (:class:`agents.baselines.optimal.PlanLimits`).
+    """
+    if value is None or value is False:
+        return None
+    if value is True:
+        value = {}
+    if not isinstance(value, dict):
+        raise ValueError(f"{DEMO_KEY} must be a mapping {{teacher, fraction}}, true or null, got {value!r}")
+    unknown = sorted(set(value) - set(DEFAULTS))
+    if unknown:
+        raise ValueError(f"unknown {DEMO_KEY} key(s) {unknown}; allowed: {sorted(DEFAULTS)}")
+    cfg = {**DEFAULTS, **value}
+    fraction = cfg["fraction"]
+    if isinstance(fraction, bool) or not isinstance(fraction, (int, float)) or not 0.0 <= fraction <= 1.0:
+        raise ValueError(f"{DEMO_KEY}.fraction must be a number in [0, 1], got {fraction!r}")
+    from agents.baselines import BASELINES
+
+    if cfg["teacher"] != RANDOM and (cfg["teacher"] not in BASELINES or cfg["teacher"] == "direct"):
+        raise ValueError(f"{DEMO_KEY}.teacher must be a torque-commanded baseline or {RANDOM!r}, got {cfg['teacher']!r}")
+    kwargs = cfg["teacher_kwargs"] or {}
+    if not isinstance(kwargs, dict):
+        raise ValueError(f"{DEMO_KEY}.teacher_kwargs must be a mapping, got {kwargs!r}")
+    return {"teacher": str(cfg["teacher"]), "fraction": float(fraction), "teacher_kwargs": dict(kwargs)}
+
+
+def demo_states(
+    env_id: str, env_kwargs: dict[str, Any] | None, teacher: str = "optimal", teacher_kwargs: dict[str, Any] | None = None
+) -> np.ndarray:
+    """The plant states ``(K, 9)`` after each control step of the teacher's start from rest, up to
+    the step at which its start becomes usable (SPEC §4), on the env's nominal plant."""
+    from agents.baselines import make_baseline
+    from agents.rl import env_kwargs_of
+    from crane_env.env import SlewCraneEnv
+
+    kwargs = {k: v for k, v in env_kwargs_of(env_id, env_kwargs).items() if k not in ("randomize", "param_ranges")}
+    env = SlewCraneEnv(**kwargs)  # the nominal plant, also for the randomised env
+    obs, _ = env.reset(seed=0)
+    if teacher == RANDOM:
+        return _random_states(env)
+    controller = make_baseline(teacher, env.params, **(teacher_kwargs or {}))
+    states, state, start = [], None, np.ones(1, dtype=bool)
+    for _ in range(env.config.n_steps):
+        action, state = controller.predict(obs, state, start, deterministic=True)
+        start = np.zeros(1, dtype=bool)
+        obs, _, terminated, truncated, _ = env.step(action)
+        states.append(env.state)
+        if terminated or truncated:
+            break
+    usable = env.yardsticks()["time_to_usable"]
+    env.close()
+    k = len(states) if usable is None else max(1, int(round(usable / env.config.dt)))
+    return np.asarray(states[:k])
+
+
+def _random_states(env, episodes: int = 64, seconds: float = 8.0, seed: int = 0) -> np.ndarray:
+    """States reached from rest by random commands held 0.2-1 s each: every 5th control step
+    while both rope angles stay below half the sway limit, at speeds of -0.2 to 1.3 ``omega*``."""
+    rng = np.random.default_rng(seed)
+    states = []
+    for _ in range(episodes):
+        env.reset()
+        k, n = 0, int(round(seconds / env.config.dt))
+        while k < n:
+            a = np.array([rng.uniform(-1.0, 1.0)], dtype=np.float32)
+            for _ in range(int(rng.integers(4, 21))):
+                _, _, terminated, _, info = env.step(a)
+                k += 1
+                if terminated or max(abs(info["d_g"]) / env.params.l1, abs(info["d_p"] - info["d_g"]) / env.params.l) > 0.25:
+                    k = n
+                    break
+                if k % 5 == 0 and -0.2 <= info["crane_speed"] / env.target_speed <= 1.3:  # near the task
+                    states.append(env.state)
+    return np.asarray(states)
+
+
+class DemoStarts(gym.Wrapper):
+    """Reset a ``fraction`` of the episodes to a state drawn uniformly from ``states`` (else from rest).
+
+    The draw uses its own generator, seeded by the first ``reset(seed=...)``; explicit
+    ``options`` of a reset are passed on unchanged (the drawn state is added to them).
+    """
+
+    def __init__(self, env: gym.Env, states: np.ndarray, fraction: float = 0.5):
+        super().__init__(env)
+        self.states = np.asarray(states, dtype=np.float64)
+        if self.states.ndim != 2 or len(self.states) == 0:
+            raise ValueError(f"states must be a non-empty (K, 9) array, got shape {self.states.shape}")
+        self.fraction = float(fraction)
+        self._rng = np.random.default_rng()
+
+    def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None):
+        if seed is not None:
+            self._rng = np.random.default_rng(seed)
+        if self._rng.random() < self.fraction:
+            state = self.states[self._rng.integers(len(self.states))]
+            options = {**(options or {}), "initial_state": state}
+        return self.env.reset(seed=seed, options=options)
