@@ -33,9 +33,9 @@ from __future__ import annotations
 
 import dataclasses
 import math
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass
-from functools import lru_cache
+from functools import lru_cache, partial
 from typing import Any
 
 import numpy as np
@@ -177,51 +177,64 @@ def output_rows(y: np.ndarray) -> np.ndarray:
 
 
 class RowsWork:
-    """Reusable buffers of :func:`reward_rows` and :func:`sway_rows` for
-    ``n`` envs (the vector env allocates them once; the functions allocate them when not given).
+    """Reusable buffers of :func:`reward_rows`, :func:`reward_sway_rows` and
+    :func:`observation_rows` for ``n`` envs (the vector env allocates them once; the functions
+    allocate them when not given).
 
-    ``terms`` holds the reward's quantities in rows ``_K_*``: the log groups (rows 0-2, the last
-    ``len(groups)`` of them), ``e``, ``|dm|``, ``z_c^2``, ``z_o``, then ``|z_s|``, ``|z_g|``, ``|z_p|``
-    (rows 0-6: the cost's terms, one dot product). ``bonus`` holds the speed-in-band flag,
-    ``still``, ``usable``, ``still x min(e, 1)``, the capped cost and ones (one dot product).
-    Rows a reward does not use stay zero (or finite), so that their zero weights add nothing: use
-    one ``RowsWork`` per :class:`RewardConfig`. ``n_osc``: the number of oscillation rows that
-    :func:`reward_rows` sums (the vector env computes the 8 coordinates' norm from 6 rotated ones).
+    ``terms`` holds the reward's quantities in rows ``_K_*``: ``|nu1|``, ``|nu|``, ``|nu1'|``,
+    ``|nu'|``, ``|z_s|``, ``|z_g|``, ``|z_p|`` (the absolute output rows ``O_NU1``-``O_ZP``, one call),
+    ``z_o``, ``|dm|``, ``z_c^2``, ``e``, then the log groups (rows ``z_o``.. the last group: the
+    cost's terms, one dot product). ``bonus`` holds the speed-in-band flag, ``still``,
+    ``still x min(e, 1)``, ``usable``, the capped cost and ones (one dot product over the rows
+    from the first one a weight needs). Rows a reward does not use stay zero (or finite), so that
+    their zero weights add nothing: use one ``RowsWork`` per :class:`RewardConfig`. ``n_osc``: the
+    number of oscillation rows that :func:`reward_rows` sums (the vector env computes the 8
+    coordinates' norm from 6 rotated ones).
     """
 
     def __init__(self, n: int, n_osc: int = N_OSC) -> None:
         self.n = n
         self.n_osc = n_osc
         self.ones_osc = np.ones(n_osc)
-        self.terms = np.zeros((10, n))
+        self.terms = np.zeros((_K_LOG + 3, n))
         self.bonus = np.ones((6, n))
-        self.prod = np.empty((4, n))  # the factors 1 + |z| of a log group
+        self.flags = np.empty((3, n), dtype=bool)  # |z_s|, |z_g|, |z_p| <= 1
+        self.flag = np.empty(n, dtype=bool)
+        self.prod = np.empty((_K_ZO - _K_S + 1, n))  # the factors 1 + |z| of a log group
         self.squares = np.empty((n_osc, n))
         self.tmp = np.empty(n)
-        self.sway = np.empty((2, n))
+        # the observation's bounds, full rows (np.minimum is twice as fast without broadcasting)
+        self.obs_hi = np.repeat(_OBS_HI_COL, n, axis=1)
+        self.obs_lo = -self.obs_hi
 
 
-# rows of RowsWork.terms (sources of the log groups: z_o, |z_s|, |z_g|, |z_p|, in this order)
-_K_E, _K_DM, _K_ZC, _K_ZO, _K_S, _K_G, _K_P = range(3, 10)
-_ONE = np.array(1.0)  # (a 0-d array: cheaper than a python float in a ufunc call)
 _OBS_HI_COL = np.ascontiguousarray(OBS_HIGH[:N_LINEAR, None])
 _OBS_LO_COL = -_OBS_HI_COL
-_SWAY_BOUND = SWAY_LIMIT / NU_SCALE
+# rows of RowsWork.terms: |output rows O_NU1..O_ZP| (one abs), then z_o (so that the log groups'
+# sources |z_s|, |z_g|, |z_p|, z_o are rows _K_S.._K_ZO), |dm|, z_c^2, e, the log groups
+_K_NU1, _K_NU, _K_S, _K_G, _K_P = 0, 1, O_ZS - O_NU1, O_ZG - O_NU1, O_ZP - O_NU1
+_K_ZO, _K_DM, _K_ZC, _K_E, _K_LOG = range(_K_P + 1, _K_P + 6)
+# rows of RowsWork.bonus
+_B_SPEED, _B_STILL, _B_PROGRESS, _B_USABLE, _B_COST, _B_ONES = range(6)
+_ONE = np.array(1.0)  # (a 0-d array: cheaper than a python float in a ufunc call)
+_SWAY_BOUND = np.array(SWAY_LIMIT / NU_SCALE)
 
 
-def observation_rows(R: np.ndarray, contiguous: bool = True) -> np.ndarray:
+def observation_rows(R: np.ndarray, contiguous: bool = True, work: RowsWork | None = None) -> np.ndarray:
     """The observations ``(n, 11)`` float32 (a new array) from output rows ``R`` ``(>=11, n)``.
 
     Output rows 0-10 are the observation's entries in order, rows 8-10 before their tanh; the
     entries are rounded to float32 first, then clipped to their bounds (0-7) or tanh'd (8-10).
     ``contiguous=False`` returns the transpose of the ``(11, n)`` rows it computes (F-ordered, as
     Gymnasium's CartPole vector env returns its observations) rather than a C-ordered copy.
+    ``work``: a :class:`RowsWork` of ``n`` envs (its full-size bounds).
     """
     O = np.empty((OBS_DIM, R.shape[1]), np.float32)
     np.copyto(O, R[:OBS_DIM], casting="unsafe")
     lin = O[:N_LINEAR]
-    np.minimum(lin, _OBS_HI_COL, out=lin)  # clip (np.clip is slower with per-entry bounds)
-    np.maximum(lin, _OBS_LO_COL, out=lin)
+    hi, lo = (_OBS_HI_COL, _OBS_LO_COL) if work is None else (work.obs_hi, work.obs_lo)
+    np.minimum(lin, hi, out=lin)  # clip (np.clip is slower with per-entry bounds)
+    np.maximum(lin, lo, out=lin)
     np.tanh(O[N_LINEAR:], out=O[N_LINEAR:])
     return O.T.copy() if contiguous else O.T
 
@@ -274,25 +287,34 @@ class _RewardPlan:
     (1 + |z2|)^k2)`` (with the default weights, one log per step).
 
     Attributes:
-        groups: per log term, its row in ``RowsWork.terms``, its sources' rows (``_K_ZO``..``_K_P``)
+        groups: per log term, its row in ``RowsWork.terms``, its sources' rows (``_K_S``..``_K_ZO``)
             and their powers.
-        dm, zc, osc: whether the torque change, ``z_c^2``, ``z_o`` are needed.
-        still, usable, progress: whether the bonus needs ``still``, ``usable``, ``still x min(e, 1)``.
-        cost_w: the weights of ``terms[3 - len(groups) : 7]`` over the scale (the log ones over ``log_norm`` too).
-        bonus_w: the weights of the ``bonus`` rows: ``(bonus_speed, bonus_still, bonus_usable,
-            -bonus_still)`` over the scale, -1 (the capped cost) and ``cost_cap`` over the scale.
+        src: the rows ``[a, b)`` of ``RowsWork.terms`` that hold all the groups' sources.
+        dm, zc, osc, e: whether the torque change, ``z_c^2``, ``z_o``, ``e`` are needed.
+        speed, still, usable, progress: which flags the bonus needs (``still x min(e, 1)`` for the
+            progress).
+        cost_w: the weights of ``terms[_K_ZO : _K_LOG + len(groups)]`` over the scale (the log ones
+            over ``log_norm`` too).
+        bonus_lo: the first row of ``RowsWork.bonus`` with a weight.
+        bonus_w: the weights of the ``bonus`` rows from ``bonus_lo``: of ``(bonus_speed,
+            bonus_still, -bonus_still, bonus_usable)`` over the scale, -1 (the capped cost) and
+            ``cost_cap`` over the scale.
         cap: ``cost_cap`` over the scale (0-d).
         rows: the output rows the reward reads.
     """
 
     groups: tuple[tuple[int, tuple[int, ...], tuple[int, ...]], ...]
+    src: tuple[int, int]
     dm: bool
     zc: bool
     osc: bool
+    e: bool
+    speed: bool
     still: bool
     usable: bool
     progress: bool
     cost_w: np.ndarray
+    bonus_lo: int
     bonus_w: np.ndarray
     cap: np.ndarray
     rows: tuple[int, ...]
@@ -306,18 +328,21 @@ class _RewardPlan:
         for w, src in terms:
             base = next((b for b in by_base if w / b in (1.0, 2.0, 3.0, 4.0) and (w / b) * b == w), w)
             by_base.setdefault(base, {})[src] = round(w / base)
-        lo = _K_E - len(by_base)
-        groups = tuple((lo + i, tuple(sorted(g)), tuple(g[k] for k in sorted(g))) for i, g in enumerate(by_base.values()))
-        linear = [cfg.w_speed_lin, cfg.w_torque_rate, cfg.w_elastic, cfg.w_oscillation_lin / OSC_LIN_SCALE]
-        cost_w = np.array([b / cfg.log_norm for b in by_base] + linear) / s
-        bonus_w = np.array([cfg.bonus_speed, cfg.bonus_still, cfg.bonus_usable, -cfg.bonus_still, -s, cfg.cost_cap]) / s
+        groups = tuple((_K_LOG + i, tuple(sorted(g)), tuple(g[k] for k in sorted(g))) for i, g in enumerate(by_base.values()))
+        sources = [i for _, src, _ in groups for i in src]
+        span = (min(sources), max(sources) + 1) if sources else (_K_S, _K_S)
+        linear = [cfg.w_oscillation_lin / OSC_LIN_SCALE, cfg.w_torque_rate, cfg.w_elastic, cfg.w_speed_lin]
+        cost_w = np.array(linear + [b / cfg.log_norm for b in by_base]) / s
+        bonus_w = np.array([cfg.bonus_speed, cfg.bonus_still, -cfg.bonus_still, cfg.bonus_usable, -s, cfg.cost_cap]) / s
+        bonus_lo = next(i for i, w in enumerate(bonus_w) if w != 0.0)
         osc = cfg.w_oscillation > 0 or cfg.w_oscillation_lin > 0
         rows = [O_SPEED, O_M, O_ZS, O_ZG, O_ZP]
         rows += range(O_OSC, O_OSC + N_OSC) if osc else []
         rows += [O_ZC] if cfg.w_elastic > 0 else []
-        plan = cls(groups, cfg.w_torque_rate > 0, cfg.w_elastic > 0, osc, cfg.bonus_still > 0 or cfg.bonus_usable > 0,
-                   cfg.bonus_usable > 0, cfg.bonus_still > 0, cost_w, bonus_w, np.array(cfg.cost_cap / s),
-                   tuple(sorted(rows)))  # fmt: skip
+        plan = cls(groups, span, cfg.w_torque_rate > 0, cfg.w_elastic > 0, osc,
+                   cfg.w_speed_lin > 0 or cfg.bonus_still > 0, cfg.bonus_speed > 0, cfg.bonus_still > 0,
+                   cfg.bonus_usable > 0, cfg.bonus_still > 0, cost_w, bonus_lo, bonus_w[bonus_lo:],
+                   np.array(cfg.cost_cap / s), tuple(sorted(rows)))  # fmt: skip
         for a in (plan.cost_w, plan.bonus_w, plan.cap):
             a.setflags(write=False)
         return plan
@@ -415,54 +440,95 @@ def reward_rows(R: np.ndarray, m_prev: np.ndarray, cfg: RewardConfig, work: Rows
     on contiguous rows (see :class:`_RewardPlan`); :func:`reward_scalar` is the same formula on
     floats, and a test checks that they agree.
     """
+    return reward_sway_rows(R, m_prev, cfg, work)[0]
+
+
+def reward_sway_rows(
+    R: np.ndarray, m_prev: np.ndarray, cfg: RewardConfig, work: RowsWork | None = None
+) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`reward_rows` and :func:`sway_rows` of output rows ``R`` (new ``(n,)`` arrays), sharing
+    their absolute values: :func:`reward_program` run once."""
+    calls, reward, sway = reward_program(R, m_prev, cfg, RowsWork(R.shape[1]) if work is None else work)
+    for f in calls:
+        f()
+    return reward(), sway()
+
+
+def reward_program(
+    R: np.ndarray, m_prev: np.ndarray, cfg: RewardConfig, w: RowsWork
+) -> tuple[tuple[Callable[[], Any], ...], Callable[[], np.ndarray], Callable[[], np.ndarray]]:
+    """The reward and the sway check of output rows ``R`` as bound numpy calls on fixed views (the
+    vector env builds one per step buffer and runs it every step, :func:`reward_sway_rows` once).
+
+    Returns ``(calls, reward, sway)``: run ``calls`` in order (they write the buffers of ``w``), then
+    ``reward()`` and ``sway()`` return new ``(n,)`` arrays. ``R`` and ``m_prev`` are read when the
+    calls run (views: refill them, run again). Positional outputs and ``fmin``/``fmax`` (no NaN
+    here but from a blown-up state, which the vector env overrides) save some call overhead.
+    """
     plan = cfg._plan
-    w = RowsWork(R.shape[1]) if work is None else work
-    K, B = w.terms, w.bonus
-    np.abs(R[O_ZS : O_ZP + 1], out=K[_K_S:])
-    np.less_equal(K[_K_S:], _ONE, out=B[:3])  # in the band: speed, gripper, payload (1.0 or 0.0)
-    np.abs(R[O_SPEED], out=K[_K_E])
+    K, B, F = w.terms, w.bonus, w.flags
+    calls: list[Callable[[], Any]] = []
+
+    def call(f: Callable[..., Any], *args: Any) -> None:
+        calls.append(partial(f, *args))
+
+    call(np.absolute, R[O_NU1 : O_ZP + 1], K[: _K_P + 1])  # |nu1|, |nu| (sway), |nu1'|, |nu'|, |z_s|, |z_g|, |z_p|
+    if plan.e:
+        call(np.absolute, R[O_SPEED], K[_K_E])
     if plan.dm:
-        np.subtract(R[O_M], m_prev, out=K[_K_DM])
-        np.abs(K[_K_DM], out=K[_K_DM])
+        call(np.subtract, R[O_M], m_prev, K[_K_DM])
+        call(np.absolute, K[_K_DM], K[_K_DM])
     if plan.zc:
-        np.square(R[O_ZC], out=K[_K_ZC])
+        call(np.square, R[O_ZC], K[_K_ZC])
     if plan.osc:
-        np.square(R[O_OSC : O_OSC + w.n_osc], out=w.squares)
-        np.dot(w.ones_osc, w.squares, out=K[_K_ZO])
-        np.sqrt(K[_K_ZO], out=K[_K_ZO])
-    for row, src, powers in plan.groups:  # the product of the group's (1 + |z|)^k
-        a, b = src[0], src[-1] + 1
-        P = K[row : row + 1] if len(src) == 1 else w.prod[: len(src)]
-        if b - a == len(src):  # (contiguous sources: one call)
-            np.add(K[a:b], _ONE, out=P)
+        call(np.square, R[O_OSC : O_OSC + w.n_osc], w.squares)
+        call(np.dot, w.ones_osc, w.squares, K[_K_ZO])
+        call(np.sqrt, K[_K_ZO], K[_K_ZO])
+    if plan.groups:
+        a, b = plan.src
+        P = w.prod
+        call(np.add, K[a:b], _ONE, P[: b - a])  # the factors 1 + |z| (one call for all sources)
+        for row, src, powers in plan.groups:  # the product of the group's (1 + |z|)^k
+            fs = [P[i - a] for i in src]
+            for f, k in zip(fs, powers):
+                if k == 3:
+                    call(np.multiply, f, f, w.tmp)
+                    call(np.multiply, f, w.tmp, f)
+                elif k > 1:
+                    call(np.square, f, f)
+                    if k == 4:
+                        call(np.square, f, f)
+            if len(fs) == 1:
+                call(np.copyto, K[row], fs[0])
+            else:
+                call(np.multiply, fs[0], fs[1], K[row])
+                for f in fs[2:]:
+                    call(np.multiply, K[row], f, K[row])
+        logs = K[_K_LOG : _K_LOG + len(plan.groups)]
+        call(np.log, logs, logs)
+    cost = B[_B_COST]
+    call(np.dot, plan.cost_w, K[_K_ZO : _K_LOG + len(plan.groups)], cost)  # cost / scale
+    call(np.fmin, cost, plan.cap, cost)
+    if plan.speed or plan.still or plan.usable:  # (a row that a zero weight skips keeps a flag or a one: finite)
+        call(np.less_equal, K[_K_S : _K_P + 1], _ONE, F)  # in the band: speed, gripper, payload
+        if plan.speed:
+            call(np.copyto, B[_B_SPEED], F[0])
+        if plan.usable and not plan.still:
+            call(np.logical_and.reduce, F, 0, None, w.flag)
         else:
-            for f, i in zip(P, src):
-                np.add(K[i], _ONE, out=f)
-        for f, k in zip(P, powers):
-            if k == 3:
-                np.multiply(f, f, out=w.tmp)
-                np.multiply(f, w.tmp, out=f)
-            elif k > 1:
-                np.square(f, out=f)
-                if k == 4:
-                    np.square(f, out=f)
-        if len(src) == 2:
-            np.multiply(P[0], P[1], out=K[row])
-        elif len(src) > 2:
-            np.multiply.reduce(P, axis=0, out=K[row])
-    lo = _K_E - len(plan.groups)
-    np.log(K[lo:_K_E], out=K[lo:_K_E])
-    cost = B[4]
-    np.dot(plan.cost_w, K[lo : _K_ZO + 1], out=cost)  # cost / scale
-    np.minimum(cost, plan.cap, out=cost)
-    if plan.still:  # (a row that a zero weight skips keeps a flag or a one: finite)
-        np.multiply(B[1], B[2], out=B[1])  # still
-    if plan.usable:
-        np.multiply(B[1], B[0], out=B[2])  # usable
+            call(np.logical_and, F[1], F[2], F[1])  # still
+            if plan.still:
+                call(np.copyto, B[_B_STILL], F[1])
+            if plan.usable:
+                call(np.logical_and, F[0], F[1], w.flag)
+        if plan.usable:
+            call(np.copyto, B[_B_USABLE], w.flag)
     if plan.progress:
-        np.minimum(K[_K_E], _ONE, out=B[3])
-        np.multiply(B[3], B[1], out=B[3])  # still x min(e, 1)
-    return np.dot(plan.bonus_w, B)  # (cap - capped cost + bonus) / scale
+        call(np.fmin, K[_K_E], _ONE, B[_B_PROGRESS])
+        call(np.multiply, B[_B_PROGRESS], B[_B_STILL], B[_B_PROGRESS])  # still x min(e, 1)
+    call(np.fmax, K[_K_NU1], K[_K_NU], w.tmp)
+    reward = partial(np.dot, plan.bonus_w, B[plan.bonus_lo :])  # (cap - capped cost + bonus) / scale
+    return tuple(calls), reward, partial(np.greater, w.tmp, _SWAY_BOUND)
 
 
 def reward_output_rows(cfg: RewardConfig) -> tuple[int, ...]:
@@ -499,10 +565,10 @@ def reward_scalar(f: list[float], m_prev: float, cfg: RewardConfig) -> float:
     return (cfg.cost_cap - cost + bonus) / cfg.scale
 
 
-def sway_rows(R: np.ndarray, work: RowsWork | None = None) -> np.ndarray:
-    """``|nu1|`` or ``|nu|`` above :data:`SWAY_LIMIT` (a new ``(n,)`` array) from output rows ``R``."""
-    S = np.empty((2, R.shape[1])) if work is None else work.sway
-    np.abs(R[O_NU1 : O_NU + 1], out=S)
+def sway_rows(R: np.ndarray) -> np.ndarray:
+    """``|nu1|`` or ``|nu|`` above :data:`SWAY_LIMIT` (a new ``(n,)`` array) from output rows ``R``
+    (:func:`reward_sway_rows` computes it with the reward)."""
+    S = np.abs(R[O_NU1 : O_NU + 1])
     np.maximum(S[0], S[1], out=S[0])
     return np.greater(S[0], _SWAY_BOUND)
 

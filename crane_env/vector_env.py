@@ -8,18 +8,22 @@
   It is created on first access, so that ``import crane_env`` does not import SB3 and torch.
 
 Both share the single env's definitions (:mod:`crane_env.task`): a step of ``N`` envs is one
-product ``G @ Z`` of the step map ``(32, 11)`` (:class:`~crane_env.task.TaskMaps`) with the
-inputs ``Z = (M_cmd, 1, x)`` ``(11, N)`` of all envs, with nominal parameters (one shared map),
-or a stacked ``(N, 32, 11)`` product with per-env parameters (``SlewCraneRandom-v0``, or a list
-of params). Everything is kept in rows (one contiguous row of ``N`` values per quantity, the
-layout of :func:`~crane_env.task.reward_rows`), in two buffers that a step reads and writes in
-turn: a step allocates only what it returns.
+product ``G @ Z`` of a step map ``(24, 11)`` (:class:`~crane_env.task.TaskMaps`'s, in other
+coordinates, see :func:`_step_map`) with the inputs ``Z = (M_cmd, 1, s)`` ``(11, N)`` of all envs,
+with nominal parameters (one shared map), or a stacked ``(N, 24, 11)`` product with per-env
+parameters (``SlewCraneRandom-v0``, or a list of params). The state is kept in observation
+coordinates ``s = (beta, outputs 0-7)`` (an affine change of basis of the plant state ``x``:
+the outputs 0-7 determine everything but the absolute slew angle ``beta``), so that the
+product's rows are the state and the outputs at once. Everything is kept in rows (one
+contiguous row of ``N`` values per quantity, the layout of :func:`~crane_env.task.reward_rows`),
+in two buffers that a step reads and writes in turn: a step allocates only what it returns.
 """
 
 from __future__ import annotations
 
 import math
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
+from functools import partial
 from typing import Any
 
 import gymnasium as gym
@@ -35,11 +39,13 @@ from .metrics import OFFSET_TOL
 from .params import CraneParams
 from .simulate import Rollout
 from .task import (
+    N_LINEAR,
     N_OSC,
     N_OUT,
     O_M,
     O_MC,
     O_OSC,
+    O_SPEED,
     O_ZG,
     O_ZP,
     OBS_DIM,
@@ -51,19 +57,24 @@ from .task import (
     observation,
     observation_rows,
     reward_output_rows,
-    reward_rows,
-    sway_rows,
+    reward_program,
 )
 
 __all__ = ["SlewCraneSB3VecEnv", "SlewCraneVectorEnv"]
 
 _N = dyn.N_TORQUE
 _INFO_MASKS = tuple("_" + k for k in _INFO_KEYS)
-#: Rows of a step buffer: the command ``M_cmd / M_max``, 1, the state (9), its outputs (23).
-#: Rows 0-10 are the step's input ``z``; the map writes rows 2-33 of the other buffer.
-_U, _BIAS, _X, _Y = 0, 1, 2, 2 + _N
+_BETA = dyn.Q.start + 1  # the slew angle's index in the plant state
+#: Rows of a step buffer: the command ``M_cmd / M_max``, 1, ``beta``, the outputs (23). The state
+#: ``s = (beta, outputs 0-7)`` is rows 2-10 (``_X`` to ``_X + _S``); rows 0-10 are the step's
+#: input ``z``; the map writes rows 2-25 (``beta``, outputs) of the other buffer.
+_U, _BIAS, _X, _Y = 0, 1, 2, 3
+_S = 1 + N_LINEAR  # the state's rows
+_Z = _X + _S  # the input's rows
 _ROWS = _Y + N_OUT
-_Z_COLS = [_N, _N + 1, *range(_N)]  # TaskMaps.G's columns (x, M_cmd, 1) in the buffer's order
+assert _S == _N  # (s is a change of basis of x)
+#: The rows of TaskMaps.G (and y0) that the step map keeps: beta (x_next's), the outputs.
+_MAP_ROWS = [_BETA, *range(_N, _N + N_OUT)]
 #: Attributes of the vector env that hold one value per env (SB3's get_attr indexes them).
 _PER_ENV = ("params", "target_speeds", "states")
 #: OpenBLAS (here) multiplies ``(m x 11) @ (11 x N)`` about 4 times slower per row above 20 rows,
@@ -71,34 +82,79 @@ _PER_ENV = ("params", "target_speeds", "states")
 #: product is done in blocks of at most 20 rows and column chunks below that threshold.
 _BLOCK_ROWS = 20
 _BLAS_SINGLE_THREAD = 4 * 65536
+#: OpenBLAS threads a dot product above 10^4 entries: the finite checks sum squares in chunks.
+_DOT_CHUNK = 10_000
 # 0-d constants (cheaper than python floats in a ufunc call)
 _ONE, _MINUS_ONE, _OFFSET_TOL = np.array(1.0), np.array(-1.0), np.array(OFFSET_TOL)
-#: The state's row of beta' (the info's crane speed).
-_BETA_D = dyn.QD.start + 1
-assert O_ZP == O_ZG + 1  # (the info scales the two offsets' rows in one call)
+_ONE_STEP = np.array(1, dtype=np.int64)
+assert O_ZP == O_ZG + 1 and O_MC == O_M + 1  # (the info scales two rows at a time)
 #: The oscillation coordinates ``v`` (8 rows of the outputs) span 6 dimensions only (``dq`` has
 #: ``beta - beta = 0``, the rates relative to the centre of momentum have a zero weighted sum):
 #: the step map computes their norm from 6 orthonormal combinations ``U^T v`` (one SVD per map);
 #: the buffer's two other oscillation rows are not computed (the reward sums the first 6).
 _OSC_RANK = 6
-_OSC = _N + O_OSC  # the oscillation rows in a map's rows (state, outputs)
+_OSC = 1 + O_OSC  # the oscillation rows in a step map's rows (beta, outputs)
 #: Finished episodes' yardsticks are computed in chunks of this many envs (bounds the memory).
 _YARDSTICK_CHUNK = 256
 
 
-def _step_map(maps: TaskMaps) -> np.ndarray:
-    """``maps.G`` ``(32, 11)`` with its columns in the step buffer's order (``M_cmd``, 1, ``x``) and
-    ``M_max`` folded into the command's column (the buffer holds the clipped action); its 8
-    oscillation rows ``v`` replaced by ``U^T v`` (6 rows, the same norm: ``U`` from the SVD of those
-    rows) and 2 zero rows, which the step does not compute (:data:`_OSC_RANK`)."""
-    G = maps.G[:, _Z_COLS]
-    G[:, 0] *= maps.params.M_max
-    U, s, _ = np.linalg.svd(G[_OSC : _OSC + N_OSC])
-    if not s[_OSC_RANK:].max() <= 1e-9 * s[0]:  # (structural: 2 null directions for any parameters)
-        raise RuntimeError(f"the oscillation coordinates have rank > {_OSC_RANK} (singular values {s})")
+def _state_map(maps: TaskMaps) -> np.ndarray:
+    """``P`` ``(9, 10)``: the plant state ``x = P[:, :9] @ s + P[:, 9]`` of the vector env's state
+    ``s = (beta, outputs 0-7)`` (``s = S x + s0`` with ``S`` invertible: the observation's linear
+    entries determine the relative state, :func:`~crane_env.task.state_from_observation`)."""
+    S = np.zeros((_S, _N))
+    S[0, _BETA] = 1.0
+    S[1:] = maps.H[:N_LINEAR]
+    Sinv = np.linalg.inv(S)
+    shift = np.zeros(_N)
+    shift[dyn.Q] = 1.0  # a rotation of the whole crane: the outputs do not change
+    if not np.abs(Sinv[:, 0] - shift).max() <= 1e-9:
+        raise RuntimeError(f"the outputs 0-7 depend on the absolute slew angle ({Sinv[:, 0]})")
+    Sinv[:, 0] = shift
+    return np.column_stack([Sinv, -Sinv[:, 1:] @ maps.h0[:N_LINEAR]])
+
+
+def _step_map(maps: TaskMaps) -> tuple[np.ndarray, np.ndarray]:
+    """The step map ``G`` ``(24, 11)`` in the vector env's coordinates, and the state map ``P`` of
+    :func:`_state_map`.
+
+    ``G @ (M_cmd / M_max, 1, s) = (beta_next, outputs(x_next))``: ``maps.G``'s rows of ``beta`` and
+    the outputs, with ``x = P (s, 1)`` substituted, ``M_max`` folded into the command's column (the
+    buffer holds the clipped action); its 8 oscillation rows ``v`` replaced by ``U^T v`` (6 rows, the
+    same norm: ``U`` from the SVD of those rows) and 2 zero rows, which the step does not compute
+    (:data:`_OSC_RANK`). The column of ``beta`` is exactly ``(1, 0, ...)`` (the dynamics and the
+    outputs do not depend on the absolute angle)."""
+    P = _state_map(maps)
+    A = maps.G[_MAP_ROWS]  # columns (x, M_cmd, 1)
+    G = np.empty((len(_MAP_ROWS), _Z))
+    G[:, _U] = A[:, _N] * maps.params.M_max
+    G[:, _BIAS] = A[:, _N + 1] + A[:, :_N] @ P[:, _N]
+    G[:, _X:] = A[:, :_N] @ P[:, :_N]
+    col = G[:, _X]
+    if not (abs(col[0] - 1.0) <= 1e-9 and np.abs(col[1:]).max() <= 1e-9 * np.abs(G[1:, _X + 1 :]).max()):
+        raise RuntimeError(f"the step depends on the absolute slew angle ({col})")
+    col[:] = 0.0
+    col[0] = 1.0
+    U, sv, _ = np.linalg.svd(G[_OSC : _OSC + N_OSC])
+    if not sv[_OSC_RANK:].max() <= 1e-9 * sv[0]:  # (structural: 2 null directions for any parameters)
+        raise RuntimeError(f"the oscillation coordinates have rank > {_OSC_RANK} (singular values {sv})")
     G[_OSC : _OSC + _OSC_RANK] = U[:, :_OSC_RANK].T @ G[_OSC : _OSC + N_OSC]  # same norm as v
     G[_OSC + _OSC_RANK : _OSC + N_OSC] = 0.0
-    return G
+    return G, P
+
+
+def _chunks(x: np.ndarray) -> list[np.ndarray]:
+    """A 1-d array as views of at most :data:`_DOT_CHUNK` entries."""
+    return [x[i : i + _DOT_CHUNK] for i in range(0, len(x), _DOT_CHUNK)]
+
+
+def _finite(chunks: list[np.ndarray]) -> bool:
+    """Whether the sum of the squares of ``chunks`` is finite: ``False`` if an entry is NaN or inf
+    (or the squares overflow, about 10^154: check the entries then)."""
+    total = 0.0
+    for x in chunks:
+        total += np.dot(x, x)
+    return math.isfinite(total)
 
 
 def _row_blocks(rows: list[int], max_gap: int = 3) -> list[tuple[int, int]]:
@@ -211,23 +267,30 @@ class SlewCraneVectorEnv(VectorEnv):
         self._shareable = bases is None and not self.config.randomize  # all envs may share one map
         self._shared = False
         self._maps: list[TaskMaps] = [None] * n  # type: ignore[list-item]
-        self._M_max: float | np.ndarray = np.empty(n)  # per env, or one value while the map is shared
+        self._M_max: np.ndarray = np.empty(n)  # per env, or one (0-d) value while the map is shared
+        self._w: np.ndarray = np.empty(n)  # the target speeds, likewise
+        self._P = np.empty((n, _N, _S + 1))  # the state maps (_state_map) of the envs
         self._reward_cfg = self.config.reward_config
         # the output rows a step computes: the observation's, the reward's (the info's are among them)
         out_rows = sorted(set(range(OBS_DIM)) | set(reward_output_rows(self._reward_cfg)))
         out_rows = [i for i in out_rows if not O_OSC + _OSC_RANK <= i < O_OSC + N_OSC]
-        self._blocks = _row_blocks(list(range(_X, _Y)) + [_Y + i for i in out_rows])
-        self._products: list[list[tuple[np.ndarray, np.ndarray, np.ndarray]]] = [[], []]
+        self._blocks = _row_blocks(list(range(_X, _Z)) + [_Y + i for i in out_rows])
+        self._products: list[tuple[Callable[[], Any], ...]] = [(), ()]  # the bound products per buffer (_share)
         # per-env maps: the blocks' rows of every env's map, the inputs (envs on rows) and the products
         self._map_rows = np.concatenate([np.arange(a, b) for a, b in self._blocks]) - _X
-        self._G = np.empty((n, len(self._map_rows), _Y))
-        self._Z = np.empty((n, _Y))
+        self._G = np.empty((n, len(self._map_rows), _Z))
+        self._Z = np.empty((n, _Z))
         self._GZ = np.empty((n, len(self._map_rows), 1))
         # the two step buffers (rows, envs): step k reads W[k % 2] and writes W[(k + 1) % 2]
         self._W = np.zeros((2, _ROWS, n))
         self._W[:, _BIAS] = 1.0
         self._cur = 0
         self._work = RowsWork(n, _OSC_RANK)
+        # per buffer c (the step's input): the reward's bound calls, the chunks of the state rows it
+        # writes (finite check), its rows of the info (d_g, d_p, M, Mc, beta'), their scales
+        self._programs = [reward_program(self._W[1 - c][_Y:], self._W[c][_Y + O_M], self._reward_cfg, self._work)
+                          for c in (0, 1)]  # fmt: skip
+        self._state_chunks = [_chunks(self._W[1 - c][_X:_Z].ravel()) for c in (0, 1)]
         self._steps = np.zeros(n, dtype=np.int64)
         self._max_steps = np.array(self.max_episode_steps, dtype=np.int64)
         self._dt = np.array(self.config.dt)
@@ -236,7 +299,7 @@ class SlewCraneVectorEnv(VectorEnv):
         self._t = 0  # global step counter (the ring's clock)
         self._start = np.zeros(n, dtype=np.int64)
         # the recording (touched now, so that no page faults slow the first episode down)
-        self._ring = np.zeros((self.max_episode_steps + 1, _N, n)) if self.episode_yardsticks else None
+        self._ring = np.zeros((self.max_episode_steps + 1, _S, n)) if self.episode_yardsticks else None
         if self._ring is not None:
             self._ring.fill(0.0)
         self._every = np.ones(n, dtype=bool)
@@ -257,47 +320,53 @@ class SlewCraneVectorEnv(VectorEnv):
         if self._shareable:
             p, w = episode_setup(options, cfg.params, cfg.target_speed, None, self.np_random)
             maps = cfg.maps(p, w)
+            if self._shared and maps is self._maps[0]:
+                return
             if len(idx) == self.num_envs:
                 self._share(maps)
                 return
-            if self._shared and maps is self._maps[0]:
-                return
             if self._shared:  # from now on, per-env maps
-                self._shared, self._products = False, [[], []]
-                self._G[:] = _step_map(self._maps[0])[self._map_rows]
+                self._shared, self._products = False, [(), ()]
+                self._G[:] = _step_map(self._maps[0])[0][self._map_rows]
                 self._M_max = np.full(self.num_envs, self._M_max)
-            G = _step_map(maps)[self._map_rows]
+                self._w = np.full(self.num_envs, self._w)
+            G, P = _step_map(maps)
             for i in idx.tolist():
                 self._maps[i] = maps
-                self._G[i] = G
+                self._G[i] = G[self._map_rows]
+                self._P[i] = P
                 self._M_max[i] = p.M_max
+                self._w[i] = maps.target_speed
             return
         for i in idx.tolist():
             p, w = episode_setup(options, self._bases[i], cfg.target_speed, cfg.param_ranges, self.np_random)
             maps = self._maps[i] = cfg.maps(p, w)
-            self._G[i] = _step_map(maps)[self._map_rows]
+            G, self._P[i] = _step_map(maps)
+            self._G[i] = G[self._map_rows]
             self._M_max[i] = p.M_max
+            self._w[i] = maps.target_speed
 
     def _share(self, maps: TaskMaps) -> None:
         """Step every env with one map: the products (block, input view, output view) per buffer."""
-        self._shared, self._M_max = True, maps.params.M_max
+        self._shared, self._M_max, self._w = True, np.array(maps.params.M_max), np.array(maps.target_speed)
         self._maps = [maps] * self.num_envs
-        G = _step_map(maps)
+        G, self._P[:] = _step_map(maps)
         n = self.num_envs
         for c in (0, 1):
             W_in, W_out = self._W[c], self._W[1 - c]
-            self._products[c] = [
-                (np.ascontiguousarray(G[a - _X : b - _X]), W_in[:_Y, s : s + chunk], W_out[a:b, s : s + chunk])
+            self._products[c] = tuple(
+                partial(np.matmul, np.ascontiguousarray(G[a - _X : b - _X]), W_in[:_Z, s : s + chunk], W_out[a:b, s : s + chunk])
                 for a, b in self._blocks
-                for chunk in [max(64, _BLAS_SINGLE_THREAD // ((b - a) * _Y) // 64 * 64)]
+                for chunk in [max(64, _BLAS_SINGLE_THREAD // ((b - a) * _Z) // 64 * 64)]
                 for s in range(0, n, chunk)
-            ]
+            )  # fmt: skip
 
     def _y0(self, idx: np.ndarray) -> np.ndarray:
-        """The initial rows ``(state, outputs)`` of envs ``idx``, ``(len(idx), 32)``."""
+        """The initial rows ``(beta, outputs)`` of envs ``idx``, ``(len(idx), 24)`` (``(len(idx), 9)``
+        state ``s`` then the other outputs)."""
         if self._shared:
-            return np.broadcast_to(self._maps[0].y0, (len(idx), N_OUT + _N))
-        return np.stack([self._maps[i].y0 for i in idx.tolist()])
+            return np.broadcast_to(self._maps[0].y0[_MAP_ROWS], (len(idx), len(_MAP_ROWS)))
+        return np.stack([self._maps[i].y0[_MAP_ROWS] for i in idx.tolist()])
 
     def _write_reset(self, idx: np.ndarray, y0: np.ndarray) -> None:
         """Put envs ``idx`` at their initial state (rows ``y0``) at the ring's current time."""
@@ -305,7 +374,7 @@ class SlewCraneVectorEnv(VectorEnv):
         self._steps[idx] = 0
         self._start[idx] = self._t
         if self._ring is not None:
-            self._ring[self._t % self._ring.shape[0]][:, idx] = y0[:, :_N].T
+            self._ring[self._t % self._ring.shape[0]][:, idx] = y0[:, :_S].T
 
     def reset(
         self, *, seed: int | None = None, options: dict[str, Any] | None = None
@@ -322,7 +391,8 @@ class SlewCraneVectorEnv(VectorEnv):
         self._prev_done[:] = False
         self._pending = False
         no = np.zeros(self.num_envs, dtype=bool)
-        return observation(y0[:, _N:]), self._info(y0.T, np.zeros(self.num_envs), no, no.copy(), self._M_max)
+        info = self._info(y0.T[1:], None, no, no.copy(), self._M_max, self._w)
+        return observation(y0[:, 1:]), info
 
     def step(self, actions: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, dict[str, Any]]:
         """Step every env with ``actions`` ``(N, 1)``; autoreset as ``self.autoreset_mode``."""
@@ -330,10 +400,10 @@ class SlewCraneVectorEnv(VectorEnv):
         W_in, W = self._W[c], self._W[1 - c]
         self._commands(actions, W_in[_U])
         if self._shared:  # (see _share)
-            for g, z, y in self._products[c]:
-                np.matmul(g, z, out=y)
+            for product in self._products[c]:
+                product()
         else:  # one (m, 11) @ (11,) product per env (numpy's stacked matmul), copied into the rows
-            np.copyto(self._Z, W_in[:_Y].T)
+            np.copyto(self._Z, W_in[:_Z].T)
             np.matmul(self._G, self._Z[:, :, None], out=self._GZ)
             k = 0
             for a, b in self._blocks:
@@ -342,22 +412,23 @@ class SlewCraneVectorEnv(VectorEnv):
         self._cur = 1 - c
         self._t += 1
         steps = self._steps
-        steps += 1
+        np.add(steps, _ONE_STEP, steps)
         resetting = None
         if self._pending:  # NEXT_STEP: the envs that ended on the last step restart (their action is ignored)
             resetting = np.flatnonzero(self._prev_done)
             self._setup(resetting, None)
             W[_X:, resetting] = self._y0(resetting).T
-        R, work = W[_Y:], self._work
-        r = reward_rows(R, W_in[_Y + O_M], self._reward_cfg, work)  # (resetting envs: set to 0 below)
-        obs = observation_rows(R, contiguous=False)
-        sway = sway_rows(R, work)
-        if math.isfinite(np.add.reduce(W[_X:_Y].ravel())):  # one sum: NaN or inf where a state is not finite
-            # (not a BLAS dot: OpenBLAS threads it above some 10^4 entries, slow on a busy machine)
+        R = W[_Y:]
+        calls, reward, sway_check = self._programs[c]
+        for f in calls:
+            f()
+        r, sway = reward(), sway_check()  # (resetting envs: set to 0 below)
+        obs = observation_rows(R, False, self._work)
+        if _finite(self._state_chunks[c]):
             non_finite = np.zeros(self.num_envs, dtype=bool)
             terminated = sway.copy()
         else:  # a blown-up state: the lowest reward, a zero observation
-            non_finite = ~np.isfinite(W[_X:_Y]).all(axis=0)
+            non_finite = ~np.isfinite(W[_X:_Z]).all(axis=0)
             r[non_finite] = 0.0
             sway[non_finite] = False
             obs[non_finite] = 0.0
@@ -369,8 +440,8 @@ class SlewCraneVectorEnv(VectorEnv):
             steps[resetting] = 0
             self._start[resetting] = self._t
         if self._ring is not None:
-            self._ring[self._t % self._ring.shape[0]] = W[_X:_Y]
-        info = self._info(W[_X:], np.multiply(steps, self._dt), sway, non_finite, self._M_max)
+            self._ring[self._t % self._ring.shape[0]] = W[_X:_Z]
+        info = self._info(R, steps, sway, non_finite, self._M_max, self._w)
         done = terminated | truncated
         if np.count_nonzero(done):
             idx = np.flatnonzero(done)
@@ -396,10 +467,10 @@ class SlewCraneVectorEnv(VectorEnv):
         if a.shape != (self.num_envs, 1):
             raise ValueError(f"actions must have shape ({self.num_envs}, 1), got shape {a.shape}")
         a = a.ravel()
-        if not math.isfinite(np.add.reduce(a)) and not np.isfinite(a).all():  # (the sum: one fast check)
+        if not math.isfinite(np.dot(a, a) if len(a) <= _DOT_CHUNK else np.add.reduce(a)) and not np.isfinite(a).all():
             raise ValueError(f"actions must be finite; envs {np.flatnonzero(~np.isfinite(a)).tolist()} are not")
-        np.minimum(a, _ONE, out=out)
-        np.maximum(out, _MINUS_ONE, out=out)
+        np.fmin(a, _ONE, out)  # (fmin/fmax: the fast ufunc calls with a positional output; no NaN here)
+        np.fmax(out, _MINUS_ONE, out)
 
     def _same_step_reset(self, idx: np.ndarray, obs: np.ndarray, info: dict[str, Any]):
         """SAME_STEP autoreset of the finished envs ``idx``: final obs/info aside, then reset."""
@@ -413,10 +484,10 @@ class SlewCraneVectorEnv(VectorEnv):
         self._setup(idx, None)
         y0 = self._y0(idx)
         self._write_reset(idx, y0)
-        obs[idx] = observation(y0[:, _N:])
+        obs[idx] = observation(y0[:, 1:])
         no = np.zeros(len(idx), dtype=bool)
-        m_max = self._M_max if self._shared else self._M_max[idx]
-        reset_info = self._info(y0.T, np.zeros(len(idx)), no, no, m_max)
+        m_max, w = (self._M_max, self._w) if self._shared else (self._M_max[idx], self._w[idx])
+        reset_info = self._info(y0.T[1:], None, no, no, m_max, w)
         info = {k: v for k, v in info.items() if k not in ("yardsticks", "_yardsticks")}
         for k in _INFO_KEYS:
             info[k][idx] = reset_info[k]
@@ -424,18 +495,31 @@ class SlewCraneVectorEnv(VectorEnv):
         return obs, info
 
     def _info(
-        self, rows: np.ndarray, t: np.ndarray, sway: np.ndarray, non_finite: np.ndarray, m_max: float | np.ndarray
+        self,
+        R: np.ndarray,
+        steps: np.ndarray | None,
+        sway: np.ndarray,
+        non_finite: np.ndarray,
+        m_max: np.ndarray,
+        w: np.ndarray,
     ) -> dict[str, Any]:
-        """The physical info of rows (state, outputs) ``(32, n)``: the single env's keys, as (new) arrays with masks."""
-        v = np.empty((5, rows.shape[1]))  # d_g, d_p, Mc from their observation rows (the step computes no others)
-        np.multiply(rows[_N + O_ZG : _N + O_ZP + 1], _OFFSET_TOL, out=v[:2])
-        np.multiply(rows[_N + O_MC], m_max, out=v[2])
-        np.copyto(v[3:], rows[_BETA_D : dyn.I_M + 1 : dyn.I_M - _BETA_D])  # beta', M: one strided copy
-        info: dict[str, Any] = dict(zip(_INFO_KEYS, (v[0], v[1], v[4], v[2], v[3], t, sway, non_finite)))
-        if len(t) == self.num_envs:
-            info.update(self._masks)  # (read-only arrays, shared by the masks)
+        """The physical info of output rows ``R`` ``(23, n)`` (target speeds ``w``, time ``steps dt``, 0
+        if ``None``): the single env's keys, as (new) arrays with masks; from the observation's rows
+        (the step computes no others)."""
+        n = R.shape[1]
+        v = np.empty((6, n))  # d_g, d_p, M, Mc, beta', t (_INFO_KEYS' order)
+        np.multiply(R[O_ZG : O_ZP + 1], _OFFSET_TOL, v[:2])
+        np.multiply(R[O_M : O_MC + 1], m_max, v[2:4])
+        np.multiply(R[O_SPEED], w, v[4])
+        np.add(v[4], w, v[4])  # beta' = w (1 + speed error)
+        if steps is None:
+            v[5] = 0.0
         else:
-            info.update(zip(_INFO_MASKS, [np.ones(len(t), dtype=bool)] * len(_INFO_KEYS)))
+            np.multiply(steps, self._dt, v[5])
+        if n == self.num_envs:  # (read-only arrays, shared by the masks)
+            return dict(zip(_INFO_KEYS, (*v, sway, non_finite)), **self._masks)
+        info = dict(zip(_INFO_KEYS, (*v, sway, non_finite)))
+        info.update(zip(_INFO_MASKS, [np.ones(n, dtype=bool)] * len(_INFO_KEYS)))
         return info
 
     # ------------------------------------------------------------------ recording
@@ -449,13 +533,14 @@ class SlewCraneVectorEnv(VectorEnv):
             raise ValueError("episode_rollout needs episode_yardsticks=True (the recording)")
         rows = self._episode_rows(i)
         t = np.arange(len(rows)) * self.config.dt
-        return Rollout.from_states(t, self._ring[rows, :, i], self._maps[i].params)
+        P = self._P[i]
+        return Rollout.from_states(t, self._ring[rows, :, i] @ P[:, :_S].T + P[:, _S], self._maps[i].params)
 
     def _add_yardsticks(self, info: dict[str, Any], idx: np.ndarray) -> dict[str, Any]:
         """``info["yardsticks"]``: SPEC §4 yardsticks of the finished envs ``idx`` (NaN: undefined)."""
         table = {name: np.full(self.num_envs, np.nan) for name in metrics.METRIC_UNITS}
         if self._shared:  # one batched computation per episode length
-            maps = self._maps[0]
+            maps, P = self._maps[0], self._P[0]
             lengths = self._steps[idx]
             for k in np.unique(lengths).tolist():
                 sel = idx[lengths == k]
@@ -463,7 +548,7 @@ class SlewCraneVectorEnv(VectorEnv):
                 t = np.arange(k + 1) * self.config.dt
                 for c in range(0, len(sel), _YARDSTICK_CHUNK):
                     part = sel[c : c + _YARDSTICK_CHUNK]
-                    states = self._ring[rows[:, None], :, part[None, :]]  # (k+1, n, 9)
+                    states = self._ring[rows[:, None], :, part[None, :]] @ P[:, :_S].T + P[:, _S]  # (k+1, n, 9)
                     roll = Rollout.from_states(t, states, maps.params)
                     for name, v in metrics.rollout_metrics(roll, maps.params, maps.target_speed).items():
                         table[name][part] = v
@@ -491,8 +576,9 @@ class SlewCraneVectorEnv(VectorEnv):
 
     @property
     def states(self) -> np.ndarray:
-        """The plant states ``(N, 9)`` (a copy)."""
-        return self._W[self._cur][_X:_Y].T.copy()
+        """The plant states ``(N, 9)`` (a new array)."""
+        P = self._P
+        return np.einsum("nij,jn->ni", P[:, :, :_S], self._W[self._cur][_X:_Z]) + P[:, :, _S]
 
     def render(self) -> tuple[np.ndarray, ...] | None:
         """``rgb_array``: one frame per env (see :func:`crane_env.render.render_frame`)."""
@@ -501,8 +587,9 @@ class SlewCraneVectorEnv(VectorEnv):
             return None
         from .render import render_frame
 
+        states = self.states
         return tuple(
-            render_frame(self._W[self._cur][_X:_Y, i], m.params, m.target_speed, float(self._steps[i]) * self.config.dt)
+            render_frame(states[i], m.params, m.target_speed, float(self._steps[i]) * self.config.dt)
             for i, m in enumerate(self._maps)
         )
 
