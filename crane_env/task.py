@@ -462,8 +462,8 @@ def reward_program(
 
     Returns ``(calls, reward, sway)``: run ``calls`` in order (they write the buffers of ``w``), then
     ``reward()`` and ``sway()`` return new ``(n,)`` arrays. ``R`` and ``m_prev`` are read when the
-    calls run (views: refill them, run again). Positional outputs and ``fmin``/``fmax`` (no NaN
-    here but from a blown-up state, which the vector env overrides) save some call overhead.
+    calls run (views: refill them, run again). Positional outputs save some call overhead
+    (``fmin``/``fmax`` where their NaN handling is :func:`reward_scalar`'s).
     """
     plan = cfg._plan
     K, B, F = w.terms, w.bonus, w.flags
@@ -509,19 +509,19 @@ def reward_program(
     cost = B[_B_COST]
     call(np.dot, plan.cost_w, K[_K_ZO : _K_LOG + len(plan.groups)], cost)  # cost / scale
     call(np.fmin, cost, plan.cap, cost)
-    if plan.speed or plan.still or plan.usable:  # (a row that a zero weight skips keeps a flag or a one: finite)
+    if plan.usable and not (plan.speed or plan.still):  # (the default) max(|z_s|, |z_g|, |z_p|) <= 1
+        call(partial(np.maximum, out=w.tmp), K[_K_S], K[_K_G])  # (NaN: not usable, as reward_scalar)
+        call(partial(np.maximum, out=w.tmp), w.tmp, K[_K_P])
+        call(np.less_equal, w.tmp, _ONE, B[_B_USABLE])
+    elif plan.speed or plan.still or plan.usable:  # (a row that a zero weight skips keeps a flag or a one: finite)
         call(np.less_equal, K[_K_S : _K_P + 1], _ONE, F)  # in the band: speed, gripper, payload
         if plan.speed:
             call(np.copyto, B[_B_SPEED], F[0])
-        if plan.usable and not plan.still:
-            call(np.logical_and.reduce, F, 0, None, w.flag)
-        else:
-            call(np.logical_and, F[1], F[2], F[1])  # still
-            if plan.still:
-                call(np.copyto, B[_B_STILL], F[1])
-            if plan.usable:
-                call(np.logical_and, F[0], F[1], w.flag)
+        call(np.logical_and, F[1], F[2], F[1])  # still
+        if plan.still:
+            call(np.copyto, B[_B_STILL], F[1])
         if plan.usable:
+            call(np.logical_and, F[0], F[1], w.flag)
             call(np.copyto, B[_B_USABLE], w.flag)
     if plan.progress:
         call(np.fmin, K[_K_E], _ONE, B[_B_PROGRESS])

@@ -64,6 +64,7 @@ __all__ = ["SlewCraneSB3VecEnv", "SlewCraneVectorEnv"]
 
 _N = dyn.N_TORQUE
 _INFO_MASKS = tuple("_" + k for k in _INFO_KEYS)
+_K_DG, _K_DP, _K_M, _K_MC, _K_SPEED, _K_TIME, _K_SWAY, _K_NONFINITE = _INFO_KEYS
 _BETA = dyn.Q.start + 1  # the slew angle's index in the plant state
 #: Rows of a step buffer: the command ``M_cmd / M_max``, 1, ``beta``, the outputs (23). The state
 #: ``s = (beta, outputs 0-7)`` is rows 2-10 (``_X`` to ``_X + _S``); rows 0-10 are the step's
@@ -86,7 +87,6 @@ _BLAS_SINGLE_THREAD = 4 * 65536
 _DOT_CHUNK = 10_000
 # 0-d constants (cheaper than python floats in a ufunc call)
 _ONE, _MINUS_ONE, _OFFSET_TOL = np.array(1.0), np.array(-1.0), np.array(OFFSET_TOL)
-_ONE_STEP = np.array(1, dtype=np.int64)
 assert O_ZP == O_ZG + 1 and O_MC == O_M + 1  # (the info scales two rows at a time)
 #: The oscillation coordinates ``v`` (8 rows of the outputs) span 6 dimensions only (``dq`` has
 #: ``beta - beta = 0``, the rates relative to the centre of momentum have a zero weighted sum):
@@ -159,10 +159,11 @@ def _finite(chunks: list[np.ndarray]) -> bool:
 
 def _row_blocks(rows: list[int], max_gap: int = 3) -> list[tuple[int, int]]:
     """The buffer rows ``rows`` as ``[a, b)`` ranges of at most ``_BLOCK_ROWS`` rows (gaps of up to
-    ``max_gap`` rows are computed rather than split)."""
+    ``max_gap`` rows are computed rather than split, unless that needs one more block)."""
     runs: list[list[int]] = []
+    blocks_of = lambda length: -(-length // _BLOCK_ROWS)  # noqa: E731
     for i in sorted(set(rows)):
-        if runs and i - runs[-1][1] <= max_gap:
+        if runs and i - runs[-1][1] <= max_gap and blocks_of(i + 1 - runs[-1][0]) == blocks_of(runs[-1][1] - runs[-1][0]):
             runs[-1][1] = i + 1
         else:
             runs.append([i, i + 1])
@@ -291,13 +292,14 @@ class SlewCraneVectorEnv(VectorEnv):
         self._programs = [reward_program(self._W[1 - c][_Y:], self._W[c][_Y + O_M], self._reward_cfg, self._work)
                           for c in (0, 1)]  # fmt: skip
         self._state_chunks = [_chunks(self._W[1 - c][_X:_Z].ravel()) for c in (0, 1)]
-        self._steps = np.zeros(n, dtype=np.int64)
-        self._max_steps = np.array(self.max_episode_steps, dtype=np.int64)
+        self._steps = np.zeros(n)  # (float: the info's time is steps * dt)
+        self._max_steps = np.array(float(self.max_episode_steps))
         self._dt = np.array(self.config.dt)
         self._prev_done = np.zeros(n, dtype=bool)
         self._pending = False  # NEXT_STEP: some envs ended on the last step
         self._t = 0  # global step counter (the ring's clock)
         self._start = np.zeros(n, dtype=np.int64)
+        self._min_start = 0  # (no env is truncated before t = min_start + max_episode_steps)
         # the recording (touched now, so that no page faults slow the first episode down)
         self._ring = np.zeros((self.max_episode_steps + 1, _S, n)) if self.episode_yardsticks else None
         if self._ring is not None:
@@ -373,6 +375,7 @@ class SlewCraneVectorEnv(VectorEnv):
         self._W[self._cur][_X:, idx] = y0.T  # (the reward's m_prev is the buffer's row O_M)
         self._steps[idx] = 0
         self._start[idx] = self._t
+        self._min_start = int(self._start.min())
         if self._ring is not None:
             self._ring[self._t % self._ring.shape[0]][:, idx] = y0[:, :_S].T
 
@@ -412,7 +415,7 @@ class SlewCraneVectorEnv(VectorEnv):
         self._cur = 1 - c
         self._t += 1
         steps = self._steps
-        np.add(steps, _ONE_STEP, steps)
+        np.add(steps, _ONE, steps)
         resetting = None
         if self._pending:  # NEXT_STEP: the envs that ended on the last step restart (their action is ignored)
             resetting = np.flatnonzero(self._prev_done)
@@ -433,15 +436,20 @@ class SlewCraneVectorEnv(VectorEnv):
             sway[non_finite] = False
             obs[non_finite] = 0.0
             terminated = sway | non_finite
-        truncated = np.greater_equal(steps, self._max_steps)
+        may_truncate = self._t - self._min_start >= self.max_episode_steps
+        truncated = np.greater_equal(steps, self._max_steps) if may_truncate else np.zeros(self.num_envs, dtype=bool)
         if resetting is not None:
             r[resetting] = 0.0
             terminated[resetting] = truncated[resetting] = False
             steps[resetting] = 0
             self._start[resetting] = self._t
+            self._min_start = int(self._start.min())
         if self._ring is not None:
             self._ring[self._t % self._ring.shape[0]] = W[_X:_Z]
         info = self._info(R, steps, sway, non_finite, self._M_max, self._w)
+        if not (may_truncate or np.count_nonzero(terminated)):  # no episode ends (_prev_done is read only while pending)
+            self._pending = False
+            return obs, r, terminated, truncated, info
         done = terminated | truncated
         if np.count_nonzero(done):
             idx = np.flatnonzero(done)
@@ -516,10 +524,12 @@ class SlewCraneVectorEnv(VectorEnv):
             v[5] = 0.0
         else:
             np.multiply(steps, self._dt, v[5])
-        if n == self.num_envs:  # (read-only arrays, shared by the masks)
-            return dict(zip(_INFO_KEYS, (*v, sway, non_finite)), **self._masks)
-        info = dict(zip(_INFO_KEYS, (*v, sway, non_finite)))
-        info.update(zip(_INFO_MASKS, [np.ones(n, dtype=bool)] * len(_INFO_KEYS)))
+        info = {_K_DG: v[0], _K_DP: v[1], _K_M: v[2], _K_MC: v[3], _K_SPEED: v[4], _K_TIME: v[5],
+                _K_SWAY: sway, _K_NONFINITE: non_finite}  # fmt: skip
+        if n == self.num_envs:
+            info.update(self._masks)  # (read-only arrays, shared by the masks)
+        else:
+            info.update(zip(_INFO_MASKS, [np.ones(n, dtype=bool)] * len(_INFO_KEYS)))
         return info
 
     # ------------------------------------------------------------------ recording
@@ -541,7 +551,7 @@ class SlewCraneVectorEnv(VectorEnv):
         table = {name: np.full(self.num_envs, np.nan) for name in metrics.METRIC_UNITS}
         if self._shared:  # one batched computation per episode length
             maps, P = self._maps[0], self._P[0]
-            lengths = self._steps[idx]
+            lengths = self._steps[idx].astype(np.int64)
             for k in np.unique(lengths).tolist():
                 sel = idx[lengths == k]
                 rows = (self._t - k + np.arange(k + 1)) % self._ring.shape[0]

@@ -137,7 +137,9 @@ def test_episode_yardsticks_of_early_and_late_terminations():
     "weights",
     [{"w_offset": 0.3, "w_elastic": 0.1, "bonus_speed": 0.25, "bonus_still": 0.25},  # three log terms, z_c, bonuses
      {"w_speed_log": 0.3, "w_oscillation": 0.6, "w_offset": 0.3, "w_oscillation_lin": 0.0},  # one log of powers
-     {"w_speed_log": 0.0, "w_oscillation": 0.0, "w_torque_rate": 0.0, "bonus_usable": 0.0}],  # no log term
+     {"w_speed_log": 0.0, "w_oscillation": 0.0, "w_torque_rate": 0.0, "bonus_usable": 0.0},  # no log term
+     {"w_oscillation": 1.5, "w_elastic": 0.2, "bonus_speed": 0.5, "bonus_usable": 0.0},  # a cube, z_c's own block
+     {"w_oscillation": 2.0, "w_speed_lin": 0.0, "w_oscillation_lin": 0.0, "bonus_still": 0.3}],  # a 4th power
 )  # fmt: skip
 def test_other_reward_weights_batched_vector_and_single_env_agree(weights):
     cfg = task.RewardConfig(**weights)
@@ -160,6 +162,44 @@ def test_other_reward_weights_batched_vector_and_single_env_agree(weights):
         for i, env in enumerate(singles):
             compare(out, env.step(a[i]), i)
     np.testing.assert_allclose(vec.states, [e.state for e in singles], rtol=1e-11, atol=1e-13)
+
+
+def test_step_map_in_observation_coordinates():
+    """The vector env's state ``s = (beta, outputs 0-7)``: its map gives the next ``beta`` and outputs
+    (the oscillation rows rotated: the same norm), its state map gives ``x`` back."""
+    from crane_env.vector_env import _OSC_RANK, _step_map
+
+    for p in (P, P.replace(m=3000.0, l=3.0, rho=15.0, c=0.8 * P.c)):
+        maps = task.task_maps(p, p.omega_star, 0.05, 10)
+        G, Pm = _step_map(maps)
+        rng = np.random.default_rng(2)
+        x = rng.normal(size=(50, 9)) * [1, 3, 1, 1, 0.1, 0.2, 0.1, 0.1, 1e5]
+        u = rng.uniform(-1, 1, 50)
+        s = np.column_stack([x[:, 1], task.outputs(x, p, p.omega_star)[:, : task.N_LINEAR]])
+        np.testing.assert_allclose(s @ Pm[:, :9].T + Pm[:, 9], x, rtol=1e-12, atol=1e-9)
+        want = np.column_stack([x, u * p.M_max, np.ones(50)]) @ maps.G.T  # (x_next, outputs)
+        got = np.column_stack([u, np.ones(50), s]) @ G.T  # (beta_next, outputs, rotated)
+        osc = slice(1 + task.O_OSC, 1 + task.O_OSC + task.N_OSC)
+        keep = [0, *range(1, 1 + task.O_OSC), *range(osc.stop, G.shape[0])]
+        np.testing.assert_allclose(got[:, keep], want[:, [1, *range(9, 9 + task.O_OSC), *range(9 + osc.stop - 1, 32)]],
+                                   rtol=1e-9, atol=1e-7)  # fmt: skip
+        np.testing.assert_allclose(np.linalg.norm(got[:, osc], axis=1), np.linalg.norm(want[:, 8 + osc.start : 8 + osc.stop], axis=1), rtol=1e-9)
+        assert not G[osc][_OSC_RANK:].any() and G[:, 2].tolist() == [1.0] + [0.0] * (G.shape[0] - 1)
+
+
+def test_non_finite_state_terminates_with_a_valid_observation_and_restarts():
+    vec = SlewCraneVectorEnv(3)
+    obs0, _ = vec.reset()
+    vec._W[vec._cur][4, 1] = np.nan  # env 1's motor speed error (white box: unreachable with valid parameters)
+    a = np.full((3, 1), 0.5, np.float32)
+    obs, r, term, trunc, info = vec.step(a)
+    assert term.tolist() == [False, True, False] and info["non_finite"].tolist() == [False, True, False]
+    assert r[1] == 0.0 and not obs[1].any() and not info["sway_limit"].any() and np.isfinite(r).all()
+    assert obs in vec.observation_space
+    obs, r, term, trunc, info = vec.step(a)  # NEXT_STEP: env 1 restarts, the others go on
+    np.testing.assert_array_equal(obs[1], obs0[1])
+    assert r[1] == 0.0 and not term.any() and not info["non_finite"].any()
+    np.testing.assert_allclose(vec.states[1], SlewCraneEnv().state)
 
 
 def test_reset_options_apply_to_all_envs_and_autoresets_restore_the_configuration():
