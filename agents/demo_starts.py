@@ -51,9 +51,9 @@ def demo_config(value: Any) -> dict[str, Any] | None:
     fraction = cfg["fraction"]
     if isinstance(fraction, bool) or not isinstance(fraction, (int, float)) or not 0.0 <= fraction <= 1.0:
         raise ValueError(f"{DEMO_KEY}.fraction must be a number in [0, 1], got {fraction!r}")
-    from agents.baselines import BASELINES
+    from agents.baselines import BASELINES, EXTRA_BASELINES
 
-    if cfg["teacher"] != RANDOM and (cfg["teacher"] not in BASELINES or cfg["teacher"] == "direct"):
+    if cfg["teacher"] != RANDOM and (cfg["teacher"] not in {**BASELINES, **EXTRA_BASELINES} or cfg["teacher"] == "direct"):
         raise ValueError(f"{DEMO_KEY}.teacher must be a torque-commanded baseline or {RANDOM!r}, got {cfg['teacher']!r}")
     kwargs = cfg["teacher_kwargs"] or {}
     if not isinstance(kwargs, dict):

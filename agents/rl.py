@@ -30,11 +30,12 @@ import numpy as np
 import yaml
 
 from agents.demo_starts import DemoStarts, demo_config, demo_states
+from agents.kickstart import kick_config, kickstart
 from agents.policy import VECNORM_SUFFIX
 
 HYPERPARAMS_DIR = Path(__file__).resolve().parent / "hyperparams"
 #: Hyperparameter keys handled here rather than passed to the algorithm's constructor.
-SPECIAL_KEYS = ("n_envs", "n_timesteps", "policy", "normalize", "hold_load_init", "noise_type", "noise_std", "env_kwargs", "demo_starts")
+SPECIAL_KEYS = ("n_envs", "n_timesteps", "policy", "normalize", "hold_load_init", "noise_type", "noise_std", "env_kwargs", "demo_starts", "kickstart")
 VEC_ENV_KINDS = ("native", "dummy", "subproc")
 #: Suffix of the replay buffer saved beside a checkpoint (statistics: agents.policy.VECNORM_SUFFIX).
 REPLAY_SUFFIX = "_replay_buffer.pkl"
@@ -430,6 +431,12 @@ def build(cfg: TrainConfig, trial=None):
         )
         if hp.get("hold_load_init"):
             init_hold_load(model, hold_load_action(cfg.env_id, env_kwargs))
+        kick = kick_config(hp.get("kickstart"))
+        if kick is not None:
+            report = kickstart(model, venv, cfg.env_id, env_kwargs, kick, cfg.seed)
+            (run_dir / "kickstart.yml").write_text(yaml.safe_dump(_to_yaml(report), sort_keys=False))
+    if kick_config(hp.get("kickstart")) is not None and isinstance(venv, VecNormalize):
+        venv.training = False  # keep the observation statistics the imitation was fitted with
 
     CheckpointSaver, YardstickEvalCallback = _callbacks()
     # the eval env must be wrapped like the training env for sync_envs_normalization

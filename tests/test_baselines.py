@@ -124,6 +124,17 @@ def test_limited_plan_keeps_its_limits_and_is_no_shorter():
     assert ctrl.limits == PlanLimits(offset=1.2) and ctrl.describe()["limits"]["offset"] == 1.2
 
 
+def test_keeping_95_percent_speed_from_the_direct_starts_t95_costs_the_most_time():
+    """SPEC §4 vs the issue's bar: a start that reaches 95 % speed as soon as the direct start
+    (2.46 s) and stays there needs 7.6 s to end at rest: 1.9x the LP limit, beyond the 1.5x
+    asked for ``time_to_usable``. (Touching 95 % and braking again is what beats ``t95`` sooner.)"""
+    plan = lp_plan(P, limits=PlanLimits(reach=2.45))
+    assert plan.seconds == pytest.approx(7.6) and plan.seconds > 1.5 * lp_plan(P).seconds
+    r = simulate_commands(P, np.r_[plan.commands, np.full(400 - plan.steps, P.M0)])
+    steps = np.isclose(np.mod(r.t + 1e-9, 0.05), 0.0, atol=1e-6) & (r.t >= 2.45 - 1e-9)
+    assert r.beta_d[steps].min() >= 0.95 * W * (1 - 1e-9)
+
+
 @pytest.mark.parametrize(
     "limits, match",
     [({"command": 1.5}, "command"), ({"command": 0.0}, "command"), ({"offset": -1.0}, "offset"),
@@ -314,3 +325,22 @@ def test_lqr_tuning_search_returns_a_usable_design():
     assert len(w) == len(WEIGHT_NAMES) and all(np.isfinite(w))
     _, m = evaluate_controller(LQRController(log_weights=w), P, horizon=40.0)
     assert m["time_to_usable"] is not None
+
+
+# --------------------------------------------------------------------------- tracking (plan + LQR)
+def test_tracking_plan_is_the_plan_on_its_plant_and_corrects_off_it():
+    from agents.baselines import make_baseline
+
+    limits = {"command": 0.96, "offset": 1.2, "elastic": 2.0e5}
+    track, plan = make_baseline("tracking", P, limits=limits), OptimalPlan(P, limits=limits)
+    ro_t, y_t = evaluate_controller(track)
+    ro_p, y_p = evaluate_controller(plan)
+    # on the design plant the feedback sees no error: the same start
+    np.testing.assert_allclose(ro_t.M, ro_p.M, rtol=0, atol=1e-6 * P.M_max)
+    assert y_t["time_to_usable"] == y_p["time_to_usable"] < 5.0
+    assert np.abs(ro_t.M).max() <= 0.96 * P.M_max * (1 + 1e-12)
+    # 20 % heavier payload: the open-loop plan leaves sway, the tracking start is still usable
+    heavy = P.replace(m=1.2 * P.m)
+    assert evaluate_controller(plan, heavy)[1]["time_to_usable"] is None
+    assert evaluate_controller(track, heavy)[1]["time_to_usable"] < 8.0
+    assert track.describe()["limits"]["offset"] == 1.2

@@ -8,6 +8,7 @@ ramp        a tuned open-loop torque S-curve (the paper's smooth start), :class:
 zv/zvd/ei   input-shaped speed reference + motor-speed PI, :class:`ShapedSpeedController`
 lqr         full-state LQR with anti-windup integral action, :class:`LQRController`
 optimal     the LP's time-optimal zero-residual plan (the physical limit), :class:`OptimalPlan`
+tracking    the LP plan (under swing/load limits) with LQR feedback around it, :class:`TrackingPlan`
 ==========  ==========================================================================
 
 Each is built for *design* parameters (nominal by default) and may be evaluated on another plant.
@@ -24,6 +25,7 @@ from .direct import DirectStart
 from .lqr import LQRController, lqr_gain, tune_lqr
 from .optimal import LPPlan, OptimalPlan, lp_limit, lp_plan
 from .ramp import RampStart, s_curve_commands, tune_ramp
+from .tracking import TrackingPlan
 from .shapers import ShapedSpeedController, convolve, ei_shaper, residual_vibration, zv_shaper, zvd_shaper
 
 #: Baseline names in reporting order, with their factories ``(design params, **kwargs) -> controller``.
@@ -36,13 +38,16 @@ BASELINES: dict[str, Callable[..., Controller]] = {
     "lqr": LQRController,
     "optimal": OptimalPlan,
 }
+#: Baselines that are built on request (``make_baseline``) but not part of the default reports.
+EXTRA_BASELINES: dict[str, Callable[..., Controller]] = {"tracking": TrackingPlan}
 
 
 def make_baseline(name: str, params: CraneParams | None = None, **kwargs) -> Controller:
     """One baseline by name, designed for ``params`` (nominal by default)."""
-    if name not in BASELINES:
-        raise ValueError(f"unknown controller {name!r}; choose from {', '.join(BASELINES)}")
-    return BASELINES[name](params, **kwargs)
+    factories = {**BASELINES, **EXTRA_BASELINES}
+    if name not in factories:
+        raise ValueError(f"unknown controller {name!r}; choose from {', '.join(factories)}")
+    return factories[name](params, **kwargs)
 
 
 def make_baselines(params: CraneParams | None = None, names: Iterable[str] | None = None, **kwargs) -> dict[str, Controller]:
@@ -52,6 +57,7 @@ def make_baselines(params: CraneParams | None = None, names: Iterable[str] | Non
 
 __all__ = [
     "BASELINES",
+    "EXTRA_BASELINES",
     "Controller",
     "DirectStart",
     "LPPlan",
@@ -60,6 +66,7 @@ __all__ = [
     "RampStart",
     "ScheduleController",
     "ShapedSpeedController",
+    "TrackingPlan",
     "convolve",
     "ei_shaper",
     "lp_limit",

@@ -32,6 +32,7 @@ from scipy.optimize import linprog
 
 from crane_env import CONTROL_DT, N_SUBSTEPS, CraneParams
 from crane_env import dynamics as dyn
+from crane_env import metrics
 
 from ..base import ScheduleController
 from .linear import Z_ALPHA_D, Z_BETA_D, Z_GRIP, Z_PAY, Z_TWIST, relative_model, relative_state, total_inertia
@@ -48,16 +49,18 @@ class PlanLimits:
         command: ``|M_cmd| <= command * M_max`` (1: the drive's limit).
         offset: ``|d_p| <= offset`` [m], the payload's swing (SPEC §1).
         elastic: ``|Mc| <= elastic`` [N m], the transmission's load.
+        reach: ``beta' >= 0.95 omega*`` from this time on [s] (the ``t95`` of SPEC §4, kept).
     """
 
     command: float = 1.0
     offset: float | None = None
     elastic: float | None = None
+    reach: float | None = None
 
     def __post_init__(self) -> None:
         if isinstance(self.command, bool) or not (isinstance(self.command, (int, float)) and 0.0 < self.command <= 1.0):
             raise ValueError(f"PlanLimits.command must be in (0, 1], got {self.command!r}")
-        for name in ("offset", "elastic"):
+        for name in ("offset", "elastic", "reach"):
             v = getattr(self, name)
             if v is not None and (isinstance(v, bool) or not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0)):
                 raise ValueError(f"PlanLimits.{name} must be a positive number or None, got {v!r}")
@@ -123,7 +126,7 @@ def _limit_rows(p: CraneParams, omega: float, K: int, dt: float, n_sub: int, lim
         w = np.zeros(8)
         w[Z_TWIST], w[Z_ALPHA_D], w[Z_BETA_D] = p.c, p.b2, -p.b2
         rows.append((w, limits.elastic))
-    if not rows:
+    if not rows and limits.reach is None:
         return np.zeros((0, K)), np.zeros(0)
     Z, c = _responses(p, omega, K, dt, n_sub)
     A, b = [], []
@@ -131,6 +134,11 @@ def _limit_rows(p: CraneParams, omega: float, K: int, dt: float, n_sub: int, lim
         a, v = (w @ Z[1:]) / bound, (c[1:] @ w) / bound  # (K, K), (K,)
         A += [a, -a]
         b += [1.0 - v, 1.0 + v]
+    if limits.reach is not None:  # -beta'_k / (0.95 omega) <= -1 for k >= reach / dt
+        floor = metrics.T95_FRACTION * omega
+        k0 = min(K, max(1, math.ceil(limits.reach / dt - 1e-9)))
+        A.append(-Z[k0:, Z_BETA_D] / floor)
+        b.append(-1.0 + c[k0:, Z_BETA_D] / floor)
     return np.concatenate(A), np.concatenate(b)
 
 
