@@ -328,11 +328,15 @@ class _RewardPlan:
         for w, src in terms:
             base = next((b for b in by_base if w / b in (1.0, 2.0, 3.0, 4.0) and (w / b) * b == w), w)
             by_base.setdefault(base, {})[src] = round(w / base)
-        groups = tuple((_K_LOG + i, tuple(sorted(g)), tuple(g[k] for k in sorted(g))) for i, g in enumerate(by_base.values()))
+        groups = tuple(
+            (_K_LOG + i, tuple(sorted(g)), tuple(g[k] for k in sorted(g)))
+            for i, g in enumerate(by_base.values())
+        )
         sources = [i for _, src, _ in groups for i in src]
         span = (min(sources), max(sources) + 1) if sources else (_K_S, _K_S)
         linear = [cfg.w_oscillation_lin / OSC_LIN_SCALE, cfg.w_torque_rate, cfg.w_elastic, cfg.w_speed_lin]
         cost_w = np.array(linear + [b / cfg.log_norm for b in by_base]) / s
+        # the bonus rows: speed, still, progress, usable, the capped cost, ones
         bonus_w = np.array([cfg.bonus_speed, cfg.bonus_still, -cfg.bonus_still, cfg.bonus_usable, -s, cfg.cost_cap]) / s
         bonus_lo = next(i for i, w in enumerate(bonus_w) if w != 0.0)
         osc = cfg.w_oscillation > 0 or cfg.w_oscillation_lin > 0
@@ -472,7 +476,7 @@ def reward_program(
     def call(f: Callable[..., Any], *args: Any) -> None:
         calls.append(partial(f, *args))
 
-    call(np.absolute, R[O_NU1 : O_ZP + 1], K[: _K_P + 1])  # |nu1|, |nu| (sway), |nu1'|, |nu'|, |z_s|, |z_g|, |z_p|
+    call(np.absolute, R[O_NU1 : O_ZP + 1], K[: _K_P + 1])  # |nu1|, |nu| (sway), |nu1'|, |nu'|, |z_s..z_p|
     if plan.e:
         call(np.absolute, R[O_SPEED], K[_K_E])
     if plan.dm:
@@ -513,7 +517,7 @@ def reward_program(
         call(partial(np.maximum, out=w.tmp), K[_K_S], K[_K_G])  # (NaN: not usable, as reward_scalar)
         call(partial(np.maximum, out=w.tmp), w.tmp, K[_K_P])
         call(np.less_equal, w.tmp, _ONE, B[_B_USABLE])
-    elif plan.speed or plan.still or plan.usable:  # (a row that a zero weight skips keeps a flag or a one: finite)
+    elif plan.speed or plan.still or plan.usable:  # (rows zero weights skip keep a flag or a one: finite)
         call(np.less_equal, K[_K_S : _K_P + 1], _ONE, F)  # in the band: speed, gripper, payload
         if plan.speed:
             call(np.copyto, B[_B_SPEED], F[0])

@@ -160,10 +160,12 @@ def _finite(chunks: list[np.ndarray]) -> bool:
 def _row_blocks(rows: list[int], max_gap: int = 3) -> list[tuple[int, int]]:
     """The buffer rows ``rows`` as ``[a, b)`` ranges of at most ``_BLOCK_ROWS`` rows (gaps of up to
     ``max_gap`` rows are computed rather than split, unless that needs one more block)."""
+    def blocks_of(a: int, b: int) -> int:
+        return -(-(b - a) // _BLOCK_ROWS)
+
     runs: list[list[int]] = []
-    blocks_of = lambda length: -(-length // _BLOCK_ROWS)  # noqa: E731
     for i in sorted(set(rows)):
-        if runs and i - runs[-1][1] <= max_gap and blocks_of(i + 1 - runs[-1][0]) == blocks_of(runs[-1][1] - runs[-1][0]):
+        if runs and i - runs[-1][1] <= max_gap and blocks_of(runs[-1][0], i + 1) == blocks_of(*runs[-1]):
             runs[-1][1] = i + 1
         else:
             runs.append([i, i + 1])
@@ -276,7 +278,7 @@ class SlewCraneVectorEnv(VectorEnv):
         out_rows = sorted(set(range(OBS_DIM)) | set(reward_output_rows(self._reward_cfg)))
         out_rows = [i for i in out_rows if not O_OSC + _OSC_RANK <= i < O_OSC + N_OSC]
         self._blocks = _row_blocks(list(range(_X, _Z)) + [_Y + i for i in out_rows])
-        self._products: list[tuple[Callable[[], Any], ...]] = [(), ()]  # the bound products per buffer (_share)
+        self._products: list[tuple[Callable[[], Any], ...]] = [(), ()]  # bound products per buffer (_share)
         # per-env maps: the blocks' rows of every env's map, the inputs (envs on rows) and the products
         self._map_rows = np.concatenate([np.arange(a, b) for a, b in self._blocks]) - _X
         self._G = np.empty((n, len(self._map_rows), _Z))
@@ -289,8 +291,10 @@ class SlewCraneVectorEnv(VectorEnv):
         self._work = RowsWork(n, _OSC_RANK)
         # per buffer c (the step's input): the reward's bound calls, the chunks of the state rows it
         # writes (finite check), its rows of the info (d_g, d_p, M, Mc, beta'), their scales
-        self._programs = [reward_program(self._W[1 - c][_Y:], self._W[c][_Y + O_M], self._reward_cfg, self._work)
-                          for c in (0, 1)]  # fmt: skip
+        self._programs = [
+            reward_program(self._W[1 - c][_Y:], self._W[c][_Y + O_M], self._reward_cfg, self._work)
+            for c in (0, 1)
+        ]
         self._state_chunks = [_chunks(self._W[1 - c][_X:_Z].ravel()) for c in (0, 1)]
         self._steps = np.zeros(n)  # (float: the info's time is steps * dt)
         self._max_steps = np.array(float(self.max_episode_steps))
@@ -357,7 +361,12 @@ class SlewCraneVectorEnv(VectorEnv):
         for c in (0, 1):
             W_in, W_out = self._W[c], self._W[1 - c]
             self._products[c] = tuple(
-                partial(np.matmul, np.ascontiguousarray(G[a - _X : b - _X]), W_in[:_Z, s : s + chunk], W_out[a:b, s : s + chunk])
+                partial(
+                    np.matmul,
+                    np.ascontiguousarray(G[a - _X : b - _X]),
+                    W_in[:_Z, s : s + chunk],
+                    W_out[a:b, s : s + chunk],
+                )
                 for a, b in self._blocks
                 for chunk in [max(64, _BLAS_SINGLE_THREAD // ((b - a) * _Z) // 64 * 64)]
                 for s in range(0, n, chunk)
@@ -437,7 +446,10 @@ class SlewCraneVectorEnv(VectorEnv):
             obs[non_finite] = 0.0
             terminated = sway | non_finite
         may_truncate = self._t - self._min_start >= self.max_episode_steps
-        truncated = np.greater_equal(steps, self._max_steps) if may_truncate else np.zeros(self.num_envs, dtype=bool)
+        if may_truncate:
+            truncated = np.greater_equal(steps, self._max_steps)
+        else:
+            truncated = np.zeros(self.num_envs, dtype=bool)
         if resetting is not None:
             r[resetting] = 0.0
             terminated[resetting] = truncated[resetting] = False
@@ -447,7 +459,7 @@ class SlewCraneVectorEnv(VectorEnv):
         if self._ring is not None:
             self._ring[self._t % self._ring.shape[0]] = W[_X:_Z]
         info = self._info(R, steps, sway, non_finite, self._M_max, self._w)
-        if not (may_truncate or np.count_nonzero(terminated)):  # no episode ends (_prev_done is read only while pending)
+        if not (may_truncate or np.count_nonzero(terminated)):  # none ends (_prev_done: read if pending)
             self._pending = False
             return obs, r, terminated, truncated, info
         done = terminated | truncated
@@ -475,7 +487,8 @@ class SlewCraneVectorEnv(VectorEnv):
         if a.shape != (self.num_envs, 1):
             raise ValueError(f"actions must have shape ({self.num_envs}, 1), got shape {a.shape}")
         a = a.ravel()
-        if not math.isfinite(np.dot(a, a) if len(a) <= _DOT_CHUNK else np.add.reduce(a)) and not np.isfinite(a).all():
+        check = np.dot(a, a) if len(a) <= _DOT_CHUNK else np.add.reduce(a)  # (NaN or inf if an entry is)
+        if not math.isfinite(check) and not np.isfinite(a).all():
             raise ValueError(f"actions must be finite; envs {np.flatnonzero(~np.isfinite(a)).tolist()} are not")
         np.fmin(a, _ONE, out)  # (fmin/fmax: the fast ufunc calls with a positional output; no NaN here)
         np.fmax(out, _MINUS_ONE, out)
@@ -558,7 +571,8 @@ class SlewCraneVectorEnv(VectorEnv):
                 t = np.arange(k + 1) * self.config.dt
                 for c in range(0, len(sel), _YARDSTICK_CHUNK):
                     part = sel[c : c + _YARDSTICK_CHUNK]
-                    states = self._ring[rows[:, None], :, part[None, :]] @ P[:, :_S].T + P[:, _S]  # (k+1, n, 9)
+                    s = self._ring[rows[:, None], :, part[None, :]]  # (k+1, n, 9)
+                    states = s @ P[:, :_S].T + P[:, _S]
                     roll = Rollout.from_states(t, states, maps.params)
                     for name, v in metrics.rollout_metrics(roll, maps.params, maps.target_speed).items():
                         table[name][part] = v

@@ -138,7 +138,7 @@ def test_episode_yardsticks_of_early_and_late_terminations():
     [{"w_offset": 0.3, "w_elastic": 0.1, "bonus_speed": 0.25, "bonus_still": 0.25},  # three log terms, z_c, bonuses
      {"w_speed_log": 0.3, "w_oscillation": 0.6, "w_offset": 0.3, "w_oscillation_lin": 0.0},  # one log of powers
      {"w_speed_log": 0.0, "w_oscillation": 0.0, "w_torque_rate": 0.0, "bonus_usable": 0.0},  # no log term
-     {"w_oscillation": 1.5, "w_elastic": 0.2, "bonus_speed": 0.5, "bonus_usable": 0.0},  # a cube, z_c's own block
+     {"w_oscillation": 1.5, "w_elastic": 0.2, "bonus_speed": 0.5, "bonus_usable": 0.0},  # a cube, z_c's block
      {"w_oscillation": 2.0, "w_speed_lin": 0.0, "w_oscillation_lin": 0.0, "bonus_still": 0.3}],  # a 4th power
 )  # fmt: skip
 def test_other_reward_weights_batched_vector_and_single_env_agree(weights):
@@ -181,16 +181,17 @@ def test_step_map_in_observation_coordinates():
         got = np.column_stack([u, np.ones(50), s]) @ G.T  # (beta_next, outputs, rotated)
         osc = slice(1 + task.O_OSC, 1 + task.O_OSC + task.N_OSC)
         keep = [0, *range(1, 1 + task.O_OSC), *range(osc.stop, G.shape[0])]
-        np.testing.assert_allclose(got[:, keep], want[:, [1, *range(9, 9 + task.O_OSC), *range(9 + osc.stop - 1, 32)]],
-                                   rtol=1e-9, atol=1e-7)  # fmt: skip
-        np.testing.assert_allclose(np.linalg.norm(got[:, osc], axis=1), np.linalg.norm(want[:, 8 + osc.start : 8 + osc.stop], axis=1), rtol=1e-9)
+        same = [1, *range(9, 9 + task.O_OSC), *range(8 + osc.stop, 32)]  # beta, outputs but the oscillation's
+        np.testing.assert_allclose(got[:, keep], want[:, same], rtol=1e-9, atol=1e-7)
+        norm = np.linalg.norm(want[:, 8 + osc.start : 8 + osc.stop], axis=1)
+        np.testing.assert_allclose(np.linalg.norm(got[:, osc], axis=1), norm, rtol=1e-9)
         assert not G[osc][_OSC_RANK:].any() and G[:, 2].tolist() == [1.0] + [0.0] * (G.shape[0] - 1)
 
 
 def test_non_finite_state_terminates_with_a_valid_observation_and_restarts():
     vec = SlewCraneVectorEnv(3)
     obs0, _ = vec.reset()
-    vec._W[vec._cur][4, 1] = np.nan  # env 1's motor speed error (white box: unreachable with valid parameters)
+    vec._W[vec._cur][4, 1] = np.nan  # env 1's motor speed error (white box: unreachable, valid parameters)
     a = np.full((3, 1), 0.5, np.float32)
     obs, r, term, trunc, info = vec.step(a)
     assert term.tolist() == [False, True, False] and info["non_finite"].tolist() == [False, True, False]
