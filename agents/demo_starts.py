@@ -13,16 +13,16 @@ Only the start-state distribution changes: the reward, the dynamics and the acti
 in every training step stay the agent's own (PPO remains on-policy), and evaluation always
 starts from rest. The teacher's actions are never imitated.
 
-:func:`demo_states` computes the states; :class:`DemoStarts` is the ``gymnasium`` wrapper
-that resets a share of the episodes to one of them (``options["initial_state"]`` of
-:class:`crane_env.env.SlewCraneEnv`).
+:func:`demo_states` computes the states; the envs draw from them at each reset (their
+``start_states`` and ``start_fraction`` arguments: :class:`crane_env.env.SlewCraneEnv` and the
+native vector env alike); ``agents.rl.make_vec_env`` passes them for the ``demo_starts``
+hyperparameter.
 """
 
 from __future__ import annotations
 
 from typing import Any
 
-import gymnasium as gym
 import numpy as np
 
 #: The hyperparameter key (agents/hyperparams/*.yml) and its defaults.
@@ -109,27 +109,3 @@ def _random_states(env, episodes: int = 64, seconds: float = 8.0, seed: int = 0)
                 if k % 5 == 0 and -0.2 <= info["crane_speed"] / env.target_speed <= 1.3:  # near the task
                     states.append(env.state)
     return np.asarray(states)
-
-
-class DemoStarts(gym.Wrapper):
-    """Reset a ``fraction`` of the episodes to a state drawn uniformly from ``states`` (else from rest).
-
-    The draw uses its own generator, seeded by the first ``reset(seed=...)``; explicit
-    ``options`` of a reset are passed on unchanged (the drawn state is added to them).
-    """
-
-    def __init__(self, env: gym.Env, states: np.ndarray, fraction: float = 0.5):
-        super().__init__(env)
-        self.states = np.asarray(states, dtype=np.float64)
-        if self.states.ndim != 2 or len(self.states) == 0:
-            raise ValueError(f"states must be a non-empty (K, 9) array, got shape {self.states.shape}")
-        self.fraction = float(fraction)
-        self._rng = np.random.default_rng()
-
-    def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None):
-        if seed is not None:
-            self._rng = np.random.default_rng(seed)
-        if self._rng.random() < self.fraction:
-            state = self.states[self._rng.integers(len(self.states))]
-            options = {**(options or {}), "initial_state": state}
-        return self.env.reset(seed=seed, options=options)

@@ -29,7 +29,7 @@ import gymnasium as gym
 import numpy as np
 import yaml
 
-from agents.demo_starts import DemoStarts, demo_config, demo_states
+from agents.demo_starts import demo_config, demo_states
 from agents.kickstart import kick_config, kickstart
 from agents.policy import VECNORM_SUFFIX
 
@@ -132,16 +132,11 @@ def make_vec_env(
         raise ValueError(f"vec_env must be one of {VEC_ENV_KINDS}, got {kind!r}")
     if int(n_envs) < 1:
         raise ValueError(f"n_envs must be >= 1, got {n_envs!r}")
-    kwargs = env_kwargs_of(env_id, env_kwargs)
     demo = demo_config(demo_starts)
-    if demo is not None:
-        if kind == "native":
-            raise ValueError("demo_starts needs vec_env 'dummy' or 'subproc' (the native vector env has no initial_state)")
+    if demo is not None:  # the envs' start_states (crane_env.env.SlewCraneEnv)
         states = demo_states(env_id, env_kwargs, demo["teacher"], demo["teacher_kwargs"])
-        return sb3_make_vec_env(
-            env_id, n_envs=int(n_envs), seed=seed, vec_env_cls=DummyVecEnv if kind == "dummy" else SubprocVecEnv,
-            env_kwargs=env_kwargs, wrapper_class=DemoStarts, wrapper_kwargs={"states": states, "fraction": demo["fraction"]},
-        )  # fmt: skip
+        env_kwargs = {**(env_kwargs or {}), "start_states": states, "start_fraction": demo["fraction"]}
+    kwargs = env_kwargs_of(env_id, env_kwargs)
     if kind == "native":
         from crane_env.vector_env import SlewCraneSB3VecEnv
 
@@ -313,7 +308,7 @@ class TrainConfig:
     seed: int = 0
     n_envs: int | None = None  # None: from the hyperparameter file
     vec_env: str = "native"
-    eval_freq: int = 200_000  # env steps
+    eval_freq: int = 100_000  # env steps
     eval_episodes: int = 1
     eval_horizon: float = 40.0
     save_freq: int = 1_000_000  # env steps

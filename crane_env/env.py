@@ -77,6 +77,8 @@ class EnvConfig:
     render_mode: str | None = None
     record_substeps: bool = False
     reward_config: RewardConfig | Mapping[str, float] | None = None
+    start_states: Any = None
+    start_fraction: float = 1.0
 
     def __post_init__(self) -> None:
         fix = lambda name, value: object.__setattr__(self, name, value)  # noqa: E731 (frozen)
@@ -107,6 +109,18 @@ class EnvConfig:
         if self.render_mode is not None and self.render_mode not in modes:
             raise ValueError(f"render_mode must be one of {modes} or None, got {self.render_mode!r}")
         fix("reward_config", RewardConfig.coerce(self.reward_config))
+        if self.start_states is not None:
+            fix("start_states", start_states_value(self.start_states))
+        f = self.start_fraction
+        if isinstance(f, bool) or not isinstance(f, (int, float)) or not 0.0 <= f <= 1.0:
+            raise ValueError(f"start_fraction must be a number in [0, 1], got {f!r}")
+        fix("start_fraction", float(f))
+
+    def draw_start(self, rng: np.random.Generator) -> np.ndarray | None:
+        """A state of ``start_states`` with probability ``start_fraction`` (drawn with ``rng``), else ``None`` (rest)."""
+        if self.start_states is None or not rng.random() < self.start_fraction:
+            return None
+        return self.start_states[rng.integers(len(self.start_states))]
 
     @property
     def n_steps(self) -> int:
@@ -133,6 +147,20 @@ def initial_state_value(value: Any) -> np.ndarray:
         raise ValueError(f"options['{INITIAL_STATE}'] must have shape ({_N},), got shape {x.shape}")
     if not np.isfinite(x).all():
         raise ValueError(f"options['{INITIAL_STATE}'] must be finite, got {x.tolist()}")
+    return x
+
+
+def start_states_value(value: Any) -> np.ndarray:
+    """The ``start_states`` argument as a read-only float64 array ``(K, 9)`` of finite plant states."""
+    try:
+        x = np.array(value, dtype=np.float64)
+    except (TypeError, ValueError):
+        raise ValueError(f"start_states must be an array of plant states (K, {_N}), got {value!r}") from None
+    if x.ndim != 2 or x.shape[1] != _N or len(x) == 0:
+        raise ValueError(f"start_states must have shape (K, {_N}) with K >= 1, got shape {x.shape}")
+    if not np.isfinite(x).all():
+        raise ValueError("start_states must be finite")
+    x.setflags(write=False)
     return x
 
 
@@ -269,6 +297,9 @@ class SlewCraneEnv(gym.Env[np.ndarray, np.ndarray]):
     * ``render_mode``: ``"rgb_array"`` (top view + bars, headless) or ``"human"`` (a window, where a display is).
     * ``record_substeps``: record every RK4 substep for :meth:`rollout` (else every control step).
     * ``reward_config``: :class:`~crane_env.task.RewardConfig` or a dict of its fields.
+    * ``start_states``: plant states ``(K, 9)``; each reset starts from one of them (drawn with
+      ``np_random``) with probability ``start_fraction`` (1), else from rest. For training from
+      states a good start passes through (:mod:`agents.demo_starts`); evaluation starts from rest.
 
     ``reset(seed=..., options=...)``: ``options`` may set any CraneParams field, ``target_speed``
     and ``param_ranges`` for that episode, and ``initial_state`` (9 numbers: the plant state of
@@ -295,10 +326,12 @@ class SlewCraneEnv(gym.Env[np.ndarray, np.ndarray]):
         render_mode: str | None = None,
         record_substeps: bool = False,
         reward_config: RewardConfig | Mapping[str, float] | None = None,
+        start_states: np.ndarray | None = None,
+        start_fraction: float = 1.0,
     ) -> None:
         self.config = EnvConfig(
             params, dt, n_substeps, episode_seconds, target_speed, randomize, param_ranges,
-            render_mode, record_substeps, reward_config,
+            render_mode, record_substeps, reward_config, start_states, start_fraction,
         )  # fmt: skip
         self.render_mode = render_mode
         self.metadata = {**self.metadata, "render_fps": 1.0 / self.config.dt}
@@ -346,6 +379,8 @@ class SlewCraneEnv(gym.Env[np.ndarray, np.ndarray]):
             options = dict(options)
             x0 = initial_state_value(options.pop(INITIAL_STATE))
         params, target = episode_setup(options, cfg.params, cfg.target_speed, cfg.param_ranges, self.np_random)
+        if x0 is None:
+            x0 = cfg.draw_start(self.np_random)
         self._begin(cfg.maps(params, target))
         if x0 is None:
             y = self._maps.y0.tolist()

@@ -183,7 +183,7 @@ class RowsWork:
 
     ``terms`` holds the reward's quantities in rows ``_K_*``: ``|nu1|``, ``|nu|``, ``|nu1'|``,
     ``|nu'|``, ``|z_s|``, ``|z_g|``, ``|z_p|`` (the absolute output rows ``O_NU1``-``O_ZP``, one call),
-    ``z_o``, ``|dm|``, ``z_c^2``, ``e``, then the log groups (rows ``z_o``.. the last group: the
+    ``z_o``, ``|dm|``, ``z_c^2``, ``e``, ``max(|m| - torque_reserve, 0)``, then the log groups (rows ``z_o``.. the last group: the
     cost's terms, one dot product). ``bonus`` holds the speed-in-band flag, ``still``,
     ``still x min(e, 1)``, ``usable``, the capped cost and ones (one dot product over the rows
     from the first one a weight needs). Rows a reward does not use stay zero (or finite), so that
@@ -211,12 +211,14 @@ class RowsWork:
 _OBS_HI_COL = np.ascontiguousarray(OBS_HIGH[:N_LINEAR, None])
 _OBS_LO_COL = -_OBS_HI_COL
 # rows of RowsWork.terms: |output rows O_NU1..O_ZP| (one abs), then z_o (so that the log groups'
-# sources |z_s|, |z_g|, |z_p|, z_o are rows _K_S.._K_ZO), |dm|, z_c^2, e, the log groups
+# sources |z_s|, |z_g|, |z_p|, z_o are rows _K_S.._K_ZO), |dm|, z_c^2, e, the torque reserve's
+# excess max(|m| - level, 0), the log groups
 _K_NU1, _K_NU, _K_S, _K_G, _K_P = 0, 1, O_ZS - O_NU1, O_ZG - O_NU1, O_ZP - O_NU1
-_K_ZO, _K_DM, _K_ZC, _K_E, _K_LOG = range(_K_P + 1, _K_P + 6)
+_K_ZO, _K_DM, _K_ZC, _K_E, _K_TR, _K_LOG = range(_K_P + 1, _K_P + 7)
 # rows of RowsWork.bonus
 _B_SPEED, _B_STILL, _B_PROGRESS, _B_USABLE, _B_COST, _B_ONES = range(6)
 _ONE = np.array(1.0)  # (a 0-d array: cheaper than a python float in a ufunc call)
+_ZERO = np.array(0.0)
 _SWAY_BOUND = np.array(SWAY_LIMIT / NU_SCALE)
 
 
@@ -290,7 +292,8 @@ class _RewardPlan:
         groups: per log term, its row in ``RowsWork.terms``, its sources' rows (``_K_S``..``_K_ZO``)
             and their powers.
         src: the rows ``[a, b)`` of ``RowsWork.terms`` that hold all the groups' sources.
-        dm, zc, osc, e: whether the torque change, ``z_c^2``, ``z_o``, ``e`` are needed.
+        dm, zc, osc, e, tr: whether the torque change, ``z_c^2``, ``z_o``, ``e``, the torque
+            reserve's excess are needed; tr_level: ``torque_reserve`` (0-d).
         speed, still, usable, progress: which flags the bonus needs (``still x min(e, 1)`` for the
             progress).
         cost_w: the weights of ``terms[_K_ZO : _K_LOG + len(groups)]`` over the scale (the log ones
@@ -309,6 +312,8 @@ class _RewardPlan:
     zc: bool
     osc: bool
     e: bool
+    tr: bool
+    tr_level: np.ndarray
     speed: bool
     still: bool
     usable: bool
@@ -334,7 +339,8 @@ class _RewardPlan:
         )
         sources = [i for _, src, _ in groups for i in src]
         span = (min(sources), max(sources) + 1) if sources else (_K_S, _K_S)
-        linear = [cfg.w_oscillation_lin / OSC_LIN_SCALE, cfg.w_torque_rate, cfg.w_elastic, cfg.w_speed_lin]
+        linear = [cfg.w_oscillation_lin / OSC_LIN_SCALE, cfg.w_torque_rate, cfg.w_elastic, cfg.w_speed_lin,
+                  cfg.w_torque_reserve / (1.0 - cfg.torque_reserve)]  # fmt: skip
         cost_w = np.array(linear + [b / cfg.log_norm for b in by_base]) / s
         # the bonus rows: speed, still, progress, usable, the capped cost, ones
         bonus_w = np.array([cfg.bonus_speed, cfg.bonus_still, -cfg.bonus_still, cfg.bonus_usable, -s, cfg.cost_cap]) / s
@@ -344,10 +350,11 @@ class _RewardPlan:
         rows += range(O_OSC, O_OSC + N_OSC) if osc else []
         rows += [O_ZC] if cfg.w_elastic > 0 else []
         plan = cls(groups, span, cfg.w_torque_rate > 0, cfg.w_elastic > 0, osc,
-                   cfg.w_speed_lin > 0 or cfg.bonus_still > 0, cfg.bonus_speed > 0, cfg.bonus_still > 0,
+                   cfg.w_speed_lin > 0 or cfg.bonus_still > 0, cfg.w_torque_reserve > 0, np.array(cfg.torque_reserve),
+                   cfg.bonus_speed > 0, cfg.bonus_still > 0,
                    cfg.bonus_usable > 0, cfg.bonus_still > 0, cost_w, bonus_lo, bonus_w[bonus_lo:],
                    np.array(cfg.cost_cap / s), tuple(sorted(rows)))  # fmt: skip
-        for a in (plan.cost_w, plan.bonus_w, plan.cap):
+        for a in (plan.cost_w, plan.bonus_w, plan.cap, plan.tr_level):
             a.setflags(write=False)
         return plan
 
@@ -371,6 +378,9 @@ class RewardConfig:
             acceleration needs are not penalised, what is left to oscillate is).
         w_torque_rate: weight of ``|dM| / M_max``, the drive-torque change over the step (no chatter).
         w_elastic: weight of ``((Mc - M0) / M_max)^2``, the transmission's oscillation (mild).
+        w_torque_reserve: weight of ``max(|M|/M_max - torque_reserve, 0) / (1 - torque_reserve)``:
+            the drive kept off its limit (0 by default; 1 at ``M = M_max``).
+        torque_reserve: the share of ``M_max`` above which that term counts, in ``(0, 1)``.
         bonus_speed: bonus while the speed is in the band.
         bonus_still: bonus while both offsets are in the band, times the speed's progress
             ``1 - min(|beta'/w - 1|, 1)`` (nothing for standing still at rest).
@@ -386,6 +396,8 @@ class RewardConfig:
     w_offset: float = 0.0
     w_torque_rate: float = 0.2
     w_elastic: float = 0.0
+    w_torque_reserve: float = 0.0
+    torque_reserve: float = 0.95
     bonus_speed: float = 0.0
     bonus_still: float = 0.0
     bonus_usable: float = 1.0
@@ -401,6 +413,8 @@ class RewardConfig:
         for name in ("cost_cap", "log_norm"):
             if getattr(self, name) <= 0:
                 raise ValueError(f"RewardConfig.{name} must be positive, got {getattr(self, name)!r}")
+        if not 0.0 < self.torque_reserve < 1.0:
+            raise ValueError(f"RewardConfig.torque_reserve must be in (0, 1), got {self.torque_reserve!r}")
         object.__setattr__(self, "_plan", _RewardPlan.of(self))
 
     @property
@@ -431,11 +445,13 @@ def reward_rows(R: np.ndarray, m_prev: np.ndarray, cfg: RewardConfig, work: Rows
     With ``z_s, z_g, z_p`` the speed error and offsets over their tolerances (1 = the band's
     edge), ``z_o`` the oscillation amplitude over a 5 cm payload swing (the norm of the
     :func:`oscillation_coordinates`), ``e = |beta'/w - 1|``, ``L(z) = log(1 + |z|) / log_norm``,
-    ``dm`` the change of ``M/M_max`` over the step and ``z_c = (Mc - M0)/M_max``::
+    ``dm`` the change of ``M/M_max`` over the step, ``z_c = (Mc - M0)/M_max`` and
+    ``r = max(|M|/M_max - torque_reserve, 0) / (1 - torque_reserve)``::
 
         cost   = min(cap, w_speed_log L(z_s) + w_speed_lin e + w_oscillation L(z_o)
                           + w_oscillation_lin z_o / OSC_LIN_SCALE
-                          + w_offset (L(z_g) + L(z_p)) + w_torque_rate |dm| + w_elastic z_c^2)
+                          + w_offset (L(z_g) + L(z_p)) + w_torque_rate |dm| + w_elastic z_c^2
+                          + w_torque_reserve r)
         bonus  = bonus_speed [|z_s| <= 1] + bonus_still [|z_g| <= 1 and |z_p| <= 1] (1 - min(e, 1))
                  + bonus_usable [|z_s| <= 1 and |z_g| <= 1 and |z_p| <= 1]
         reward = (cap - cost + bonus) / (cap + bonus_speed + bonus_still + bonus_usable)
@@ -484,6 +500,10 @@ def reward_program(
         call(np.absolute, K[_K_DM], K[_K_DM])
     if plan.zc:
         call(np.square, R[O_ZC], K[_K_ZC])
+    if plan.tr:
+        call(np.absolute, R[O_M], K[_K_TR])
+        call(np.subtract, K[_K_TR], plan.tr_level, K[_K_TR])
+        call(partial(np.maximum, out=K[_K_TR]), K[_K_TR], _ZERO)
     if plan.osc:
         call(np.square, R[O_OSC : O_OSC + w.n_osc], w.squares)
         call(np.dot, w.ones_osc, w.squares, K[_K_ZO])
@@ -553,6 +573,7 @@ def reward_scalar(f: list[float], m_prev: float, cfg: RewardConfig) -> float:
     """:func:`reward_rows` of one step's outputs as python floats (the single env's fast path)."""
     a_s, a_g, a_p = abs(f[O_ZS]), abs(f[O_ZG]), abs(f[O_ZP])
     e, dm, zc = abs(f[O_SPEED]), abs(f[O_M] - m_prev), f[O_ZC]
+    excess = max(abs(f[O_M]) - cfg.torque_reserve, 0.0) / (1.0 - cfg.torque_reserve)
     z_o = math.hypot(*f[O_OSC : O_OSC + N_OSC])
     log_cost = (
         cfg.w_speed_log * math.log1p(a_s)
@@ -562,7 +583,7 @@ def reward_scalar(f: list[float], m_prev: float, cfg: RewardConfig) -> float:
     cost = min(
         cfg.cost_cap,
         log_cost + cfg.w_speed_lin * e + cfg.w_oscillation_lin * z_o / OSC_LIN_SCALE
-        + cfg.w_torque_rate * dm + cfg.w_elastic * zc * zc,
+        + cfg.w_torque_rate * dm + cfg.w_elastic * zc * zc + cfg.w_torque_reserve * excess,
     )
     speed_ok, still = a_s <= 1.0, a_g <= 1.0 and a_p <= 1.0
     bonus = cfg.bonus_speed * speed_ok + still * (cfg.bonus_still * (1.0 - min(e, 1.0)) + cfg.bonus_usable * speed_ok)

@@ -56,6 +56,7 @@ from .task import (
     episode_setup,
     observation,
     observation_rows,
+    outputs,
     reward_output_rows,
     reward_program,
 )
@@ -218,6 +219,8 @@ class SlewCraneVectorEnv(VectorEnv):
         render_mode: str | None = None,
         record_substeps: bool = False,
         reward_config: RewardConfig | Mapping[str, float] | None = None,
+        start_states: np.ndarray | None = None,
+        start_fraction: float = 1.0,
         max_episode_steps: int | None = None,
         autoreset_mode: AutoresetMode | str = AutoresetMode.NEXT_STEP,
         episode_yardsticks: bool = False,
@@ -234,7 +237,7 @@ class SlewCraneVectorEnv(VectorEnv):
                 raise ValueError("params as a sequence cannot be combined with randomize=True")
         self.config = EnvConfig(
             bases[0] if bases else params, dt, n_substeps, episode_seconds, target_speed, randomize, param_ranges,
-            None, False, reward_config,
+            None, False, reward_config, start_states, start_fraction,
         )  # fmt: skip
         if render_mode not in (None, "rgb_array"):
             raise ValueError(f"render_mode must be 'rgb_array' or None, got {render_mode!r}")
@@ -312,7 +315,7 @@ class SlewCraneVectorEnv(VectorEnv):
         self._every.setflags(write=False)
         self._masks = dict(zip(_INFO_MASKS, [self._every] * len(_INFO_KEYS)))
         self._setup(np.arange(n), None)
-        self._write_reset(np.arange(n), self._y0(np.arange(n)))
+        self._write_reset(np.arange(n), self._start_rows(np.arange(n)))
 
     # ------------------------------------------------------------------ episodes
     def _setup(self, idx: np.ndarray, options: Mapping[str, Any] | None) -> None:
@@ -379,6 +382,21 @@ class SlewCraneVectorEnv(VectorEnv):
             return np.broadcast_to(self._maps[0].y0[_MAP_ROWS], (len(idx), len(_MAP_ROWS)))
         return np.stack([self._maps[i].y0[_MAP_ROWS] for i in idx.tolist()])
 
+    def _start_rows(self, idx: np.ndarray) -> np.ndarray:
+        """:meth:`_y0`, with the envs that draw a start state (``start_states``) put there instead of at rest."""
+        y0 = self._y0(idx)
+        if self.config.start_states is None:
+            return y0
+        cfg, rng = self.config, self.np_random
+        for j, i in enumerate(idx.tolist()):
+            x = cfg.draw_start(rng)
+            if x is not None:
+                if not y0.flags.writeable:
+                    y0 = np.array(y0)
+                maps = self._maps[i]
+                y0[j] = np.concatenate([x, outputs(x, maps.params, maps.target_speed)])[_MAP_ROWS]
+        return y0
+
     def _write_reset(self, idx: np.ndarray, y0: np.ndarray) -> None:
         """Put envs ``idx`` at their initial state (rows ``y0``) at the ring's current time."""
         self._W[self._cur][_X:, idx] = y0.T  # (the reward's m_prev is the buffer's row O_M)
@@ -398,7 +416,7 @@ class SlewCraneVectorEnv(VectorEnv):
         idx = np.arange(self.num_envs)
         self._setup(idx, options)
         self._t = 0
-        y0 = np.array(self._y0(idx))
+        y0 = np.array(self._start_rows(idx))
         self._write_reset(idx, y0)
         self._prev_done[:] = False
         self._pending = False
@@ -429,7 +447,7 @@ class SlewCraneVectorEnv(VectorEnv):
         if self._pending:  # NEXT_STEP: the envs that ended on the last step restart (their action is ignored)
             resetting = np.flatnonzero(self._prev_done)
             self._setup(resetting, None)
-            W[_X:, resetting] = self._y0(resetting).T
+            W[_X:, resetting] = self._start_rows(resetting).T
         R = W[_Y:]
         calls, reward, sway_check = self._programs[c]
         for f in calls:
@@ -503,7 +521,7 @@ class SlewCraneVectorEnv(VectorEnv):
         final_info = {k: (done if k.startswith("_") else v) for k, v in info.items()}
         final_info.update({k: np.array(info[k]) for k in _INFO_KEYS})
         self._setup(idx, None)
-        y0 = self._y0(idx)
+        y0 = self._start_rows(idx)
         self._write_reset(idx, y0)
         obs[idx] = observation(y0[:, 1:])
         no = np.zeros(len(idx), dtype=bool)

@@ -6,10 +6,11 @@ import numpy as np
 import pytest
 
 from agents import rl
-from agents.demo_starts import DemoStarts, demo_config, demo_states
+from agents.demo_starts import demo_config, demo_states
 from crane_env import DEFAULT_PARAMS as P
 from crane_env import dynamics
 from crane_env.env import SlewCraneEnv
+from crane_env.vector_env import SlewCraneVectorEnv
 
 
 def test_demo_states_follow_the_teacher_until_it_is_usable():
@@ -31,31 +32,60 @@ def test_demo_states_follow_the_teacher_until_it_is_usable():
     np.testing.assert_array_equal(demo_states("SlewCraneRandom-v0", None, "optimal"), states)
 
 
-def test_wrapper_resets_the_given_share_of_episodes_to_demo_states():
+def test_envs_start_the_given_share_of_episodes_from_the_start_states():
     states = demo_states("SlewCrane-v0", None, "optimal")
     rest = dynamics.initial_state(P, "torque")
-    env = DemoStarts(SlewCraneEnv(), states, fraction=0.5)
+    env = SlewCraneEnv(start_states=states, start_fraction=0.5)
     starts = []
     env.reset(seed=3)
-    starts.append(env.unwrapped.state)
+    starts.append(env.state)
     for _ in range(199):
         env.reset()
-        starts.append(env.unwrapped.state)
+        starts.append(env.state)
     starts = np.array(starts)
     from_rest = np.all(starts == rest, axis=1)
     assert 70 <= from_rest.sum() <= 130
-    # every other start is one of the demo states
     dist = np.abs(starts[~from_rest, None, :] - states[None]).max(axis=2).min(axis=1)
-    assert dist.max() == 0.0
-    # seeded: the same starts again
-    again = DemoStarts(SlewCraneEnv(), states, fraction=0.5)
+    assert dist.max() == 0.0  # every other start is one of the states
+    again = SlewCraneEnv(start_states=states, start_fraction=0.5)
     again.reset(seed=3)
-    np.testing.assert_array_equal(again.unwrapped.state, starts[0])
-    # fraction 0: always rest; explicit options pass through
-    never = DemoStarts(SlewCraneEnv(), states, fraction=0.0)
-    never.reset(seed=0, options={"m": 2500.0})
-    assert never.unwrapped.params.m == 2500.0
-    np.testing.assert_array_equal(never.unwrapped.state, dynamics.initial_state(never.unwrapped.params, "torque"))
+    np.testing.assert_array_equal(again.state, starts[0])  # seeded
+    # an explicit initial_state wins; fraction 0 always starts at rest
+    x = states[7]
+    np.testing.assert_array_equal(env.reset(options={"initial_state": x}) and env.state, x)
+    never = SlewCraneEnv(start_states=states, start_fraction=0.0)
+    never.reset(seed=0)
+    np.testing.assert_array_equal(never.state, rest)
+    # the native vector env draws per env, at resets and autoresets, and its steps equal the single env's
+    vec = SlewCraneVectorEnv(16, start_states=states, start_fraction=0.5, episode_seconds=1.0)
+    vec.reset(seed=0)
+    for _ in range(2):
+        drawn = np.abs(vec.states[:, None, :] - states[None]).max(axis=2).min(axis=1) < 1e-12
+        at_rest = np.abs(vec.states - rest).max(axis=1) < 1e-12
+        assert np.all(drawn | at_rest) and 2 <= drawn.sum() <= 14
+        for _ in range(21):  # 20 steps end the episodes, the next step restarts them
+            vec.step(np.full((16, 1), 0.2, dtype=np.float32))
+    one = SlewCraneVectorEnv(1, start_states=states[30:31])
+    single = SlewCraneEnv(start_states=states[30:31])
+    o_v, _ = one.reset(seed=0)
+    o_s, _ = single.reset(seed=0)
+    np.testing.assert_allclose(o_v[0], o_s, rtol=0, atol=1e-6)
+    for a in (0.5, -0.3, 0.9):
+        out_v, out_s = one.step(np.array([[a]], dtype=np.float32)), single.step(np.array([a], dtype=np.float32))
+        assert out_v[1][0] == pytest.approx(out_s[1], abs=1e-12)
+        np.testing.assert_allclose(out_v[0][0], out_s[0], rtol=0, atol=1e-6)
+
+
+@pytest.mark.parametrize(
+    "kwargs, match",
+    [({"start_states": np.zeros((3, 8))}, "start_states"), ({"start_states": [[np.nan] * 9]}, "finite"),
+     ({"start_states": np.zeros((0, 9))}, "K >= 1"), ({"start_states": np.zeros((1, 9)), "start_fraction": 2.0}, "start_fraction")],
+)  # fmt: skip
+def test_bad_start_states_raise(kwargs, match):
+    with pytest.raises(ValueError, match=match):
+        SlewCraneEnv(**kwargs)
+    with pytest.raises(ValueError, match=match):
+        SlewCraneVectorEnv(2, **kwargs)
 
 
 @pytest.mark.parametrize(
@@ -81,9 +111,10 @@ def test_demo_config_defaults_and_off():
 
 
 def test_training_envs_with_demo_starts():
-    venv = rl.make_vec_env("SlewCrane-v0", 4, "dummy", seed=0, demo_starts={"fraction": 1.0})
-    venv.reset()
-    states = np.array([e.unwrapped.state for e in venv.envs])
     demo = demo_states("SlewCrane-v0", None, "optimal")
-    assert all(np.abs(demo - s).max(axis=1).min() == 0.0 for s in states)
-    venv.close()
+    for kind in ("native", "dummy"):
+        venv = rl.make_vec_env("SlewCrane-v0", 4, kind, seed=0, demo_starts={"fraction": 1.0})
+        venv.reset()
+        states = venv.get_attr("states") if kind == "native" else [e.unwrapped.state for e in venv.envs]
+        assert all(np.abs(demo - s).max(axis=1).min() < 1e-12 for s in states)
+        venv.close()

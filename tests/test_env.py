@@ -135,13 +135,28 @@ def test_observation_reward_and_info_follow_the_batched_definitions():
     np.testing.assert_allclose([i["time"] for i in infos], roll.t[1:])
 
 
+def test_torque_reserve_term_charges_only_the_torque_above_the_reserve():
+    base = task.RewardConfig(w_torque_rate=0.0)
+    cfg = task.RewardConfig(w_torque_rate=0.0, w_torque_reserve=1.0, torque_reserve=0.95)
+    y = np.zeros(task.N_OUT)
+    y[task.O_SPEED], y[task.O_ZS] = -0.5, -25.0  # half speed, out of the band
+    for m, extra in ((0.5, 0.0), (-0.95, 0.0), (0.975, 0.5), (-1.0, 1.0)):
+        y[task.O_M] = m
+        r0, r = task.reward_scalar(list(y), m, base), task.reward_scalar(list(y), m, cfg)
+        assert (r0 - r) * cfg.scale == pytest.approx(extra)
+        assert task.reward_from_outputs(y[None], np.array([m]), cfg)[0] == pytest.approx(r, abs=1e-15)
+    for bad in (0.0, 1.0, 1.5):
+        with pytest.raises(ValueError, match="torque_reserve"):
+            task.RewardConfig(torque_reserve=bad)
+
+
 def test_reward_is_bounded_and_the_scalar_path_equals_the_batched_one():
     rng = np.random.default_rng(0)
     cfg = task.RewardConfig()
     scale = np.array([2, 2, 1, 2, 5, 5, 5, 5, 3, 3, 3, 3, 1, 1, 1] + [2] * task.N_OSC)
     y = rng.normal(size=(5000, task.N_OUT)) * scale
     y[::7, [task.O_ZS, task.O_ZG, task.O_ZP]] *= 0.1  # visit the band too
-    y[::7, task.O_OSC :] *= 0.1
+    y[::7, task.O_OSC : task.O_OSC + task.N_OSC] *= 0.1
     y[::11, task.O_ZC] = 30.0  # and the cost cap
     m_prev = rng.uniform(-1, 1, 5000)
     batched = task.reward_from_outputs(y, m_prev, cfg)

@@ -139,7 +139,8 @@ def test_episode_yardsticks_of_early_and_late_terminations():
      {"w_speed_log": 0.3, "w_oscillation": 0.6, "w_offset": 0.3, "w_oscillation_lin": 0.0},  # one log of powers
      {"w_speed_log": 0.0, "w_oscillation": 0.0, "w_torque_rate": 0.0, "bonus_usable": 0.0},  # no log term
      {"w_oscillation": 1.5, "w_elastic": 0.2, "bonus_speed": 0.5, "bonus_usable": 0.0},  # a cube, z_c's block
-     {"w_oscillation": 2.0, "w_speed_lin": 0.0, "w_oscillation_lin": 0.0, "bonus_still": 0.3}],  # a 4th power
+     {"w_oscillation": 2.0, "w_speed_lin": 0.0, "w_oscillation_lin": 0.0, "bonus_still": 0.3},  # a 4th power
+     {"w_torque_reserve": 1.0, "torque_reserve": 0.9, "bonus_usable": 3.0, "cost_cap": 2.0}],  # the torque reserve
 )  # fmt: skip
 def test_other_reward_weights_batched_vector_and_single_env_agree(weights):
     cfg = task.RewardConfig(**weights)

@@ -1,5 +1,6 @@
 # PPO hyperparameters, keyed by env id (RL Baselines3 Zoo's style).
-# Special keys (not PPO arguments): n_envs, n_timesteps, policy, normalize, hold_load_init.
+# Special keys (not PPO arguments): n_envs, n_timesteps, policy, normalize, hold_load_init,
+# env_kwargs, demo_starts, kickstart (agents/rl.py SPECIAL_KEYS).
 # Override any of them with `python train.py --algo ppo --hyperparams key:value ...`.
 SlewCrane-v0: &slewcrane
   n_envs: 16
@@ -7,12 +8,17 @@ SlewCrane-v0: &slewcrane
   policy: MlpPolicy
   normalize: {norm_obs: true, norm_reward: false}
   hold_load_init: true        # start from the policy whose mean action holds M0 (SPEC §6)
-  # Training reward: the env's terms re-weighted so that swinging at speed costs more than
-  # standing still (with the env's default weights PPO tends to settle at speed with the load
-  # swinging; with these it first learns gentle starts, then faster ones). Same optimum: the
-  # anti-sway start. See README, "Training".
+  # Training reward: the env's terms re-weighted (README, "Training"): swinging at speed costs
+  # more than standing still, being usable earns 3x more, and the drive keeps a 5 % torque
+  # reserve (no brief full-torque kicks). Same optimum: the anti-sway start.
   env_kwargs:
-    reward_config: {w_speed_lin: 0.5, w_oscillation_lin: 1.0, cost_cap: 2.0}
+    reward_config: {w_speed_lin: 0.5, w_oscillation_lin: 1.0, cost_cap: 2.0, bonus_usable: 3.0, w_torque_reserve: 1.0}
+  # Half the episodes start part-way through the swing-limited LP plan (agents/demo_starts.py):
+  # the states a fast start passes through, not its actions.
+  demo_starts:
+    teacher: optimal
+    fraction: 0.5
+    teacher_kwargs: {limits: {command: 0.95, offset: 1.2, elastic: 200000.0}}
   n_steps: 256
   batch_size: 1024
   n_epochs: 10
@@ -20,7 +26,7 @@ SlewCrane-v0: &slewcrane
   gae_lambda: 0.95
   learning_rate: !!float 3e-4
   clip_range: 0.2
-  ent_coef: 0.0
+  ent_coef: 0.01
   max_grad_norm: 0.5
   policy_kwargs:
     net_arch: {pi: [64, 64], vf: [64, 64]}
