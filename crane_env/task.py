@@ -183,7 +183,7 @@ class RowsWork:
 
     ``terms`` holds the reward's quantities in rows ``_K_*``: ``|nu1|``, ``|nu|``, ``|nu1'|``,
     ``|nu'|``, ``|z_s|``, ``|z_g|``, ``|z_p|`` (the absolute output rows ``O_NU1``-``O_ZP``, one call),
-    ``z_o``, ``|dm|``, ``z_c^2``, ``e``, then the log groups (rows ``z_o``.. the last group: the
+    ``z_o``, ``|dm|``, ``z_c^2``, ``e``, ``max(|m| - torque_reserve, 0)``, then the log groups (rows ``z_o``.. the last group: the
     cost's terms, one dot product). ``bonus`` holds the speed-in-band flag, ``still``,
     ``still x min(e, 1)``, ``usable``, the capped cost and ones (one dot product over the rows
     from the first one a weight needs). Rows a reward does not use stay zero (or finite), so that
@@ -197,7 +197,7 @@ class RowsWork:
         self.n_osc = n_osc
         self.ones_osc = np.ones(n_osc)
         self.terms = np.zeros((_K_LOG + 3, n))
-        self.bonus = np.ones((7, n))
+        self.bonus = np.ones((6, n))
         self.flags = np.empty((3, n), dtype=bool)  # |z_s|, |z_g|, |z_p| <= 1
         self.flag = np.empty(n, dtype=bool)
         self.prod = np.empty((_K_ZO - _K_S + 1, n))  # the factors 1 + |z| of a log group
@@ -211,11 +211,12 @@ class RowsWork:
 _OBS_HI_COL = np.ascontiguousarray(OBS_HIGH[:N_LINEAR, None])
 _OBS_LO_COL = -_OBS_HI_COL
 # rows of RowsWork.terms: |output rows O_NU1..O_ZP| (one abs), then z_o (so that the log groups'
-# sources |z_s|, |z_g|, |z_p|, z_o are rows _K_S.._K_ZO), |dm|, z_c^2, e, the log groups
+# sources |z_s|, |z_g|, |z_p|, z_o are rows _K_S.._K_ZO), |dm|, z_c^2, e, the torque reserve's
+# excess max(|m| - level, 0), the log groups
 _K_NU1, _K_NU, _K_S, _K_G, _K_P = 0, 1, O_ZS - O_NU1, O_ZG - O_NU1, O_ZP - O_NU1
-_K_ZO, _K_DM, _K_ZC, _K_E, _K_LOG = range(_K_P + 1, _K_P + 6)
+_K_ZO, _K_DM, _K_ZC, _K_E, _K_TR, _K_LOG = range(_K_P + 1, _K_P + 7)
 # rows of RowsWork.bonus
-_B_SPEED, _B_STILL, _B_PROGRESS, _B_USABLE, _B_COST, _B_TR, _B_ONES = range(7)
+_B_SPEED, _B_STILL, _B_PROGRESS, _B_USABLE, _B_COST, _B_ONES = range(6)
 _ONE = np.array(1.0)  # (a 0-d array: cheaper than a python float in a ufunc call)
 _ZERO = np.array(0.0)
 _SWAY_BOUND = np.array(SWAY_LIMIT / NU_SCALE)
@@ -338,12 +339,11 @@ class _RewardPlan:
         )
         sources = [i for _, src, _ in groups for i in src]
         span = (min(sources), max(sources) + 1) if sources else (_K_S, _K_S)
-        linear = [cfg.w_oscillation_lin / OSC_LIN_SCALE, cfg.w_torque_rate, cfg.w_elastic, cfg.w_speed_lin]
+        linear = [cfg.w_oscillation_lin / OSC_LIN_SCALE, cfg.w_torque_rate, cfg.w_elastic, cfg.w_speed_lin,
+                  cfg.w_torque_reserve / (1.0 - cfg.torque_reserve)]  # fmt: skip
         cost_w = np.array(linear + [b / cfg.log_norm for b in by_base]) / s
-        # the bonus rows: speed, still, progress, usable, the capped cost, the torque reserve's excess, ones
-        w_tr = cfg.w_torque_reserve
-        bonus_w = np.array([cfg.bonus_speed, cfg.bonus_still, -cfg.bonus_still, cfg.bonus_usable, -s,
-                            -w_tr / (1.0 - cfg.torque_reserve), cfg.cost_cap + w_tr]) / s  # fmt: skip
+        # the bonus rows: speed, still, progress, usable, the capped cost, ones
+        bonus_w = np.array([cfg.bonus_speed, cfg.bonus_still, -cfg.bonus_still, cfg.bonus_usable, -s, cfg.cost_cap]) / s
         bonus_lo = next(i for i, w in enumerate(bonus_w) if w != 0.0)
         osc = cfg.w_oscillation > 0 or cfg.w_oscillation_lin > 0
         rows = [O_SPEED, O_M, O_ZS, O_ZG, O_ZP]
@@ -378,8 +378,8 @@ class RewardConfig:
             acceleration needs are not penalised, what is left to oscillate is).
         w_torque_rate: weight of ``|dM| / M_max``, the drive-torque change over the step (no chatter).
         w_elastic: weight of ``((Mc - M0) / M_max)^2``, the transmission's oscillation (mild).
-        w_torque_reserve: weight of ``r = max(|M|/M_max - torque_reserve, 0) / (1 - torque_reserve)``:
-            the drive kept off its limit (0 by default; ``r = 1`` at ``M = M_max``), outside the cap.
+        w_torque_reserve: weight of ``max(|M|/M_max - torque_reserve, 0) / (1 - torque_reserve)``:
+            the drive kept off its limit (0 by default; 1 at ``M = M_max``).
         torque_reserve: the share of ``M_max`` above which that term counts, in ``(0, 1)``.
         bonus_speed: bonus while the speed is in the band.
         bonus_still: bonus while both offsets are in the band, times the speed's progress
@@ -420,7 +420,7 @@ class RewardConfig:
     @property
     def scale(self) -> float:
         """The normaliser that maps the reward into ``[0, 1]``."""
-        return self.cost_cap + self.bonus_speed + self.bonus_still + self.bonus_usable + self.w_torque_reserve
+        return self.cost_cap + self.bonus_speed + self.bonus_still + self.bonus_usable
 
     @classmethod
     def coerce(cls, value: "RewardConfig | Mapping[str, float] | None") -> "RewardConfig":
@@ -450,13 +450,13 @@ def reward_rows(R: np.ndarray, m_prev: np.ndarray, cfg: RewardConfig, work: Rows
 
         cost   = min(cap, w_speed_log L(z_s) + w_speed_lin e + w_oscillation L(z_o)
                           + w_oscillation_lin z_o / OSC_LIN_SCALE
-                          + w_offset (L(z_g) + L(z_p)) + w_torque_rate |dm| + w_elastic z_c^2)
+                          + w_offset (L(z_g) + L(z_p)) + w_torque_rate |dm| + w_elastic z_c^2
+                          + w_torque_reserve r)
         bonus  = bonus_speed [|z_s| <= 1] + bonus_still [|z_g| <= 1 and |z_p| <= 1] (1 - min(e, 1))
                  + bonus_usable [|z_s| <= 1 and |z_g| <= 1 and |z_p| <= 1]
-        reward = (cap - cost + bonus + w_torque_reserve (1 - r))
-                 / (cap + bonus_speed + bonus_still + bonus_usable + w_torque_reserve)
+        reward = (cap - cost + bonus) / (cap + bonus_speed + bonus_still + bonus_usable)
 
-    (the torque reserve's term outside the cap, so that the cap never hides it). Reads only the rows :func:`reward_output_rows` (the vector env computes no others). Written for speed
+    Reads only the rows :func:`reward_output_rows` (the vector env computes no others). Written for speed
     on contiguous rows (see :class:`_RewardPlan`); :func:`reward_scalar` is the same formula on
     floats, and a test checks that they agree.
     """
@@ -500,10 +500,10 @@ def reward_program(
         call(np.absolute, K[_K_DM], K[_K_DM])
     if plan.zc:
         call(np.square, R[O_ZC], K[_K_ZC])
-    if plan.tr:  # (outside the cap: a bonus row)
-        call(np.absolute, R[O_M], B[_B_TR])
-        call(np.subtract, B[_B_TR], plan.tr_level, B[_B_TR])
-        call(partial(np.maximum, out=B[_B_TR]), B[_B_TR], _ZERO)
+    if plan.tr:
+        call(np.absolute, R[O_M], K[_K_TR])
+        call(np.subtract, K[_K_TR], plan.tr_level, K[_K_TR])
+        call(partial(np.maximum, out=K[_K_TR]), K[_K_TR], _ZERO)
     if plan.osc:
         call(np.square, R[O_OSC : O_OSC + w.n_osc], w.squares)
         call(np.dot, w.ones_osc, w.squares, K[_K_ZO])
@@ -583,11 +583,11 @@ def reward_scalar(f: list[float], m_prev: float, cfg: RewardConfig) -> float:
     cost = min(
         cfg.cost_cap,
         log_cost + cfg.w_speed_lin * e + cfg.w_oscillation_lin * z_o / OSC_LIN_SCALE
-        + cfg.w_torque_rate * dm + cfg.w_elastic * zc * zc,
+        + cfg.w_torque_rate * dm + cfg.w_elastic * zc * zc + cfg.w_torque_reserve * excess,
     )
     speed_ok, still = a_s <= 1.0, a_g <= 1.0 and a_p <= 1.0
     bonus = cfg.bonus_speed * speed_ok + still * (cfg.bonus_still * (1.0 - min(e, 1.0)) + cfg.bonus_usable * speed_ok)
-    return (cfg.cost_cap - cost + bonus + cfg.w_torque_reserve * (1.0 - excess)) / cfg.scale
+    return (cfg.cost_cap - cost + bonus) / cfg.scale
 
 
 def sway_rows(R: np.ndarray) -> np.ndarray:

@@ -136,17 +136,14 @@ def test_observation_reward_and_info_follow_the_batched_definitions():
 
 
 def test_torque_reserve_term_charges_only_the_torque_above_the_reserve():
-    """Also where the cost is capped: at rest, out of the band, the capped cost hides no reserve."""
     base = task.RewardConfig(w_torque_rate=0.0)
     cfg = task.RewardConfig(w_torque_rate=0.0, w_torque_reserve=1.0, torque_reserve=0.95)
     y = np.zeros(task.N_OUT)
     y[task.O_SPEED], y[task.O_ZS] = -0.5, -25.0  # half speed, out of the band
-    y[task.O_OSC] = 1e4  # a huge swing: the cost is at its cap
     for m, extra in ((0.5, 0.0), (-0.95, 0.0), (0.975, 0.5), (-1.0, 1.0)):
         y[task.O_M] = m
         r0, r = task.reward_scalar(list(y), m, base), task.reward_scalar(list(y), m, cfg)
-        # (outside the cost cap: the reward's numerator gains w (1 - r), its normaliser w)
-        assert r * cfg.scale - r0 * base.scale == pytest.approx(1.0 - extra)
+        assert (r0 - r) * cfg.scale == pytest.approx(extra)
         assert task.reward_from_outputs(y[None], np.array([m]), cfg)[0] == pytest.approx(r, abs=1e-15)
     for bad in (0.0, 1.0, 1.5):
         with pytest.raises(ValueError, match="torque_reserve"):

@@ -12,7 +12,7 @@ SlewCrane-v0: &slewcrane
   # more than standing still, being usable earns 3x more, and the drive keeps a 5 % torque
   # reserve (no brief full-torque kicks). Same optimum: the anti-sway start.
   env_kwargs:
-    reward_config: {w_speed_lin: 0.5, w_oscillation_lin: 1.0, cost_cap: 2.0, bonus_usable: 3.0, w_torque_reserve: 2.0}
+    reward_config: {w_speed_lin: 0.5, w_oscillation_lin: 1.0, cost_cap: 2.0, bonus_usable: 3.0, w_torque_reserve: 1.0}
   # Half the episodes start part-way through the swing-limited LP plan (agents/demo_starts.py):
   # the states a fast start passes through, not its actions.
   demo_starts:

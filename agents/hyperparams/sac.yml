@@ -6,7 +6,7 @@ SlewCrane-v0: &slewcrane
   normalize: {norm_obs: true, norm_reward: false}
   hold_load_init: true
   env_kwargs:                 # the training reward (see ppo.yml)
-    reward_config: {w_speed_lin: 0.5, w_oscillation_lin: 1.0, cost_cap: 2.0, bonus_usable: 3.0, w_torque_reserve: 2.0}
+    reward_config: {w_speed_lin: 0.5, w_oscillation_lin: 1.0, cost_cap: 2.0, bonus_usable: 3.0, w_torque_reserve: 1.0}
   demo_starts:                # as ppo.yml: half the episodes start on the swing-limited LP plan
     teacher: optimal
     fraction: 0.5
