@@ -5,7 +5,10 @@ Why: the fast starts are bang-bang manoeuvres that swing the payload out and cat
 "lean and release" starts near 2x the LP limit and, within a training budget of minutes,
 does not find the manoeuvre or learn to finish it precisely (see README, "Training").
 Imitation gives the policy the manoeuvre; PPO then optimises it on the reward (on-policy, from
-the policy's own actions), and the run keeps the best evaluated model.
+the policy's own actions), and the run keeps the best evaluated model. Off by default: in the
+measured runs the imitated policy was usable at 4.8-4.9 s but chattered, and PPO's fine-tuning
+degraded it within 1 M steps (README, "Training"); demonstration starts
+(:mod:`agents.demo_starts`) are the default instead.
 
 The recipe (Ross et al. 2011, DAgger; Schmitt et al. 2018, "Kickstarting"):
 
