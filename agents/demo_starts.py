@@ -25,6 +25,8 @@ from typing import Any
 
 import numpy as np
 
+from agents.options import check_teacher, mapping_option
+
 #: The hyperparameter key (agents/hyperparams/*.yml) and its defaults.
 DEMO_KEY = "demo_starts"
 DEFAULTS = {"teacher": "optimal", "fraction": 0.5, "teacher_kwargs": None}
@@ -38,27 +40,15 @@ def demo_config(value: Any) -> dict[str, Any] | None:
     ``teacher_kwargs`` go to the teacher's constructor, e.g. ``{limits: {offset: 1.2}}`` for the
     LP plan under a swing limit (:class:`agents.baselines.optimal.PlanLimits`).
     """
-    if value is None or value is False:
+    cfg = mapping_option(DEMO_KEY, value, DEFAULTS)
+    if cfg is None:
         return None
-    if value is True:
-        value = {}
-    if not isinstance(value, dict):
-        raise ValueError(f"{DEMO_KEY} must be a mapping {{teacher, fraction}}, true or null, got {value!r}")
-    unknown = sorted(set(value) - set(DEFAULTS))
-    if unknown:
-        raise ValueError(f"unknown {DEMO_KEY} key(s) {unknown}; allowed: {sorted(DEFAULTS)}")
-    cfg = {**DEFAULTS, **value}
     fraction = cfg["fraction"]
     if isinstance(fraction, bool) or not isinstance(fraction, (int, float)) or not 0.0 <= fraction <= 1.0:
         raise ValueError(f"{DEMO_KEY}.fraction must be a number in [0, 1], got {fraction!r}")
-    from agents.baselines import BASELINES, EXTRA_BASELINES
-
-    if cfg["teacher"] != RANDOM and (cfg["teacher"] not in {**BASELINES, **EXTRA_BASELINES} or cfg["teacher"] == "direct"):
-        raise ValueError(f"{DEMO_KEY}.teacher must be a torque-commanded baseline or {RANDOM!r}, got {cfg['teacher']!r}")
-    kwargs = cfg["teacher_kwargs"] or {}
-    if not isinstance(kwargs, dict):
-        raise ValueError(f"{DEMO_KEY}.teacher_kwargs must be a mapping, got {kwargs!r}")
-    return {"teacher": str(cfg["teacher"]), "fraction": float(fraction), "teacher_kwargs": dict(kwargs)}
+    what = f"a torque-commanded baseline or {RANDOM!r}"
+    teacher = check_teacher(DEMO_KEY, cfg["teacher"], excluded=("direct",), also=(RANDOM,), what=what)
+    return {"teacher": teacher, "fraction": float(fraction), "teacher_kwargs": cfg["teacher_kwargs"]}
 
 
 def demo_states(

@@ -32,6 +32,8 @@ from typing import Any
 
 import numpy as np
 
+from agents.options import check_teacher, mapping_option
+
 #: The hyperparameter key (agents/hyperparams/*.yml) and its defaults.
 KICK_KEY = "kickstart"
 DEFAULTS: dict[str, Any] = {
@@ -51,20 +53,11 @@ DEFAULTS: dict[str, Any] = {
 
 def kick_config(value: Any) -> dict[str, Any] | None:
     """The ``kickstart`` hyperparameter with its defaults filled in (``None``/``False``: off)."""
-    if value is None or value is False:
+    cfg = mapping_option(KICK_KEY, value, DEFAULTS)
+    if cfg is None:
         return None
-    if value is True:
-        value = {}
-    if not isinstance(value, dict):
-        raise ValueError(f"{KICK_KEY} must be a mapping of {sorted(DEFAULTS)}, true or null, got {value!r}")
-    unknown = sorted(set(value) - set(DEFAULTS))
-    if unknown:
-        raise ValueError(f"unknown {KICK_KEY} key(s) {unknown}; allowed: {sorted(DEFAULTS)}")
-    cfg = {**DEFAULTS, **value}
-    from agents.baselines import BASELINES, EXTRA_BASELINES
-
-    if cfg["teacher"] not in {**BASELINES, **EXTRA_BASELINES} or cfg["teacher"] in ("direct", "optimal", "ramp"):
-        raise ValueError(f"{KICK_KEY}.teacher must be a feedback baseline (tracking, lqr, zv, zvd, ei), got {cfg['teacher']!r}")
+    what = "a feedback baseline (tracking, lqr, zv, zvd, ei)"
+    cfg["teacher"] = check_teacher(KICK_KEY, cfg["teacher"], excluded=("direct", "optimal", "ramp"), what=what)
     for name in ("iterations", "episodes", "epochs", "batch_size", "value_epochs"):
         v = cfg[name]
         if isinstance(v, bool) or not isinstance(v, int) or v < (0 if name in ("value_epochs",) else 1):
@@ -75,9 +68,6 @@ def kick_config(value: Any) -> dict[str, Any] | None:
             raise ValueError(f"{KICK_KEY}.{name} must be a finite number, got {v!r}")
     if cfg["noise"] < 0 or cfg["learning_rate"] <= 0 or cfg["value_learning_rate"] <= 0:
         raise ValueError(f"{KICK_KEY}.noise must be >= 0 and the learning rates > 0")
-    if cfg["teacher_kwargs"] is not None and not isinstance(cfg["teacher_kwargs"], dict):
-        raise ValueError(f"{KICK_KEY}.teacher_kwargs must be a mapping, got {cfg['teacher_kwargs']!r}")
-    cfg["teacher_kwargs"] = dict(cfg["teacher_kwargs"] or {})
     return cfg
 
 

@@ -401,6 +401,7 @@ def build(cfg: TrainConfig, trial=None):
     env_kwargs = hp.get("env_kwargs") or {}
     venv = make_vec_env(cfg.env_id, n_envs, cfg.vec_env, cfg.seed, env_kwargs, hp.get("demo_starts"))
     normalize = hp.get("normalize") or {}
+    kick = kick_config(hp.get("kickstart"))
     if cfg.resume:
         ckpt = _checkpoint_of(cfg.resume)
         model, stats = load_model(ckpt, algo=cfg.algo, env=None, device=cfg.device)
@@ -426,11 +427,10 @@ def build(cfg: TrainConfig, trial=None):
         )
         if hp.get("hold_load_init"):
             init_hold_load(model, hold_load_action(cfg.env_id, env_kwargs))
-        kick = kick_config(hp.get("kickstart"))
         if kick is not None:
             report = kickstart(model, venv, cfg.env_id, env_kwargs, kick, cfg.seed)
             (run_dir / "kickstart.yml").write_text(yaml.safe_dump(_to_yaml(report), sort_keys=False))
-    if kick_config(hp.get("kickstart")) is not None and isinstance(venv, VecNormalize):
+    if kick is not None and isinstance(venv, VecNormalize):
         venv.training = False  # keep the observation statistics the imitation was fitted with
 
     CheckpointSaver, YardstickEvalCallback = _callbacks()
