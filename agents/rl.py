@@ -5,7 +5,7 @@
 ==================================  ==========================================================
 ``config.yml``                      the resolved configuration (algorithm, env, hyperparameters)
 ``model.zip``                       the final model, with ``model_vecnormalize.pkl``
-``best_model.zip``                  the best evaluated model (by ``time_to_usable``), with stats
+``best_model.zip``                  the best evaluated model (by the yardsticks), with stats
 ``checkpoints/ckpt_<N>.zip``        periodic checkpoints (and on Ctrl-C), with stats
                                     (``ckpt_<N>_vecnormalize.pkl``, ``ckpt_<N>_replay_buffer.pkl``)
 ``evaluations.npz``                 EvalCallback's log, plus ``eval_yardsticks.csv``
@@ -32,6 +32,7 @@ import yaml
 from agents.demo_starts import demo_config, demo_states
 from agents.kickstart import kick_config, kickstart
 from agents.policy import VECNORM_SUFFIX
+from crane_env.metrics import beats
 
 HYPERPARAMS_DIR = Path(__file__).resolve().parent / "hyperparams"
 #: Hyperparameter keys handled here rather than passed to the algorithm's constructor.
@@ -39,6 +40,9 @@ SPECIAL_KEYS = ("n_envs", "n_timesteps", "policy", "normalize", "hold_load_init"
 VEC_ENV_KINDS = ("native", "dummy", "subproc")
 #: Suffix of the replay buffer saved beside a checkpoint (statistics: agents.policy.VECNORM_SUFFIX).
 REPLAY_SUFFIX = "_replay_buffer.pkl"
+#: The issue's quality bar: a start-up within this factor of the LP limit (SPEC §4) is on target;
+#: the best-model selection counts the yardsticks beaten against the direct start only for those.
+TARGET_OVER_LP = 1.5
 
 
 def algorithms() -> dict[str, type]:
@@ -230,9 +234,17 @@ def _callbacks():
 
         Every ``eval_freq`` env steps: SB3's evaluation of the mean episode reward (logged,
         ``evaluations.npz``), then the deterministic policy's start-up over ``horizon`` s on
-        each evaluation plant. The best model is the one with the most usable starts, then the
-        smallest mean ``time_to_usable``, then the highest mean reward; it is saved as
-        ``best_model.zip`` with its statistics.
+        each evaluation plant, judged against that plant's direct start and LP limit. The best
+        model is the one with, in this order of precedence:
+
+        1. the most usable starts (``usable_fraction``);
+        2. the most starts within :data:`TARGET_OVER_LP` times the LP limit (``within_target``);
+        3. the most yardsticks beaten against the direct start, counted on those starts only
+           (``beats_direct``, mean over plants; a start outside the target counts 0, so a slow
+           but gentle start never outranks a fast one);
+        4. the smallest mean ``time_to_usable``; 5. the highest mean reward.
+
+        It is saved as ``best_model.zip`` with its statistics.
         """
 
         def __init__(self, eval_env, run_dir: Path, plants: list, horizon: float, trial=None, **kwargs):
@@ -241,13 +253,26 @@ def _callbacks():
             self.best_score: tuple = (-math.inf,)
             self.best_summary: dict[str, Any] = {}
             self._csv = run_dir / "eval_yardsticks.csv"
+            self.references: list[tuple[dict[str, Any], float]] = []
+
+        def _init_callback(self) -> None:
+            super()._init_callback()
+            from agents.baselines import lp_limit, make_baseline
+            from agents.evaluation import evaluate_controller
+
+            # per plant: the direct start's yardsticks and the time_to_usable target
+            self.references = [
+                (evaluate_controller(make_baseline("direct", plant), plant, horizon=self.horizon)[1],
+                 TARGET_OVER_LP * lp_limit(plant)[0])
+                for plant in self.plants
+            ]
 
         def _on_step(self) -> bool:
             eval_now = self.eval_freq > 0 and self.n_calls % self.eval_freq == 0
             keep_going = super()._on_step()
             if eval_now:
                 summary = self.yardstick_summary()
-                score = (summary["usable_fraction"], -summary["time_to_usable"], self.last_mean_reward)
+                score = selection_score(summary)
                 for k, v in summary.items():
                     self.logger.record(f"eval/{k}", v)
                 self._append_csv(summary)
@@ -267,15 +292,20 @@ def _callbacks():
             from agents.policy import SB3Policy
 
             policy = SB3Policy(self.model, self.model.get_vec_normalize_env())
-            ttu, reached, resid = [], [], []
-            for plant in self.plants:
+            ttu, reached, on_target, beaten, resid = [], [], [], [], []
+            for plant, (direct, target) in zip(self.plants, self.references):
                 _, m = evaluate_controller(policy, plant, horizon=self.horizon)
-                reached.append(m["time_to_usable"] is not None)
-                ttu.append(m["time_to_usable"] if reached[-1] else self.horizon)
+                t = m["time_to_usable"]
+                reached.append(t is not None)
+                ttu.append(t if t is not None else self.horizon)
+                on_target.append(t is not None and t <= target)
+                beaten.append(sum(beats(m, direct).values()) if on_target[-1] else 0)
                 resid.append(max(m["residual_d_g"], m["residual_d_p"]))
             return {
                 "timesteps": float(self.num_timesteps),
                 "usable_fraction": float(np.mean(reached)),
+                "within_target": float(np.mean(on_target)),
+                "beats_direct": float(np.mean(beaten)),
                 "time_to_usable": float(np.mean(ttu)),
                 "residual_offset": float(np.mean(resid)),
                 "mean_reward": float(self.last_mean_reward),
@@ -290,6 +320,12 @@ def _callbacks():
                 w.writerow(row)
 
     return CheckpointSaver, YardstickEvalCallback
+
+
+def selection_score(summary: dict[str, float]) -> tuple[float, ...]:
+    """The best-model order of :class:`YardstickEvalCallback` (higher is better), from its summary."""
+    return (summary["usable_fraction"], summary["within_target"], summary["beats_direct"],
+            -summary["time_to_usable"], summary["mean_reward"])
 
 
 def trial_objective(summary: dict[str, float]) -> float:

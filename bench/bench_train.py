@@ -24,16 +24,7 @@ import yaml
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
-from crane_env.metrics import METRIC_UNITS  # noqa: E402
-
-
-def beats(policy: dict, direct: dict) -> dict[str, bool]:
-    """Per yardstick: is the policy's value better (lower) than the direct start's?"""
-    out = {}
-    for key in METRIC_UNITS:
-        p, d = policy.get(key), direct.get(key)
-        out[key] = p is not None and (d is None or p < d)
-    return out
+from crane_env.metrics import beats  # noqa: E402
 
 
 def summarise(run: Path, lp_limit: float) -> dict:

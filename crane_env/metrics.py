@@ -39,6 +39,19 @@ METRIC_UNITS: dict[str, str] = {
 }
 
 
+def beats(values: dict[str, float | None], reference: dict[str, float | None]) -> dict[str, bool]:
+    """Per yardstick: is ``values`` better than ``reference``? Lower is better for every one.
+
+    A yardstick ``values`` leaves undefined (``None``: never reached) is not beaten; one the
+    reference never reaches (the direct start's ``time_to_usable``) is beaten by any value.
+    """
+    out = {}
+    for key in METRIC_UNITS:
+        v, r = values.get(key), reference.get(key)
+        out[key] = v is not None and (r is None or v < r)
+    return out
+
+
 def _first_time(t: np.ndarray, cond: np.ndarray) -> np.ndarray:
     """First ``t`` where ``cond`` holds along axis 0, NaN where it never does."""
     idx = np.argmax(cond, axis=0)

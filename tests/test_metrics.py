@@ -132,3 +132,12 @@ def test_yardsticks_is_json_ready_with_none_for_undefined():
     assert y["residual_d_p"] == pytest.approx(0.0, abs=1e-9)
     assert y["dynamic_factor"] == pytest.approx(1.0)  # Mc = M0 throughout
     json.dumps(y)
+
+
+def test_beats_is_lower_is_better_and_handles_undefined_yardsticks():
+    ref = {k: 1.0 for k in metrics.METRIC_UNITS} | {"time_to_usable": None}
+    better = {k: 0.5 for k in metrics.METRIC_UNITS}
+    assert all(metrics.beats(better, ref).values())  # any time_to_usable beats "never usable"
+    worse = better | {"peak_drive_torque": 1.0, "t95": None}
+    lost = [k for k, ok in metrics.beats(worse, ref).items() if not ok]
+    assert lost == ["t95", "peak_drive_torque"]  # a tie is not a win; never reaching 95 % loses

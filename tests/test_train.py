@@ -79,6 +79,8 @@ def test_smoke_training_saves_a_model_that_evaluate_loads(algo, tmp_path):
                  "config.yml", "evaluations.npz", "eval_yardsticks.csv", "summary.yml"):
         assert (run / name).is_file(), name
     assert sorted(p.name for p in (run / "checkpoints").glob("*.zip")) == ["ckpt_1024.zip", "ckpt_2048.zip"]
+    header = (run / "eval_yardsticks.csv").read_text().splitlines()[0].split(",")
+    assert {"usable_fraction", "within_target", "beats_direct", "time_to_usable"} <= set(header)
     cfg = yaml.safe_load((run / "config.yml").read_text())
     assert cfg["algo"] == algo and cfg["n_timesteps"] == 2048 and cfg["hyperparams"]["n_envs"] >= 1
     # evaluate.py takes the model as the `policy` controller
@@ -88,6 +90,19 @@ def test_smoke_training_saves_a_model_that_evaluate_loads(algo, tmp_path):
     metrics = json.loads((out / "metrics.json").read_text())
     assert set(metrics) == {"lqr", "policy"}
     assert np.isfinite(metrics["policy"]["peak_drive_torque"])
+
+
+def test_best_model_order_puts_fast_starts_first_then_yardsticks_beaten():
+    def summary(ttu, within, beaten, usable=1.0, reward=0.0):
+        return {"usable_fraction": usable, "within_target": within, "beats_direct": beaten,
+                "time_to_usable": ttu, "mean_reward": reward}
+
+    fast_kick = summary(4.6, 1.0, 10)  # within 1.5x the LP limit, but kicks the drive torque
+    fast_clean = summary(5.1, 1.0, 11)
+    slow_gentle = summary(7.5, 0.0, 0)  # outside the target: its yardsticks do not count
+    never = summary(40.0, 0.0, 0, usable=0.0, reward=1e9)
+    ranked = sorted([never, slow_gentle, fast_kick, fast_clean], key=rl.selection_score, reverse=True)
+    assert ranked == [fast_clean, fast_kick, slow_gentle, never]
 
 
 def test_hold_load_init_starts_from_the_motionless_policy(tmp_path):
