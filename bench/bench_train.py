@@ -2,9 +2,11 @@
 
     python bench/bench_train.py --seeds 0 1 2            # train what is missing, then summarise
     python bench/bench_train.py --seeds 0 1 2 --no-train # summarise existing run folders only
+    python bench/bench_train.py --algos a2c sac td3 --seeds 0
 
-For each seed it runs (unless the run folder already has ``summary.yml``) the default command,
-``python train.py --algo ppo --seed S``, then reads the run's ``summary.yml`` (wall time,
+For each algorithm and seed it runs (unless the run folder already has ``summary.yml``) the
+default command, ``python train.py --algo A --seed S``, timing the whole command (training and
+the final evaluation; kept in the run folder's ``bench_command.json``), then reads the run's ``summary.yml`` (wall time,
 steps/s) and ``metrics.json`` (the best model against every baseline, SPEC §4 yardsticks over
 40 s) and prints, per seed: time_to_usable against the LP limit (SPEC §4) and whether the policy
 beats the direct start on every yardstick (lower is better for each; t95 and time_to_usable
@@ -17,6 +19,7 @@ import argparse
 import json
 import subprocess
 import sys
+import time
 from pathlib import Path
 
 import yaml
@@ -48,8 +51,13 @@ def summarise(run: Path, lp_limit: float) -> dict:
     }
 
 
+def _fmt(value: float | None, spec: str = ".2f") -> str:
+    return "-" if value is None else format(value, spec)
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--algos", nargs="+", default=["ppo"])
     ap.add_argument("--seeds", type=int, nargs="+", default=[0, 1, 2])
     ap.add_argument("--no-train", action="store_true", help="only summarise existing run folders")
     ap.add_argument("--runs", type=Path, default=ROOT / "runs")
@@ -61,28 +69,32 @@ def main(argv: list[str] | None = None) -> int:
 
     limit, _ = lp_limit(CraneParams())
     rows = []
-    for seed in args.seeds:
-        run = args.runs / f"ppo_SlewCrane-v0_{seed}"
-        if not (run / "summary.yml").exists():
-            if args.no_train:
-                print(f"seed {seed}: no finished run in {run}", file=sys.stderr)
-                continue
-            subprocess.run([sys.executable, str(ROOT / "train.py"), "--algo", "ppo", "--seed", str(seed),
-                            "--out", str(run), "--no-progress-bar"], check=True, cwd=ROOT)
-        rows.append({"seed": seed, **summarise(run, limit)})
+    for algo in args.algos:
+        for seed in args.seeds:
+            run = args.runs / f"{algo}_SlewCrane-v0_{seed}"
+            if not (run / "summary.yml").exists():
+                if args.no_train:
+                    print(f"{algo} seed {seed}: no finished run in {run}", file=sys.stderr)
+                    continue
+                t0 = time.perf_counter()
+                subprocess.run([sys.executable, str(ROOT / "train.py"), "--algo", algo, "--seed", str(seed),
+                                "--out", str(run), "--no-progress-bar"], check=True, cwd=ROOT)
+                (run / "bench_command.json").write_text(json.dumps({"command_wall_s": time.perf_counter() - t0}))
+            timing = run / "bench_command.json"
+            command = json.loads(timing.read_text())["command_wall_s"] if timing.exists() else None
+            rows.append({"algo": algo, "seed": seed, "command_wall_s": command, **summarise(run, limit)})
 
     print(f"LP limit (SPEC §4): {limit:.2f} s")
-    print("| seed | wall [s] | steps/s | time_to_usable [s] | / LP limit | t95 [s] | dynamic factor | peak M [kN m] "
-          "| residual d_p [m] | beats direct on every yardstick |")
-    print("|---|---|---|---|---|---|---|---|---|---|")
+    print("| algo | seed | command wall [s] | training wall [s] | steps/s | time_to_usable [s] | / LP limit "
+          "| t95 [s] | dynamic factor | peak M [kN m] | residual d_p [m] | beats direct on every yardstick |")
+    print("|---|---|---|---|---|---|---|---|---|---|---|---|")
     for r in rows:
         p = r["policy"]
-        ttu = "-" if p["time_to_usable"] is None else f"{p['time_to_usable']:.2f}"
-        ratio = "-" if r["time_to_usable_over_lp"] is None else f"{r['time_to_usable_over_lp']:.2f}"
         lost = [k for k, ok in r["beats_direct"].items() if not ok]
-        print(f"| {r['seed']} | {r['wall_time_s']:.0f} | {r['steps_per_s']:.0f} | {ttu} | {ratio} | {p['t95']:.2f} | "
-              f"{p['dynamic_factor']:.2f} | {p['peak_drive_torque'] / 1e3:.0f} | {p['residual_d_p']:.3f} | "
-              f"{'yes' if not lost else 'no: ' + ', '.join(lost)} |")
+        print(f"| {r['algo']} | {r['seed']} | {_fmt(r['command_wall_s'], '.0f')} | {r['wall_time_s']:.0f} "
+              f"| {r['steps_per_s']:.0f} | {_fmt(p['time_to_usable'])} | {_fmt(r['time_to_usable_over_lp'])} "
+              f"| {_fmt(p['t95'])} | {p['dynamic_factor']:.2f} | {p['peak_drive_torque'] / 1e3:.0f} "
+              f"| {p['residual_d_p']:.3f} | {'yes' if not lost else 'no: ' + ', '.join(lost)} |")
     args.out.write_text(json.dumps({"lp_limit_s": limit, "runs": rows}, indent=2))
     return 0
 
