@@ -29,6 +29,7 @@ from agents.baselines.shapers import (
 from agents.evaluation import evaluate_controller
 from crane_env import DEFAULT_PARAMS, simulate_commands, torque_drive_plant
 from crane_env import dynamics as dyn
+from crane_env import metrics
 from crane_env.env import state_from_observation
 from crane_env.task import observation, outputs
 
@@ -135,10 +136,27 @@ def test_keeping_95_percent_speed_from_the_direct_starts_t95_costs_the_most_time
     assert r.beta_d[steps].min() >= 0.95 * W * (1 - 1e-9)
 
 
+def test_touching_95_percent_first_is_fast_only_if_the_speed_may_fall_far_again():
+    """``touch``: 95 % speed at the direct start's t95 (2.45 s), then free: the plan is within
+    1.5x the LP limit, but only because the boom falls back below half speed; with a floor of
+    0.5 omega* after the touch it takes more than 1.5x (bench/bench_t95.py has the whole table)."""
+    free = lp_plan(P)
+    touch = lp_plan(P, limits=PlanLimits(touch=2.45))
+    held = lp_plan(P, limits=PlanLimits(touch=2.45, floor=0.5))
+    assert touch.seconds <= 1.5 * free.seconds < held.seconds
+    for plan, floor in ((touch, None), (held, 0.5)):
+        r = simulate_commands(P, np.r_[plan.commands, np.full(400 - plan.steps, P.M0)])
+        assert metrics.t95(r.t, r.beta_d, W) <= 2.45 + 1e-9
+        steps = np.isclose(np.mod(r.t + 1e-9, 0.05), 0.0, atol=1e-6) & (r.t >= 2.45 - 1e-9) & (r.t <= plan.seconds)
+        lowest = r.beta_d[steps].min() / W
+        assert lowest < 0.5 if floor is None else lowest >= floor * (1 - 1e-9)
+
+
 @pytest.mark.parametrize(
     "limits, match",
     [({"command": 1.5}, "command"), ({"command": 0.0}, "command"), ({"offset": -1.0}, "offset"),
-     ({"elastic": float("nan")}, "elastic"), ({"swing": 1.0}, "unknown"), ("tight", "limits")],
+     ({"elastic": float("nan")}, "elastic"), ({"swing": 1.0}, "unknown"), ("tight", "limits"),
+     ({"floor": 0.5}, "floor"), ({"touch": 2.0, "floor": 1.5}, "floor")],
 )  # fmt: skip
 def test_bad_plan_limits_raise(limits, match):
     with pytest.raises(ValueError, match=match):

@@ -9,7 +9,8 @@ absolute angle is free, :mod:`~agents.baselines.linear`)::
 Requiring the steady motion at ``omega*`` at step ``K`` (``alpha-beta = M0/c``, both ropes
 vertical, all rates ``omega*``, ``M = M0``: 8 equalities) is a linear program in ``u``;
 bisection on ``K`` finds the smallest feasible one (feasibility is monotone: a plan of ``K``
-periods preceded by one period of ``M0`` at rest is a plan of ``K+1``). At that ``K`` the LP's
+periods followed by one period of ``M0`` in the steady motion is a plan of ``K+1``, and the
+steady motion keeps every :class:`PlanLimits` limit that it can meet at all). At that ``K`` the LP's
 objective picks a smooth plan among the feasible ones: the least total variation
 ``sum_k |u_k - u_(k-1)|`` (slack variables; ``u_(-1) = u_K = M0``). After the plan the drive
 holds ``M0`` and, on the plant it was computed for, nothing moves but the steady rotation.
@@ -50,20 +51,28 @@ class PlanLimits:
         offset: ``|d_p| <= offset`` [m], the payload's swing (SPEC §1).
         elastic: ``|Mc| <= elastic`` [N m], the transmission's load.
         reach: ``beta' >= 0.95 omega*`` from this time on [s] (the ``t95`` of SPEC §4, kept).
+        touch: ``beta' >= 0.95 omega*`` at this time [s], so ``t95 <= touch`` (SPEC §4's "first
+            time"); the speed may fall again afterwards unless ``floor`` holds it.
+        floor: ``beta' >= floor * omega*`` at every step from ``touch`` on (a fraction of
+            ``omega*`` in (0, 1]; needs ``touch``): how far the speed may fall after touching.
     """
 
     command: float = 1.0
     offset: float | None = None
     elastic: float | None = None
     reach: float | None = None
+    touch: float | None = None
+    floor: float | None = None
 
     def __post_init__(self) -> None:
         if isinstance(self.command, bool) or not (isinstance(self.command, (int, float)) and 0.0 < self.command <= 1.0):
             raise ValueError(f"PlanLimits.command must be in (0, 1], got {self.command!r}")
-        for name in ("offset", "elastic", "reach"):
+        for name in ("offset", "elastic", "reach", "touch", "floor"):
             v = getattr(self, name)
             if v is not None and (isinstance(v, bool) or not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0)):
                 raise ValueError(f"PlanLimits.{name} must be a positive number or None, got {v!r}")
+        if self.floor is not None and (self.touch is None or self.floor > 1.0):
+            raise ValueError(f"PlanLimits.floor must be in (0, 1] and needs touch, got floor={self.floor!r}, touch={self.touch!r}")
 
     @classmethod
     def coerce(cls, value: "PlanLimits | dict | None") -> "PlanLimits":
@@ -126,7 +135,16 @@ def _limit_rows(p: CraneParams, omega: float, K: int, dt: float, n_sub: int, lim
         w = np.zeros(8)
         w[Z_TWIST], w[Z_ALPHA_D], w[Z_BETA_D] = p.c, p.b2, -p.b2
         rows.append((w, limits.elastic))
-    if not rows and limits.reach is None:
+    floors = []  # (first step, last step, speed floor): beta'_k >= floor for first <= k <= last
+    step = lambda t: min(K, max(1, math.ceil(t / dt - 1e-9)))  # noqa: E731  (after K: the steady motion)
+    if limits.reach is not None:
+        floors.append((step(limits.reach), K, metrics.T95_FRACTION * omega))
+    if limits.touch is not None:
+        # a hair above 95 %, so that the LP's tolerance cannot leave the simulated speed just short
+        floors.append((step(limits.touch), step(limits.touch), (1.0 + 1e-6) * metrics.T95_FRACTION * omega))
+        if limits.floor is not None:
+            floors.append((step(limits.touch), K, limits.floor * omega))
+    if not rows and not floors:
         return np.zeros((0, K)), np.zeros(0)
     Z, c = _responses(p, omega, K, dt, n_sub)
     A, b = [], []
@@ -134,11 +152,9 @@ def _limit_rows(p: CraneParams, omega: float, K: int, dt: float, n_sub: int, lim
         a, v = (w @ Z[1:]) / bound, (c[1:] @ w) / bound  # (K, K), (K,)
         A += [a, -a]
         b += [1.0 - v, 1.0 + v]
-    if limits.reach is not None:  # -beta'_k / (0.95 omega) <= -1 for k >= reach / dt
-        floor = metrics.T95_FRACTION * omega
-        k0 = min(K, max(1, math.ceil(limits.reach / dt - 1e-9)))
-        A.append(-Z[k0:, Z_BETA_D] / floor)
-        b.append(-1.0 + c[k0:, Z_BETA_D] / floor)
+    for first, last, floor in floors:  # -beta'_k / floor <= -1
+        A.append(-Z[first : last + 1, Z_BETA_D] / floor)
+        b.append(-1.0 + c[first : last + 1, Z_BETA_D] / floor)
     return np.concatenate(A), np.concatenate(b)
 
 
