@@ -260,6 +260,8 @@ def _callbacks():
             from agents.baselines import lp_limit, make_baseline
             from agents.evaluation import evaluate_controller
 
+            if (self.run_dir / "best_model.zip").exists():  # resumed: the best so far is the bar to beat
+                self.best_score = max(self.best_score, best_logged_score(self._csv))
             # per plant: the direct start's yardsticks and the time_to_usable target
             self.references = [
                 (evaluate_controller(make_baseline("direct", plant), plant, horizon=self.horizon)[1],
@@ -326,6 +328,20 @@ def selection_score(summary: dict[str, float]) -> tuple[float, ...]:
     """The best-model order of :class:`YardstickEvalCallback` (higher is better), from its summary."""
     return (summary["usable_fraction"], summary["within_target"], summary["beats_direct"],
             -summary["time_to_usable"], summary["mean_reward"])
+
+
+def best_logged_score(path: Path) -> tuple[float, ...]:
+    """The best :func:`selection_score` among the evaluations logged in ``eval_yardsticks.csv``
+    (``(-inf,)`` without any; rows of an older format, without the score's columns, are skipped)."""
+    best: tuple[float, ...] = (-math.inf,)
+    if path.exists():
+        with path.open(newline="") as fh:
+            for row in csv.DictReader(fh):
+                try:
+                    best = max(best, selection_score({k: float(v) for k, v in row.items()}))
+                except (KeyError, TypeError, ValueError):
+                    continue
+    return best
 
 
 def trial_objective(summary: dict[str, float]) -> float:

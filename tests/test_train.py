@@ -105,6 +105,17 @@ def test_best_model_order_puts_fast_starts_first_then_yardsticks_beaten():
     assert ranked == [fast_clean, fast_kick, slow_gentle, never]
 
 
+def test_a_resumed_run_keeps_its_best_score_from_the_log(tmp_path):
+    log = tmp_path / "eval_yardsticks.csv"
+    assert rl.best_logged_score(log) == (-float("inf"),)
+    keys = "timesteps,usable_fraction,within_target,beats_direct,time_to_usable,residual_offset,mean_reward"
+    log.write_text(f"{keys}\n1000,1,0,0,7.5,0.01,10\n2000,1,1,11,5.1,0.001,20\n3000,0,0,0,40,0.8,30\n")
+    assert rl.best_logged_score(log) == (1.0, 1.0, 11.0, -5.1, 20.0)
+    old = tmp_path / "old.csv"  # the format before within_target / beats_direct: no score to restore
+    old.write_text("timesteps,usable_fraction,time_to_usable,residual_offset,mean_reward\n1000,1,4.6,0.001,300\n")
+    assert rl.best_logged_score(old) == (-float("inf"),)
+
+
 def test_hold_load_init_starts_from_the_motionless_policy(tmp_path):
     cfg = smoke_config("ppo", tmp_path / "run", n=256, eval_freq=0, save_freq=0)
     model, *_ = rl.build(cfg)

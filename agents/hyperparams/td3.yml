@@ -1,7 +1,7 @@
 # TD3 hyperparameters, keyed by env id (RL Baselines3 Zoo's style).
 SlewCrane-v0: &slewcrane
   n_envs: 4
-  n_timesteps: !!float 1e5
+  n_timesteps: !!float 3.5e5
   policy: MlpPolicy
   normalize: {norm_obs: true, norm_reward: false}
   hold_load_init: true
