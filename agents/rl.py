@@ -244,12 +244,14 @@ def _callbacks():
            but gentle start never outranks a fast one);
         4. the smallest mean ``time_to_usable``; 5. the highest mean reward.
 
-        It is saved as ``best_model.zip`` with its statistics.
+        It is saved as ``best_model.zip`` with its statistics. A ``resumed`` run starts from the
+        best score in its folder's ``eval_yardsticks.csv``; a new run from none.
         """
 
-        def __init__(self, eval_env, run_dir: Path, plants: list, horizon: float, trial=None, **kwargs):
+        def __init__(self, eval_env, run_dir: Path, plants: list, horizon: float, trial=None, resumed: bool = False, **kwargs):
             super().__init__(eval_env, best_model_save_path=None, log_path=str(run_dir), **kwargs)
             self.run_dir, self.plants, self.horizon, self.trial = run_dir, plants, horizon, trial
+            self.resumed = resumed
             self.best_score: tuple = (-math.inf,)
             self.best_summary: dict[str, Any] = {}
             self._csv = run_dir / "eval_yardsticks.csv"
@@ -260,7 +262,7 @@ def _callbacks():
             from agents.baselines import lp_limit, make_baseline
             from agents.evaluation import evaluate_controller
 
-            if (self.run_dir / "best_model.zip").exists():  # resumed: the best so far is the bar to beat
+            if self.resumed and (self.run_dir / "best_model.zip").exists():  # the best so far is the bar to beat
                 self.best_score = max(self.best_score, best_logged_score(self._csv))
             # per plant: the direct start's yardsticks and the time_to_usable target
             self.references = [
@@ -499,6 +501,7 @@ def build(cfg: TrainConfig, trial=None):
             eval_plants(cfg.env_id, cfg.eval_episodes, cfg.seed),
             cfg.eval_horizon,
             trial=trial,
+            resumed=cfg.resume is not None,
             eval_freq=max(1, cfg.eval_freq // n_envs) if cfg.eval_freq > 0 else 0,  # 0: never
             n_eval_episodes=max(1, cfg.eval_episodes),
             deterministic=True,
