@@ -36,8 +36,8 @@ def mapping_option(key: str, value: Any, defaults: dict[str, Any]) -> dict[str, 
 def check_teacher(key: str, name: Any, excluded: Iterable[str], also: Iterable[str] = (), what: str = "a baseline") -> str:
     """``name`` if it names a baseline (agents.baselines, extra ones included) not in ``excluded``,
     or one of ``also``; else ``ValueError`` saying ``{key}.teacher must be {what}``."""
-    from agents.baselines import BASELINES, EXTRA_BASELINES
+    from agents.baselines import ALL_BASELINES
 
-    if name in set(also) or (name in {**BASELINES, **EXTRA_BASELINES} and name not in set(excluded)):
+    if name in set(also) or (name in ALL_BASELINES and name not in set(excluded)):
         return str(name)
     raise ValueError(f"{key}.teacher must be {what}, got {name!r}")

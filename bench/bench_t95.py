@@ -28,7 +28,7 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
 from agents.baselines import make_baseline  # noqa: E402
-from agents.baselines.optimal import OptimalPlan, PlanLimits, lp_limit  # noqa: E402
+from agents.baselines.optimal import OptimalPlan, PlanLimits, lp_limit, lp_plan  # noqa: E402
 from agents.evaluation import evaluate_controller  # noqa: E402
 from agents.rl import TARGET_OVER_LP  # noqa: E402
 from crane_env import CONTROL_DT, CraneParams  # noqa: E402
@@ -71,7 +71,7 @@ def main(argv: list[str] | None = None) -> int:
     lo, hi = 0.0, 0.95  # the plan with floor lo is within the target (touch alone is), hi is not
     for _ in range(12):
         mid = 0.5 * (lo + hi)
-        plan = OptimalPlan(p, limits=PlanLimits(**base, touch=when, floor=mid)).plan
+        plan = lp_plan(p, limits=PlanLimits(**base, touch=when, floor=mid))
         lo, hi = (mid, hi) if plan.seconds <= target else (lo, mid)
     rows[f"touch, highest floor within {TARGET_OVER_LP}x"] = judge(p, PlanLimits(**base, touch=when, floor=lo), direct, when)
 
@@ -81,7 +81,8 @@ def main(argv: list[str] | None = None) -> int:
     print("|---|---|---|---|---|---|---|")
     for name, r in rows.items():
         ttu = r["time_to_usable"]
-        print(f"| {name} | {r['limits'].get('floor', '-') if 'floor' not in r['limits'] else format(r['limits']['floor'], '.3f')} "
+        floor = format(r["limits"]["floor"], ".3f") if "floor" in r["limits"] else "-"
+        print(f"| {name} | {floor} "
               f"| {ttu:.2f} | {ttu / limit:.2f} | {r['t95']:.2f} | {r['min_speed_after']:.2f} "
               f"| {', '.join(r['loses_to_direct_on']) or '-'} |")
     args.out.write_text(json.dumps({"lp_limit_s": limit, "target_s": target, "direct": direct, "plans": rows}, indent=2))

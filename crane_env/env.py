@@ -40,7 +40,6 @@ from .task import (
     default_param_ranges,
     episode_setup,
     merge_param_ranges,
-    outputs,
     positive,
     reward_scalar,
     state_from_observation,
@@ -384,8 +383,8 @@ class SlewCraneEnv(gym.Env[np.ndarray, np.ndarray]):
         self._begin(cfg.maps(params, target))
         if x0 is None:
             y = self._maps.y0.tolist()
-        else:  # a given start: the state and its outputs (crane_env.task.outputs)
-            y = np.concatenate([x0, outputs(x0, params, target)])
+        else:  # a given start: the state and its outputs
+            y = self._maps.rows(x0)
             self._z[:_N] = self._X[0] = x0
             self._m = float(y[_N + O_M])
             y = y.tolist()

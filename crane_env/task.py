@@ -628,6 +628,14 @@ class TaskMaps:
     h0: np.ndarray
     y0: np.ndarray
 
+    def rows(self, x: np.ndarray) -> np.ndarray:
+        """``(x, outputs(x))`` ``(32,)`` of a plant state ``x`` ``(9,)``: the layout of ``y0`` and of ``G``'s product."""
+        return _state_rows(x, self.H, self.h0)
+
+
+def _state_rows(x: np.ndarray, H: np.ndarray, h0: np.ndarray) -> np.ndarray:
+    return np.concatenate([x, H @ x + h0])
+
 
 @lru_cache(maxsize=512)
 def task_maps(p: CraneParams, target_speed: float, dt: float, n_sub: int) -> TaskMaps:
@@ -656,7 +664,7 @@ def task_maps(p: CraneParams, target_speed: float, dt: float, n_sub: int) -> Tas
     out_map[:, -1] += h0
     G = np.ascontiguousarray(np.vstack([step, out_map]))
     x0 = dyn.initial_state(p, "torque")  # eq. 17
-    y0 = np.concatenate([x0, H @ x0 + h0])
+    y0 = _state_rows(x0, H, h0)
     for a in (G, H, h0, y0):
         a.setflags(write=False)
     return TaskMaps(p, float(target_speed), plant, G, H, h0, y0)

@@ -56,7 +56,6 @@ from .task import (
     episode_setup,
     observation,
     observation_rows,
-    outputs,
     reward_output_rows,
     reward_program,
 )
@@ -393,8 +392,7 @@ class SlewCraneVectorEnv(VectorEnv):
             if x is not None:
                 if not y0.flags.writeable:
                     y0 = np.array(y0)
-                maps = self._maps[i]
-                y0[j] = np.concatenate([x, outputs(x, maps.params, maps.target_speed)])[_MAP_ROWS]
+                y0[j] = self._maps[i].rows(x)[_MAP_ROWS]
         return y0
 
     def _write_reset(self, idx: np.ndarray, y0: np.ndarray) -> None:

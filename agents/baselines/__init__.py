@@ -40,14 +40,15 @@ BASELINES: dict[str, Callable[..., Controller]] = {
 }
 #: Baselines that are built on request (``make_baseline``) but not part of the default reports.
 EXTRA_BASELINES: dict[str, Callable[..., Controller]] = {"tracking": TrackingPlan}
+#: Every baseline ``make_baseline`` builds: the default ones, then the extra ones.
+ALL_BASELINES: dict[str, Callable[..., Controller]] = {**BASELINES, **EXTRA_BASELINES}
 
 
 def make_baseline(name: str, params: CraneParams | None = None, **kwargs) -> Controller:
     """One baseline by name, designed for ``params`` (nominal by default)."""
-    factories = {**BASELINES, **EXTRA_BASELINES}
-    if name not in factories:
-        raise ValueError(f"unknown controller {name!r}; choose from {', '.join(factories)}")
-    return factories[name](params, **kwargs)
+    if name not in ALL_BASELINES:
+        raise ValueError(f"unknown controller {name!r}; choose from {', '.join(ALL_BASELINES)}")
+    return ALL_BASELINES[name](params, **kwargs)
 
 
 def make_baselines(params: CraneParams | None = None, names: Iterable[str] | None = None, **kwargs) -> dict[str, Controller]:
@@ -56,6 +57,7 @@ def make_baselines(params: CraneParams | None = None, names: Iterable[str] | Non
 
 
 __all__ = [
+    "ALL_BASELINES",
     "BASELINES",
     "EXTRA_BASELINES",
     "Controller",
