@@ -14,12 +14,16 @@ from .simulate import (
     simulate_feedback,
     torque_drive_plant,
 )
-from .env import SlewCraneEnv, state_from_observation
+from .env import SlewCraneEnv, SlewCraneMoveEnv, SlewCraneStopEnv, state_from_observation
 from .task import RewardConfig
+from .tasks import TASKS, Task, make_task
 from .vector_env import SlewCraneVectorEnv
 
 __all__ = [
     "AffineStep",
+    "TASKS",
+    "Task",
+    "make_task",
     "CONTROL_DT",
     "CraneParams",
     "DEFAULT_PARAMS",
@@ -27,6 +31,8 @@ __all__ = [
     "RewardConfig",
     "Rollout",
     "SlewCraneEnv",
+    "SlewCraneMoveEnv",
+    "SlewCraneStopEnv",
     "SlewCraneSB3VecEnv",
     "SlewCraneVectorEnv",
     "TorqueDrivePlant",
@@ -53,21 +59,23 @@ def __getattr__(name: str):
 
 
 def _register_envs() -> None:
-    """Register ``SlewCrane-v0`` and ``SlewCraneRandom-v0`` with Gymnasium (once)."""
+    """Register each task's env and its randomised version with Gymnasium (once): ``SlewCrane-v0``,
+    ``SlewCraneRandom-v0``, ``SlewCraneStop-v0``, ``SlewCraneStopRandom-v0``, ``SlewCraneMove-v0``, ..."""
     import gymnasium
 
     from .env import EnvConfig
 
-    steps = EnvConfig().n_steps  # episode_seconds / dt = 400 steps
-    for env_id, kwargs in (("SlewCrane-v0", {}), ("SlewCraneRandom-v0", {"randomize": True})):
-        if env_id not in gymnasium.registry:
-            gymnasium.register(
-                id=env_id,
-                entry_point="crane_env.env:SlewCraneEnv",
-                vector_entry_point="crane_env.vector_env:SlewCraneVectorEnv",
-                max_episode_steps=steps,
-                kwargs=kwargs,
-            )
+    for name, task in TASKS.items():
+        steps = EnvConfig(task=name).n_steps  # episode_seconds / dt (400 steps for the start-up)
+        for env_id, kwargs in ((task.env_id, {}), (task.random_env_id(), {"randomize": True})):
+            if env_id not in gymnasium.registry:
+                gymnasium.register(
+                    id=env_id,
+                    entry_point=f"crane_env.env:{task.env_class}",
+                    vector_entry_point=f"crane_env.vector_env:{task.env_class.replace('Env', 'VectorEnv')}",
+                    max_episode_steps=steps,
+                    kwargs=kwargs,
+                )
 
 
 _register_envs()

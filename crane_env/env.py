@@ -1,9 +1,13 @@
-"""Gymnasium environment of the anti-sway start-up of a jib crane's slewing drive (SPEC §1-4).
+"""Gymnasium environments of a jib crane's slewing drive (SPEC §1-4, §8): the plant plus a task.
 
-Registered on ``import crane_env`` as ``SlewCrane-v0`` (nominal parameters) and
-``SlewCraneRandom-v0`` (parameters drawn at each reset). The task's definitions
-(observation, reward, termination, randomisation) live in :mod:`crane_env.task`, shared with
-the vector env :mod:`crane_env.vector_env`.
+Registered on ``import crane_env``: ``SlewCrane-v0`` (the anti-sway start-up, nominal
+parameters) and ``SlewCraneRandom-v0`` (parameters drawn at each reset), and the same pair for
+each other task of :mod:`crane_env.tasks` (``SlewCraneStop-v0``, ``SlewCraneMove-v0``, ...). The
+definitions every task shares (observation, reward, termination, randomisation) live in
+:mod:`crane_env.task`, the task's own in its module of :mod:`crane_env.tasks`; the vector env
+:mod:`crane_env.vector_env` uses the same. :class:`SlewCraneEnv` is the start-up's env (its
+docstring is ``SlewCrane-v0``'s card); :class:`SlewCraneStopEnv` and :class:`SlewCraneMoveEnv`
+are the same env with another task and their own cards.
 """
 
 from __future__ import annotations
@@ -21,6 +25,7 @@ from . import dynamics as dyn
 from . import metrics
 from .params import DEFAULT_PARAMS, CraneParams
 from .simulate import Rollout
+from .tasks import Task, make_task
 from .task import (
     N_LINEAR,
     O_DG,
@@ -34,19 +39,22 @@ from .task import (
     OBS_HIGH,
     SWAY_LIMIT,
     OBS_DIM,
+    N_OUT,
     RewardConfig,
     TaskMaps,
     check_target_speed,
     default_param_ranges,
     episode_setup,
     merge_param_ranges,
+    obs_high,
     positive,
+    reward_plan,
     reward_scalar,
     state_from_observation,
     task_maps,
 )
 
-__all__ = ["EnvConfig", "RewardConfig", "SlewCraneEnv", "state_from_observation"]
+__all__ = ["EnvConfig", "RewardConfig", "SlewCraneEnv", "SlewCraneMoveEnv", "SlewCraneStopEnv", "state_from_observation"]
 
 _N = dyn.N_TORQUE  # 9 state entries; the step map's input is (x, M_cmd, 1)
 _SWAY = SWAY_LIMIT / NU_SCALE
@@ -60,7 +68,9 @@ class EnvConfig:
     """The constructor arguments shared by the single and the vector env, validated.
 
     ``param_ranges`` holds the ranges actually drawn (the defaults updated with the given
-    ones) when ``randomize``, else ``None``; ``reward_config`` is always a :class:`RewardConfig`.
+    ones) when ``randomize``, else ``None``; ``reward_config`` is always a :class:`RewardConfig`
+    (a mapping overrides the task's default weights); ``task`` a :class:`~crane_env.tasks.base.Task`;
+    ``episode_seconds`` ``None`` is the task's default.
 
     Raises:
         ValueError: naming the argument, for a bad value.
@@ -69,7 +79,7 @@ class EnvConfig:
     params: CraneParams | None = None
     dt: float = 0.05
     n_substeps: int = 10
-    episode_seconds: float = 20.0
+    episode_seconds: float | None = None
     target_speed: float | None = None
     randomize: bool = False
     param_ranges: Mapping[str, tuple[float, float]] | None = None
@@ -78,9 +88,14 @@ class EnvConfig:
     reward_config: RewardConfig | Mapping[str, float] | None = None
     start_states: Any = None
     start_fraction: float = 1.0
+    task: Task | str | None = None
 
     def __post_init__(self) -> None:
         fix = lambda name, value: object.__setattr__(self, name, value)  # noqa: E731 (frozen)
+        task = make_task(self.task)
+        fix("task", task)
+        if self.episode_seconds is None:
+            fix("episode_seconds", task.episode_seconds)
         params = DEFAULT_PARAMS if self.params is None else self.params
         if not isinstance(params, CraneParams):
             raise ValueError(f"params must be a CraneParams or None, got {params!r}")
@@ -107,7 +122,8 @@ class EnvConfig:
         modes = SlewCraneEnv.metadata["render_modes"]
         if self.render_mode is not None and self.render_mode not in modes:
             raise ValueError(f"render_mode must be one of {modes} or None, got {self.render_mode!r}")
-        fix("reward_config", RewardConfig.coerce(self.reward_config))
+        fix("reward_config", RewardConfig.coerce(self.reward_config, RewardConfig(**task.reward_defaults)))
+        reward_plan(self.reward_config, task)  # (ValueError for weights the task has no rows for)
         if self.start_states is not None:
             fix("start_states", start_states_value(self.start_states))
         f = self.start_fraction
@@ -128,7 +144,7 @@ class EnvConfig:
 
     def maps(self, params: CraneParams, target_speed: float) -> TaskMaps:
         """The cached :func:`~crane_env.task.task_maps` of an episode."""
-        return task_maps(params, target_speed, self.dt, self.n_substeps)
+        return task_maps(params, target_speed, self.dt, self.n_substeps, self.task)
 
 
 #: The ``reset`` option that starts the episode from a given plant state instead of rest (eq. 17).
@@ -299,6 +315,8 @@ class SlewCraneEnv(gym.Env[np.ndarray, np.ndarray]):
     * ``start_states``: plant states ``(K, 9)``; each reset starts from one of them (drawn with
       ``np_random``) with probability ``start_fraction`` (1), else from rest. For training from
       states a good start passes through (:mod:`agents.demo_starts`); evaluation starts from rest.
+    * ``task``: the task (:mod:`crane_env.tasks`; the start-up here; :class:`SlewCraneStopEnv` and
+      :class:`SlewCraneMoveEnv` are this env with the stop and the move).
 
     ``reset(seed=..., options=...)``: ``options`` may set any CraneParams field, ``target_speed``
     and ``param_ranges`` for that episode, and ``initial_state`` (9 numbers: the plant state of
@@ -313,12 +331,15 @@ class SlewCraneEnv(gym.Env[np.ndarray, np.ndarray]):
 
     metadata = {"render_modes": ["human", "rgb_array"], "render_fps": 20}
 
+    #: The task of an env made without a ``task`` argument (the subclasses' own).
+    default_task: str = "start"
+
     def __init__(
         self,
         params: CraneParams | None = None,
         dt: float = 0.05,
         n_substeps: int = 10,
-        episode_seconds: float = 20.0,
+        episode_seconds: float | None = None,
         target_speed: float | None = None,
         randomize: bool = False,
         param_ranges: Mapping[str, tuple[float, float]] | None = None,
@@ -327,15 +348,20 @@ class SlewCraneEnv(gym.Env[np.ndarray, np.ndarray]):
         reward_config: RewardConfig | Mapping[str, float] | None = None,
         start_states: np.ndarray | None = None,
         start_fraction: float = 1.0,
+        task: Task | str | None = None,
     ) -> None:
         self.config = EnvConfig(
             params, dt, n_substeps, episode_seconds, target_speed, randomize, param_ranges,
             render_mode, record_substeps, reward_config, start_states, start_fraction,
+            self.default_task if task is None else task,
         )  # fmt: skip
+        self.task: Task = self.config.task
         self.render_mode = render_mode
         self.metadata = {**self.metadata, "render_fps": 1.0 / self.config.dt}
         self.action_space = spaces.Box(-1.0, 1.0, (1,), np.float32)
-        self.observation_space = spaces.Box(-OBS_HIGH, OBS_HIGH, dtype=np.float32)
+        high = obs_high(self.task)
+        self.observation_space = spaces.Box(-high, high, dtype=np.float32)
+        self._extra_obs = tuple((N_OUT + i, e.bound, e.zoom) for i, e in enumerate(self.task.extra_obs))
         self._reward_cfg = self.config.reward_config
         self._n_steps, self._dt = self.config.n_steps, self.config.dt
         self._n_rec = self.config.n_substeps if self.config.record_substeps else 1  # recorded rows per step
@@ -344,21 +370,28 @@ class SlewCraneEnv(gym.Env[np.ndarray, np.ndarray]):
         self._begin(self.config.maps(p, p.omega_star if self.config.target_speed is None else self.config.target_speed))
 
     # ------------------------------------------------------------------ episode
-    def _begin(self, maps: TaskMaps) -> None:
-        """Start an episode at eq. 17 with the given (cached) maps; allocate the recording."""
+    def _begin(self, maps: TaskMaps, theta: float = 0.0) -> None:
+        """Start an episode at the task's start with the given (cached) maps and target angle;
+        allocate the recording."""
         self._maps = maps
         self.params: CraneParams = maps.params
         self.target_speed: float = maps.target_speed
+        self.target_angle: float = theta  # [rad] (the move's; 0 for the tasks without one)
         self._G = maps.G
         self._M_max = maps.params.M_max
         self._z = np.empty(_N + 2)
-        self._z[:_N] = maps.y0[:_N]
         self._z[_N] = 0.0
         self._z[_N + 1] = 1.0
-        self._m = float(maps.y0[_N + O_M])
         self._k = 0
         self._alloc(self._n_steps)
-        self._X[0] = maps.y0[:_N]
+        y0 = maps.y0 if theta == 0.0 else maps.rows(self.task.initial_state(maps.params, maps.target_speed, theta))
+        self._set_state(y0)
+
+    def _set_state(self, y: np.ndarray) -> None:
+        """Put the episode at the (task-frame) rows ``y = (x, outputs(x))``; returns nothing."""
+        self._z[:_N] = self._X[0] = y[:_N]
+        self._m = float(y[_N + O_M])
+        self._y0 = y
 
     def _alloc(self, n_steps: int) -> None:
         X = np.empty((n_steps * self._n_rec + 1, _N))
@@ -377,17 +410,15 @@ class SlewCraneEnv(gym.Env[np.ndarray, np.ndarray]):
         if options is not None and isinstance(options, Mapping) and INITIAL_STATE in options:
             options = dict(options)
             x0 = initial_state_value(options.pop(INITIAL_STATE))
-        params, target = episode_setup(options, cfg.params, cfg.target_speed, cfg.param_ranges, self.np_random)
+        params, target, theta = episode_setup(
+            options, cfg.params, cfg.target_speed, cfg.param_ranges, self.np_random, self.task
+        )
         if x0 is None:
             x0 = cfg.draw_start(self.np_random)
-        self._begin(cfg.maps(params, target))
-        if x0 is None:
-            y = self._maps.y0.tolist()
-        else:  # a given start: the state and its outputs
-            y = self._maps.rows(x0)
-            self._z[:_N] = self._X[0] = x0
-            self._m = float(y[_N + O_M])
-            y = y.tolist()
+        self._begin(cfg.maps(params, target), theta)
+        if x0 is not None:  # a given (absolute) start: the state and its outputs
+            self._set_state(self._maps.rows(self.task.from_absolute(x0, theta)))
+        y = self._y0.tolist()
         obs, info = self._obs(y[_N:]), self._info(y, 0.0, False, False)
         if self.render_mode == "human":
             self.render()
@@ -413,7 +444,7 @@ class SlewCraneEnv(gym.Env[np.ndarray, np.ndarray]):
         finite = math.isfinite(sum(yl))
         sway = abs(f[O_NU1]) > _SWAY or abs(f[O_NU]) > _SWAY
         if finite:
-            r = reward_scalar(f, m_prev, self._reward_cfg)
+            r = reward_scalar(f, m_prev, self._reward_cfg, self.task)
             obs = self._obs(f)
         else:  # the state blew up: a valid observation, the lowest reward
             r, obs = 0.0, np.zeros(self.observation_space.shape, np.float32)
@@ -426,15 +457,17 @@ class SlewCraneEnv(gym.Env[np.ndarray, np.ndarray]):
             self.render()
         return obs, r, terminated, truncated, info
 
-    @staticmethod
-    def _obs(f: list[float]) -> np.ndarray:
+    def _obs(self, f: list[float]) -> np.ndarray:
         """Scalar path of :func:`crane_env.task.observation` (tests check they agree)."""
         a, b, c, d, e, g, h, i, zs, zg, zp = f[:OBS_DIM]
         if not (-_HI[0] <= a <= _HI[0] and -_HI[1] <= b <= _HI[1] and -_HI[2] <= c <= _HI[2]
                 and -_HI[3] <= d <= _HI[3] and -_HI[4] <= e <= _HI[4] and -_HI[5] <= g <= _HI[5]
                 and -_HI[6] <= h <= _HI[6] and -_HI[7] <= i <= _HI[7]):  # fmt: skip
             a, b, c, d, e, g, h, i = (min(max(v, -bound), bound) for v, bound in zip((a, b, c, d, e, g, h, i), _HI))
-        return np.array((a, b, c, d, e, g, h, i, math.tanh(zs), math.tanh(zg), math.tanh(zp)), dtype=np.float32)
+        if not self._extra_obs:
+            return np.array((a, b, c, d, e, g, h, i, math.tanh(zs), math.tanh(zg), math.tanh(zp)), dtype=np.float32)
+        extra = [math.tanh(f[row]) if zoom else min(max(f[row], -bound), bound) for row, bound, zoom in self._extra_obs]
+        return np.array((a, b, c, d, e, g, h, i, math.tanh(zs), math.tanh(zg), math.tanh(zp), *extra), dtype=np.float32)
 
     @staticmethod
     def _info(yl: list[float], t: float, sway: bool, non_finite: bool) -> dict[str, Any]:
@@ -447,8 +480,9 @@ class SlewCraneEnv(gym.Env[np.ndarray, np.ndarray]):
     # ------------------------------------------------------------------ recording
     @property
     def state(self) -> np.ndarray:
-        """The current plant state ``(alpha, beta, phi, psi, alpha', beta', phi', psi', M)`` (a copy)."""
-        return self._z[:_N].copy()
+        """The current plant state ``(alpha, beta, phi, psi, alpha', beta', phi', psi', M)`` (a copy;
+        absolute angles)."""
+        return self.task.to_absolute(self._z[:_N].copy(), self.target_angle)
 
     @property
     def commands(self) -> np.ndarray:
@@ -460,11 +494,11 @@ class SlewCraneEnv(gym.Env[np.ndarray, np.ndarray]):
         ``record_substeps``, else every control step)."""
         rows = self._k * self._n_rec + 1
         t = np.arange(rows) * (self._dt / self._n_rec)
-        return Rollout.from_states(t, self._X[:rows].copy(), self.params)
+        return Rollout.from_states(t, self.task.to_absolute(self._X[:rows].copy(), self.target_angle), self.params)
 
     def yardsticks(self) -> dict[str, float | None]:
-        """SPEC §4 yardsticks of the episode so far (:func:`crane_env.metrics.yardsticks`)."""
-        return metrics.yardsticks(self.rollout(), self.params, omega_star=self.target_speed)
+        """The task's yardsticks of the episode so far (:func:`crane_env.metrics.yardsticks`, SPEC §4 / §8)."""
+        return metrics.yardsticks(self.rollout(), self.params, self.target_speed, task=self.task, theta=self.target_angle)
 
     # ------------------------------------------------------------------ rendering
     def render(self) -> np.ndarray | None:
@@ -477,7 +511,7 @@ class SlewCraneEnv(gym.Env[np.ndarray, np.ndarray]):
             return None
         from .render import HumanViewer, render_frame
 
-        frame = render_frame(self._z[:_N], self.params, self.target_speed, time=self._k * self.config.dt)
+        frame = render_frame(self.state, self.params, self.target_speed, time=self._k * self.config.dt)
         if self.render_mode == "rgb_array":
             return frame
         if self._viewer is None:
@@ -490,3 +524,165 @@ class SlewCraneEnv(gym.Env[np.ndarray, np.ndarray]):
         if self._viewer is not None:
             self._viewer.close()
             self._viewer = None
+
+
+class SlewCraneStopEnv(SlewCraneEnv):
+    """Brake a slewing jib crane to rest without leaving its double-pendulum load swinging.
+
+    ## Description
+
+    The plant of ``SlewCrane-v0`` (eq. 16 with the torque-controlled drive, RK4 over each
+    control period) with the paper's second mode as the task (SPEC §8, :mod:`crane_env.tasks.stop`):
+    the crane slews steadily at ``w`` (``omega*`` = 0.0947 rad/s by default); bring it to rest as
+    fast as possible with the gripper and the payload hanging still and no oscillation left in
+    the transmission (which stays pre-strained by ``M0``: the drive, or the brake, holds it).
+
+    ## Action Space
+
+    As ``SlewCrane-v0``: ``Box(-1, 1, (1,), float32)``, ``M_cmd = a * M_max`` held for ``dt``;
+    out-of-range actions are clipped, NaN/inf or wrongly shaped ones raise ``ValueError``.
+    Holding ``M0 / M_max`` (0.1355) keeps the crane slewing; braking is a negative command.
+
+    ## Observation Space
+
+    ``Box(-high, high, (11,), float32)``: ``SlewCrane-v0``'s eleven entries with the speed errors
+    measured from rest: ``speed_error = beta'/w`` (1 at the start, 0 at rest), ``motor_speed_error
+    = alpha'/w``, ``speed_zoom = tanh((beta'/w) / 0.02)``; the others as ``SlewCrane-v0``
+    (drive and elastic torque, rope angles and rates, offset zooms). No position entry: where the
+    crane stops is reported (``stopping_angle``), not a target.
+
+    ## Rewards
+
+    ``SlewCrane-v0``'s reward (:class:`~crane_env.task.RewardConfig`, same default weights) with
+    the speed error from rest: ``z_s = beta'/(0.02 w)``, ``e = |beta'|/w``; the usable bonus
+    while ``|beta'| <= 2 % w`` and ``|d_g|, |d_p| <= 5 cm``. In ``[0, 1]`` per step.
+
+    ## Starting State
+
+    Steady slewing at ``w``: every rate ``w``, ``alpha - beta = M0/c``, ropes vertical, ``M = M0``,
+    ``beta = 0``. ``SlewCraneStopRandom-v0`` draws the plant at each reset as ``SlewCraneRandom-v0``.
+
+    ## Episode End
+
+    Truncated after ``episode_seconds`` (20 s, 400 steps); terminated by the sway limit
+    (``|nu1|`` or ``|nu|`` > 0.5 rad) or a non-finite state, as ``SlewCrane-v0``.
+
+    ## Info
+
+    As ``SlewCrane-v0``; at the episode's end ``info["yardsticks"]`` holds SPEC §8's yardsticks:
+    ``time_to_usable`` (from rest: ``|beta'| <= 2 % w``, offsets within 5 cm to the end), the shared
+    ones and ``stopping_angle`` [rad], how far the crane turned (no ``t95``).
+
+    ## Arguments
+
+    ```python
+    import gymnasium as gym, crane_env
+    env = gym.make("SlewCraneStop-v0", render_mode="rgb_array")
+    envs = gym.make_vec("SlewCraneStop-v0", num_envs=1024, vectorization_mode="vector_entry_point")
+    ```
+
+    Those of :class:`SlewCraneEnv`; ``target_speed`` is the speed the crane slews at when braking
+    starts. ``reset(options=...)`` as ``SlewCrane-v0``'s.
+
+    ## Version History
+
+    * v0: initial version.
+    """
+
+    default_task = "stop"
+
+
+class SlewCraneMoveEnv(SlewCraneEnv):
+    """Slew a jib crane by a target angle and stop there with its double-pendulum load still.
+
+    ## Description
+
+    The plant of ``SlewCrane-v0`` with a crane's work cycle as the task (SPEC §8,
+    :mod:`crane_env.tasks.move`): from rest (eq. 17), slew by ``theta`` (drawn per episode in
+    15-180 degrees, or fixed) and stop over the target with the jib head, the gripper and the
+    payload within 5 cm of it on the slewing circle, as fast as possible and never faster than
+    the rated speed ``w`` (``omega*``: ``beta' <= w`` at every control step).
+
+    ## Action Space
+
+    As ``SlewCrane-v0``: ``Box(-1, 1, (1,), float32)``, ``M_cmd = a * M_max`` held for ``dt``.
+
+    ## Observation Space
+
+    ``Box(-high, high, (13,), float32)``: ``SlewCrane-v0``'s eleven entries with the speed errors
+    measured from rest (``speed_error = beta'/w``, ``motor_speed_error = alpha'/w``, ``speed_zoom =
+    tanh((beta'/w)/0.02)``), then what is left to go:
+
+    | idx | name           | definition                         | bounds |
+    |-----|----------------|------------------------------------|--------|
+    | 11  | remaining      | ``rho (theta - beta) / 10 m``      | +-50   |
+    | 12  | remaining_zoom | ``tanh(rho (theta - beta) / 0.05 m)`` | +-1 |
+
+    The observation has no ``theta`` otherwise: the state is kept with its angles measured from
+    the target, so one policy serves every target angle.
+
+    ## Rewards
+
+    In ``[0, 1]`` per step (:class:`~crane_env.task.RewardConfig`; the move's default weights):
+    with ``z_j = rho (beta - theta)/0.05 m`` and ``L(z) = log(1 + |z|)/log(51)``::
+
+        cost  = min(3, 0.5 L(z_j) + 1.0 |theta - beta|/pi + 1.0 L(z_o) + 0.5 z_o/20
+                       + 0.2 |dM|/M_max + 1.0 max(beta'/w - 1, 0)/0.02)
+        bonus = 1.0 [usable: |beta'| <= 2 % w, jib head, gripper, payload within 5 cm of the target]
+        r     = (3 - cost + bonus) / 4
+
+    ``z_o`` the oscillation left (as ``SlewCrane-v0``); the last cost term charges the speed
+    above the limit.
+
+    ## Starting State
+
+    Rest (eq. 17) at ``beta = 0``; the target ``theta`` drawn with ``np_random`` (uniformly in
+    ``target_angle_range``), or fixed by ``target_angle`` or ``reset(options={"target_angle": deg})``.
+    ``SlewCraneMoveRandom-v0`` draws the plant too (as ``SlewCraneRandom-v0``).
+
+    ## Episode End
+
+    Truncated after ``episode_seconds`` (60 s, 1200 steps); terminated by the sway limit or a
+    non-finite state, as ``SlewCrane-v0``.
+
+    ## Info
+
+    As ``SlewCrane-v0``; at the episode's end ``info["yardsticks"]`` holds SPEC §8's yardsticks:
+    ``time_to_usable`` (jib head, gripper, payload within 5 cm of the target and ``|beta'| <= 2 % w``
+    to the end), the shared ones and ``peak_speed`` [rad/s] (no ``t95``).
+    ``env.unwrapped.target_angle`` is the episode's target [rad]; ``.state`` and ``.rollout()``
+    give absolute angles.
+
+    ## Arguments
+
+    ```python
+    import gymnasium as gym, crane_env
+    env = gym.make("SlewCraneMove-v0", target_angle=90)          # every episode 90 degrees
+    env = gym.make("SlewCraneMove-v0", target_angle_range=(30, 120))
+    obs, info = env.reset(options={"target_angle": 45})           # this episode 45 degrees
+    ```
+
+    Those of :class:`SlewCraneEnv`, and ``target_angle`` (degrees in (0, 360], ``None``: drawn),
+    ``target_angle_range`` (degrees, (15, 180)). ``target_speed`` is the speed limit ``w``. Bad
+    angles raise ``ValueError``.
+
+    ## Version History
+
+    * v0: initial version.
+    """
+
+    default_task = "move"
+
+    def __init__(
+        self,
+        *args: Any,
+        target_angle: float | None = None,
+        target_angle_range: tuple[float, float] = (15.0, 180.0),
+        task: Task | str | None = None,
+        **kwargs: Any,
+    ) -> None:
+        if task is None:
+            task = make_task("move", target_angle=target_angle, target_angle_range=target_angle_range)
+        elif target_angle is not None:
+            raise ValueError("pass either task or target_angle, not both")
+        super().__init__(*args, task=task, **kwargs)

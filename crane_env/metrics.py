@@ -1,6 +1,11 @@
-"""The yardsticks of an anti-sway start-up (SPEC §4): the project's one definition.
+"""The yardsticks of every task (SPEC §4, §8): the project's one definition.
 
-Used by the environment's episode info, by ``evaluate.py``, by training and by the tests.
+Used by the environment's episode info, by ``evaluate.py``, by training and by the tests. The
+shared yardsticks (:data:`COMMON_UNITS`) are computed alike for every task; what a task changes is
+its usable band (its final speed and the positions that must stay within 5 cm, SPEC §4 for the
+start-up, §8 for the stop and the move) and the figures it reports besides (``t95`` for the
+start-up, the stopping angle, the peak speed): :meth:`crane_env.tasks.base.Task.band` and
+:meth:`~crane_env.tasks.base.Task.report`.
 All functions take time series with time on axis 0 (any batch axes may follow) and
 return floats for a single rollout or arrays over the batch axes. A yardstick that is
 undefined (``t95`` never reached, ``time_to_usable`` not reached) is NaN in arrays and
@@ -22,9 +27,8 @@ TAIL = 10.0
 #: Default evaluation horizon [s].
 HORIZON = 40.0
 
-#: Metric names in reporting order, with units.
-METRIC_UNITS: dict[str, str] = {
-    "t95": "s",
+#: The yardsticks every task shares, in reporting order, with units.
+COMMON_UNITS: dict[str, str] = {
     "time_to_usable": "s",
     "residual_d_g": "m",
     "residual_d_p": "m",
@@ -37,16 +41,27 @@ METRIC_UNITS: dict[str, str] = {
     "energy": "J",
     "torque_rate_integral": "N m",
 }
+#: The start-up's yardsticks in reporting order, with units (SPEC §4: ``t95`` first).
+METRIC_UNITS: dict[str, str] = {"t95": "s", **COMMON_UNITS}
+
+
+def metric_units(task=None) -> dict[str, str]:
+    """The yardsticks of ``task`` (a :class:`~crane_env.tasks.base.Task`; the start-up by default),
+    in reporting order, with units."""
+    if task is None:
+        return METRIC_UNITS
+    extra = dict(task.report_units)
+    return {**extra, **COMMON_UNITS} if task.report_first else {**COMMON_UNITS, **extra}
 
 
 def beats(values: dict[str, float | None], reference: dict[str, float | None]) -> dict[str, bool]:
-    """Per yardstick: is ``values`` better than ``reference``? Lower is better for every one.
+    """Per yardstick both dicts hold: is ``values`` better than ``reference``? Lower is better for every one.
 
     A yardstick ``values`` leaves undefined (``None``: never reached) is not beaten; one the
     reference never reaches (the direct start's ``time_to_usable``) is beaten by any value.
     """
     out = {}
-    for key in METRIC_UNITS:
+    for key in [k for k in values if k in reference]:
         v, r = values.get(key), reference.get(key)
         out[key] = v is not None and (r is None or v < r)
     return out
@@ -64,20 +79,30 @@ def t95(t: np.ndarray, beta_d: np.ndarray, omega_star: float) -> np.ndarray:
 
 
 def usable(beta_d: np.ndarray, d_g: np.ndarray, d_p: np.ndarray, omega_star: float) -> np.ndarray:
-    """Boolean series: inside the usable band (speed within 2 %, both offsets within 5 cm)."""
-    return (
-        (np.abs(beta_d - omega_star) <= SPEED_TOL * omega_star)
-        & (np.abs(d_g) <= OFFSET_TOL)
-        & (np.abs(d_p) <= OFFSET_TOL)
-    )
+    """The start-up's usable band (SPEC §4): speed within 2 % of ``omega*``, both offsets within 5 cm."""
+    return in_band(beta_d - omega_star, [d_g, d_p], omega_star)
+
+
+def in_band(speed_error: np.ndarray, positions, w: float) -> np.ndarray:
+    """Boolean series: inside a usable band, ``|speed_error| <= 2 % w`` and every position within 5 cm
+    (SPEC §4, §8; each task says which speed error and which positions: its ``band``)."""
+    ok = np.abs(speed_error) <= SPEED_TOL * w
+    for d in positions:
+        ok = ok & (np.abs(d) <= OFFSET_TOL)
+    return ok
 
 
 def time_to_usable(t: np.ndarray, beta_d, d_g, d_p, omega_star: float, tail: float = TAIL) -> np.ndarray:
-    """Earliest time after which the crane stays usable to the end of the rollout [s] (SPEC §4).
+    """Earliest time after which the start-up stays usable to the end of the rollout [s] (SPEC §4).
 
     NaN (not reached) when the band holds for less than the last ``tail`` seconds.
     """
-    ok = usable(beta_d, d_g, d_p, omega_star)
+    return usable_from(t, usable(beta_d, d_g, d_p, omega_star), tail)
+
+
+def usable_from(t: np.ndarray, ok: np.ndarray, tail: float = TAIL) -> np.ndarray:
+    """Earliest time after which ``ok`` holds to the end of the rollout [s] (``time_to_usable`` of
+    a band series); NaN when it holds for less than the last ``tail`` seconds."""
     # index of the first sample of the final all-true run: 1 + last False index
     rev_bad = (~ok)[::-1]
     last_bad = ok.shape[0] - 1 - np.argmax(rev_bad, axis=0)
@@ -111,7 +136,27 @@ def compute(
     M0: float,
     tail: float = TAIL,
 ) -> dict[str, np.ndarray]:
-    """Every SPEC §4 yardstick of one rollout (or a batch), as arrays (NaN = undefined).
+    """Every SPEC §4 yardstick of one start-up (or a batch), as arrays (NaN = undefined)."""
+    ok = usable(beta_d, d_g, d_p, omega_star)
+    return {"t95": t95(t, beta_d, omega_star),
+            **shared(t, ok, d_g=d_g, d_p=d_p, nu1=nu1, nu=nu, Mc=Mc, M=M, alpha_d=alpha_d, M0=M0, tail=tail)}
+
+
+def shared(
+    t: np.ndarray,
+    ok: np.ndarray,
+    *,
+    d_g: np.ndarray,
+    d_p: np.ndarray,
+    nu1: np.ndarray,
+    nu: np.ndarray,
+    Mc: np.ndarray,
+    M: np.ndarray,
+    alpha_d: np.ndarray,
+    M0: float,
+    tail: float = TAIL,
+) -> dict[str, np.ndarray]:
+    """The yardsticks every task shares (:data:`COMMON_UNITS`), ``ok`` the task's usable band series.
 
     ``torque_rate_integral`` ``∫|M'| dt`` is the total variation of the sampled ``M``:
     exact for the torque-controlled drive sampled at any command boundaries (its ``M``
@@ -121,8 +166,7 @@ def compute(
     tm = tail_mask(t, tail)
     absMc = np.abs(Mc)
     return {
-        "t95": t95(t, beta_d, omega_star),
-        "time_to_usable": time_to_usable(t, beta_d, d_g, d_p, omega_star, tail),
+        "time_to_usable": usable_from(t, ok, tail),
         "residual_d_g": np.abs(d_g[tm]).max(axis=0),
         "residual_d_p": np.abs(d_p[tm]).max(axis=0),
         "residual_nu1": np.abs(nu1[tm]).max(axis=0),
@@ -145,25 +189,29 @@ def to_json(values: dict[str, Any]) -> dict[str, float | None]:
     return out
 
 
-def yardsticks(rollout, params, omega_star: float | None = None, tail: float = TAIL) -> dict[str, float | None]:
-    """SPEC §4 yardsticks of a single :class:`~crane_env.simulate.Rollout`, as a JSON-ready dict."""
-    return to_json(rollout_metrics(rollout, params, omega_star, tail))
+def yardsticks(
+    rollout, params, omega_star: float | None = None, tail: float = TAIL, task=None, theta: float = 0.0
+) -> dict[str, float | None]:
+    """The yardsticks of a single :class:`~crane_env.simulate.Rollout`, as a JSON-ready dict."""
+    return to_json(rollout_metrics(rollout, params, omega_star, tail, task, theta))
 
 
-def rollout_metrics(rollout, params, omega_star: float | None = None, tail: float = TAIL) -> dict[str, np.ndarray]:
-    """SPEC §4 yardsticks of a (possibly batched) rollout, as arrays."""
+def rollout_metrics(
+    rollout, params, omega_star: float | None = None, tail: float = TAIL, task=None, theta: float = 0.0
+) -> dict[str, np.ndarray]:
+    """The yardsticks of a (possibly batched) absolute rollout of ``task`` (the start-up by default),
+    as arrays in :func:`metric_units` order.
+
+    ``omega_star``: the task's reference speed ``w`` (``params.omega_star`` by default); ``theta``:
+    the episode's target angle [rad] (the move's).
+    """
     r = rollout
-    return compute(
-        r.t,
-        beta_d=r.beta_d,
-        d_g=r.d_g,
-        d_p=r.d_p,
-        nu1=r.nu1,
-        nu=r.nu,
-        Mc=r.Mc,
-        M=r.M,
-        alpha_d=r.alpha_d,
-        omega_star=params.omega_star if omega_star is None else omega_star,
-        M0=params.M0,
-        tail=tail,
-    )
+    w = params.omega_star if omega_star is None else omega_star
+    if task is None:
+        return compute(r.t, beta_d=r.beta_d, d_g=r.d_g, d_p=r.d_p, nu1=r.nu1, nu=r.nu, Mc=r.Mc, M=r.M,
+                       alpha_d=r.alpha_d, omega_star=w, M0=params.M0, tail=tail)  # fmt: skip
+    speed_error, positions = task.band(r, params, w, theta)
+    common = shared(r.t, in_band(speed_error, positions, w), d_g=r.d_g, d_p=r.d_p, nu1=r.nu1, nu=r.nu,
+                    Mc=r.Mc, M=r.M, alpha_d=r.alpha_d, M0=params.M0, tail=tail)  # fmt: skip
+    extra = task.report(r, params, w, theta)
+    return {**extra, **common} if task.report_first else {**common, **extra}

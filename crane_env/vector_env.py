@@ -38,6 +38,7 @@ from .env import _INFO_KEYS, EnvConfig
 from .metrics import OFFSET_TOL
 from .params import CraneParams
 from .simulate import Rollout
+from .tasks import Task
 from .task import (
     N_LINEAR,
     N_OSC,
@@ -54,13 +55,15 @@ from .task import (
     RowsWork,
     TaskMaps,
     episode_setup,
+    n_outputs,
+    obs_high,
     observation,
     observation_rows,
     reward_output_rows,
     reward_program,
 )
 
-__all__ = ["SlewCraneSB3VecEnv", "SlewCraneVectorEnv"]
+__all__ = ["SlewCraneMoveVectorEnv", "SlewCraneSB3VecEnv", "SlewCraneStopVectorEnv", "SlewCraneVectorEnv"]
 
 _N = dyn.N_TORQUE
 _INFO_MASKS = tuple("_" + k for k in _INFO_KEYS)
@@ -72,12 +75,14 @@ _BETA = dyn.Q.start + 1  # the slew angle's index in the plant state
 _U, _BIAS, _X, _Y = 0, 1, 2, 3
 _S = 1 + N_LINEAR  # the state's rows
 _Z = _X + _S  # the input's rows
-_ROWS = _Y + N_OUT
 assert _S == _N  # (s is a change of basis of x)
-#: The rows of TaskMaps.G (and y0) that the step map keeps: beta (x_next's), the outputs.
-_MAP_ROWS = [_BETA, *range(_N, _N + N_OUT)]
+
+
+def _map_rows(n_out: int) -> list[int]:
+    """The rows of TaskMaps.G (and y0) that the step map keeps: beta (x_next's), the ``n_out`` outputs."""
+    return [_BETA, *range(_N, _N + n_out)]
 #: Attributes of the vector env that hold one value per env (SB3's get_attr indexes them).
-_PER_ENV = ("params", "target_speeds", "states")
+_PER_ENV = ("params", "target_speeds", "target_angles", "states")
 #: OpenBLAS (here) multiplies ``(m x 11) @ (11 x N)`` about 4 times slower per row above 20 rows,
 #: and uses threads above ``m N 11 > 4 * 65536`` (on a busy machine, 50 times slower): the shared
 #: product is done in blocks of at most 20 rows and column chunks below that threshold.
@@ -122,16 +127,18 @@ def _step_map(maps: TaskMaps) -> tuple[np.ndarray, np.ndarray]:
     the outputs, with ``x = P (s, 1)`` substituted, ``M_max`` folded into the command's column (the
     buffer holds the clipped action); its 8 oscillation rows ``v`` replaced by ``U^T v`` (6 rows, the
     same norm: ``U`` from the SVD of those rows) and 2 zero rows, which the step does not compute
-    (:data:`_OSC_RANK`). The column of ``beta`` is exactly ``(1, 0, ...)`` (the dynamics and the
-    outputs do not depend on the absolute angle)."""
+    (:data:`_OSC_RANK`). The column of ``beta`` is exactly ``(1, 0, ...)`` in the rows of ``beta``
+    and the shared outputs (the dynamics and those outputs do not depend on the absolute angle; a
+    task's extra outputs may: the move's distance to its target)."""
     P = _state_map(maps)
-    A = maps.G[_MAP_ROWS]  # columns (x, M_cmd, 1)
-    G = np.empty((len(_MAP_ROWS), _Z))
+    rows = _map_rows(maps.H.shape[0])
+    A = maps.G[rows]  # columns (x, M_cmd, 1)
+    G = np.empty((len(rows), _Z))
     G[:, _U] = A[:, _N] * maps.params.M_max
     G[:, _BIAS] = A[:, _N + 1] + A[:, :_N] @ P[:, _N]
     G[:, _X:] = A[:, :_N] @ P[:, :_N]
-    col = G[:, _X]
-    if not (abs(col[0] - 1.0) <= 1e-9 and np.abs(col[1:]).max() <= 1e-9 * np.abs(G[1:, _X + 1 :]).max()):
+    col = G[: 1 + N_OUT, _X]
+    if not (abs(col[0] - 1.0) <= 1e-9 and np.abs(col[1:]).max() <= 1e-9 * np.abs(G[1 : 1 + N_OUT, _X + 1 :]).max()):
         raise RuntimeError(f"the step depends on the absolute slew angle ({col})")
     col[:] = 0.0
     col[0] = 1.0
@@ -203,6 +210,8 @@ class SlewCraneVectorEnv(VectorEnv):
     Infos are dicts of ``(N,)`` arrays with Gymnasium's ``_key`` masks.
     """
 
+    #: The task of an env made without a ``task`` argument (the subclasses' own).
+    default_task: str = "start"
     metadata = {"render_modes": ["rgb_array"], "render_fps": 20, "autoreset_mode": AutoresetMode.NEXT_STEP}
 
     def __init__(
@@ -211,7 +220,7 @@ class SlewCraneVectorEnv(VectorEnv):
         params: CraneParams | Sequence[CraneParams] | None = None,
         dt: float = 0.05,
         n_substeps: int = 10,
-        episode_seconds: float = 20.0,
+        episode_seconds: float | None = None,
         target_speed: float | None = None,
         randomize: bool = False,
         param_ranges: Mapping[str, tuple[float, float]] | None = None,
@@ -223,6 +232,7 @@ class SlewCraneVectorEnv(VectorEnv):
         max_episode_steps: int | None = None,
         autoreset_mode: AutoresetMode | str = AutoresetMode.NEXT_STEP,
         episode_yardsticks: bool = False,
+        task: Task | str | None = None,
     ) -> None:
         if isinstance(num_envs, bool) or not isinstance(num_envs, (int, np.integer)) or num_envs < 1:
             raise ValueError(f"num_envs must be a positive integer, got {num_envs!r}")
@@ -236,8 +246,11 @@ class SlewCraneVectorEnv(VectorEnv):
                 raise ValueError("params as a sequence cannot be combined with randomize=True")
         self.config = EnvConfig(
             bases[0] if bases else params, dt, n_substeps, episode_seconds, target_speed, randomize, param_ranges,
-            None, False, reward_config, start_states, start_fraction,
+            None, False, reward_config, start_states, start_fraction, self.default_task if task is None else task,
         )  # fmt: skip
+        self.task: Task = self.config.task
+        self._n_out = n_outputs(self.task)
+        self._rows_kept = _map_rows(self._n_out)
         if render_mode not in (None, "rgb_array"):
             raise ValueError(f"render_mode must be 'rgb_array' or None, got {render_mode!r}")
         if record_substeps:
@@ -265,7 +278,8 @@ class SlewCraneVectorEnv(VectorEnv):
         self.metadata = {**self.metadata, "render_fps": 1.0 / self.config.dt, "autoreset_mode": mode}
         self.single_action_space = spaces.Box(-1.0, 1.0, (1,), np.float32)
         self.action_space = batch_space(self.single_action_space, n)
-        self.single_observation_space = spaces.Box(-OBS_HIGH, OBS_HIGH, dtype=np.float32)
+        high = obs_high(self.task)
+        self.single_observation_space = spaces.Box(-high, high, dtype=np.float32)
         self.observation_space = batch_space(self.single_observation_space, n)
 
         self._bases = bases or [self.config.params] * n
@@ -277,7 +291,8 @@ class SlewCraneVectorEnv(VectorEnv):
         self._P = np.empty((n, _N, _S + 1))  # the state maps (_state_map) of the envs
         self._reward_cfg = self.config.reward_config
         # the output rows a step computes: the observation's, the reward's (the info's are among them)
-        out_rows = sorted(set(range(OBS_DIM)) | set(reward_output_rows(self._reward_cfg)))
+        obs_rows = [*range(OBS_DIM), *range(N_OUT, N_OUT + len(self.task.extra_obs))]
+        out_rows = sorted(set(obs_rows) | set(reward_output_rows(self._reward_cfg, self.task)))
         out_rows = [i for i in out_rows if not O_OSC + _OSC_RANK <= i < O_OSC + N_OSC]
         self._blocks = _row_blocks(list(range(_X, _Z)) + [_Y + i for i in out_rows])
         self._products: list[tuple[Callable[[], Any], ...]] = [(), ()]  # bound products per buffer (_share)
@@ -287,16 +302,17 @@ class SlewCraneVectorEnv(VectorEnv):
         self._Z = np.empty((n, _Z))
         self._GZ = np.empty((n, len(self._map_rows), 1))
         # the two step buffers (rows, envs): step k reads W[k % 2] and writes W[(k + 1) % 2]
-        self._W = np.zeros((2, _ROWS, n))
+        self._W = np.zeros((2, _Y + self._n_out, n))
         self._W[:, _BIAS] = 1.0
         self._cur = 0
         self._work = RowsWork(n, _OSC_RANK)
         # per buffer c (the step's input): the reward's bound calls, the chunks of the state rows it
         # writes (finite check), its rows of the info (d_g, d_p, M, Mc, beta'), their scales
         self._programs = [
-            reward_program(self._W[1 - c][_Y:], self._W[c][_Y + O_M], self._reward_cfg, self._work)
+            reward_program(self._W[1 - c][_Y:], self._W[c][_Y + O_M], self._reward_cfg, self._work, self.task)
             for c in (0, 1)
         ]
+        self._theta = np.zeros(n)  # the episodes' target angles [rad] (the task frame's origins)
         self._state_chunks = [_chunks(self._W[1 - c][_X:_Z].ravel()) for c in (0, 1)]
         self._steps = np.zeros(n)  # (float: the info's time is steps * dt)
         self._max_steps = np.array(float(self.max_episode_steps))
@@ -326,7 +342,10 @@ class SlewCraneVectorEnv(VectorEnv):
         """
         cfg = self.config
         if self._shareable:
-            p, w = episode_setup(options, cfg.params, cfg.target_speed, None, self.np_random)
+            p, w, theta = episode_setup(options, cfg.params, cfg.target_speed, None, self.np_random, self.task)
+            self._theta[idx[:1]] = theta
+            if len(idx) > 1 and self.task.option_keys:  # each env its own target angle
+                self._theta[idx[1:]] = [self.task.episode_angle(options or {}, self.np_random) for _ in idx[1:]]
             maps = cfg.maps(p, w)
             if self._shared and maps is self._maps[0]:
                 return
@@ -347,7 +366,9 @@ class SlewCraneVectorEnv(VectorEnv):
                 self._w[i] = maps.target_speed
             return
         for i in idx.tolist():
-            p, w = episode_setup(options, self._bases[i], cfg.target_speed, cfg.param_ranges, self.np_random)
+            p, w, self._theta[i] = episode_setup(
+                options, self._bases[i], cfg.target_speed, cfg.param_ranges, self.np_random, self.task
+            )
             maps = self._maps[i] = cfg.maps(p, w)
             G, self._P[i] = _step_map(maps)
             self._G[i] = G[self._map_rows]
@@ -375,11 +396,18 @@ class SlewCraneVectorEnv(VectorEnv):
             )  # fmt: skip
 
     def _y0(self, idx: np.ndarray) -> np.ndarray:
-        """The initial rows ``(beta, outputs)`` of envs ``idx``, ``(len(idx), 24)`` (``(len(idx), 9)``
-        state ``s`` then the other outputs)."""
+        """The initial rows ``(beta, outputs)`` of envs ``idx``, ``(len(idx), 1 + n_out)`` (``(len(idx), 9)``
+        state ``s`` then the other outputs), in the task frame of each env's target angle."""
+        rows = self._rows_kept
+        if np.any(self._theta[idx]):  # (the move: each env's start from its target)
+            task = self.task
+            return np.stack([
+                (m := self._maps[i]).rows(task.initial_state(m.params, m.target_speed, self._theta[i]))[rows]
+                for i in idx.tolist()
+            ])  # fmt: skip
         if self._shared:
-            return np.broadcast_to(self._maps[0].y0[_MAP_ROWS], (len(idx), len(_MAP_ROWS)))
-        return np.stack([self._maps[i].y0[_MAP_ROWS] for i in idx.tolist()])
+            return np.broadcast_to(self._maps[0].y0[rows], (len(idx), len(rows)))
+        return np.stack([self._maps[i].y0[rows] for i in idx.tolist()])
 
     def _start_rows(self, idx: np.ndarray) -> np.ndarray:
         """:meth:`_y0`, with the envs that draw a start state (``start_states``) put there instead of at rest."""
@@ -392,7 +420,7 @@ class SlewCraneVectorEnv(VectorEnv):
             if x is not None:
                 if not y0.flags.writeable:
                     y0 = np.array(y0)
-                y0[j] = self._maps[i].rows(x)[_MAP_ROWS]
+                y0[j] = self._maps[i].rows(self.task.from_absolute(x, self._theta[i]))[self._rows_kept]
         return y0
 
     def _write_reset(self, idx: np.ndarray, y0: np.ndarray) -> None:
@@ -420,7 +448,7 @@ class SlewCraneVectorEnv(VectorEnv):
         self._pending = False
         no = np.zeros(self.num_envs, dtype=bool)
         info = self._info(y0.T[1:], None, no, no.copy(), self._M_max, self._w)
-        return observation(y0[:, 1:]), info
+        return observation(y0[:, 1:], self.task), info
 
     def step(self, actions: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, dict[str, Any]]:
         """Step every env with ``actions`` ``(N, 1)``; autoreset as ``self.autoreset_mode``."""
@@ -451,7 +479,7 @@ class SlewCraneVectorEnv(VectorEnv):
         for f in calls:
             f()
         r, sway = reward(), sway_check()  # (resetting envs: set to 0 below)
-        obs = observation_rows(R, False, self._work)
+        obs = observation_rows(R, False, self._work, self.task)
         if _finite(self._state_chunks[c]):
             non_finite = np.zeros(self.num_envs, dtype=bool)
             terminated = sway.copy()
@@ -521,7 +549,7 @@ class SlewCraneVectorEnv(VectorEnv):
         self._setup(idx, None)
         y0 = self._start_rows(idx)
         self._write_reset(idx, y0)
-        obs[idx] = observation(y0[:, 1:])
+        obs[idx] = observation(y0[:, 1:], self.task)
         no = np.zeros(len(idx), dtype=bool)
         m_max, w = (self._M_max, self._w) if self._shared else (self._M_max[idx], self._w[idx])
         reset_info = self._info(y0.T[1:], None, no, no, m_max, w)
@@ -548,7 +576,7 @@ class SlewCraneVectorEnv(VectorEnv):
         np.multiply(R[O_ZG : O_ZP + 1], _OFFSET_TOL, v[:2])
         np.multiply(R[O_M : O_MC + 1], m_max, v[2:4])
         np.multiply(R[O_SPEED], w, v[4])
-        np.add(v[4], w, v[4])  # beta' = w (1 + speed error)
+        np.add(v[4], w * self.task.final_speed, v[4])  # beta' = w (f + speed error)
         if steps is None:
             v[5] = 0.0
         else:
@@ -573,11 +601,13 @@ class SlewCraneVectorEnv(VectorEnv):
         rows = self._episode_rows(i)
         t = np.arange(len(rows)) * self.config.dt
         P = self._P[i]
-        return Rollout.from_states(t, self._ring[rows, :, i] @ P[:, :_S].T + P[:, _S], self._maps[i].params)
+        x = self.task.to_absolute(self._ring[rows, :, i] @ P[:, :_S].T + P[:, _S], self._theta[i])
+        return Rollout.from_states(t, x, self._maps[i].params)
 
     def _add_yardsticks(self, info: dict[str, Any], idx: np.ndarray) -> dict[str, Any]:
-        """``info["yardsticks"]``: SPEC §4 yardsticks of the finished envs ``idx`` (NaN: undefined)."""
-        table = {name: np.full(self.num_envs, np.nan) for name in metrics.METRIC_UNITS}
+        """``info["yardsticks"]``: the task's yardsticks of the finished envs ``idx`` (NaN: undefined)."""
+        units = metrics.metric_units(self.task)
+        table = {name: np.full(self.num_envs, np.nan) for name in units}
         if self._shared:  # one batched computation per episode length
             maps, P = self._maps[0], self._P[0]
             lengths = self._steps[idx].astype(np.int64)
@@ -588,14 +618,18 @@ class SlewCraneVectorEnv(VectorEnv):
                 for c in range(0, len(sel), _YARDSTICK_CHUNK):
                     part = sel[c : c + _YARDSTICK_CHUNK]
                     s = self._ring[rows[:, None], :, part[None, :]]  # (k+1, n, 9)
-                    states = s @ P[:, :_S].T + P[:, _S]
+                    theta = self._theta[part]
+                    states = self.task.to_absolute(s @ P[:, :_S].T + P[:, _S], theta)
                     roll = Rollout.from_states(t, states, maps.params)
-                    for name, v in metrics.rollout_metrics(roll, maps.params, maps.target_speed).items():
+                    m = metrics.rollout_metrics(roll, maps.params, maps.target_speed, task=self.task, theta=theta)
+                    for name, v in m.items():
                         table[name][part] = v
         else:
             for i in idx.tolist():
                 maps = self._maps[i]
-                for name, v in metrics.rollout_metrics(self.episode_rollout(i), maps.params, maps.target_speed).items():
+                m = metrics.rollout_metrics(self.episode_rollout(i), maps.params, maps.target_speed,
+                                            task=self.task, theta=self._theta[i])  # fmt: skip
+                for name, v in m.items():
                     table[name][i] = v
         mask = np.zeros(self.num_envs, dtype=bool)
         mask[idx] = True
@@ -615,10 +649,16 @@ class SlewCraneVectorEnv(VectorEnv):
         return np.array([m.target_speed for m in self._maps])
 
     @property
+    def target_angles(self) -> np.ndarray:
+        """The target angle of every env's current episode [rad] (0 for the tasks without one)."""
+        return self._theta.copy()
+
+    @property
     def states(self) -> np.ndarray:
-        """The plant states ``(N, 9)`` (a new array)."""
+        """The plant states ``(N, 9)`` (a new array; absolute angles)."""
         P = self._P
-        return np.einsum("nij,jn->ni", P[:, :, :_S], self._W[self._cur][_X:_Z]) + P[:, :, _S]
+        x = np.einsum("nij,jn->ni", P[:, :, :_S], self._W[self._cur][_X:_Z]) + P[:, :, _S]
+        return self.task.to_absolute(x, self._theta)
 
     def render(self) -> tuple[np.ndarray, ...] | None:
         """``rgb_array``: one frame per env (see :func:`crane_env.render.render_frame`)."""
@@ -636,7 +676,7 @@ class SlewCraneVectorEnv(VectorEnv):
 
 # ---------------------------------------------------------------------------- Stable-Baselines3
 def _yardstick_dict(table: Mapping[str, np.ndarray], i: int) -> dict[str, float | None]:
-    return metrics.to_json({name: table[name][i] for name in metrics.METRIC_UNITS})
+    return metrics.to_json({name: v[i] for name, v in table.items() if not name.startswith("_")})
 
 
 def _make_sb3_class() -> type:
@@ -747,3 +787,33 @@ def __getattr__(name: str) -> Any:
         return cls
     raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
+
+
+class SlewCraneStopVectorEnv(SlewCraneVectorEnv):
+    """``num_envs`` braking episodes stepped together (:class:`~crane_env.env.SlewCraneStopEnv`'s card)."""
+
+    default_task = "stop"
+
+
+class SlewCraneMoveVectorEnv(SlewCraneVectorEnv):
+    """``num_envs`` point-to-point slews stepped together (:class:`~crane_env.env.SlewCraneMoveEnv`'s card);
+    each env draws its own target angle (``target_angle`` fixes it for all)."""
+
+    default_task = "move"
+
+    def __init__(
+        self,
+        num_envs: int = 1,
+        *args: Any,
+        target_angle: float | None = None,
+        target_angle_range: tuple[float, float] = (15.0, 180.0),
+        task: Task | str | None = None,
+        **kwargs: Any,
+    ) -> None:
+        from .tasks import make_task
+
+        if task is None:
+            task = make_task("move", target_angle=target_angle, target_angle_range=target_angle_range)
+        elif target_angle is not None:
+            raise ValueError("pass either task or target_angle, not both")
+        super().__init__(num_envs, *args, task=task, **kwargs)

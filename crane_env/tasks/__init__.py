@@ -1,0 +1,39 @@
+"""The tasks of the slewing crane (SPEC §4, §8), one module each behind :class:`~.base.Task`.
+
+=========  ==========================  ======================================================
+name       env ids                     task
+=========  ==========================  ======================================================
+start      ``SlewCrane-v0``            the anti-sway start-up, :class:`~.start.StartTask`
+stop       ``SlewCraneStop-v0``        braking to rest, :class:`~.stop.StopTask`
+move       ``SlewCraneMove-v0``        the point-to-point slew, :class:`~.move.MoveTask`
+=========  ==========================  ======================================================
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+from .base import ObsEntry, Task, TaskRows
+from .move import MoveTask
+from .start import StartTask
+from .stop import StopTask
+
+#: The tasks by name.
+TASKS: dict[str, type[Task]] = {"start": StartTask, "stop": StopTask, "move": MoveTask}
+START = StartTask()
+
+
+def make_task(task: "Task | str | None" = None, **kwargs: Any) -> Task:
+    """A :class:`Task` from itself, a name of :data:`TASKS` (with its arguments) or ``None`` (the start-up)."""
+    if task is None:
+        task = "start"
+    if isinstance(task, Task):
+        if kwargs:
+            raise ValueError(f"task arguments {sorted(kwargs)} need a task name, not a Task instance")
+        return task
+    if task not in TASKS:
+        raise ValueError(f"unknown task {task!r}; choose from {', '.join(TASKS)}")
+    return TASKS[task](**kwargs)
+
+
+__all__ = ["MoveTask", "ObsEntry", "START", "StartTask", "StopTask", "TASKS", "Task", "TaskRows", "make_task"]

@@ -1,0 +1,180 @@
+"""The task interface: what varies between the start-up, the stop and the move (SPEC §4, §8).
+
+An environment is the plant (eq. 16 with the torque-controlled drive, RK4's affine map over a
+control step: :mod:`crane_env.simulate`) plus a :class:`Task` (dm_control's split: a task's
+``initialize_episode``, ``get_observation``, ``get_reward``, ``get_termination``). Here the task
+contributes only *definitions*, never a loop of its own, so that the single env
+(:class:`crane_env.env.SlewCraneEnv`) and the native vector env
+(:class:`crane_env.vector_env.SlewCraneVectorEnv`) share them and stay one matrix product per step:
+
+* the episode's start (:meth:`Task.episode_angle`, :meth:`Task.initial_state`);
+* the speed the crane ends at, as a fraction of the task's reference speed ``w``
+  (:attr:`Task.final_speed`: the start-up's ``omega*``, 0 for the stop and the move), which the
+  shared outputs (:func:`crane_env.task.outputs`) measure the speed error from;
+* extra affine outputs (:meth:`Task.extra_outputs`, appended to the shared ones), the extra
+  observation entries among them (:attr:`Task.extra_obs`) and their roles in the shared reward
+  (:class:`TaskRows`);
+* the usable band and the reported yardsticks (:meth:`Task.usable`, :meth:`Task.report`, SPEC §4 / §8),
+  through :mod:`crane_env.metrics`, the one definition of every yardstick.
+
+**The task frame.** A task with a target angle (the move) keeps the plant state with its angles
+measured from the target, ``x - theta (1, 1, 1, 1, 0, ...)``: eq. 16 depends only on differences
+of angles, so the step map is the same, the outputs have no ``theta`` in them and every env of a
+vector env shares one map whatever its target. :meth:`Task.to_absolute` gives the plant's angles.
+
+A new task is one new module: a subclass of :class:`Task` and its registration in
+:mod:`crane_env.tasks`.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping
+from dataclasses import dataclass
+from typing import Any, ClassVar
+
+import numpy as np
+
+from .. import dynamics as dyn
+from ..params import CraneParams
+
+_ANGLES = np.zeros(dyn.N_TORQUE)
+_ANGLES[dyn.Q] = 1.0  # a rotation of the whole crane (every angle by the same amount)
+_ANGLES.setflags(write=False)
+
+
+@dataclass(frozen=True)
+class ObsEntry:
+    """An observation entry a task appends to the shared eleven: its name, bound and kind.
+
+    ``zoom=False``: an affine output clipped to ``[-bound, bound]``; ``zoom=True``: ``tanh`` of an
+    affine output (``bound`` is 1).
+    """
+
+    name: str
+    bound: float
+    zoom: bool = False
+    definition: str = ""
+
+
+@dataclass(frozen=True)
+class TaskRows:
+    """The roles of a task's extra output rows in the shared reward (indices into the extra rows).
+
+    Attributes:
+        position_log: the row whose ``L(|z|)`` is the position term (``z`` in units of the 5 cm band).
+        position_lin: the row whose ``|.|`` is the linear position term (1 = half a turn).
+        bands: extra rows (in band units) that must all be within ``[-1, 1]`` for the usable
+            bonus, besides the shared speed and offset bands (contiguous, in order).
+    """
+
+    position_log: int | None = None
+    position_lin: int | None = None
+    bands: tuple[int, ...] = ()
+
+
+NO_ROWS = TaskRows()
+
+
+class Task:
+    """Base class of the tasks (see the module docstring). Subclasses are frozen dataclasses.
+
+    Class attributes a task sets:
+        name: short name (``"start"``, ``"stop"``, ``"move"``).
+        final_speed: the crane's speed at the end, as a fraction of the reference speed ``w``.
+        extra_obs: observation entries appended to the shared eleven (rows ``0..len-1`` of
+            :meth:`extra_outputs`).
+        rows: :class:`TaskRows`, the extra rows' roles in the reward.
+        option_keys: the ``reset(options=...)`` keys the task reads.
+        episode_seconds: the default episode length [s] (training).
+        reward_defaults: the task's default reward weights (overrides of
+            :class:`~crane_env.task.RewardConfig`'s defaults).
+        env_id: the registered id of its env (``SlewCrane<Name>-v0``; ``<Name>Random`` draws the plant).
+        env_class: the name of its env class in :mod:`crane_env.env` and :mod:`crane_env.vector_env`.
+    """
+
+    name: ClassVar[str] = "task"
+    final_speed: ClassVar[float] = 1.0
+    extra_obs: ClassVar[tuple[ObsEntry, ...]] = ()
+    rows: ClassVar[TaskRows] = NO_ROWS
+    option_keys: ClassVar[tuple[str, ...]] = ()
+    episode_seconds: ClassVar[float] = 20.0
+    reward_defaults: ClassVar[dict[str, float]] = {}
+    env_id: ClassVar[str] = ""
+    env_class: ClassVar[str] = ""
+
+    @classmethod
+    def random_env_id(cls) -> str:
+        """The id of the env that draws the plant at each reset (``...Random-v0``)."""
+        return cls.env_id.replace("-v0", "Random-v0")
+
+    # ------------------------------------------------------------------ the episode
+    def episode_angle(self, options: Mapping[str, Any], rng: np.random.Generator) -> float:
+        """The target angle of an episode [rad] (the task frame's origin; 0 without one).
+
+        Reads :attr:`option_keys` from ``options`` (already checked for unknown keys); draws with ``rng``.
+        """
+        return 0.0
+
+    def initial_state(self, p: CraneParams, w: float, theta: float = 0.0) -> np.ndarray:
+        """The plant state ``(9,)`` at the episode's start, in the task frame."""
+        raise NotImplementedError
+
+    def to_absolute(self, x: np.ndarray, theta: float | np.ndarray) -> np.ndarray:
+        """Plant states ``(..., 9)`` of the task frame with their absolute angles."""
+        theta = np.asarray(theta, dtype=np.float64)
+        return x if not np.any(theta) else x + theta[..., None] * _ANGLES
+
+    def from_absolute(self, x: np.ndarray, theta: float | np.ndarray) -> np.ndarray:
+        """The inverse of :meth:`to_absolute`."""
+        return self.to_absolute(x, -np.asarray(theta, dtype=np.float64))
+
+    # ------------------------------------------------------------------ outputs
+    @property
+    def n_extra(self) -> int:
+        """The number of extra output rows."""
+        return 0
+
+    def extra_outputs(self, x: np.ndarray, p: CraneParams, w: float) -> np.ndarray:
+        """Extra affine outputs ``(..., n_extra)`` of task-frame states ``x`` ``(..., 9)``."""
+        return np.zeros(np.shape(x)[:-1] + (0,))
+
+    def beta_from_extra(self, extra: np.ndarray, p: CraneParams) -> np.ndarray:
+        """The task-frame slew angle from the observation's extra entries (0: not observed)."""
+        return np.zeros(np.shape(extra)[:-1])
+
+    # ------------------------------------------------------------------ yardsticks
+    def band(self, rollout, p: CraneParams, w: float, theta: float) -> tuple[np.ndarray, list[np.ndarray]]:
+        """The usable band's quantities of an absolute rollout: the speed error ``beta' - final_speed w``
+        [rad/s] and the positions [m] that must stay within 5 cm (SPEC §4 / §8)."""
+        return rollout.beta_d - self.final_speed * w, [rollout.d_g, rollout.d_p]
+
+    def report(self, rollout, p: CraneParams, w: float, theta: float) -> dict[str, np.ndarray]:
+        """The task's reported extras (``t95``, the stopping angle, the peak speed), as arrays."""
+        return {}
+
+    #: Units of :meth:`report`'s entries, in reporting order; ``first``: reported before the shared ones.
+    report_units: ClassVar[dict[str, str]] = {}
+    report_first: ClassVar[bool] = False
+
+    def horizon(self, p: CraneParams, w: float, theta: float) -> float:
+        """The default evaluation horizon [s]: at least 10 s after the slowest sensible controller
+        is usable (SPEC §4: 40 s)."""
+        return 40.0
+
+    def describe(self) -> dict[str, Any]:
+        """The task's configuration (for reports)."""
+        return {"task": self.name}
+
+
+def angle_value(name: str, value: Any, low: float = 0.0, high: float = 360.0) -> float:
+    """A target angle in degrees as radians: a finite number in ``(low, high]``; else ``ValueError``."""
+    if isinstance(value, bool):
+        raise ValueError(f"{name} must be a number of degrees in ({low:g}, {high:g}], got {value!r}")
+    try:
+        v = float(value)
+    except (TypeError, ValueError):
+        raise ValueError(f"{name} must be a number of degrees in ({low:g}, {high:g}], got {value!r}") from None
+    if not (math.isfinite(v) and low < v <= high):
+        raise ValueError(f"{name} must be a finite number of degrees in ({low:g}, {high:g}], got {value!r}")
+    return math.radians(v)

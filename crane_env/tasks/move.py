@@ -1,0 +1,128 @@
+"""The point-to-point slew (SPEC §8): from rest, slew by ``theta`` and stop there with the load still.
+
+The task of ``SlewCraneMove-v0``: a crane's work cycle. Start: rest (eq. 17). End: rest at
+``beta = theta`` (every rate zero, ``alpha - beta = M0/c``, ropes vertical), never faster than the
+reference speed ``w`` (``omega*``: ``beta' <= w`` at every control step). Usable (SPEC §8): the jib
+head, the gripper and the payload within 5 cm of the target on the slewing circle
+(``rho |beta - theta|``, ``rho |phi - theta|``, ``rho |psi - theta|``) and ``|beta'| <= 2 % w`` to the
+end of the rollout. Reported besides: the peak crane speed ``max beta'``.
+
+The state is kept in the task frame (angles from the target, :mod:`crane_env.tasks.base`), so the
+observation's extra entries tell what is left to go without ``theta`` in any map.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping
+from dataclasses import dataclass
+from typing import Any, ClassVar
+
+import numpy as np
+
+from .. import dynamics as dyn
+from ..metrics import OFFSET_TOL
+from ..params import CraneParams
+from .base import ObsEntry, Task, TaskRows, angle_value
+
+#: Scale of the observed remaining arc length of the jib head [m].
+REMAINING_SCALE = 10.0
+#: Default range of the drawn target angle [degrees] (SPEC §8).
+DEFAULT_ANGLE_RANGE = (15.0, 180.0)
+#: The key of ``reset(options=...)`` (and the constructor argument) that fixes the target [degrees].
+TARGET_ANGLE = "target_angle"
+#: What a move task's horizon leaves after the direct move's arrival [s] (SPEC §8).
+SETTLE = 20.0
+
+
+def rigid_move_time(p: CraneParams, w: float, theta: float) -> float:
+    """The arrival time of a rigid crane [s] under full torque to ``w``, cruise and full braking
+    (the direct move's idealisation: ``J_tot w/(M_max - M0)`` up, ``J_tot w/(M_max + M0)`` down)."""
+    J = p.J0 + p.J + (p.m1 + p.m) * p.rho**2
+    up, down = J * w / (p.M_max - p.M0), J * w / (p.M_max + p.M0)
+    cruise = max(theta - 0.5 * w * (up + down), 0.0) / w
+    return up + cruise + down
+
+
+@dataclass(frozen=True)
+class MoveTask(Task):
+    """The point-to-point slew by ``theta`` (SPEC §8).
+
+    Args:
+        target_angle: a fixed target [degrees] for every episode; ``None`` draws one per episode.
+        target_angle_range: the range of the drawn target [degrees] (15-180).
+    """
+
+    target_angle: float | None = None
+    target_angle_range: tuple[float, float] = DEFAULT_ANGLE_RANGE
+
+    name: ClassVar[str] = "move"
+    env_id: ClassVar[str] = "SlewCraneMove-v0"
+    env_class: ClassVar[str] = "SlewCraneMoveEnv"
+    reward_defaults: ClassVar[dict[str, float]] = {
+        "w_speed_log": 0.0, "w_speed_lin": 0.0, "w_position_log": 0.5, "w_position_lin": 1.0, "w_overspeed": 1.0,
+    }  # fmt: skip
+    final_speed: ClassVar[float] = 0.0
+    option_keys: ClassVar[tuple[str, ...]] = (TARGET_ANGLE,)
+    episode_seconds: ClassVar[float] = 60.0
+    extra_obs: ClassVar[tuple[ObsEntry, ...]] = (
+        ObsEntry("remaining", 50.0, False, "rho (theta - beta) / 10 m"),
+        ObsEntry("remaining_zoom", 1.0, True, "tanh(rho (theta - beta) / 0.05 m)"),
+    )
+    #: extra rows: remaining, the jib head's, gripper's and payload's distance to the target in band
+    #: units, the remaining angle over half a turn
+    rows: ClassVar[TaskRows] = TaskRows(position_log=1, position_lin=4, bands=(1, 2, 3))
+    report_units: ClassVar[dict[str, str]] = {"peak_speed": "rad/s"}
+
+    def __post_init__(self) -> None:
+        if self.target_angle is not None:
+            object.__setattr__(self, "target_angle", math.degrees(angle_value("target_angle", self.target_angle)))
+        rng = self.target_angle_range
+        try:
+            lo, hi = (float(v) for v in rng)
+        except (TypeError, ValueError):
+            raise ValueError(f"target_angle_range must be (low, high) in degrees, got {rng!r}") from None
+        for v in (lo, hi):
+            angle_value("target_angle_range", v)
+        if not lo <= hi:
+            raise ValueError(f"target_angle_range must have low <= high, got {rng!r}")
+        object.__setattr__(self, "target_angle_range", (lo, hi))
+
+    def episode_angle(self, options: Mapping[str, Any], rng: np.random.Generator) -> float:
+        if options.get(TARGET_ANGLE) is not None:
+            return angle_value(f"options['{TARGET_ANGLE}']", options[TARGET_ANGLE])
+        if self.target_angle is not None:
+            return math.radians(self.target_angle)
+        lo, hi = self.target_angle_range
+        return math.radians(float(rng.uniform(lo, hi)))
+
+    def initial_state(self, p: CraneParams, w: float, theta: float = 0.0) -> np.ndarray:
+        return self.from_absolute(dyn.initial_state(p, "torque"), theta)  # eq. 17, angles from the target
+
+    @property
+    def n_extra(self) -> int:
+        return 5
+
+    def extra_outputs(self, x, p, w):
+        q = np.asarray(x, dtype=np.float64)[..., dyn.Q]  # angles from the target
+        to_go = -p.rho * q[..., 1:4]  # rho (theta - beta), rho (theta - phi), rho (theta - psi)
+        return np.concatenate(
+            [to_go[..., :1] / REMAINING_SCALE, to_go / OFFSET_TOL, -q[..., 1:2] / math.pi], axis=-1
+        )
+
+    def beta_from_extra(self, extra: np.ndarray, p: CraneParams) -> np.ndarray:
+        """The task-frame slew angle from the observation's extra entries (the remaining arc length)."""
+        return -np.asarray(extra, dtype=np.float64)[..., 0] * REMAINING_SCALE / p.rho
+
+    def band(self, rollout, p, w, theta):
+        r = rollout
+        return r.beta_d, [p.rho * (r.beta - theta), p.rho * (r.phi - theta), p.rho * (r.psi - theta)]
+
+    def report(self, rollout, p, w, theta):
+        return {"peak_speed": rollout.beta_d.max(axis=0)}
+
+    def horizon(self, p, w, theta):
+        return max(40.0, 5.0 * math.ceil((rigid_move_time(p, w, theta) + SETTLE) / 5.0))
+
+    def describe(self):
+        return {"task": self.name, "target_angle": self.target_angle, "target_angle_range": list(self.target_angle_range)}
