@@ -7,8 +7,9 @@ with actions in the environment's normalised space ``[-1, 1]`` (``M_cmd = a M_ma
 evaluates them all.
 
 The classical controllers derive from :class:`Controller`: a torque law on the full plant
-state (reconstructed from the observation by :func:`crane_env.env.state_from_observation`),
-designed for *design* parameters, with its memory (step counter, integrators) carried in
+state (reconstructed from the observation by :func:`crane_env.env.state_from_observation`, in
+the task frame: the move's angles from its target), designed for *design* parameters and a task
+(:mod:`crane_env.tasks`: the start-up by default, the stop, the move by a target angle), with its memory (step counter, integrators) carried in
 SB3's recurrent ``state`` argument -- ``None`` starts an episode, ``episode_start`` restarts
 individual envs of a batch -- so a controller object is stateless and may drive a batch.
 """
@@ -20,6 +21,7 @@ from typing import Any
 import numpy as np
 
 from crane_env import CONTROL_DT, DEFAULT_PARAMS, CraneParams, Rollout
+from crane_env.tasks import Task, make_task
 
 
 class Controller:
@@ -30,8 +32,11 @@ class Controller:
 
     :param params: design parameters (nominal by default): the model the controller is built
         for, which may differ from the plant it is evaluated on.
-    :param target_speed: the speed to reach [rad/s]; ``params.omega_star`` by default (SPEC §3).
+    :param target_speed: the task's reference speed [rad/s] (the start-up's target, the speed
+        the stop brakes from, the move's limit); ``params.omega_star`` by default (SPEC §3).
     :param dt: control period [s] (the env's).
+    :param task: the task (a :class:`~crane_env.tasks.base.Task` or its name; the start-up by default).
+    :param theta: the target angle [rad] (the move's; the open-loop plans need it).
     """
 
     #: Short name used in tables and plots.
@@ -39,7 +44,23 @@ class Controller:
     #: Number of memory entries per env after the step counter.
     n_memory: int = 0
 
-    def __init__(self, params: CraneParams | None = None, target_speed: float | None = None, dt: float = CONTROL_DT):
+    #: The tasks a controller class supports (``None``: every task).
+    tasks: tuple[str, ...] | None = None
+
+    def __init__(
+        self,
+        params: CraneParams | None = None,
+        target_speed: float | None = None,
+        dt: float = CONTROL_DT,
+        task: Task | str | None = None,
+        theta: float = 0.0,
+    ):
+        self.task = make_task(task)
+        if self.tasks is not None and self.task.name not in self.tasks:
+            raise ValueError(f"controller {self.name!r} supports the tasks {', '.join(self.tasks)}, not {self.task.name!r}")
+        self.theta = float(theta)
+        if not np.isfinite(self.theta):
+            raise ValueError(f"theta must be finite, got {theta!r}")
         self.params = DEFAULT_PARAMS if params is None else params
         if not isinstance(self.params, CraneParams):
             raise ValueError(f"params must be a CraneParams, got {type(params).__name__}")
@@ -74,7 +95,7 @@ class Controller:
         """Plant states ``(n, 9)`` from observations ``(n, obs_dim)`` (the env's reconstruction)."""
         from crane_env.env import state_from_observation
 
-        return np.asarray(state_from_observation(observation, self.params, self.target_speed), dtype=np.float64)
+        return np.asarray(state_from_observation(observation, self.params, self.target_speed, self.task), dtype=np.float64)
 
     def predict(
         self,
@@ -118,7 +139,7 @@ class Controller:
 
     def describe(self) -> dict[str, Any]:
         """The design choices of this controller (for reports)."""
-        return {"name": self.name, "target_speed": self.target_speed}
+        return {"name": self.name, "target_speed": self.target_speed, "task": self.task.name}
 
     def __repr__(self) -> str:
         return f"{type(self).__name__}({', '.join(f'{k}={v!r}' for k, v in self.describe().items() if k != 'name')})"

@@ -3,15 +3,19 @@
 ==========  ==========================================================================
 name        controller
 ==========  ==========================================================================
-direct      the paper's direct-on-line start (induction-motor model), :class:`DirectStart`
+direct      the paper's direct-on-line start (induction-motor model), :class:`DirectStart`;
+            the direct stop and the direct move (SPEC §8), :class:`DirectStop`, :class:`DirectMove`
 ramp        a tuned open-loop torque S-curve (the paper's smooth start), :class:`RampStart`
 zv/zvd/ei   input-shaped speed reference + motor-speed PI, :class:`ShapedSpeedController`
 lqr         full-state LQR with anti-windup integral action, :class:`LQRController`
-optimal     the LP's time-optimal zero-residual plan (the physical limit), :class:`OptimalPlan`
+optimal     the LP's time-optimal zero-residual plan of the task (the physical limit), :class:`OptimalPlan`
 tracking    the LP plan (under swing/load limits) with LQR feedback around it, :class:`TrackingPlan`
 ==========  ==========================================================================
 
-Each is built for *design* parameters (nominal by default) and may be evaluated on another plant.
+Each is built for *design* parameters (nominal by default) and a task (``task=``, the start-up by
+default; ``theta=`` the move's target angle [rad]) and may be evaluated on another plant. A
+controller class lists the tasks it supports (``tasks``); :func:`make_baselines` without names
+builds every default baseline the task supports.
 """
 
 from __future__ import annotations
@@ -19,22 +23,31 @@ from __future__ import annotations
 from collections.abc import Callable, Iterable
 
 from crane_env import CraneParams
+from crane_env.tasks import Task, make_task
 
 from ..base import Controller, ScheduleController
-from .direct import DirectStart
+from .direct import DirectMove, DirectStart, DirectStop, make_direct
 from .lqr import LQRController, lqr_gain, tune_lqr
 from .optimal import LPPlan, OptimalPlan, lp_limit, lp_plan
 from .ramp import RampStart, s_curve_commands, tune_ramp
 from .tracking import TrackingPlan
 from .shapers import ShapedSpeedController, convolve, ei_shaper, residual_vibration, zv_shaper, zvd_shaper
 
+def _shaped(kind: str) -> Callable[..., Controller]:
+    def make(params: CraneParams | None = None, **kwargs) -> Controller:
+        return ShapedSpeedController(kind, params, **kwargs)
+
+    make.controller_class = ShapedSpeedController  # type: ignore[attr-defined]
+    return make
+
+
 #: Baseline names in reporting order, with their factories ``(design params, **kwargs) -> controller``.
 BASELINES: dict[str, Callable[..., Controller]] = {
-    "direct": DirectStart,
+    "direct": make_direct,
     "ramp": RampStart,
-    "zv": lambda params=None, **kw: ShapedSpeedController("zv", params, **kw),
-    "zvd": lambda params=None, **kw: ShapedSpeedController("zvd", params, **kw),
-    "ei": lambda params=None, **kw: ShapedSpeedController("ei", params, **kw),
+    "zv": _shaped("zv"),
+    "zvd": _shaped("zvd"),
+    "ei": _shaped("ei"),
     "lqr": LQRController,
     "optimal": OptimalPlan,
 }
@@ -51,9 +64,23 @@ def make_baseline(name: str, params: CraneParams | None = None, **kwargs) -> Con
     return ALL_BASELINES[name](params, **kwargs)
 
 
+def supports(name: str, task: "Task | str | None" = None) -> bool:
+    """Whether the baseline ``name`` has a design for ``task`` (the start-up by default)."""
+    factory = ALL_BASELINES[name]
+    task = make_task(task).name
+    if factory is make_direct:
+        return task in ("start", "stop", "move")
+    cls = getattr(factory, "controller_class", factory)
+    allowed = getattr(cls, "tasks", None)
+    return allowed is None or task in allowed
+
+
 def make_baselines(params: CraneParams | None = None, names: Iterable[str] | None = None, **kwargs) -> dict[str, Controller]:
-    """The baselines ``names`` (all by default), designed for ``params``, as ``{name: controller}``."""
-    return {n: make_baseline(n, params, **kwargs) for n in (BASELINES if names is None else names)}
+    """The baselines ``names`` (by default every default one the task in ``kwargs`` supports),
+    designed for ``params``, as ``{name: controller}``."""
+    if names is None:
+        names = [n for n in BASELINES if supports(n, kwargs.get("task"))]
+    return {n: make_baseline(n, params, **kwargs) for n in names}
 
 
 __all__ = [
@@ -61,7 +88,9 @@ __all__ = [
     "BASELINES",
     "EXTRA_BASELINES",
     "Controller",
+    "DirectMove",
     "DirectStart",
+    "DirectStop",
     "LPPlan",
     "LQRController",
     "OptimalPlan",
@@ -76,6 +105,7 @@ __all__ = [
     "lqr_gain",
     "make_baseline",
     "make_baselines",
+    "supports",
     "residual_vibration",
     "s_curve_commands",
     "tune_lqr",

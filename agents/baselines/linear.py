@@ -85,6 +85,8 @@ class RelativeModel:
         F: ``(8, 8)``; g: ``(8,)`` response to the held command [1/(N m)]; h: ``(8,)`` constant.
         target: the steady motion at ``omega`` (an equilibrium: ``F target + g M0 + h = target``).
         scale: :func:`tolerance_scale`, for conditioning and weights.
+        beta_row, beta_g, beta_h: the slew angle's step, ``beta+ = beta + beta_row z + beta_g M_cmd + beta_h``
+            (for tasks with a target angle, the move).
     """
 
     params: CraneParams
@@ -95,6 +97,9 @@ class RelativeModel:
     h: np.ndarray
     target: np.ndarray
     scale: np.ndarray
+    beta_row: np.ndarray
+    beta_g: float
+    beta_h: float
 
     def error(self, x: np.ndarray) -> np.ndarray:
         """Deviation ``z - target`` of plant states ``x`` ``(..., 9)`` from the steady motion."""
@@ -120,6 +125,9 @@ def relative_model(
         h=(_T @ aff.gamma_c)[1:].copy(),
         target=steady_motion(p, omega),
         scale=tolerance_scale(p, omega),
+        beta_row=W[0, 1:].copy(),
+        beta_g=float((_T @ aff.gamma_u)[0]),
+        beta_h=float((_T @ aff.gamma_c)[0]),
     )
 
 

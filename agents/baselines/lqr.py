@@ -85,6 +85,7 @@ class LQRController(Controller):
     """
 
     name = "lqr"
+    tasks = ("start",)
     n_memory = 1
 
     def __init__(self, params: CraneParams | None = None, log_weights=DEFAULT_LOG_WEIGHTS, **kwargs):

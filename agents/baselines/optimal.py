@@ -1,4 +1,9 @@
-"""The physical limit: the time-optimal zero-residual start (SPEC §4), the ``optimal`` baseline.
+"""The physical limit: the time-optimal zero-residual plan of a task (SPEC §4, §8), the ``optimal`` baseline.
+
+For the start-up (below), and alike for every task of :mod:`crane_env.tasks`: the task gives the
+start (the stop's steady slewing, the move's rest ``theta`` before its target), the terminal state
+(the steady motion at its final speed; the move's also at ``beta = theta``) and, for the move, the
+speed limit ``beta' <= omega*`` at every control step (SPEC §8).
 
 With the command held for one control period and ``|M_cmd| <= M_max``, the state after ``K``
 periods is affine in the commands (the plant's 50 ms map, in relative coordinates since the
@@ -32,14 +37,26 @@ import numpy as np
 from scipy.optimize import linprog
 
 from crane_env import CONTROL_DT, N_SUBSTEPS, CraneParams
-from crane_env import dynamics as dyn
 from crane_env import metrics
+from crane_env.tasks import START, Task, make_task
 
 from ..base import ScheduleController
-from .linear import Z_ALPHA_D, Z_BETA_D, Z_GRIP, Z_PAY, Z_TWIST, relative_model, relative_state, total_inertia
+from .linear import (
+    Z_ALPHA_D,
+    Z_BETA_D,
+    Z_GRIP,
+    Z_PAY,
+    Z_TWIST,
+    full_transform,
+    relative_model,
+    relative_state,
+    steady_motion,
+    tolerance_scale,
+)
 
 #: Longest plan searched [s].
-MAX_PLAN_SECONDS = 60.0
+MAX_PLAN_SECONDS = 90.0
+_T = full_transform()
 
 
 @dataclass(frozen=True)
@@ -109,13 +126,13 @@ class LPPlan:
     terminal_error: float
 
 
-def _responses(p: CraneParams, omega: float, K: int, dt: float, n_sub: int):
-    """The relative states ``z_k = Z[k] u + c[k]``, ``k = 0..K``, for commands ``u`` in units of
-    ``M_max``: ``Z`` ``(K+1, 8, K)``, ``c`` ``(K+1, 8)``."""
+def _responses(p: CraneParams, omega: float, K: int, dt: float, n_sub: int, task: Task = START, theta: float = 0.0):
+    """The relative states ``z_k = Z[k] u + c[k]``, ``k = 0..K``, from the task's start, for commands
+    ``u`` in units of ``M_max``: ``Z`` ``(K+1, 8, K)``, ``c`` ``(K+1, 8)``."""
     m = relative_model(p, omega, dt, n_sub)
     Z = np.zeros((K + 1, 8, K))
     c = np.empty((K + 1, 8))
-    c[0] = relative_state(dyn.initial_state(p, "torque"))
+    c[0] = relative_state(task.initial_state(p, omega, theta))
     g = m.g * p.M_max
     for k in range(1, K + 1):
         Z[k] = m.F @ Z[k - 1]
@@ -124,8 +141,11 @@ def _responses(p: CraneParams, omega: float, K: int, dt: float, n_sub: int):
     return Z, c
 
 
-def _limit_rows(p: CraneParams, omega: float, K: int, dt: float, n_sub: int, limits: PlanLimits):
-    """``(A_ub, b_ub)`` of the state limits at steps ``1..K`` (empty without limits), rows scaled to 1."""
+def _limit_rows(
+    p: CraneParams, omega: float, K: int, dt: float, n_sub: int, limits: PlanLimits, task: Task = START, theta: float = 0.0
+):
+    """``(A_ub, b_ub)`` of the state limits at steps ``1..K`` (empty without limits), rows scaled to 1;
+    with the task's speed limit (the move's ``beta' <= omega``)."""
     rows = []
     if limits.offset is not None:  # d_p = rho ((beta-phi) + (phi-psi)), SPEC §1
         w = np.zeros(8)
@@ -144,10 +164,15 @@ def _limit_rows(p: CraneParams, omega: float, K: int, dt: float, n_sub: int, lim
         floors.append((step(limits.touch), step(limits.touch), (1.0 + 1e-6) * metrics.T95_FRACTION * omega))
         if limits.floor is not None:
             floors.append((step(limits.touch), K, limits.floor * omega))
-    if not rows and not floors:
+    ceiling = task.speed_limit
+    if not rows and not floors and ceiling is None:
         return np.zeros((0, K)), np.zeros(0)
-    Z, c = _responses(p, omega, K, dt, n_sub)
+    Z, c = _responses(p, omega, K, dt, n_sub, task, theta)
     A, b = [], []
+    if ceiling is not None:  # beta'_k / (limit omega) <= 1
+        top = ceiling * omega
+        A.append(Z[1:, Z_BETA_D] / top)
+        b.append(1.0 - c[1:, Z_BETA_D] / top)
     for w, bound in rows:
         a, v = (w @ Z[1:]) / bound, (c[1:] @ w) / bound  # (K, K), (K,)
         A += [a, -a]
@@ -158,26 +183,37 @@ def _limit_rows(p: CraneParams, omega: float, K: int, dt: float, n_sub: int, lim
     return np.concatenate(A), np.concatenate(b)
 
 
-def _terminal_system(p: CraneParams, omega: float, K: int, dt: float, n_sub: int):
-    """``(A_eq, b_eq)`` of ``z_K = z*`` in tolerance units, for commands in units of ``M_max``."""
+def _terminal_system(p: CraneParams, omega: float, K: int, dt: float, n_sub: int, task: Task = START, theta: float = 0.0):
+    """``(A_eq, b_eq)`` of the task's terminal state in tolerance units, for commands in units of
+    ``M_max``: ``z_K = z*`` (the steady motion at the task's final speed) and, for a task with a
+    target angle, ``beta_K = 0`` in the task frame (SPEC §8)."""
     m = relative_model(p, omega, dt, n_sub)
-    z = relative_state(dyn.initial_state(p, "torque"))
-    cols = np.empty((8, K))
-    Fj = np.eye(8)
-    for j in range(K):  # column K-1-j is F^j g; the free response accumulates alongside
-        cols[:, K - 1 - j] = Fj @ m.g
-        Fj = m.F @ Fj
+    W = np.zeros((9, 9))  # the (beta, z) map: beta+ = beta + beta_row z + beta_g u + beta_h
+    W[0, 0], W[0, 1:], W[1:, 1:] = 1.0, m.beta_row, m.F
+    g, h = np.r_[m.beta_g, m.g], np.r_[m.beta_h, m.h]
+    z = _T @ task.initial_state(p, omega, theta)
+    cols = np.empty((9, K))
+    Fj = np.eye(9)
+    for j in range(K):  # column K-1-j is W^j g; the free response accumulates alongside
+        cols[:, K - 1 - j] = Fj @ g
+        Fj = W @ Fj
     for _ in range(K):
-        z = m.F @ z + m.h
-    A = cols * p.M_max / m.scale[:, None]
-    b = (m.target - z) / m.scale
+        z = W @ z + h
+    rows = slice(0 if task.target_position else 1, 9)  # beta only where the task has a target angle
+    scale = np.r_[metrics.OFFSET_TOL / p.rho, tolerance_scale(p, omega)]
+    target = np.r_[0.0, steady_motion(p, task.final_speed * omega)]
+    A = cols[rows] * p.M_max / scale[rows, None]
+    b = (target[rows] - z[rows]) / scale[rows]
     return A, b
 
 
-def _solve(p: CraneParams, omega: float, K: int, dt: float, n_sub: int, smooth: bool, limits: PlanLimits = None):
+def _solve(
+    p: CraneParams, omega: float, K: int, dt: float, n_sub: int, smooth: bool, limits: PlanLimits = None,
+    task: Task = START, theta: float = 0.0,
+):  # fmt: skip
     limits = NO_LIMITS if limits is None else limits
-    A, b = _terminal_system(p, omega, K, dt, n_sub)
-    L, l = _limit_rows(p, omega, K, dt, n_sub, limits)
+    A, b = _terminal_system(p, omega, K, dt, n_sub, task, theta)
+    L, l = _limit_rows(p, omega, K, dt, n_sub, limits, task, theta)
     bounds = [(-limits.command, limits.command)] * K
     if not smooth:
         ub = {"A_ub": L, "b_ub": l} if len(l) else {}
@@ -194,7 +230,7 @@ def _solve(p: CraneParams, omega: float, K: int, dt: float, n_sub: int, smooth: 
         np.r_[np.zeros(K), np.ones(K + 1)],
         A_ub=np.block([[D, -I], [-D, -I], [L, np.zeros((len(l), K + 1))]]),
         b_ub=np.r_[d, -d, l],
-        A_eq=np.c_[A, np.zeros((8, K + 1))],
+        A_eq=np.c_[A, np.zeros((A.shape[0], K + 1))],
         b_eq=b,
         bounds=bounds + [(0.0, None)] * (K + 1),
         method="highs",
@@ -204,21 +240,35 @@ def _solve(p: CraneParams, omega: float, K: int, dt: float, n_sub: int, smooth: 
     return res
 
 
-@lru_cache(maxsize=64)
 def lp_plan(
-    p: CraneParams, omega: float | None = None, dt: float = CONTROL_DT, n_sub: int = N_SUBSTEPS, limits: PlanLimits = None
+    p: CraneParams,
+    omega: float | None = None,
+    dt: float = CONTROL_DT,
+    n_sub: int = N_SUBSTEPS,
+    limits: PlanLimits = None,
+    task: "Task | str | None" = None,
+    theta: float = 0.0,
 ) -> LPPlan:
-    """The time-optimal zero-residual plan for parameters ``p`` (cached per parameter set), under
-    ``limits`` (:class:`PlanLimits`; ``None``: only the drive's ``|M_cmd| <= M_max``).
+    """The time-optimal zero-residual plan of ``task`` (the start-up by default; ``theta``: the
+    move's target angle [rad]) for parameters ``p`` (cached per parameter set), under ``limits``
+    (:class:`PlanLimits`; ``None``: only the drive's ``|M_cmd| <= M_max``) and the task's speed limit.
 
     Raises:
         ValueError: if no plan of at most :data:`MAX_PLAN_SECONDS` exists.
     """
+    task = make_task(task)
+    kind = type(task)()  # (the plan depends on the task's kind and theta, not on its options)
+    theta = float(theta) if task.target_position else 0.0
+    return _lp_plan(p, None if omega is None else float(omega), dt, n_sub, limits, kind, theta)
+
+
+@lru_cache(maxsize=128)
+def _lp_plan(p: CraneParams, omega: float | None, dt: float, n_sub: int, limits: PlanLimits, task: Task, theta: float) -> LPPlan:
     omega = p.omega_star if omega is None else float(omega)
     limits = NO_LIMITS if limits is None else limits
-    feasible = lambda K: _solve(p, omega, K, dt, n_sub, False, limits).status == 0  # noqa: E731
-    # lower bound: the rigid body cannot be faster than the command bound minus M0 allows
-    lo = max(1, int(total_inertia(p) * omega / ((limits.command * p.M_max - p.M0) * dt)) - 1)
+    feasible = lambda K: _solve(p, omega, K, dt, n_sub, False, limits, task, theta).status == 0  # noqa: E731
+    # lower bound: the rigid body cannot be faster than the command bound and M0 allow
+    lo = max(1, int(task.min_time(p, omega, theta, limits.command * p.M_max) / dt) - 1)
     hi = lo + 1
     while not feasible(hi):
         lo, hi = hi, 2 * hi
@@ -230,22 +280,25 @@ def lp_plan(
             hi = mid
         else:
             lo = mid
-    res = _solve(p, omega, hi, dt, n_sub, True, limits)
+    res = _solve(p, omega, hi, dt, n_sub, True, limits, task, theta)
     if res.status != 0:  # the smoothing LP should never fail where the feasibility LP did not
-        res = _solve(p, omega, hi, dt, n_sub, False, limits)
+        res = _solve(p, omega, hi, dt, n_sub, False, limits, task, theta)
     u = np.clip(res.x, -limits.command, limits.command) * p.M_max
-    A, b = _terminal_system(p, omega, hi, dt, n_sub)
+    A, b = _terminal_system(p, omega, hi, dt, n_sub, task, theta)
     return LPPlan(commands=u, seconds=hi * dt, steps=hi, terminal_error=float(np.abs(A @ (u / p.M_max) - b).max()))
 
 
-def lp_limit(p: CraneParams, omega: float | None = None, dt: float = CONTROL_DT) -> tuple[float, np.ndarray]:
-    """The LP limit: the shortest zero-residual start [s] and its commands ``(K,)`` [N m] (cached)."""
-    plan = lp_plan(p, omega, dt)
+def lp_limit(
+    p: CraneParams, omega: float | None = None, dt: float = CONTROL_DT, task: "Task | str | None" = None, theta: float = 0.0
+) -> tuple[float, np.ndarray]:
+    """The LP limit of ``task`` (the start-up by default): the shortest zero-residual plan [s] and
+    its commands ``(K,)`` [N m] (cached)."""
+    plan = lp_plan(p, omega, dt, task=task, theta=theta)
     return plan.seconds, plan.commands.copy()
 
 
 class OptimalPlan(ScheduleController):
-    """The LP plan for the design parameters, open loop, then ``M0`` (SPEC §4's physical limit)."""
+    """The task's LP plan for the design parameters, open loop, then ``M0`` (SPEC §4 / §8's physical limit)."""
 
     name = "optimal"
 
@@ -254,11 +307,13 @@ class OptimalPlan(ScheduleController):
 
         p = DEFAULT_PARAMS if params is None else params
         self.limits = PlanLimits.coerce(limits)
-        self.plan = lp_plan(p, kwargs.get("target_speed"), kwargs.get("dt", CONTROL_DT), limits=self.limits)
+        self.plan = lp_plan(p, kwargs.get("target_speed"), kwargs.get("dt", CONTROL_DT), limits=self.limits,
+                            task=kwargs.get("task"), theta=kwargs.get("theta", 0.0))  # fmt: skip
         super().__init__(self.plan.commands, p, **kwargs)
 
     def describe(self):
-        out = {"name": self.name, "lp_limit_s": self.plan.seconds, "steps": self.plan.steps, "target_speed": self.target_speed}
+        out = {"name": self.name, "task": self.task.name, "lp_limit_s": self.plan.seconds, "steps": self.plan.steps,
+               "target_speed": self.target_speed}  # fmt: skip
         if self.limits != NO_LIMITS:
             out["limits"] = dataclasses.asdict(self.limits)
         return out

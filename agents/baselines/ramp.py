@@ -97,6 +97,7 @@ class RampStart(ScheduleController):
     """
 
     name = "ramp"
+    tasks = ("start",)
 
     def __init__(self, params: CraneParams | None = None, duration: float | None = None, edge: float | None = None, **kwargs):
         from crane_env import DEFAULT_PARAMS

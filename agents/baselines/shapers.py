@@ -180,6 +180,7 @@ class ShapedSpeedController(Controller):
     """
 
     n_memory = 1
+    tasks = ("start",)
 
     def __init__(
         self,

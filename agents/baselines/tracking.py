@@ -36,6 +36,7 @@ class TrackingPlan(Controller):
     """
 
     name = "tracking"
+    tasks = ("start",)
 
     def __init__(self, params: CraneParams | None = None, limits=None, log_weights=DEFAULT_LOG_WEIGHTS, **kwargs):
         super().__init__(params, **kwargs)

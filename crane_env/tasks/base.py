@@ -100,6 +100,10 @@ class Task:
     option_keys: ClassVar[tuple[str, ...]] = ()
     episode_seconds: ClassVar[float] = 20.0
     reward_defaults: ClassVar[dict[str, float]] = {}
+    #: Whether the task ends at a target angle (the move: its LP plan and its bands hold ``beta``).
+    target_position: ClassVar[bool] = False
+    #: The task's speed limit ``beta' <= speed_limit w`` at every control step (the move's), or ``None``.
+    speed_limit: ClassVar[float | None] = None
     env_id: ClassVar[str] = ""
     env_class: ClassVar[str] = ""
 
@@ -157,6 +161,11 @@ class Task:
     report_units: ClassVar[dict[str, str]] = {}
     report_first: ClassVar[bool] = False
 
+    def min_time(self, p: CraneParams, w: float, theta: float, torque: float) -> float:
+        """A lower bound on the task's duration [s] with the drive's torque within ``torque``: the
+        rigid crane's (the LP's bisection starts there)."""
+        raise NotImplementedError
+
     def horizon(self, p: CraneParams, w: float, theta: float) -> float:
         """The default evaluation horizon [s]: at least 10 s after the slowest sensible controller
         is usable (SPEC §4: 40 s)."""
@@ -165,6 +174,11 @@ class Task:
     def describe(self) -> dict[str, Any]:
         """The task's configuration (for reports)."""
         return {"task": self.name}
+
+
+def rigid_inertia(p: CraneParams) -> float:
+    """The rigid crane's inertia about the slewing axis, ``J0 + J + (m1 + m) rho^2`` [kg m^2]."""
+    return p.J0 + p.J + (p.m1 + p.m) * p.rho**2
 
 
 def angle_value(name: str, value: Any, low: float = 0.0, high: float = 360.0) -> float:

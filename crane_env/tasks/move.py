@@ -23,7 +23,7 @@ import numpy as np
 from .. import dynamics as dyn
 from ..metrics import OFFSET_TOL
 from ..params import CraneParams
-from .base import ObsEntry, Task, TaskRows, angle_value
+from .base import ObsEntry, Task, TaskRows, angle_value, rigid_inertia
 
 #: Scale of the observed remaining arc length of the jib head [m].
 REMAINING_SCALE = 10.0
@@ -35,11 +35,12 @@ TARGET_ANGLE = "target_angle"
 SETTLE = 20.0
 
 
-def rigid_move_time(p: CraneParams, w: float, theta: float) -> float:
-    """The arrival time of a rigid crane [s] under full torque to ``w``, cruise and full braking
-    (the direct move's idealisation: ``J_tot w/(M_max - M0)`` up, ``J_tot w/(M_max + M0)`` down)."""
-    J = p.J0 + p.J + (p.m1 + p.m) * p.rho**2
-    up, down = J * w / (p.M_max - p.M0), J * w / (p.M_max + p.M0)
+def rigid_move_time(p: CraneParams, w: float, theta: float, torque: float | None = None) -> float:
+    """The arrival time of a rigid crane [s] under full torque (``torque``, ``M_max`` by default) to
+    ``w``, cruise and full braking (the direct move's idealisation: ``J_tot w/(M_max - M0)`` up,
+    ``J_tot w/(M_max + M0)`` down); a lower bound of every move that keeps ``beta' <= w``."""
+    J, torque = rigid_inertia(p), p.M_max if torque is None else torque
+    up, down = J * w / (torque - p.M0), J * w / (torque + p.M0)
     cruise = max(theta - 0.5 * w * (up + down), 0.0) / w
     return up + cruise + down
 
@@ -64,6 +65,8 @@ class MoveTask(Task):
     }  # fmt: skip
     final_speed: ClassVar[float] = 0.0
     option_keys: ClassVar[tuple[str, ...]] = (TARGET_ANGLE,)
+    target_position: ClassVar[bool] = True
+    speed_limit: ClassVar[float | None] = 1.0
     episode_seconds: ClassVar[float] = 60.0
     extra_obs: ClassVar[tuple[ObsEntry, ...]] = (
         ObsEntry("remaining", 50.0, False, "rho (theta - beta) / 10 m"),
@@ -120,6 +123,9 @@ class MoveTask(Task):
 
     def report(self, rollout, p, w, theta):
         return {"peak_speed": rollout.beta_d.max(axis=0)}
+
+    def min_time(self, p, w, theta, torque):
+        return rigid_move_time(p, w, theta, torque)
 
     def horizon(self, p, w, theta):
         return max(40.0, 5.0 * math.ceil((rigid_move_time(p, w, theta) + SETTLE) / 5.0))

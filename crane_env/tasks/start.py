@@ -17,7 +17,7 @@ import numpy as np
 from .. import dynamics as dyn
 from .. import metrics
 from ..params import CraneParams
-from .base import Task
+from .base import Task, rigid_inertia
 
 
 @dataclass(frozen=True)
@@ -36,3 +36,6 @@ class StartTask(Task):
 
     def report(self, rollout, p, w, theta):
         return {"t95": metrics.t95(rollout.t, rollout.beta_d, w)}
+
+    def min_time(self, p, w, theta, torque):
+        return rigid_inertia(p) * w / (torque - p.M0)  # accelerating against M0

@@ -17,7 +17,7 @@ import numpy as np
 
 from .. import dynamics as dyn
 from ..params import CraneParams
-from .base import Task
+from .base import Task, rigid_inertia
 
 
 def steady_slewing(p: CraneParams, w: float) -> np.ndarray:
@@ -43,3 +43,6 @@ class StopTask(Task):
 
     def report(self, rollout, p, w, theta):
         return {"stopping_angle": rollout.beta[-1] - rollout.beta[0]}
+
+    def min_time(self, p, w, theta, torque):
+        return rigid_inertia(p) * w / (torque + p.M0)  # braking, helped by M0
