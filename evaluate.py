@@ -7,6 +7,8 @@ Examples::
     python evaluate.py                                  # every baseline (+ the shipped policy) at the defaults
     python evaluate.py --controllers lqr,optimal --param m=3000
     python evaluate.py --model runs/ppo_SlewCrane-v0_0/best_model.zip --sweep --out out/sweep
+    python evaluate.py --env SlewCraneStop-v0           # braking (SPEC §8)
+    python evaluate.py --env SlewCraneMove-v0 --target-angle 30 90 180   # the move, one report per angle
 """
 
 from __future__ import annotations
@@ -16,21 +18,30 @@ import sys
 import time
 from pathlib import Path
 
-DEFAULT_MODEL = Path(__file__).resolve().parent / "models" / "ppo_SlewCrane-v0.zip"
+MODELS = Path(__file__).resolve().parent / "models"
 CONTROLLERS = ("direct", "ramp", "zv", "zvd", "ei", "lqr", "optimal")
+#: The move's target angle when ``--target-angle`` is not given [degrees].
+DEFAULT_ANGLE = 90.0
+
+
+def default_model(env_id: str) -> Path:
+    """The shipped policy of an env: ``models/ppo_<env id>.zip``."""
+    return MODELS / f"ppo_{env_id}.zip"
 
 
 def build_parser() -> argparse.ArgumentParser:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--paper", action="store_true", help="reproduce the paper's direct-on-line start (figures + paper_peaks.csv)")
     ap.add_argument("--out", type=Path, default=Path("out"), help="output directory (default: out)")
-    ap.add_argument("--controllers", default=",".join(CONTROLLERS), help=f"comma-separated baselines (default: all: {','.join(CONTROLLERS)})")
-    ap.add_argument("--model", type=Path, default=None, help="an SB3 zip from train.py, evaluated as 'policy' (default: models/ppo_SlewCrane-v0.zip if present)")
+    ap.add_argument("--controllers", default=None, help=f"comma-separated baselines (default: every one the task has: {','.join(CONTROLLERS)})")
+    ap.add_argument("--model", type=Path, default=None, help="an SB3 zip from train.py, evaluated as 'policy' (default: models/ppo_<env>.zip if present)")
     ap.add_argument("--no-model", action="store_true", help="do not evaluate the default shipped policy")
-    ap.add_argument("--env", default="SlewCrane-v0", help="SlewCrane-v0 (deterministic) or SlewCraneRandom-v0 (plant drawn per episode)")
+    ap.add_argument("--env", default="SlewCrane-v0", help="SlewCrane-v0 (start-up), SlewCraneStop-v0, SlewCraneMove-v0, or their ...Random-v0 versions (plant drawn per episode)")
+    ap.add_argument("--target-angle", type=float, nargs="+", default=None, metavar="DEG",
+                    help=f"the move's target angle(s) [degrees] (default {DEFAULT_ANGLE:g}); several give one report each")
     ap.add_argument("--episodes", type=int, default=1, help="episodes per controller; >1 only differs on SlewCraneRandom-v0 (averaged)")
     ap.add_argument("--seed", type=int, default=0, help="seed of the first episode (random env)")
-    ap.add_argument("--horizon", type=float, default=40.0, help="rollout length [s] (default 40)")
+    ap.add_argument("--horizon", type=float, default=None, help="rollout length [s] (default: the task's, 40 s; the move's: its direct arrival + 20 s)")
     ap.add_argument("--param", action="append", default=[], metavar="NAME=VALUE", help="plant parameter override (repeatable), e.g. --param m=3000")
     ap.add_argument("--redesign", action="store_true", help="design the baselines for the overridden plant (default: for the nominal one)")
     ap.add_argument("--sweep", action="store_true", help="also run the robustness grid over m, l, l1, rho (controllers designed for nominal)")
@@ -68,44 +79,77 @@ def main(argv: list[str] | None = None) -> int:
 
 
 def _evaluate(args) -> int:
-    from agents.baselines import BASELINES, lp_plan, make_baselines
-    from agents.evaluation import SWEEP_FACTORS, format_table, run_evaluation, sweep, sweep_summary
+    import math
+
+    from agents.baselines import BASELINES, lp_plan, make_baselines, supports
+    from agents.evaluation import SWEEP_FACTORS, env_task, format_table, run_evaluation, sweep, sweep_summary
     from crane_env import DEFAULT_PARAMS
+    from crane_env.tasks.base import angle_value
 
     t0 = time.perf_counter()
-    names = [n.strip() for n in args.controllers.split(",") if n.strip()]
-    unknown = [n for n in names if n not in BASELINES]
-    if unknown:
-        raise ValueError(f"--controllers: unknown {', '.join(unknown)}; choose from {', '.join(BASELINES)}")
+    task = env_task(args.env)
+    if args.controllers is None:
+        names = [n for n in CONTROLLERS if supports(n, task)]
+    else:
+        names = [n.strip() for n in args.controllers.split(",") if n.strip()]
+        unknown = [n for n in names if n not in BASELINES]
+        if unknown:
+            raise ValueError(f"--controllers: unknown {', '.join(unknown)}; choose from {', '.join(BASELINES)}")
+        if not names:
+            raise ValueError("--controllers: no controller named")
+        unsupported = [n for n in names if not supports(n, task)]
+        if unsupported:
+            raise ValueError(f"--controllers: {', '.join(unsupported)} have no design for the {task.name} task")
     if args.episodes < 1:
         raise ValueError(f"--episodes must be >= 1, got {args.episodes}")
+    if args.target_angle is not None and not task.target_position:
+        raise ValueError(f"--target-angle is for the move (SlewCraneMove-v0), not {args.env}")
+    angles = [None]
+    if task.target_position:
+        angles = [math.degrees(angle_value("--target-angle", a)) for a in (args.target_angle or [DEFAULT_ANGLE])]
     plant = DEFAULT_PARAMS.replace(**parse_params(args.param))
     design = plant if args.redesign else DEFAULT_PARAMS
-    controllers = make_baselines(design, names, target_speed=plant.omega_star)
-    model = args.model if args.model is not None else (None if args.no_model or not DEFAULT_MODEL.is_file() else DEFAULT_MODEL)
+    model = args.model
+    if model is None and not args.no_model and default_model(args.env).is_file():
+        model = default_model(args.env)
+    policy = None
     if model is not None:
         from agents.policy import load_policy
 
-        controllers["policy"] = load_policy(model)
-    note = f"Plant: {'nominal' if plant == DEFAULT_PARAMS else ', '.join(args.param)}; baselines designed for the {'overridden' if args.redesign else 'nominal'} plant."
-    if "SlewCraneRandom" not in args.env and args.episodes > 1:
+        policy = load_policy(model)
+    if "Random" not in args.env and args.episodes > 1:
         print(f"note: {args.env} is deterministic, the {args.episodes} episodes would be identical; running one")
-    results = run_evaluation(
-        controllers, plant, args.out, args.horizon, env_id=args.env, episodes=args.episodes, seed=args.seed,
-        plots=not args.no_plots, note=note,
-    )
-    print(format_table(results))
-    plan = lp_plan(design, plant.omega_star)
-    print(f"\nLP limit (design plant): {plan.seconds:.2f} s ({plan.steps} periods of 50 ms)")
-    if args.sweep:
-        factors = SWEEP_FACTORS if args.sweep_factors is None else [float(f) for f in args.sweep_factors.split(",")]
-        nominal = controllers
-        if design != DEFAULT_PARAMS or plant.omega_star != DEFAULT_PARAMS.omega_star:  # the sweep is about nominal designs
-            nominal = {**make_baselines(DEFAULT_PARAMS, names), **{k: v for k, v in controllers.items() if k == "policy"}}
-        rows = sweep(nominal, args.out, DEFAULT_PARAMS, args.horizon, factors=factors, plots=not args.no_plots,
-                     progress=lambda s: print(s, file=sys.stderr))
-        print("\nSweep over m, l, l1, rho (controllers designed for the nominal plant):")
-        print(format_table(sweep_summary(rows)))
+    for deg in angles:
+        theta = 0.0 if deg is None else math.radians(deg)
+        out = args.out if len(angles) == 1 else args.out / f"theta_{deg:g}deg"
+        horizon = args.horizon if args.horizon is not None else task.horizon(plant, plant.omega_star, theta)
+        controllers = make_baselines(design, names, target_speed=plant.omega_star, task=task, theta=theta)
+        if policy is not None:
+            controllers["policy"] = policy
+        options = None if deg is None else {"target_angle": deg}
+        note = (f"Plant: {'nominal' if plant == DEFAULT_PARAMS else ', '.join(args.param)}; baselines designed for the "
+                f"{'overridden' if args.redesign else 'nominal'} plant."
+                + ("" if deg is None else f" Target angle {deg:g} degrees.") + f" Horizon {horizon:g} s.")  # fmt: skip
+        results = run_evaluation(
+            controllers, plant, out, horizon, env_id=args.env, episodes=args.episodes, seed=args.seed,
+            plots=not args.no_plots, note=note, options=options,
+        )
+        if deg is not None:
+            print(f"\n## target angle {deg:g} degrees")
+        print(format_table(results))
+        plan = lp_plan(design, plant.omega_star, task=task, theta=theta)
+        print(f"\nLP limit (design plant): {plan.seconds:.2f} s ({plan.steps} periods of 50 ms)")
+        if args.sweep:
+            factors = SWEEP_FACTORS if args.sweep_factors is None else [float(f) for f in args.sweep_factors.split(",")]
+            nominal = controllers
+            if design != DEFAULT_PARAMS or plant.omega_star != DEFAULT_PARAMS.omega_star:  # the sweep is about nominal designs
+                nominal = {**make_baselines(DEFAULT_PARAMS, names, task=task, theta=theta),
+                           **{k: v for k, v in controllers.items() if k == "policy"}}  # fmt: skip
+            rows = sweep(nominal, out, DEFAULT_PARAMS, horizon, factors=factors, plots=not args.no_plots,
+                         progress=lambda s: print(s, file=sys.stderr), env_id=args.env.replace("Random", ""),
+                         options=options)  # fmt: skip
+            print("\nSweep over m, l, l1, rho (controllers designed for the nominal plant):")
+            print(format_table(sweep_summary(rows)))
     wrote = "metrics.json, metrics.md" + (", sweep.csv" if args.sweep else "") + ("" if args.no_plots else " and plots")
     print(f"\nwrote {wrote} to {args.out} in {time.perf_counter() - t0:.1f} s")
     return 0

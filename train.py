@@ -17,12 +17,13 @@ from pathlib import Path
 
 
 def build_parser() -> argparse.ArgumentParser:
+    from agents.evaluation import env_ids
     from agents.rl import VEC_ENV_KINDS, TrainConfig, algorithms
 
     d = TrainConfig()
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--algo", default=d.algo, choices=sorted(algorithms()), help="RL algorithm")
-    ap.add_argument("--env", default=d.env_id, choices=["SlewCrane-v0", "SlewCraneRandom-v0"], help="environment id")
+    ap.add_argument("--env", default=d.env_id, choices=env_ids(), help="environment id (a task's env or its Random version)")
     ap.add_argument("-n", "--n-timesteps", type=int, default=None, help="total env steps (default: hyperparameter file)")
     ap.add_argument("--seed", type=int, default=d.seed, help="random seed")
     ap.add_argument("--n-envs", type=int, default=None, help="parallel envs (default: hyperparameter file)")

@@ -54,30 +54,38 @@ def demo_config(value: Any) -> dict[str, Any] | None:
 def demo_states(
     env_id: str, env_kwargs: dict[str, Any] | None, teacher: str = "optimal", teacher_kwargs: dict[str, Any] | None = None
 ) -> np.ndarray:
-    """The plant states ``(K, 9)`` after each control step of the teacher's start from rest, up to
-    the step at which its start becomes usable (SPEC §4), on the env's nominal plant."""
+    """The plant states ``(K, 9)`` (in the task frame) after each control step of the teacher's
+    episode from the task's start, up to the step at which it becomes usable (SPEC §4, §8), on the
+    env's nominal plant; for the move, of the teacher's moves to each of :data:`agents.rl.EVAL_ANGLES`."""
+    import gymnasium as gym
+
     from agents.baselines import make_baseline
-    from agents.rl import env_kwargs_of
-    from crane_env.env import SlewCraneEnv
+    from agents.rl import EvalCase, eval_cases, env_kwargs_of
 
     kwargs = {k: v for k, v in env_kwargs_of(env_id, env_kwargs).items() if k not in ("randomize", "param_ranges")}
-    env = SlewCraneEnv(**kwargs)  # the nominal plant, also for the randomised env
-    obs, _ = env.reset(seed=0)
+    nominal_id = env_id.replace("Random", "")
+    env = gym.make(nominal_id, **kwargs).unwrapped  # the nominal plant, also for the randomised env
     if teacher == RANDOM:
+        env.reset(seed=0)
         return _random_states(env)
-    controller = make_baseline(teacher, env.params, **(teacher_kwargs or {}))
-    states, state, start = [], None, np.ones(1, dtype=bool)
-    for _ in range(env.config.n_steps):
-        action, state = controller.predict(obs, state, start, deterministic=True)
-        start = np.zeros(1, dtype=bool)
-        obs, _, terminated, truncated, _ = env.step(action)
-        states.append(env.state)
-        if terminated or truncated:
-            break
-    usable = env.yardsticks()["time_to_usable"]
+    cases = [EvalCase(env.config.params, c.angle) for c in eval_cases(nominal_id, 1, 0)]
+    out = []
+    for case in cases:
+        obs, _ = env.reset(seed=0, options=case.options)
+        controller = make_baseline(teacher, env.params, task=env.task, theta=case.theta, **(teacher_kwargs or {}))
+        states, state, start = [], None, np.ones(1, dtype=bool)
+        for _ in range(env.config.n_steps):
+            action, state = controller.predict(obs, state, start, deterministic=True)
+            start = np.zeros(1, dtype=bool)
+            obs, _, terminated, truncated, _ = env.step(action)
+            states.append(env.frame_state)
+            if terminated or truncated:
+                break
+        usable = env.yardsticks()["time_to_usable"]
+        k = len(states) if usable is None else max(1, int(round(usable / env.config.dt)))
+        out += states[:k]
     env.close()
-    k = len(states) if usable is None else max(1, int(round(usable / env.config.dt)))
-    return np.asarray(states[:k])
+    return np.asarray(out)
 
 
 def _random_states(env, episodes: int = 64, seconds: float = 8.0, seed: int = 0) -> np.ndarray:
@@ -97,5 +105,5 @@ def _random_states(env, episodes: int = 64, seconds: float = 8.0, seed: int = 0)
                     k = n
                     break
                 if k % 5 == 0 and -0.2 <= info["crane_speed"] / env.target_speed <= 1.3:  # near the task
-                    states.append(env.state)
+                    states.append(env.frame_state)
     return np.asarray(states)

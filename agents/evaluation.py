@@ -1,8 +1,8 @@
 """The one rollout loop that evaluates every controller, and the reports built on it.
 
-* :func:`evaluate_controller` -- one start-up of a controller (SB3 model or classical) on a plant,
-  through :class:`crane_env.env.SlewCraneEnv` with every RK4 substep recorded, scored by
-  :func:`crane_env.metrics.yardsticks` (SPEC §4). The direct-on-line start, which is not
+* :func:`evaluate_controller` -- one episode of a controller (SB3 model or classical) on a plant,
+  through the env of its task (:class:`crane_env.env.SlewCraneEnv` and the stop's and the move's)
+  with every RK4 substep recorded, scored by :func:`crane_env.metrics.yardsticks` (SPEC §4, §8). The direct-on-line start, which is not
   torque-commanded, brings its own rollout (:meth:`agents.base.Controller.rollout`) and is
   scored by the same function.
 * :func:`run_evaluation` -- several controllers on one plant: ``metrics.json``, ``metrics.md`` and
@@ -42,6 +42,30 @@ PLOT_CHANNELS = (
 DEFAULT_ENV_ID = "SlewCrane-v0"
 
 
+def env_task(env_id: str):
+    """The task of a registered SlewCrane env id (``ValueError`` for an id that is not one)."""
+    import gymnasium as gym
+
+    import crane_env  # noqa: F401  (registers the envs)
+    from crane_env.tasks import make_task
+
+    try:
+        spec = gym.spec(env_id)
+    except Exception:  # noqa: BLE001 - gymnasium raises its own errors for unknown ids
+        raise ValueError(f"unknown env id {env_id!r}; choose from {', '.join(env_ids())}") from None
+    if not str(spec.entry_point).startswith("crane_env."):
+        raise ValueError(f"{env_id!r} is not a SlewCrane env; choose from {', '.join(env_ids())}")
+    cls = gym.envs.registration.load_env_creator(spec.entry_point)
+    return make_task(spec.kwargs.get("task") or getattr(cls, "default_task", "start"))
+
+
+def env_ids() -> list[str]:
+    """The registered SlewCrane env ids (each task's, and its ``Random`` version)."""
+    from crane_env.tasks import TASKS
+
+    return [i for t in TASKS.values() for i in (t.env_id, t.random_env_id())]
+
+
 # --------------------------------------------------------------------------- one rollout
 def make_env(params: CraneParams | None, horizon: float, env_id: str = DEFAULT_ENV_ID, **env_kwargs):
     """The evaluation env: ``env_id`` over ``horizon`` s with every RK4 substep recorded."""
@@ -65,9 +89,11 @@ def evaluate_controller(
     *,
     env_id: str = DEFAULT_ENV_ID,
     seed: int | None = None,
+    options: Mapping[str, Any] | None = None,
     **env_kwargs,
 ) -> tuple[Rollout, dict[str, float | None]]:
-    """One start-up of ``controller`` on the plant ``params``: its rollout and SPEC §4 yardsticks.
+    """One episode of ``controller`` on the plant ``params``: its rollout and the task's yardsticks
+    (SPEC §4, §8; ``options``: the reset's, e.g. the move's ``{"target_angle": 90}``).
 
     The loop is SB3's: ``action, state = controller.predict(obs, state, episode_start, deterministic=True)``
     until the episode ends (``horizon`` s, or early if the env terminates it).
@@ -80,7 +106,7 @@ def evaluate_controller(
     """
     env = make_env(params, horizon, env_id, **env_kwargs)
     try:
-        obs, _ = env.reset(seed=seed)
+        obs, _ = env.reset(seed=seed, options=None if options is None else dict(options))
         base = env.unwrapped
         plant, target = base.params, base.target_speed
         own = getattr(controller, "rollout", None)
@@ -96,13 +122,13 @@ def evaluate_controller(
             rollout = base.rollout()
     finally:
         env.close()
-    return rollout, mt.yardsticks(rollout, plant, omega_star=target)
+    return rollout, mt.yardsticks(rollout, plant, target, task=base.task, theta=base.target_angle)
 
 
 def _mean_metrics(runs: Sequence[dict[str, float | None]]) -> dict[str, float | None]:
     """Mean of each yardstick over episodes (over the episodes where it is defined), plus ``usable_fraction``."""
     out: dict[str, float | None] = {}
-    for key in mt.METRIC_UNITS:
+    for key in runs[0]:
         vals = [r[key] for r in runs if r.get(key) is not None]
         out[key] = float(np.mean(vals)) if vals else None
     out["usable_fraction"] = float(np.mean([r["time_to_usable"] is not None for r in runs]))
@@ -110,12 +136,24 @@ def _mean_metrics(runs: Sequence[dict[str, float | None]]) -> dict[str, float | 
 
 
 # --------------------------------------------------------------------------- reports
+def _units() -> dict[str, str]:
+    """Every task's yardsticks with their units (the start-up's first)."""
+    from crane_env.tasks import TASKS
+
+    out: dict[str, str] = {}
+    for task in TASKS.values():
+        out.update(mt.metric_units(task()))
+    return out
+
+
 def format_table(results: Mapping[str, Mapping[str, Any]], keys: Sequence[str] | None = None) -> str:
     """A markdown table, one row per controller, one column per yardstick (with units)."""
-    keys = list(keys or [k for k in mt.METRIC_UNITS if any(k in r for r in results.values())])
-    extra = sorted({k for r in results.values() for k in r} - set(keys) - set(mt.METRIC_UNITS))
+    units = _units()
+    first = next(iter(results.values()), {})
+    keys = list(keys or [k for k in first if k in units] or [k for k in units if any(k in r for r in results.values())])
+    extra = sorted({k for r in results.values() for k in r} - set(keys) - set(units))
     keys += extra
-    head = ["controller"] + [f"{k} [{mt.METRIC_UNITS[k]}]" if k in mt.METRIC_UNITS else k for k in keys]
+    head = ["controller"] + [f"{k} [{units[k]}]" if k in units else k for k in keys]
     lines = ["| " + " | ".join(head) + " |", "|" + "|".join(["---"] + ["---:"] * len(keys)) + "|"]
     for name, row in results.items():
         lines.append("| " + " | ".join([name] + [_fmt(row.get(k)) for k in keys]) + " |")
@@ -133,12 +171,16 @@ def _fmt(v: Any) -> str:
     return f"{v:.3g}"
 
 
-def write_metrics(results: Mapping[str, Mapping[str, Any]], out_dir: Path, note: str = "") -> None:
+#: Report titles per task.
+TITLES = {"start": "Start-up yardsticks (SPEC §4)", "stop": "Stop yardsticks (SPEC §8)", "move": "Move yardsticks (SPEC §8)"}
+
+
+def write_metrics(results: Mapping[str, Mapping[str, Any]], out_dir: Path, note: str = "", task: str = "start") -> None:
     """``metrics.json`` (``{controller: {metric: value}}``, SI units, null = undefined) and ``metrics.md``."""
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
     (out_dir / "metrics.json").write_text(json.dumps(results, indent=2) + "\n")
-    md = "# Start-up yardsticks (SPEC §4)\n\n" + (note + "\n\n" if note else "") + format_table(results) + "\n"
+    md = f"# {TITLES.get(task, task)}\n\n" + (note + "\n\n" if note else "") + format_table(results) + "\n"
     (out_dir / "metrics.md").write_text(md)
 
 
@@ -196,8 +238,10 @@ def run_evaluation(
     seed: int = 0,
     plots: bool = True,
     note: str = "",
+    options: Mapping[str, Any] | None = None,
 ) -> dict[str, dict[str, float | None]]:
-    """Evaluate ``controllers`` (``{name: controller}``) on one plant and write the report to ``out_dir``.
+    """Evaluate ``controllers`` (``{name: controller}``) on one plant and write the report to ``out_dir``
+    (``options``: every episode's reset options, e.g. the move's target angle).
 
     With a randomised ``env_id`` and ``episodes > 1`` each episode draws a plant (seeds
     ``seed, seed+1, ...``, the same draws for every controller) and the yardsticks are averaged
@@ -213,14 +257,15 @@ def run_evaluation(
 
     import crane_env.env  # noqa: F401
 
-    randomized = bool(gym.spec(env_id).kwargs.get("randomize", False))
+    spec = gym.spec(env_id)
+    randomized = bool(spec.kwargs.get("randomize", False))
     n_ep = episodes if randomized else 1
     results: dict[str, dict[str, float | None]] = {}
     rollouts: dict[str, Rollout] = {}
     for name, ctrl in controllers.items():
         runs = []
         for k in range(n_ep):
-            r, m = evaluate_controller(ctrl, params, horizon, env_id=env_id, seed=seed + k)
+            r, m = evaluate_controller(ctrl, params, horizon, env_id=env_id, seed=seed + k, options=options)
             runs.append(m)
             if k == 0:
                 rollouts[name] = r
@@ -228,7 +273,7 @@ def run_evaluation(
     if out_dir is not None:
         if n_ep > 1:
             note = (note + " " if note else "") + f"Means over {n_ep} episodes of {env_id} (seeds {seed}..{seed + n_ep - 1})."
-        write_metrics(results, Path(out_dir), note)
+        write_metrics(results, Path(out_dir), note, env_task(env_id).name)
         if plots:
             plot_rollouts(rollouts, Path(out_dir))
     return results
@@ -263,6 +308,8 @@ def sweep(
     factors: Iterable[float] = SWEEP_FACTORS,
     plots: bool = True,
     progress: Callable[[str], None] | None = None,
+    env_id: str = DEFAULT_ENV_ID,
+    options: Mapping[str, Any] | None = None,
 ) -> list[dict[str, Any]]:
     """Run every controller, as designed, on every plant of :func:`sweep_plants`.
 
@@ -277,7 +324,7 @@ def sweep(
         if progress is not None:
             progress(f"sweep: {param} x{factor:g}")
         for cname, ctrl in controllers.items():
-            _, m = evaluate_controller(ctrl, plant, horizon)
+            _, m = evaluate_controller(ctrl, plant, horizon, env_id=env_id, options=options)
             rows.append({"controller": cname, "param": param, "factor": factor, **{n: getattr(plant, n) for n in names}, **m})
     if out_dir is not None:
         out_dir = Path(out_dir)

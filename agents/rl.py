@@ -43,6 +43,28 @@ REPLAY_SUFFIX = "_replay_buffer.pkl"
 #: The issue's quality bar: a start-up within this factor of the LP limit (SPEC §4) is on target;
 #: the best-model selection counts the yardsticks beaten against the direct start only for those.
 TARGET_OVER_LP = 1.5
+#: The move's evaluation target angles [degrees] (SPEC §8: 15-180; the issue's bars at 30, 90, 180).
+EVAL_ANGLES = (30.0, 90.0, 180.0)
+#: Constructor arguments of a task's env that configure its task (the move's target angles).
+TASK_ARGS = ("target_angle", "target_angle_range")
+
+
+@dataclass(frozen=True)
+class EvalCase:
+    """One evaluation episode: a plant and, for the move, a target angle [degrees]."""
+
+    plant: Any
+    angle: float | None = None
+
+    @property
+    def theta(self) -> float:
+        """The target angle [rad] (0 without one)."""
+        return 0.0 if self.angle is None else math.radians(self.angle)
+
+    @property
+    def options(self) -> dict[str, float] | None:
+        """The reset options of the episode."""
+        return None if self.angle is None else {"target_angle": self.angle}
 
 
 def algorithms() -> dict[str, type]:
@@ -113,6 +135,17 @@ def load_hyperparams(algo: str, env_id: str, overrides: dict[str, Any] | None = 
 
 
 # ----------------------------------------------------------------------------- environments
+def task_of(env_id: str, kwargs: dict[str, Any] | None = None):
+    """The task of ``env_id``, configured by the task arguments in ``kwargs`` (popped: the move's
+    ``target_angle``, ``target_angle_range``)."""
+    from agents.evaluation import env_task
+    from crane_env.tasks import make_task
+
+    task = env_task(env_id)
+    args = {k: kwargs.pop(k) for k in TASK_ARGS if kwargs is not None and k in kwargs}
+    return make_task(task.name, **args) if args else task
+
+
 def env_kwargs_of(env_id: str, extra: dict[str, Any] | None = None) -> dict[str, Any]:
     """The registered kwargs of ``env_id`` (e.g. ``randomize=True``) updated with ``extra``."""
     return {**gym.spec(env_id).kwargs, **(extra or {})}
@@ -144,6 +177,7 @@ def make_vec_env(
     if kind == "native":
         from crane_env.vector_env import SlewCraneSB3VecEnv
 
+        kwargs["task"] = task_of(env_id, kwargs)
         return VecMonitor(SlewCraneSB3VecEnv(int(n_envs), seed=seed, **kwargs))
     cls = DummyVecEnv if kind == "dummy" else SubprocVecEnv
     return sb3_make_vec_env(env_id, n_envs=int(n_envs), seed=seed, vec_env_cls=cls, env_kwargs=env_kwargs)
@@ -248,9 +282,14 @@ def _callbacks():
         best score in its folder's ``eval_yardsticks.csv``; a new run from none.
         """
 
-        def __init__(self, eval_env, run_dir: Path, plants: list, horizon: float, trial=None, resumed: bool = False, **kwargs):
+        def __init__(self, eval_env, run_dir: Path, cases: list, horizon: float, trial=None, resumed: bool = False,
+                     env_id: str = "SlewCrane-v0", **kwargs):  # fmt: skip
             super().__init__(eval_env, best_model_save_path=None, log_path=str(run_dir), **kwargs)
-            self.run_dir, self.plants, self.horizon, self.trial = run_dir, plants, horizon, trial
+            self.run_dir, self.cases, self.horizon, self.trial = run_dir, cases, horizon, trial
+            from agents.evaluation import env_task
+
+            self.task = env_task(env_id)
+            self.env_id = self.task.env_id  # (the plants of the cases are given: the nominal env's id)
             self.resumed = resumed
             self.best_score: tuple = (-math.inf,)
             self.best_summary: dict[str, Any] = {}
@@ -264,12 +303,13 @@ def _callbacks():
 
             if self.resumed and (self.run_dir / "best_model.zip").exists():  # the best so far is the bar to beat
                 self.best_score = max(self.best_score, best_logged_score(self._csv))
-            # per plant: the direct start's yardsticks and the time_to_usable target
+            # per case: the direct baseline's yardsticks and the time_to_usable target
             self.references = [
-                (evaluate_controller(make_baseline("direct", plant), plant, horizon=self.horizon)[1],
-                 TARGET_OVER_LP * lp_limit(plant)[0])
-                for plant in self.plants
-            ]
+                (evaluate_controller(make_baseline("direct", c.plant, task=self.task, theta=c.theta), c.plant,
+                                     horizon=self.horizon, env_id=self.env_id, options=c.options)[1],
+                 TARGET_OVER_LP * lp_limit(c.plant, task=self.task, theta=c.theta)[0])
+                for c in self.cases
+            ]  # fmt: skip
 
         def _on_step(self) -> bool:
             eval_now = self.eval_freq > 0 and self.n_calls % self.eval_freq == 0
@@ -297,13 +337,13 @@ def _callbacks():
 
             policy = SB3Policy(self.model, self.model.get_vec_normalize_env())
             ttu, reached, on_target, beaten, resid = [], [], [], [], []
-            for plant, (direct, target) in zip(self.plants, self.references):
-                _, m = evaluate_controller(policy, plant, horizon=self.horizon)
+            for c, (direct, target) in zip(self.cases, self.references):
+                _, m = evaluate_controller(policy, c.plant, horizon=self.horizon, env_id=self.env_id, options=c.options)
                 t = m["time_to_usable"]
                 reached.append(t is not None)
                 ttu.append(t if t is not None else self.horizon)
                 on_target.append(t is not None and t <= target)
-                beaten.append(sum(beats(m, direct).values()) if on_target[-1] else 0)
+                beaten.append(sum(beats(m, direct, self.task).values()) if on_target[-1] else 0)
                 resid.append(max(m["residual_d_g"], m["residual_d_p"]))
             return {
                 "timesteps": float(self.num_timesteps),
@@ -364,7 +404,7 @@ class TrainConfig:
     vec_env: str = "native"
     eval_freq: int = 100_000  # env steps
     eval_episodes: int = 1
-    eval_horizon: float = 40.0
+    eval_horizon: float | None = None  # None: the task's horizon (40 s; the move's: its longest case's)
     save_freq: int = 1_000_000  # env steps
     out: Path | None = None
     resume: Path | None = None
@@ -398,6 +438,25 @@ def _to_yaml(obj: Any) -> Any:
     if isinstance(obj, (np.floating, np.integer)):
         return obj.item()
     return obj
+
+
+def eval_cases(env_id: str, episodes: int, seed: int) -> list[EvalCase]:
+    """The evaluation episodes: every plant of :func:`eval_plants`, for the move at each of
+    :data:`EVAL_ANGLES`."""
+    from agents.evaluation import env_task
+
+    angles = EVAL_ANGLES if env_task(env_id).target_position else (None,)
+    return [EvalCase(p, a) for p in eval_plants(env_id, episodes, seed) for a in angles]
+
+
+def eval_horizon(cfg: "TrainConfig", cases: list[EvalCase]) -> float:
+    """``cfg.eval_horizon``, or the task's horizon of the longest case."""
+    from agents.evaluation import env_task
+
+    if cfg.eval_horizon is not None:
+        return float(cfg.eval_horizon)
+    task = env_task(cfg.env_id)
+    return max(task.horizon(c.plant, c.plant.omega_star, c.theta) for c in cases)
 
 
 def eval_plants(env_id: str, episodes: int, seed: int) -> list:
@@ -493,15 +552,17 @@ def build(cfg: TrainConfig, trial=None):
     eval_env = make_vec_env(cfg.env_id, 1, eval_kind, cfg.seed + 1000, env_kwargs)
     if isinstance(venv, VecNormalize):
         eval_env = VecNormalize(eval_env, training=False, norm_reward=False, **{k: v for k, v in normalize.items() if k != "norm_reward"})
+    cases = eval_cases(cfg.env_id, cfg.eval_episodes, cfg.seed)
     callbacks = [
         CheckpointSaver(run_dir / "checkpoints", cfg.save_freq),
         YardstickEvalCallback(
             eval_env,
             run_dir,
-            eval_plants(cfg.env_id, cfg.eval_episodes, cfg.seed),
-            cfg.eval_horizon,
+            cases,
+            eval_horizon(cfg, cases),
             trial=trial,
             resumed=cfg.resume is not None,
+            env_id=cfg.env_id,
             eval_freq=max(1, cfg.eval_freq // n_envs) if cfg.eval_freq > 0 else 0,  # 0: never
             n_eval_episodes=max(1, cfg.eval_episodes),
             deterministic=True,
@@ -518,7 +579,7 @@ def build(cfg: TrainConfig, trial=None):
         "device": cfg.device,
         "eval_freq": cfg.eval_freq,
         "eval_episodes": cfg.eval_episodes,
-        "eval_horizon": cfg.eval_horizon,
+        "eval_horizon": eval_horizon(cfg, cases),
         "save_freq": cfg.save_freq,
         "torch_threads": cfg.torch_threads,
         "resumed_from": str(cfg.resume) if cfg.resume else None,
@@ -573,15 +634,18 @@ def train(cfg: TrainConfig, trial=None) -> dict[str, Any]:
 
 
 def final_evaluation(run_dir: Path, cfg: TrainConfig) -> dict[str, dict]:
-    """The run's best model against every baseline (metrics.json, metrics.md, plots in ``run_dir``)."""
+    """The run's best model against every baseline of its task (metrics.json, metrics.md, plots in
+    ``run_dir``; the move at 90 degrees)."""
     from agents.baselines import make_baselines
-    from agents.evaluation import run_evaluation
+    from agents.evaluation import env_task, run_evaluation
     from agents.policy import load_policy
 
-    plant = eval_plants(cfg.env_id, 1, cfg.seed)[0]
-    controllers = dict(make_baselines(plant))
+    task = env_task(cfg.env_id)
+    case = EvalCase(eval_plants(cfg.env_id, 1, cfg.seed)[0], 90.0 if task.target_position else None)
+    controllers = dict(make_baselines(case.plant, task=task, theta=case.theta))
     controllers["policy"] = load_policy(run_dir / "best_model.zip")
-    return run_evaluation(controllers, plant, run_dir, horizon=cfg.eval_horizon)
+    return run_evaluation(controllers, case.plant, run_dir, horizon=eval_horizon(cfg, [case]), env_id=task.env_id,
+                          options=case.options)  # fmt: skip
 
 
 # ----------------------------------------------------------------------------- tuning
@@ -644,7 +708,7 @@ def optimize(cfg: TrainConfig, n_trials: int, storage: str | None = None, study_
         if "n_steps" in hp and hp.get("batch_size", 0) > hp["n_steps"] * n_envs:  # a minibatch fits one rollout
             tcfg.hyperparams["batch_size"] = hp["n_steps"] * n_envs
         summary = train(tcfg, trial=trial)
-        return trial_objective(summary["best_eval"]) if summary["best_eval"] else cfg.eval_horizon
+        return trial_objective(summary["best_eval"]) if summary["best_eval"] else eval_horizon(cfg, eval_cases(cfg.env_id, 1, cfg.seed))
 
     study.optimize(objective, n_trials=int(n_trials))
     return study

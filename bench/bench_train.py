@@ -3,6 +3,7 @@
     python bench/bench_train.py --seeds 0 1 2            # train what is missing, then summarise
     python bench/bench_train.py --seeds 0 1 2 --no-train # summarise existing run folders only
     python bench/bench_train.py --algos a2c sac td3 --seeds 0
+    python bench/bench_train.py --env SlewCraneStop-v0 --seeds 0 1 2   # another task (bench/bench_tasks.py: its bars)
 
 For each algorithm and seed it runs (unless the run folder already has ``summary.yml``) the
 default command, ``python train.py --algo A --seed S``, timing the whole command (training and
@@ -30,12 +31,12 @@ sys.path.insert(0, str(ROOT))
 from crane_env.metrics import beats  # noqa: E402
 
 
-def summarise(run: Path, lp_limit: float) -> dict:
+def summarise(run: Path, lp_limit: float, task=None) -> dict:
     summary = yaml.safe_load((run / "summary.yml").read_text())
     metrics = json.loads((run / "metrics.json").read_text())
     pol, direct = metrics["policy"], metrics["direct"]
     ttu = pol["time_to_usable"]
-    b = beats(pol, direct)
+    b = beats(pol, direct, task)
     return {
         "run": str(run),
         "wall_time_s": summary["wall_time_s"],
@@ -59,32 +60,42 @@ def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--algos", nargs="+", default=["ppo"])
     ap.add_argument("--seeds", type=int, nargs="+", default=[0, 1, 2])
+    ap.add_argument("--env", default="SlewCrane-v0", help="env id (default SlewCrane-v0)")
     ap.add_argument("--no-train", action="store_true", help="only summarise existing run folders")
     ap.add_argument("--runs", type=Path, default=ROOT / "runs")
-    ap.add_argument("--out", type=Path, default=ROOT / "bench" / "results_train.json")
+    ap.add_argument("--out", type=Path, default=None, help="results file (default bench/results_train.json; "
+                    "bench/results_train_<env>.json for another env)")
     args = ap.parse_args(argv)
 
+    import math
+
     from agents.baselines import lp_limit
+    from agents.evaluation import env_task
     from crane_env import CraneParams
 
-    limit, _ = lp_limit(CraneParams())
+    task = env_task(args.env)
+    if args.out is None:
+        name = "results_train.json" if args.env == "SlewCrane-v0" else f"results_train_{args.env}.json"
+        args.out = ROOT / "bench" / name
+    theta = math.radians(90.0) if task.target_position else 0.0  # (train.py's final evaluation: the move at 90 degrees)
+    limit, _ = lp_limit(CraneParams(), task=task, theta=theta)
     rows = []
     for algo in args.algos:
         for seed in args.seeds:
-            run = args.runs / f"{algo}_SlewCrane-v0_{seed}"
+            run = args.runs / f"{algo}_{args.env}_{seed}"
             if not (run / "summary.yml").exists():
                 if args.no_train:
                     print(f"{algo} seed {seed}: no finished run in {run}", file=sys.stderr)
                     continue
                 t0 = time.perf_counter()
                 subprocess.run([sys.executable, str(ROOT / "train.py"), "--algo", algo, "--seed", str(seed),
-                                "--out", str(run), "--no-progress-bar"], check=True, cwd=ROOT)
+                                "--env", args.env, "--out", str(run), "--no-progress-bar"], check=True, cwd=ROOT)
                 (run / "bench_command.json").write_text(json.dumps({"command_wall_s": time.perf_counter() - t0}))
             timing = run / "bench_command.json"
             command = json.loads(timing.read_text())["command_wall_s"] if timing.exists() else None
-            rows.append({"algo": algo, "seed": seed, "command_wall_s": command, **summarise(run, limit)})
+            rows.append({"algo": algo, "seed": seed, "command_wall_s": command, **summarise(run, limit, task)})
 
-    print(f"LP limit (SPEC §4): {limit:.2f} s")
+    print(f"{args.env}: LP limit (SPEC §4, §8): {limit:.2f} s")
     print("| algo | seed | command wall [s] | training wall [s] | steps/s | time_to_usable [s] | / LP limit "
           "| t95 [s] | dynamic factor | peak M [kN m] | residual d_p [m] | beats direct on every yardstick |")
     print("|---|---|---|---|---|---|---|---|---|---|---|---|")
@@ -93,9 +104,9 @@ def main(argv: list[str] | None = None) -> int:
         lost = [k for k, ok in r["beats_direct"].items() if not ok]
         print(f"| {r['algo']} | {r['seed']} | {_fmt(r['command_wall_s'], '.0f')} | {r['wall_time_s']:.0f} "
               f"| {r['steps_per_s']:.0f} | {_fmt(p['time_to_usable'])} | {_fmt(r['time_to_usable_over_lp'])} "
-              f"| {_fmt(p['t95'])} | {p['dynamic_factor']:.2f} | {p['peak_drive_torque'] / 1e3:.0f} "
+              f"| {_fmt(p.get('t95'))} | {p['dynamic_factor']:.2f} | {p['peak_drive_torque'] / 1e3:.0f} "
               f"| {p['residual_d_p']:.3f} | {'yes' if not lost else 'no: ' + ', '.join(lost)} |")
-    args.out.write_text(json.dumps({"lp_limit_s": limit, "runs": rows}, indent=2))
+    args.out.write_text(json.dumps({"env": args.env, "lp_limit_s": limit, "runs": rows}, indent=2))
     return 0
 
 

@@ -312,8 +312,9 @@ class SlewCraneEnv(gym.Env[np.ndarray, np.ndarray]):
     * ``render_mode``: ``"rgb_array"`` (top view + bars, headless) or ``"human"`` (a window, where a display is).
     * ``record_substeps``: record every RK4 substep for :meth:`rollout` (else every control step).
     * ``reward_config``: :class:`~crane_env.task.RewardConfig` or a dict of its fields.
-    * ``start_states``: plant states ``(K, 9)``; each reset starts from one of them (drawn with
-      ``np_random``) with probability ``start_fraction`` (1), else from rest. For training from
+    * ``start_states``: plant states ``(K, 9)`` in the task frame (:attr:`frame_state`: the move's
+      angles from its target); each reset starts from one of them (drawn with ``np_random``) with
+      probability ``start_fraction`` (1), else from the task's start. For training from
       states a good start passes through (:mod:`agents.demo_starts`); evaluation starts from rest.
     * ``task``: the task (:mod:`crane_env.tasks`; the start-up here; :class:`SlewCraneStopEnv` and
       :class:`SlewCraneMoveEnv` are this env with the stop and the move).
@@ -413,11 +414,11 @@ class SlewCraneEnv(gym.Env[np.ndarray, np.ndarray]):
         params, target, theta = episode_setup(
             options, cfg.params, cfg.target_speed, cfg.param_ranges, self.np_random, self.task
         )
-        if x0 is None:
-            x0 = cfg.draw_start(self.np_random)
         self._begin(cfg.maps(params, target), theta)
-        if x0 is not None:  # a given (absolute) start: the state and its outputs
+        if x0 is not None:  # a given absolute start (initial_state): the state and its outputs
             self._set_state(self._maps.rows(self.task.from_absolute(x0, theta)))
+        elif (x0 := cfg.draw_start(self.np_random)) is not None:  # a start state: in the task frame
+            self._set_state(self._maps.rows(x0))
         y = self._y0.tolist()
         obs, info = self._obs(y[_N:]), self._info(y, 0.0, False, False)
         if self.render_mode == "human":
@@ -483,6 +484,11 @@ class SlewCraneEnv(gym.Env[np.ndarray, np.ndarray]):
         """The current plant state ``(alpha, beta, phi, psi, alpha', beta', phi', psi', M)`` (a copy;
         absolute angles)."""
         return self.task.to_absolute(self._z[:_N].copy(), self.target_angle)
+
+    @property
+    def frame_state(self) -> np.ndarray:
+        """The current plant state in the task frame (the move's angles from its target; a copy)."""
+        return self._z[:_N].copy()
 
     @property
     def commands(self) -> np.ndarray:

@@ -54,14 +54,18 @@ def metric_units(task=None) -> dict[str, str]:
     return {**extra, **COMMON_UNITS} if task.report_first else {**COMMON_UNITS, **extra}
 
 
-def beats(values: dict[str, float | None], reference: dict[str, float | None]) -> dict[str, bool]:
+def beats(values: dict[str, float | None], reference: dict[str, float | None], task=None) -> dict[str, bool]:
     """Per yardstick both dicts hold: is ``values`` better than ``reference``? Lower is better for every one.
+
+    With a ``task``, its reported-only figures are left out (SPEC §4: ``t95``; §8: the stop's
+    energy and stopping angle, :attr:`~crane_env.tasks.base.Task.reported_only`).
 
     A yardstick ``values`` leaves undefined (``None``: never reached) is not beaten; one the
     reference never reaches (the direct start's ``time_to_usable``) is beaten by any value.
     """
     out = {}
-    for key in [k for k in values if k in reference]:
+    skip = () if task is None else task.reported_only
+    for key in [k for k in values if k in reference and k not in skip]:
         v, r = values.get(key), reference.get(key)
         out[key] = v is not None and (r is None or v < r)
     return out

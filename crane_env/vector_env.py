@@ -420,7 +420,7 @@ class SlewCraneVectorEnv(VectorEnv):
             if x is not None:
                 if not y0.flags.writeable:
                     y0 = np.array(y0)
-                y0[j] = self._maps[i].rows(self.task.from_absolute(x, self._theta[i]))[self._rows_kept]
+                y0[j] = self._maps[i].rows(x)[self._rows_kept]  # (start states are in the task frame)
         return y0
 
     def _write_reset(self, idx: np.ndarray, y0: np.ndarray) -> None:

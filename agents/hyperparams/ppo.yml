@@ -35,3 +35,32 @@ SlewCrane-v0: &slewcrane
 
 SlewCraneRandom-v0:
   <<: *slewcrane
+
+# Braking (SPEC §8): the start-up's configuration; the demonstration starts on the stop's LP plan
+# under a swing limit of 2 m (4.2 s, 1.14x the stop's LP limit of 3.7 s).
+SlewCraneStop-v0: &stop
+  <<: *slewcrane
+  demo_starts:
+    teacher: optimal
+    fraction: 0.5
+    teacher_kwargs: {limits: {command: 0.95, offset: 2.0}}
+
+SlewCraneStopRandom-v0:
+  <<: *stop
+
+# The point-to-point slew (SPEC §8): one policy for every target angle (drawn per episode, 15-180
+# degrees). Training reward: the move's terms (position instead of speed as the progress, the
+# speed limit charged in band units) with the start-up's training re-weighting; demonstration
+# starts on the LP plans under the start-up's limits to 30, 90 and 180 degrees.
+SlewCraneMove-v0: &move
+  <<: *slewcrane
+  env_kwargs:
+    reward_config: {w_position_log: 0.5, w_position_lin: 1.0, w_oscillation_lin: 1.0, w_overspeed: 2.0,
+                    cost_cap: 2.0, bonus_usable: 3.0, w_torque_reserve: 1.0}
+  demo_starts:
+    teacher: optimal
+    fraction: 0.5
+    teacher_kwargs: {limits: {command: 0.95, offset: 1.2, elastic: 200000.0}}
+
+SlewCraneMoveRandom-v0:
+  <<: *move

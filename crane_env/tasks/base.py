@@ -100,6 +100,8 @@ class Task:
     option_keys: ClassVar[tuple[str, ...]] = ()
     episode_seconds: ClassVar[float] = 20.0
     reward_defaults: ClassVar[dict[str, float]] = {}
+    #: Figures reported but not yardsticks to beat (SPEC §4: the start-up's ``t95``).
+    reported_only: ClassVar[tuple[str, ...]] = ()
     #: Whether the task ends at a target angle (the move: its LP plan and its bands hold ``beta``).
     target_position: ClassVar[bool] = False
     #: The task's speed limit ``beta' <= speed_limit w`` at every control step (the move's), or ``None``.
