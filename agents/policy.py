@@ -16,6 +16,8 @@ import numpy as np
 
 #: Suffix of the VecNormalize statistics saved beside a model (agents.rl saves them so).
 VECNORM_SUFFIX = "_vecnormalize.pkl"
+#: The policy shipped as package data (``agents/models/``), evaluated as ``policy`` by default.
+SHIPPED_MODEL = "ppo_SlewCrane-v0"
 #: Algorithms tried, in order, when no sidecar names one.
 ALGO_ORDER = ("ppo", "sac", "td3", "tqc", "a2c", "trpo", "ddpg", "ars", "recurrentppo", "crossq")
 
@@ -31,6 +33,15 @@ def _algorithm_classes() -> dict[str, type]:
             if isinstance(obj, type) and hasattr(obj, "load") and hasattr(obj, "predict"):
                 table[name.lower()] = obj
     return table
+
+
+def shipped_model(name: str = SHIPPED_MODEL) -> Path | None:
+    """The path of the shipped model ``agents/models/<name>.zip`` (package data, found with
+    :mod:`importlib.resources` in a checkout and in an installed wheel alike), ``None`` if absent."""
+    from importlib.resources import files
+
+    path = Path(str(files("agents") / "models" / f"{name}.zip"))
+    return path if path.is_file() else None
 
 
 def stats_path(path: Path) -> Path | None:
