@@ -267,7 +267,11 @@ class SlewCraneEnv(gym.Env[np.ndarray, np.ndarray]):
 
     Every ``reset`` and ``step``: ``d_g``, ``d_p`` [m], ``M``, ``Mc`` [N m], ``crane_speed``
     [rad/s], ``time`` [s], ``sway_limit``, ``non_finite``. At the episode's end,
-    ``info["yardsticks"]``: the SPEC §4 yardsticks of the episode (:func:`crane_env.metrics.yardsticks`).
+    ``info["yardsticks"]``: the SPEC §4 yardsticks of the episode (:func:`crane_env.metrics.yardsticks`),
+    all floats: ``nan`` marks one the episode did not reach (``t95``: never at 95 % speed;
+    ``time_to_usable``: not usable to the end), never ``None``, so that libraries that stack infos
+    into arrays (tianshou, torchrl) can store them. ``env.unwrapped.yardsticks()`` and the JSON
+    reports give ``None`` (``null``) for these instead.
 
     ## Recording
 
@@ -421,7 +425,7 @@ class SlewCraneEnv(gym.Env[np.ndarray, np.ndarray]):
         truncated = k >= self._n_steps
         info = self._info(yl, k * self._dt, sway, not finite)
         if terminated or truncated:
-            info["yardsticks"] = self.yardsticks()
+            info["yardsticks"] = metrics.to_info(self.yardsticks())  # numeric: NaN, not None
         if self.render_mode == "human":
             self.render()
         return obs, r, terminated, truncated, info

@@ -3,12 +3,13 @@
 Used by the environment's episode info, by ``evaluate.py``, by training and by the tests.
 All functions take time series with time on axis 0 (any batch axes may follow) and
 return floats for a single rollout or arrays over the batch axes. A yardstick that is
-undefined (``t95`` never reached, ``time_to_usable`` not reached) is NaN in arrays and
-``None`` in :func:`yardsticks`' dict.
+undefined (``t95`` never reached, ``time_to_usable`` not reached) is NaN in arrays and in a
+step's ``info`` (:func:`to_info`), and ``None`` in :func:`yardsticks`' JSON-ready dict.
 """
 
 from __future__ import annotations
 
+import math
 from typing import Any
 
 import numpy as np
@@ -143,6 +144,15 @@ def to_json(values: dict[str, Any]) -> dict[str, float | None]:
         v = float(v)
         out[k] = None if not np.isfinite(v) else v
     return out
+
+
+def to_info(values: dict[str, Any]) -> dict[str, float]:
+    """Scalar yardsticks as floats for an env's ``info``, undefined ones (``None`` or NaN) as NaN.
+
+    Numeric throughout, so RL libraries that stack infos into arrays (tianshou's buffer,
+    torchrl's batched envs) can store them; reports use :func:`to_json` (``None``, JSON ``null``).
+    """
+    return {k: math.nan if v is None else float(v) for k, v in values.items()}
 
 
 def yardsticks(rollout, params, omega_star: float | None = None, tail: float = TAIL) -> dict[str, float | None]:

@@ -635,8 +635,8 @@ class SlewCraneVectorEnv(VectorEnv):
 
 
 # ---------------------------------------------------------------------------- Stable-Baselines3
-def _yardstick_dict(table: Mapping[str, np.ndarray], i: int) -> dict[str, float | None]:
-    return metrics.to_json({name: table[name][i] for name in metrics.METRIC_UNITS})
+def _yardstick_dict(table: Mapping[str, np.ndarray], i: int) -> dict[str, float]:
+    return metrics.to_info({name: table[name][i] for name in metrics.METRIC_UNITS})
 
 
 def _make_sb3_class() -> type:
@@ -648,8 +648,8 @@ def _make_sb3_class() -> type:
 
         Same-step autoreset as SB3 expects: when an episode ends, the returned observation is
         the next episode's first, and ``infos[i]`` holds the final step's info plus
-        ``terminal_observation``, ``TimeLimit.truncated`` and ``yardsticks`` (JSON-ready, as the
-        single env's). Every step's ``infos[i]`` has the single env's physical quantities.
+        ``terminal_observation``, ``TimeLimit.truncated`` and ``yardsticks`` (floats, ``nan`` where
+        not reached, as the single env's). Every step's ``infos[i]`` has the single env's physical quantities.
 
         Args:
             num_envs: number of envs.

@@ -224,8 +224,21 @@ def test_truncation_and_yardsticks_at_the_end():
         n += 1
     assert n == 400
     expected = metrics.yardsticks(env.unwrapped.rollout(), P)
-    assert info["yardsticks"] == expected
+    assert info["yardsticks"] == pytest.approx(metrics.to_info(expected), nan_ok=True)
     assert set(expected) == set(metrics.METRIC_UNITS)
+
+
+def test_info_yardsticks_are_numeric_nan_where_not_reached():
+    """No ``None`` in info (tianshou's buffer and torchrl's batched envs stack infos): NaN instead."""
+    env = gym.make("SlewCrane-v0")
+    env.reset(seed=0)
+    info = {}
+    for _ in range(400):  # holding the load: never reaches 95 % speed, never usable
+        *_, info = env.step(np.array([HOLD], np.float32))
+    y = info["yardsticks"]
+    assert all(type(v) is float for v in y.values()), y
+    assert math.isnan(y["t95"]) and math.isnan(y["time_to_usable"]) and np.isfinite(y["energy"])
+    assert env.unwrapped.yardsticks()["t95"] is None  # the JSON-ready dict of reports keeps None
 
 
 def test_long_episodes_with_substeps_through_make():
@@ -445,8 +458,8 @@ def test_reward_ranks_starts_like_the_yardsticks():
     (R_fast, y_fast), (R_slow, y_slow) = episode(fast), episode(slow)
     (R_direct, y_direct), (R_hold, y_hold), (R_chatter, _) = episode(direct_cmds), episode([]), episode(chatter)
     assert y_fast["time_to_usable"] < y_slow["time_to_usable"] <= 8.0  # the yardsticks' ranking
-    assert y_direct["time_to_usable"] is None and y_direct["residual_d_p"] > 0.5
-    assert y_hold["t95"] is None
+    assert math.isnan(y_direct["time_to_usable"]) and y_direct["residual_d_p"] > 0.5
+    assert math.isnan(y_hold["t95"])
     assert R_fast > R_slow > R_direct > R_hold > R_chatter
     assert R_slow - R_direct > 50  # clearly better (per-step rewards are in [0, 1])
 

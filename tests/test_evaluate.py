@@ -28,7 +28,7 @@ def test_the_loop_scores_with_the_same_yardsticks_as_the_env():
         a, state = c.predict(obs, state)
         obs, _, term, trunc, info = env.step(a)
         done = term or trunc
-    assert info["yardsticks"] == m
+    assert info["yardsticks"] == pytest.approx(metrics.to_info(m), nan_ok=True)
     assert m == metrics.yardsticks(env.unwrapped.rollout(), P)
 
 

@@ -105,7 +105,7 @@ def test_same_step_autoreset_final_obs_info_and_yardsticks():
     assert final["time"][0] == pytest.approx(1.0) and info["time"][0] == 0.0
     for name, value in in1["yardsticks"].items():
         got = final["yardsticks"][name][0]
-        assert (value is None and np.isnan(got)) or got == pytest.approx(value, rel=1e-9, abs=1e-12)
+        assert got == pytest.approx(value, rel=1e-9, abs=1e-12, nan_ok=True)
     assert final["yardsticks"]["_t95"].all()
     np.testing.assert_allclose(vec.states[0], SlewCraneEnv().state)
 
@@ -130,7 +130,7 @@ def test_episode_yardsticks_of_early_and_late_terminations():
     assert term
     for name, value in info["yardsticks"].items():
         got = ended[0][2][name]
-        assert (value is None and np.isnan(got)) or got == pytest.approx(value, rel=1e-9, abs=1e-12)
+        assert got == pytest.approx(value, rel=1e-9, abs=1e-12, nan_ok=True)
 
 
 @pytest.mark.parametrize(
@@ -288,7 +288,8 @@ def test_sb3_vecenv_same_step_autoreset():
         assert infos[0]["time"] == pytest.approx(in1["time"])
     np.testing.assert_allclose(infos[0]["terminal_observation"], o1, rtol=2e-6, atol=2e-7)
     np.testing.assert_array_equal(obs[0], single.reset()[0])  # the next episode's first observation
-    assert infos[0]["yardsticks"] == pytest.approx(in1["yardsticks"])
+    assert infos[0]["yardsticks"] == pytest.approx(in1["yardsticks"], nan_ok=True)
+    assert all(type(v) is float for v in infos[0]["yardsticks"].values())  # numeric, as the single env's
     assert venv.reset_infos[0]["time"] == 0.0
     assert venv.get_attr("render_mode") == [None, None] and venv.env_is_wrapped(object) == [False, False]
     assert venv.get_attr("params", indices=[1]) == [P]
