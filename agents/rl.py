@@ -146,7 +146,8 @@ def make_vec_env(
 
         return VecMonitor(SlewCraneSB3VecEnv(int(n_envs), seed=seed, **kwargs))
     cls = DummyVecEnv if kind == "dummy" else SubprocVecEnv
-    return sb3_make_vec_env(env_id, n_envs=int(n_envs), seed=seed, vec_env_cls=cls, env_kwargs=env_kwargs)
+    # the "module:id" form imports crane_env (registering the envs) in SubprocVecEnv's fresh workers
+    return sb3_make_vec_env(f"crane_env:{env_id}", n_envs=int(n_envs), seed=seed, vec_env_cls=cls, env_kwargs=env_kwargs)
 
 
 # ----------------------------------------------------------------------------- model

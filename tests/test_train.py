@@ -214,3 +214,14 @@ def test_training_reward_keeps_the_anti_sway_optimum_and_punishes_swinging_at_sp
     assert R["fast"] > R["slow"] > R["hold"] > R["direct"]
     for algo in rl.algorithms():  # every algorithm trains on the same reward
         assert rl.load_hyperparams(algo, "SlewCrane-v0")["env_kwargs"]["reward_config"] == weights
+
+
+def test_subproc_workers_find_the_env():
+    """SubprocVecEnv's workers start fresh (forkserver): the id ``crane_env:SlewCrane-v0`` registers the env there."""
+    venv = rl.make_vec_env("SlewCrane-v0", 2, "subproc", seed=0)
+    try:
+        assert venv.reset().shape == (2, 11)
+        _, rewards, _, infos = venv.step(np.full((2, 1), 0.2, np.float32))
+        assert rewards.shape == (2,) and infos[0]["time"] == pytest.approx(0.05)
+    finally:
+        venv.close()
