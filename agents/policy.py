@@ -45,9 +45,11 @@ def shipped_model(name: str = SHIPPED_MODEL) -> Path | None:
 
 
 def stats_path(path: Path) -> Path | None:
-    """The VecNormalize statistics of model ``path``: ``X_vecnormalize.pkl``, else ``vecnormalize.pkl``, else ``None``."""
+    """The VecNormalize statistics of model ``path``: ``X_vecnormalize.pkl``, else ``vecnormalize.pkl``,
+    else RL Zoo's ``X/vecnormalize.pkl`` beside ``X.zip``, else ``None``."""
     path = Path(path)
-    for cand in (path.with_name(path.stem + VECNORM_SUFFIX), path.with_name("vecnormalize.pkl")):
+    cands = (path.with_name(path.stem + VECNORM_SUFFIX), path.with_name("vecnormalize.pkl"), path.parent / path.stem / "vecnormalize.pkl")
+    for cand in cands:
         if cand.is_file():
             return cand
     return None

@@ -1,0 +1,42 @@
+# RL Baselines3 Zoo hyperparameters for td3, generated from agents/hyperparams/td3.yml by
+# `python -m agents.zoo` (do not edit; a test checks it is up to date). Use:
+#   python -m rl_zoo3.train --algo td3 --env SlewCrane-v0 --gym-packages crane_env -conf agents/hyperparams/zoo/td3.yml
+# Dropped (train.py only), and so lost under the Zoo:
+#   hold_load_init: the fresh policy's mean action does not start at the torque that holds the load (SPEC §6)
+#   demo_starts: every training episode starts from rest (none part-way through the LP plan)
+#   kickstart: no imitation of a baseline before RL
+# The Zoo also selects its best model by the evaluation reward, not by train.py's yardsticks.
+SlewCrane-v0:
+  n_envs: 4
+  n_timesteps: 350000.0
+  policy: MlpPolicy
+  normalize: {norm_obs: true, norm_reward: false}
+  env_kwargs:
+    reward_config: {w_speed_lin: 0.5, w_oscillation_lin: 1.0, cost_cap: 2.0, bonus_usable: 3.0, w_torque_reserve: 1.0}
+  learning_rate: 0.001
+  buffer_size: 300000
+  batch_size: 256
+  gamma: 0.995
+  train_freq: 8
+  gradient_steps: 8
+  learning_starts: 2000
+  noise_type: normal
+  noise_std: 0.1
+  policy_kwargs: dict(net_arch=[128, 128])
+SlewCraneRandom-v0:
+  n_envs: 4
+  n_timesteps: 350000.0
+  policy: MlpPolicy
+  normalize: {norm_obs: true, norm_reward: false}
+  env_kwargs:
+    reward_config: {w_speed_lin: 0.5, w_oscillation_lin: 1.0, cost_cap: 2.0, bonus_usable: 3.0, w_torque_reserve: 1.0}
+  learning_rate: 0.001
+  buffer_size: 300000
+  batch_size: 256
+  gamma: 0.995
+  train_freq: 8
+  gradient_steps: 8
+  learning_starts: 2000
+  noise_type: normal
+  noise_std: 0.1
+  policy_kwargs: dict(net_arch=[128, 128])

@@ -1,0 +1,102 @@
+"""RL Baselines3 Zoo configurations generated from the project's hyperparameters.
+
+``agents/hyperparams/<algo>.yml`` is in the Zoo's layout but holds keys only ``train.py`` knows
+and writes ``activation_fn: tanh``; :func:`zoo_hyperparams` turns it into what
+``python -m rl_zoo3.train`` reads, and ``python -m agents.zoo`` rewrites the shipped files
+``agents/hyperparams/zoo/<algo>.yml`` (a test checks they are up to date)::
+
+    python -m rl_zoo3.train --algo ppo --env SlewCrane-v0 --gym-packages crane_env \\
+        -conf agents/hyperparams/zoo/ppo.yml
+"""
+
+from __future__ import annotations
+
+import argparse
+import copy
+from pathlib import Path
+from typing import Any
+
+import yaml
+
+#: Keys of the project's files that the Zoo has no counterpart for; dropped, with what is lost.
+DROPPED = {
+    "hold_load_init": "the fresh policy's mean action does not start at the torque that holds the load (SPEC §6)",
+    "demo_starts": "every training episode starts from rest (none part-way through the LP plan)",
+    "kickstart": "no imitation of a baseline before RL",
+}
+ZOO_DIR = Path(__file__).resolve().parent / "hyperparams" / "zoo"
+
+
+def policy_kwargs_code(policy_kwargs: dict[str, Any]) -> str:
+    """``policy_kwargs`` as the Python expression the Zoo evaluates, ``activation_fn`` as ``nn.<Class>``.
+
+    Raises:
+        ValueError: for an unknown ``activation_fn`` name.
+    """
+    from agents.rl import _activation
+
+    def code(key: str | None, value: Any) -> str:
+        if key == "activation_fn" and isinstance(value, str):
+            return f"nn.{_activation(value).__name__}"
+        if isinstance(value, dict) and all(isinstance(k, str) and k.isidentifier() for k in value):
+            return f"dict({', '.join(f'{k}={code(k, v)}' for k, v in value.items())})"
+        return repr(value)
+
+    return code(None, policy_kwargs)
+
+
+def zoo_hyperparams(algo: str) -> dict[str, dict[str, Any]]:
+    """The Zoo's hyperparameters of ``algo`` for every env id of ``agents/hyperparams/<algo>.yml``:
+    the same values, without the keys of :data:`DROPPED`, ``policy_kwargs`` as Zoo code."""
+    from agents.rl import HYPERPARAMS_DIR, algorithms
+
+    if algo not in algorithms():
+        raise ValueError(f"unknown algo {algo!r}; choose from {sorted(algorithms())}")
+    table = yaml.safe_load((HYPERPARAMS_DIR / f"{algo}.yml").read_text())
+    out = {}
+    for env_id, hp in table.items():
+        hp = {k: copy.deepcopy(v) for k, v in hp.items() if k not in DROPPED}  # no YAML aliases between envs
+        if hp.get("policy_kwargs"):
+            hp["policy_kwargs"] = policy_kwargs_code(hp["policy_kwargs"])
+        out[env_id] = hp
+    return out
+
+
+def zoo_yaml(algo: str) -> str:
+    """The text of ``agents/hyperparams/zoo/<algo>.yml``: a header saying what is lost, then the YAML."""
+    lost = "\n".join(f"#   {key}: {what}" for key, what in DROPPED.items())
+    header = (
+        f"# RL Baselines3 Zoo hyperparameters for {algo}, generated from agents/hyperparams/{algo}.yml by\n"
+        "# `python -m agents.zoo` (do not edit; a test checks it is up to date). Use:\n"
+        f"#   python -m rl_zoo3.train --algo {algo} --env SlewCrane-v0 --gym-packages crane_env -conf agents/hyperparams/zoo/{algo}.yml\n"
+        "# Dropped (train.py only), and so lost under the Zoo:\n"
+        f"{lost}\n"
+        "# The Zoo also selects its best model by the evaluation reward, not by train.py's yardsticks.\n"
+    )
+    return header + yaml.safe_dump(zoo_hyperparams(algo), sort_keys=False, default_flow_style=None, width=120)
+
+
+def write_zoo_configs(out_dir: Path = ZOO_DIR, algos: list[str] | None = None) -> list[Path]:
+    """Write ``<out_dir>/<algo>.yml`` for ``algos`` (default: every trainable algorithm)."""
+    from agents.rl import algorithms
+
+    out_dir.mkdir(parents=True, exist_ok=True)
+    paths = []
+    for algo in algos or sorted(algorithms()):
+        path = out_dir / f"{algo}.yml"
+        path.write_text(zoo_yaml(algo))
+        paths.append(path)
+    return paths
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description="Write the RL Zoo configurations agents/hyperparams/zoo/<algo>.yml")
+    ap.add_argument("--out", type=Path, default=ZOO_DIR, help="output folder (default: agents/hyperparams/zoo)")
+    args = ap.parse_args(argv)
+    for path in write_zoo_configs(args.out):
+        print(f"wrote {path}")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
