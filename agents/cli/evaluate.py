@@ -36,6 +36,11 @@ def build_parser() -> argparse.ArgumentParser:
     ap.add_argument("--sweep", action="store_true", help="also run the robustness grid over m, l, l1, rho (controllers designed for nominal)")
     ap.add_argument("--sweep-factors", default=None, help="comma-separated factors on the nominal values (default 0.6,0.8,0.9,1.1,1.2,1.4)")
     ap.add_argument("--no-plots", action="store_true", help="skip the PNGs")
+    ap.add_argument("--video", action="store_true",
+                    help="also write video_<controller>.gif (and .mp4 with the 'video' extra), each next to the direct start")
+    ap.add_argument("--video-seconds", type=float, default=None, help="video length [s] (default 15)")
+    ap.add_argument("--video-fps", type=float, default=None, help="video frames per second (default 10)")
+    ap.add_argument("--video-scale", type=float, default=None, help="video size relative to 600x420 px per panel (default 0.5)")
     return ap
 
 
@@ -51,6 +56,22 @@ def parse_params(items: list[str]) -> dict[str, float]:
         except ValueError:
             raise ValueError(f"--param {name.strip()}: not a number: {value!r}") from None
     return out
+
+
+def video_settings(args) -> dict[str, float]:
+    """``seconds``, ``fps``, ``scale`` of ``--video`` (defaults filled in); ValueError for a value
+    that is not positive or a ``--video-*`` flag without ``--video``."""
+    given = {"seconds": args.video_seconds, "fps": args.video_fps, "scale": args.video_scale}
+    if not args.video:
+        unused = [f"--video-{k}" for k, v in given.items() if v is not None]
+        if unused:
+            raise ValueError(f"{', '.join(unused)} only applies with --video")
+        return {}
+    from agents.video import VIDEO_DEFAULTS, check_video_settings
+
+    settings = {k: (VIDEO_DEFAULTS[k] if v is None else v) for k, v in given.items()}
+    check_video_settings(settings, prefix="--video-")
+    return settings
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -79,6 +100,7 @@ def _evaluate(args) -> int:
         raise ValueError(f"--controllers: unknown {', '.join(unknown)}; choose from {', '.join(BASELINES)}")
     if args.episodes < 1:
         raise ValueError(f"--episodes must be >= 1, got {args.episodes}")
+    video = video_settings(args)
     plant = DEFAULT_PARAMS.replace(**parse_params(args.param))
     design = plant if args.redesign else DEFAULT_PARAMS
     controllers = make_baselines(design, names, target_speed=plant.omega_star)
@@ -97,6 +119,13 @@ def _evaluate(args) -> int:
         plots=not args.no_plots, note=note,
     )
     print(format_table(results))
+    if args.video:
+        from agents.video import video_rollouts, write_videos
+
+        ref = {} if "direct" in controllers else make_baselines(design, ["direct"], target_speed=plant.omega_star)
+        rollouts = video_rollouts({**controllers, **ref}, plant, args.horizon)
+        paths = write_videos(rollouts, plant, args.out, **video)
+        print(f"wrote {', '.join(p.name for p in paths)} to {args.out}")
     plan = lp_plan(design, plant.omega_star)
     print(f"\nLP limit (design plant): {plan.seconds:.2f} s ({plan.steps} periods of 50 ms)")
     if args.sweep:
