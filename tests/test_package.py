@@ -43,11 +43,13 @@ def fresh_venv(path: Path) -> Path:
     subprocess.run([sys.executable, "-m", "venv", "--without-pip", str(path)], check=True)
     deps = path / "deps"
     deps.mkdir()
-    site = Path(sysconfig.get_paths()["purelib"])
-    for entry in site.iterdir():
-        if entry.name.startswith(("slewcrane", "__editable__", "_virtualenv")) or entry.suffix == ".pth":
-            continue  # the project's editable install (and path hooks) must not leak in
-        (deps / entry.name).symlink_to(entry)
+    sites = [Path(p) for p in sys.path if Path(p).name in ("site-packages", "dist-packages") and Path(p).is_dir()]
+    for site in sites or [Path(sysconfig.get_paths()["purelib"])]:  # in sys.path order: the first of a name wins
+        for entry in site.iterdir():
+            if entry.name.startswith(("slewcrane", "__editable__", "_virtualenv")) or entry.suffix == ".pth":
+                continue  # the project's editable install (and path hooks) must not leak in
+            if not (deps / entry.name).exists():
+                (deps / entry.name).symlink_to(entry)
     python = path / "bin" / "python"
     purelib = _run([python, "-c", "import sysconfig; print(sysconfig.get_paths()['purelib'])"], path).stdout.strip()
     Path(purelib, "_deps.pth").write_text(str(deps) + "\n")
