@@ -1,3 +1,5 @@
 """Controllers for SlewCrane: the shared ``predict`` protocol (:mod:`agents.base`), the classical
-baselines (:mod:`agents.baselines`), trained SB3 policies (:mod:`agents.policy`), the one rollout
-loop and its reports (:mod:`agents.evaluation`) and SB3 training (:mod:`agents.rl`)."""
+baselines (:mod:`agents.baselines`), trained SB3 policies (:mod:`agents.policy`; the shipped one
+in ``agents/models/``), the one rollout loop and its reports (:mod:`agents.evaluation`), videos
+(:mod:`agents.video`), SB3 training (:mod:`agents.rl`), RL Zoo configurations (:mod:`agents.zoo`)
+and the command-line programs (:mod:`agents.cli`)."""
