@@ -16,6 +16,8 @@ import numpy as np
 
 #: Suffix of the VecNormalize statistics saved beside a model (agents.rl saves them so).
 VECNORM_SUFFIX = "_vecnormalize.pkl"
+#: The policy shipped as package data (``agents/models/``), evaluated as ``policy`` by default.
+SHIPPED_MODEL = "ppo_SlewCrane-v0"
 #: Algorithms tried, in order, when no sidecar names one.
 ALGO_ORDER = ("ppo", "sac", "td3", "tqc", "a2c", "trpo", "ddpg", "ars", "recurrentppo", "crossq")
 
@@ -33,10 +35,21 @@ def _algorithm_classes() -> dict[str, type]:
     return table
 
 
+def shipped_model(name: str = SHIPPED_MODEL) -> Path | None:
+    """The path of the shipped model ``agents/models/<name>.zip`` (package data, found with
+    :mod:`importlib.resources` in a checkout and in an installed wheel alike), ``None`` if absent."""
+    from importlib.resources import files
+
+    path = Path(str(files("agents") / "models" / f"{name}.zip"))
+    return path if path.is_file() else None
+
+
 def stats_path(path: Path) -> Path | None:
-    """The VecNormalize statistics of model ``path``: ``X_vecnormalize.pkl``, else ``vecnormalize.pkl``, else ``None``."""
+    """The VecNormalize statistics of model ``path``: ``X_vecnormalize.pkl``, else ``vecnormalize.pkl``,
+    else RL Zoo's ``X/vecnormalize.pkl`` beside ``X.zip``, else ``None``."""
     path = Path(path)
-    for cand in (path.with_name(path.stem + VECNORM_SUFFIX), path.with_name("vecnormalize.pkl")):
+    cands = (path.with_name(path.stem + VECNORM_SUFFIX), path.with_name("vecnormalize.pkl"), path.parent / path.stem / "vecnormalize.pkl")
+    for cand in cands:
         if cand.is_file():
             return cand
     return None
