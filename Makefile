@@ -7,7 +7,7 @@ PY     := $(VENV)/bin/python
 STAMP  := $(VENV)/.installed
 ARGS   ?=
 
-.PHONY: install test train evaluate paper bench clean
+.PHONY: install test train evaluate paper bench figures clean
 
 $(STAMP): requirements.lock pyproject.toml
 	test -x $(PY) || $(PYTHON) -m venv $(VENV)
@@ -36,3 +36,9 @@ bench: $(STAMP)
 
 clean:
 	rm -rf $(VENV) .pytest_cache
+
+# The stop's and the 90-degree move's figures (paper style: speeds, sway, torques of the direct
+# version, the LP limit and the shipped policy): out/figures/{stop,move_90}/overview.png and channels.
+figures: $(STAMP)
+	MPLBACKEND=Agg $(PY) evaluate.py --env SlewCraneStop-v0 --controllers direct,optimal --out out/figures/stop
+	MPLBACKEND=Agg $(PY) evaluate.py --env SlewCraneMove-v0 --target-angle 90 --controllers direct,optimal --out out/figures/move_90

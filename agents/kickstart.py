@@ -108,15 +108,18 @@ def kickstart(model, venv, env_id: str, env_kwargs: dict[str, Any] | None, cfg: 
     from stable_baselines3.common.vec_env import VecNormalize
 
     from agents.baselines import make_baseline
-    from agents.rl import env_kwargs_of
+    from agents.rl import env_kwargs_of, task_of
     from crane_env.vector_env import SlewCraneVectorEnv
 
     pol = model.policy
     if not hasattr(pol, "action_net"):
         raise ValueError("kickstart needs an on-policy algorithm with a Gaussian policy (ppo, a2c, trpo)")
     kwargs = env_kwargs_of(env_id, env_kwargs)
-    envs = SlewCraneVectorEnv(min(int(cfg["episodes"]), 64), **kwargs)
-    teacher = make_baseline(cfg["teacher"], kwargs.get("params"), **cfg["teacher_kwargs"])
+    task = task_of(env_id, kwargs)
+    if task.target_position:  # (one teacher per target angle; the envs draw theirs)
+        raise ValueError(f"kickstart supports the tasks without a target angle, not {env_id}")
+    envs = SlewCraneVectorEnv(min(int(cfg["episodes"]), 64), task=task, **kwargs)
+    teacher = make_baseline(cfg["teacher"], kwargs.get("params"), task=task, **cfg["teacher_kwargs"])
     norm = venv if isinstance(venv, VecNormalize) else None
     rng = np.random.default_rng(seed)
     device = pol.device

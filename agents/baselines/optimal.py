@@ -72,6 +72,9 @@ class PlanLimits:
             time"); the speed may fall again afterwards unless ``floor`` holds it.
         floor: ``beta' >= floor * omega*`` at every step from ``touch`` on (a fraction of
             ``omega*`` in (0, 1]; needs ``touch``): how far the speed may fall after touching.
+        duration: the plan's length [s] instead of the shortest (rounded up to whole control
+            periods): the smoothest plan of that length (least total variation of the command,
+            the objective every plan minimises at its length), e.g. for a torque-rate budget.
     """
 
     command: float = 1.0
@@ -80,11 +83,12 @@ class PlanLimits:
     reach: float | None = None
     touch: float | None = None
     floor: float | None = None
+    duration: float | None = None
 
     def __post_init__(self) -> None:
         if isinstance(self.command, bool) or not (isinstance(self.command, (int, float)) and 0.0 < self.command <= 1.0):
             raise ValueError(f"PlanLimits.command must be in (0, 1], got {self.command!r}")
-        for name in ("offset", "elastic", "reach", "touch", "floor"):
+        for name in ("offset", "elastic", "reach", "touch", "floor", "duration"):
             v = getattr(self, name)
             if v is not None and (isinstance(v, bool) or not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0)):
                 raise ValueError(f"PlanLimits.{name} must be a positive number or None, got {v!r}")
@@ -269,9 +273,17 @@ def _lp_plan(p: CraneParams, omega: float | None, dt: float, n_sub: int, limits:
     feasible = lambda K: _solve(p, omega, K, dt, n_sub, False, limits, task, theta).status == 0  # noqa: E731
     # lower bound: the rigid body cannot be faster than the command bound and M0 allow
     lo = max(1, int(task.min_time(p, omega, theta, limits.command * p.M_max) / dt) - 1)
-    hi = lo + 1
+    if limits.duration is not None:  # a given length: feasible or not
+        K = max(1, math.ceil(limits.duration / dt - 1e-9))
+        if not feasible(K):
+            raise ValueError(f"no zero-residual plan of {limits.duration} s under {limits} for these parameters")
+        lo, hi = K - 1, K
+    # grow the gap above the rigid bound geometrically (a long move's bound is close: doubling K
+    # itself would solve LPs of twice the plan's size), then bisect
+    step = max(1, lo // 16)
+    hi = lo + step if limits.duration is None else hi
     while not feasible(hi):
-        lo, hi = hi, 2 * hi
+        lo, hi, step = hi, hi + 2 * step, 2 * step
         if hi * dt > MAX_PLAN_SECONDS:
             raise ValueError(f"no zero-residual plan within {MAX_PLAN_SECONDS} s for these parameters")
     while hi - lo > 1:  # invariant: lo infeasible (or the bound), hi feasible

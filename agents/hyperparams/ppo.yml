@@ -36,14 +36,19 @@ SlewCrane-v0: &slewcrane
 SlewCraneRandom-v0:
   <<: *slewcrane
 
-# Braking (SPEC §8): the start-up's configuration; the demonstration starts on the stop's LP plan
-# under a swing limit of 2 m (4.2 s, 1.14x the stop's LP limit of 3.7 s).
+# Braking (SPEC §8): the start-up's configuration with a 25x torque-rate weight, and demonstration
+# starts on the smoothest 5 s stop (the LP plan of that length: usable at 4.70 s, 1.27x the stop's
+# LP limit of 3.7 s, torque-rate integral 295 kN m against the direct stop's 431; the shortest
+# plans need 1.0 MN m: a stop within 1.15x cannot beat the direct stop on that yardstick).
 SlewCraneStop-v0: &stop
   <<: *slewcrane
+  env_kwargs:
+    reward_config: {w_speed_lin: 0.5, w_oscillation_lin: 1.0, cost_cap: 2.0, bonus_usable: 3.0, w_torque_reserve: 1.0,
+                    w_torque_rate: 5.0}
   demo_starts:
     teacher: optimal
     fraction: 0.5
-    teacher_kwargs: {limits: {command: 0.95, offset: 2.0}}
+    teacher_kwargs: {limits: {duration: 5.0}}
 
 SlewCraneStopRandom-v0:
   <<: *stop
