@@ -26,6 +26,7 @@ from . import metrics
 from .params import DEFAULT_PARAMS, CraneParams
 from .simulate import Rollout
 from .tasks import Task, make_task
+from .tasks.move import move_task
 from .task import (
     N_LINEAR,
     O_DG,
@@ -691,8 +692,4 @@ class SlewCraneMoveEnv(SlewCraneEnv):
         task: Task | str | None = None,
         **kwargs: Any,
     ) -> None:
-        if task is None:
-            task = make_task("move", target_angle=target_angle, target_angle_range=target_angle_range)
-        elif target_angle is not None:
-            raise ValueError("pass either task or target_angle, not both")
-        super().__init__(*args, task=task, **kwargs)
+        super().__init__(*args, task=move_task(task, target_angle, target_angle_range), **kwargs)

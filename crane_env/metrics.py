@@ -126,25 +126,11 @@ def _trapezoid(y: np.ndarray, t: np.ndarray) -> np.ndarray:
     return np.trapezoid(y, t, axis=0)
 
 
-def compute(
-    t: np.ndarray,
-    *,
-    beta_d: np.ndarray,
-    d_g: np.ndarray,
-    d_p: np.ndarray,
-    nu1: np.ndarray,
-    nu: np.ndarray,
-    Mc: np.ndarray,
-    M: np.ndarray,
-    alpha_d: np.ndarray,
-    omega_star: float,
-    M0: float,
-    tail: float = TAIL,
-) -> dict[str, np.ndarray]:
-    """Every SPEC §4 yardstick of one start-up (or a batch), as arrays (NaN = undefined)."""
-    ok = usable(beta_d, d_g, d_p, omega_star)
-    return {"t95": t95(t, beta_d, omega_star),
-            **shared(t, ok, d_g=d_g, d_p=d_p, nu1=nu1, nu=nu, Mc=Mc, M=M, alpha_d=alpha_d, M0=M0, tail=tail)}
+def compute(t: np.ndarray, *, beta_d: np.ndarray, omega_star: float, tail: float = TAIL, **channels: Any) -> dict[str, np.ndarray]:
+    """Every SPEC §4 yardstick of one start-up (or a batch), as arrays (NaN = undefined): ``t95``, then
+    :func:`shared`'s with the start-up's band; ``channels``: :func:`shared`'s keyword arguments."""
+    ok = usable(beta_d, channels["d_g"], channels["d_p"], omega_star)
+    return {"t95": t95(t, beta_d, omega_star), **shared(t, ok, tail=tail, **channels)}
 
 
 def shared(

@@ -810,10 +810,6 @@ class SlewCraneMoveVectorEnv(SlewCraneVectorEnv):
         task: Task | str | None = None,
         **kwargs: Any,
     ) -> None:
-        from .tasks import make_task
+        from .tasks.move import move_task
 
-        if task is None:
-            task = make_task("move", target_angle=target_angle, target_angle_range=target_angle_range)
-        elif target_angle is not None:
-            raise ValueError("pass either task or target_angle, not both")
-        super().__init__(num_envs, *args, task=task, **kwargs)
+        super().__init__(num_envs, *args, task=move_task(task, target_angle, target_angle_range), **kwargs)

@@ -133,3 +133,14 @@ class MoveTask(Task):
 
     def describe(self):
         return {"task": self.name, "target_angle": self.target_angle, "target_angle_range": list(self.target_angle_range)}
+
+
+def move_task(task: Task | str | None = None, target_angle: float | None = None,
+              target_angle_range: tuple[float, float] = DEFAULT_ANGLE_RANGE) -> Task | str:  # fmt: skip
+    """The task of a move env's arguments: ``task`` as given, else a :class:`MoveTask` of the target
+    arguments (``ValueError`` for both)."""
+    if task is None:
+        return MoveTask(target_angle, target_angle_range)
+    if target_angle is not None:
+        raise ValueError("pass either task or target_angle, not both")
+    return task
