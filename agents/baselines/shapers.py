@@ -10,7 +10,12 @@ Design (for the *design* parameters, nominal by default):
    gripper mode, 1.080 and 3.761 rad/s with the torque held at the defaults, shifted and
    damped a little by the speed loop;
 3. a shaper (ZV, ZVD or EI, Singer & Seering 1990, Singhose et al. 1994) for each mode,
-   convolved, shapes a rate-limited ramp of the speed reference from 0 to ``omega*``.
+   convolved, shapes the task's rate-limited speed reference (:func:`speed_ramps`): a ramp from 0
+   to ``omega*`` (the start-up), from ``omega*`` down to 0 (the stop), or the move's trapezoid
+   0 -> ``omega*`` -> 0 of area ``theta``. The motor-speed PI's integral makes the motor angle follow
+   the reference's angle, and at rest ``alpha - beta = M0/c`` as at the start, so the crane turns by
+   the reference's area; the shaped trapezoid (a convex combination of shifted trapezoids) keeps
+   its area and never exceeds its peak ``omega*``.
 
 The shaped reference then carries no energy at the two pendulum modes of the closed loop
 (the shaper's zeros cancel them), so the start leaves no residual sway on the design plant.
@@ -27,11 +32,17 @@ from scipy.optimize import brentq, fsolve
 from crane_env import CraneParams
 
 from ..base import Controller
+from .tuning import batch_closed_loop
 from .linear import Z_ALPHA_D, discrete_modes, pendulum_share, relative_model, total_inertia
 
 Shaper = tuple[np.ndarray, np.ndarray]  # (amplitudes, times [s])
 #: Vibration tolerance of the EI shaper (5 %, the usual choice).
 EI_VTOL = 0.05
+#: The move's reference peak is lowered (at most this many times) until the design plant's crane
+#: keeps ``beta' <= (1 + PEAK_TOL) omega*`` at the control steps: the payload's swing during the
+#: shaped transitions pushes the jib past the motor's reference.
+PEAK_ITERATIONS = 6
+PEAK_TOL = 1e-3
 
 
 # --------------------------------------------------------------------------- shapers
@@ -133,6 +144,29 @@ def shaped_ramp(shaper: Shaper, t: np.ndarray, final: float, accel: float) -> np
     return np.sum(A * np.clip(accel * tau, 0.0, final), axis=-1)
 
 
+Ramp = tuple[float, float, float]  # (start [s], speed change [rad/s], |acceleration| [rad/s^2])
+
+
+def speed_ramps(start: float, final: float, up: float, down: float, theta: float | None = None) -> list[Ramp]:
+    """The unshaped speed reference as rate-limited ramps: from ``start`` to ``final`` [rad/s] at the
+    acceleration ``up`` (speeding up) or ``down`` (braking); with ``theta`` [rad], the move's trapezoid
+    from rest to rest of area ``theta``: up to ``final`` (the peak, lower when ``theta`` is too short
+    for a cruise), cruise, down to 0 (area ``v t_b + v^2/(2 down) - v^2/(2 up)`` for a braking start ``t_b``)."""
+    if theta is None:
+        change = final - start
+        return [(0.0, change, up if change > 0 else down)]
+    if not (np.isfinite(theta) and theta > 0):
+        raise ValueError(f"the move's target angle theta must be positive and finite, got {theta!r}")
+    v = min(final, math.sqrt(2.0 * theta / (1.0 / up + 1.0 / down)))
+    t_b = (theta - v**2 / (2.0 * down) + v**2 / (2.0 * up)) / v
+    return [(0.0, v, up), (t_b, -v, down)]
+
+
+def shaped_reference(shaper: Shaper, ramps: list[Ramp], t: np.ndarray) -> np.ndarray:
+    """The shaped speed reference at ``t``: the sum of the shaped ``ramps`` (from a start speed of 0)."""
+    return sum(np.sign(h) * shaped_ramp(shaper, np.asarray(t) - t0, abs(h), a) for t0, h, a in ramps)
+
+
 # --------------------------------------------------------------------------- speed loop
 def pi_closed_loop(p: CraneParams, kp: float, ki: float, dt: float, omega: float | None = None) -> np.ndarray:
     """The closed loop of the plant's control-period map and the discrete motor-speed PI.
@@ -176,11 +210,11 @@ class ShapedSpeedController(Controller):
     :param kind: ``"zv"``, ``"zvd"`` or ``"ei"``.
     :param bandwidth: speed-loop bandwidth [rad/s]: ``kp = J_tot bandwidth``, ``ki = kp bandwidth / 4``.
     :param accel_fraction: the unshaped ramp's acceleration as a fraction of
-        ``(M_max - M0)/J_tot`` (headroom for the feedback).
+        ``(M_max - M0)/J_tot`` (speeding up; ``(M_max + M0)/J_tot`` braking: headroom for the feedback).
     """
 
     n_memory = 1
-    tasks = ("start",)
+    tasks = ("start", "stop", "move")
 
     def __init__(
         self,
@@ -205,24 +239,44 @@ class ShapedSpeedController(Controller):
         self.kp = self.J_tot * bandwidth
         self.ki = self.kp * bandwidth / 4.0
         self.accel = accel_fraction * (p.M_max - p.M0) / self.J_tot
+        self.brake = accel_fraction * (p.M_max + p.M0) / self.J_tot
         self.modes = pendulum_modes(p, self.kp, self.ki, self.dt)
         self.shaper = convolve(*(SHAPERS[kind](wn, z) for wn, z in self.modes))
+        task, w = self.task, self.target_speed
+        self.final_ref = task.final_speed * w
+        self.peak = w if task.target_position else self.final_ref
+        self._set_reference(self.peak)
+        if task.speed_limit is not None:  # the move: lower the peak until the crane keeps the limit
+            limit = task.speed_limit * w
+            for _ in range(PEAK_ITERATIONS):
+                peak = float(batch_closed_loop(p, self.torque, 1, 1, dt=self.dt, omega=w, task=task, theta=self.theta)["peak_speed"][0])
+                if peak <= limit * (1.0 + PEAK_TOL):
+                    break
+                self.peak *= limit / peak
+                self._set_reference(self.peak)
+
+    def _set_reference(self, peak: float) -> None:
+        """The shaped reference of the task with the (unshaped) peak ``peak`` [rad/s] (the move's)."""
+        task = self.task
+        start = float(task.initial_state(self.params, self.target_speed, self.theta)[5])
+        target = peak if task.target_position else self.final_ref
+        self.ramps = speed_ramps(start, target, self.accel, self.brake, self.theta if task.target_position else None)
         # the reference per control period: speed at the period's start, mean acceleration over it
-        ramp_end = self.shaper[1][-1] + self.target_speed / self.accel
+        ramp_end = self.shaper[1][-1] + max(t0 + abs(h) / a for t0, h, a in self.ramps)
         n = int(math.ceil(ramp_end / self.dt)) + 1
-        r = shaped_ramp(self.shaper, np.arange(n + 1) * self.dt, self.target_speed, self.accel)
+        r = start + shaped_reference(self.shaper, self.ramps, np.arange(n + 1) * self.dt)
         self.w_ref, self.a_ref = r[:-1], np.diff(r) / self.dt
 
     @property
     def reference_duration(self) -> float:
-        """Time until the shaped reference reaches ``omega*`` [s]."""
+        """Time until the shaped reference reaches its final value [s]."""
         return self.w_ref.size * self.dt
 
     def reference(self, k: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Reference speed and acceleration at step indices ``k``."""
         inside = k < self.w_ref.size
         kk = np.clip(k, 0, self.w_ref.size - 1)
-        return np.where(inside, self.w_ref[kk], self.target_speed), np.where(inside, self.a_ref[kk], 0.0)
+        return np.where(inside, self.w_ref[kk], self.final_ref), np.where(inside, self.a_ref[kk], 0.0)
 
     def torque(self, k, x, memory):
         p = self.params
@@ -244,4 +298,6 @@ class ShapedSpeedController(Controller):
             "accel": self.accel,
             "impulses": len(self.shaper[0]),
             "reference_duration": round(self.reference_duration, 3),
+            "task": self.task.name,
+            "peak": self.peak,
         }

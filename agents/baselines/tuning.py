@@ -16,6 +16,7 @@ import numpy as np
 from crane_env import CONTROL_DT, CraneParams, Rollout, torque_drive_plant
 from crane_env import dynamics as dyn
 from crane_env import metrics
+from crane_env.tasks import START, Task
 
 TorqueFn = Callable[[int, np.ndarray, np.ndarray], tuple[np.ndarray, np.ndarray]]
 
@@ -28,19 +29,26 @@ def batch_closed_loop(
     torque: TorqueFn,
     n: int,
     n_memory: int = 0,
-    horizon: float = TUNING_HORIZON,
+    horizon: float | None = None,
     dt: float = CONTROL_DT,
     omega: float | None = None,
+    task: Task = START,
+    theta: float = 0.0,
 ) -> dict[str, np.ndarray]:
-    """Yardsticks ``{name: (n,)}`` of ``n`` closed loops ``M_cmd, mem = torque(k, x, mem)`` from eq. 17.
+    """Yardsticks ``{name: (n,)}`` of ``n`` closed loops ``M_cmd, mem = torque(k, x, mem)`` of ``task``
+    (the start-up by default: from eq. 17), from the task's start, scored with the task's yardsticks.
 
-    :param torque: batched law: step index ``k``, states ``(n, 9)``, memory ``(n, n_memory)``.
-    :param omega: target speed (``p.omega_star`` by default).
-    :return: the yardsticks, plus ``final_speed_error``: ``|beta'/omega - 1|`` at the horizon.
+    :param torque: batched law: step index ``k``, task-frame states ``(n, 9)``, memory ``(n, n_memory)``.
+    :param horizon: [s]; the task's evaluation horizon by default (:data:`TUNING_HORIZON` for the start-up).
+    :param omega: the task's reference speed (``p.omega_star`` by default).
+    :param theta: the target angle [rad] (the move's).
+    :return: the yardsticks, plus ``final_speed_error``: ``|beta'/omega - final_speed|`` at the horizon.
     """
     plant = torque_drive_plant(p, dt)
+    omega = p.omega_star if omega is None else float(omega)
+    horizon = task.horizon(p, omega, theta) if horizon is None else horizon
     steps = int(round(horizon / dt))
-    x = dyn.initial_state(p, "torque", (n,))
+    x = np.broadcast_to(task.initial_state(p, omega, theta), (n, dyn.N_TORQUE)).copy()
     mem = np.zeros((n, n_memory))
     X = np.empty((steps + 1, n, dyn.N_TORQUE))
     X[0] = x
@@ -48,9 +56,9 @@ def batch_closed_loop(
         u, mem = torque(k, x, mem)
         x = plant.step(x, u)
         X[k + 1] = x
-    omega = p.omega_star if omega is None else float(omega)
-    out = metrics.rollout_metrics(Rollout.from_states(np.arange(steps + 1) * dt, X, p), p, omega)
-    out["final_speed_error"] = np.abs(X[-1, :, 5] / omega - 1.0)
+    rollout = Rollout.from_states(np.arange(steps + 1) * dt, task.to_absolute(X, theta), p)
+    out = metrics.rollout_metrics(rollout, p, omega, task=task, theta=theta)
+    out["final_speed_error"] = np.abs(X[-1, :, 5] / omega - task.final_speed)
     return out
 
 
