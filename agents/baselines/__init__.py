@@ -5,11 +5,14 @@ name        controller
 ==========  ==========================================================================
 direct      the paper's direct-on-line start (induction-motor model), :class:`DirectStart`;
             the direct stop and the direct move (SPEC §8), :class:`DirectStop`, :class:`DirectMove`
-ramp        a tuned open-loop torque S-curve (the paper's smooth start), :class:`RampStart`
-zv/zvd/ei   input-shaped speed reference + motor-speed PI, :class:`ShapedSpeedController`
-lqr         full-state LQR with anti-windup integral action, :class:`LQRController`
+ramp        tuned open-loop torque S-curves (the paper's smooth start; the braking S-curve; the move's
+            S-curve, cruise and braking S-curve timed for the rigid travel), :class:`Ramp`
+zv/zvd/ei   input-shaped speed reference (the task's ramp or the move's trapezoid) + motor-speed PI,
+            :class:`ShapedSpeedController`
+lqr         full-state LQR with anti-windup integral action (start, stop); LQR tracking of the ramp's
+            move with the angle error (move), :class:`LQRController`
 optimal     the LP's time-optimal zero-residual plan of the task (the physical limit), :class:`OptimalPlan`
-tracking    the LP plan (under swing/load limits) with LQR feedback around it, :class:`TrackingPlan`
+tracking    the task's LP plan (under swing/load limits) with LQR feedback around it, :class:`TrackingPlan`
 ==========  ==========================================================================
 
 Each is built for *design* parameters (nominal by default) and a task (``task=``, the start-up by
@@ -29,7 +32,7 @@ from ..base import Controller, ScheduleController
 from .direct import DirectMove, DirectStart, DirectStop, make_direct
 from .lqr import LQRController, lqr_gain, tune_lqr
 from .optimal import LPPlan, OptimalPlan, lp_limit, lp_plan
-from .ramp import RampStart, s_curve_commands, tune_ramp
+from .ramp import Ramp, RampStart, s_curve_commands, tune_ramp
 from .tracking import TrackingPlan
 from .shapers import ShapedSpeedController, convolve, ei_shaper, residual_vibration, zv_shaper, zvd_shaper
 
@@ -44,7 +47,7 @@ def _shaped(kind: str) -> Callable[..., Controller]:
 #: Baseline names in reporting order, with their factories ``(design params, **kwargs) -> controller``.
 BASELINES: dict[str, Callable[..., Controller]] = {
     "direct": make_direct,
-    "ramp": RampStart,
+    "ramp": Ramp,
     "zv": _shaped("zv"),
     "zvd": _shaped("zvd"),
     "ei": _shaped("ei"),
@@ -94,6 +97,7 @@ __all__ = [
     "LPPlan",
     "LQRController",
     "OptimalPlan",
+    "Ramp",
     "RampStart",
     "ScheduleController",
     "ShapedSpeedController",

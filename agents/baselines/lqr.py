@@ -61,11 +61,12 @@ INTEGRATION_ZONE = 5 * SPEED_TOL
 TUNING_VARIATIONS = (("M0", 0.8), ("M0", 1.2)) + tuple((n, f) for n in ("m", "l", "l1", "rho") for f in (0.9, 1.1))
 #: log10 of the weights in :data:`WEIGHT_NAMES` order, from ``tune_lqr(CraneParams(), seed=0)`` (the start-up).
 DEFAULT_LOG_WEIGHTS = (0.88, 1.27, 0.95, -0.42, -0.32, 0.72, 0.54, 1.84, -1.12, 1.66)
-#: The stop's, from ``tune_lqr(CraneParams(), seed=0, task="stop")``.
-STOP_LOG_WEIGHTS = DEFAULT_LOG_WEIGHTS
+#: The stop's, from ``tune_lqr(CraneParams(), seed=0, task="stop")`` (78-108 s on this 2-core machine under
+#: load): 3.65 s to usable on the nominal plant, against 4.9 s with the start-up's weights.
+STOP_LOG_WEIGHTS = (-1.56, 1.73, -2.23, 0.02, -0.52, 1.33, 1.53, -1.02, -0.8, 1.01)
 #: The move's (the ninth weight on the angle from the target), from
-#: ``tune_lqr(CraneParams(), seed=0, task="move", theta=math.radians(90))``.
-MOVE_LOG_WEIGHTS = DEFAULT_LOG_WEIGHTS
+#: ``tune_lqr(CraneParams(), seed=0, task="move", theta=math.radians(90))`` (74-82 s on this machine under load).
+MOVE_LOG_WEIGHTS = (0.37, -1.55, -2.65, -1.54, -0.47, -3.08, 1.25, 0.13, 1.53, 0.99)
 #: The default weights of each task.
 TASK_LOG_WEIGHTS = {"start": DEFAULT_LOG_WEIGHTS, "stop": STOP_LOG_WEIGHTS, "move": MOVE_LOG_WEIGHTS}
 #: The move's governor predicts the crane's speed this many control periods ahead (:func:`track_law`).
@@ -243,8 +244,16 @@ def tuning_plants(p: CraneParams) -> list[CraneParams]:
     return [p] + [p.replace(**{n: getattr(p, n) * f}) for n, f in TUNING_VARIATIONS]
 
 
+#: The tuning ranks a design first by the number of tuning plants on which it is not usable, then by
+#: its worst ``time_to_usable`` [s] on the others: the score is ``NOT_USABLE_COST x count + worst``.
+NOT_USABLE_COST = 1.0e3
+
+
 def _scores(p: CraneParams, omega: float, dt: float, candidates: np.ndarray, task: Task, theta: float) -> np.ndarray:
-    """Worst tuning score of each candidate (one gain, designed for ``p``) over :func:`tuning_plants`."""
+    """The min-max tuning score of each candidate (one gain, designed for ``p``) over :func:`tuning_plants`:
+    ``NOT_USABLE_COST`` per plant where it is not usable plus its worst ``time_to_usable`` elsewhere
+    (a plant that no candidate makes usable still leaves a ranking; a long move's ``time_to_usable``
+    beyond 40 s counts as usable)."""
     moving = task.target_position
     K = np.array([lqr_gain(p, omega, c, dt, position=moving) for c in candidates])
     if moving:
@@ -258,11 +267,14 @@ def _scores(p: CraneParams, omega: float, dt: float, candidates: np.ndarray, tas
         def law(k, x, mem):
             return lqr_law(K, relative_state(x) - target, mem[:, 0], p, dt, zone)
 
-    runs = [
-        score(batch_closed_loop(plant, law, len(candidates), 1, dt=dt, omega=omega, task=task, theta=theta), converge=True)
+    runs = np.array([
+        score(batch_closed_loop(plant, law, len(candidates), 1, dt=dt, omega=omega, task=task, theta=theta),
+              horizon=np.inf, converge=True)
         for plant in tuning_plants(p)
-    ]
-    return np.max(runs, axis=0)
+    ])  # fmt: skip
+    bad = ~np.isfinite(runs)
+    worst = np.max(np.where(bad, 0.0, runs), axis=0)
+    return NOT_USABLE_COST * bad.sum(axis=0) + worst
 
 
 def tune_lqr(

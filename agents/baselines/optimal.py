@@ -259,7 +259,8 @@ def lp_plan(
     task = make_task(task)
     kind = type(task)()  # (the plan depends on the task's kind and theta, not on its options)
     theta = float(theta) if task.target_position else 0.0
-    return _lp_plan(p, None if omega is None else float(omega), dt, n_sub, limits, kind, theta)
+    omega = p.omega_star if omega is None else float(omega)  # (one cache entry whether omega is given or not)
+    return _lp_plan(p, omega, dt, n_sub, NO_LIMITS if limits is None else limits, kind, theta)
 
 
 @lru_cache(maxsize=128)
