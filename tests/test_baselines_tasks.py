@@ -13,7 +13,7 @@ from agents.base import Controller
 from agents.baselines import make_baseline, supports
 from agents.baselines.episodes import task_episode
 from agents.baselines.direct import rigid_final, rigid_map
-from agents.baselines.lqr import LQRController, tune_lqr
+from agents.baselines.lqr import LQRController, track_law, tune_lqr
 from agents.baselines.ramp import Ramp, move_commands, s_curve_commands, shortest_duration, tune_ramp
 from agents.baselines.shapers import ShapedSpeedController
 from agents.baselines.tuning import batch_closed_loop
@@ -166,3 +166,18 @@ def test_lqr_and_tracking_correct_a_heavier_payload_where_the_open_loop_plans_do
             else:
                 assert m["time_to_usable"] is not None, (task, name)
 
+
+
+def test_the_governor_brakes_what_the_reference_would_not_and_leaves_the_reference_alone():
+    c = make_baseline("tracking", P, task="move", theta=math.radians(90.0))
+    ref = c.reference
+    k = np.array([int(np.argmax(ref.ahead))])  # ten periods before the plan rides at omega*
+    assert ref.ahead[k[0]] == pytest.approx(W, rel=1e-3)
+    on = track_law(c.K, ref, k, ref.x[k], P, P.M_max, W)
+    assert on[0] == pytest.approx(ref.u[k[0]], rel=1e-9)  # no deviation: the plan's own command
+    behind = ref.x[k].copy()
+    behind[:, :4] -= 0.05  # the whole crane 0.05 rad behind the plan, at its speed: the feedback speeds up
+    free, governed = track_law(c.K, ref, k, behind, P, P.M_max, None), track_law(c.K, ref, k, behind, P, P.M_max, W)
+    _, gain = ref.governor
+    assert free[0] > ref.u[k[0]] and governed[0] < free[0]
+    assert governed[0] == pytest.approx(ref.u[k[0]] + (W - ref.ahead[k[0]]) / gain, rel=1e-9)  # at the limit

@@ -22,8 +22,14 @@ with every error in units of its SPEC §4 tolerance (speeds 2 % of ``omega*``, o
   (its exact step row, in units of 5 cm on the slewing circle), and the gain tracks a reference
   trajectory (:class:`Reference`): the ``ramp`` baseline's move simulated on the design plant,
   ``M_cmd[k] = u_ref[k] - K (z[k] - z_ref[k], beta[k] - beta_ref[k])`` (after the reference: rest
-  at ``beta = 0`` under ``M0``). A governor keeps the feedback from pushing the crane past
-  ``omega*`` where the reference does not (:func:`track_law`).
+  at ``beta = 0`` under ``M0``). A governor keeps the crane below ``omega*`` as far as the
+  reference does (:func:`track_law`).
+
+Like every full-state controller here, it reads the state off the observation with its *design*
+parameters (:func:`~crane_env.task.state_from_observation`): the move's observation gives the
+remaining arc length ``rho (theta - beta)``, so a plant whose outreach ``rho`` differs from the
+design's misreads the angle still to go by as much (10 % of a 90-degree move is 9 degrees), and
+the angle feedback acts on the misread error until the crane is near the target.
 
 Weights: an LQR regulating from a start 50 tolerances away is dominated by saturation, so
 textbook weights (SPEC §6: ~7 s) are far from what the structure can do. :func:`tune_lqr`
@@ -65,8 +71,8 @@ DEFAULT_LOG_WEIGHTS = (0.88, 1.27, 0.95, -0.42, -0.32, 0.72, 0.54, 1.84, -1.12, 
 #: load): 3.65 s to usable on the nominal plant, against 4.9 s with the start-up's weights.
 STOP_LOG_WEIGHTS = (-1.56, 1.73, -2.23, 0.02, -0.52, 1.33, 1.53, -1.02, -0.8, 1.01)
 #: The move's (the ninth weight on the angle from the target), from
-#: ``tune_lqr(CraneParams(), seed=0, task="move", theta=math.radians(90))`` (74-82 s on this machine under load).
-MOVE_LOG_WEIGHTS = (0.37, -1.55, -2.65, -1.54, -0.47, -3.08, 1.25, 0.13, 1.53, 0.99)
+#: ``tune_lqr(CraneParams(), seed=0, task="move", theta=math.radians(90))`` (93 s on this machine under load).
+MOVE_LOG_WEIGHTS = (0.41, -1.86, -2.82, -1.84, -0.03, -3.02, 1.29, -0.07, 1.58, 1.28)
 #: The default weights of each task.
 TASK_LOG_WEIGHTS = {"start": DEFAULT_LOG_WEIGHTS, "stop": STOP_LOG_WEIGHTS, "move": MOVE_LOG_WEIGHTS}
 #: The move's governor predicts the crane's speed this many control periods ahead (:func:`track_law`).
@@ -118,15 +124,18 @@ class Reference:
     Attributes:
         u, x: as above; z: ``x``'s relative coordinates ``(K, 8)``; final: the relative coordinates
             after the reference (the steady motion at the task's final speed).
-        governor: ``(row, gain, const)`` of the crane's speed :data:`GOVERNOR_STEPS` periods ahead with
-            the command held: ``beta'_(k+N) = row @ z + gain M_cmd + const``.
+        governor: ``(row, gain)``: how a deviation from the reference changes the crane's speed
+            :data:`GOVERNOR_STEPS` periods ahead with the command's deviation held,
+            ``beta'_(k+N) - beta'_ref(k+N) = row @ (z - z_ref) + gain (M_cmd - u_ref)``.
+        ahead: ``beta'_ref(k+N)`` ``(K,)`` (0 beyond the reference: rest).
     """
 
     u: np.ndarray
     x: np.ndarray
     z: np.ndarray
     final: np.ndarray
-    governor: tuple[np.ndarray, float, float]
+    governor: tuple[np.ndarray, float]
+    ahead: np.ndarray
 
     @property
     def steps(self) -> int:
@@ -143,19 +152,28 @@ class Reference:
             x[k] = state
             state = plant.step(state, uk)
         m = relative_model(p, omega, dt)
-        row, gain, const = np.eye(8)[Z_BETA_D], 0.0, 0.0
-        for _ in range(GOVERNOR_STEPS):  # e' (F z + g u + h)
-            gain, const, row = gain + row @ m.g, const + row @ m.h, row @ m.F
-        return cls(u, x, relative_state(x), steady_motion(p, task.final_speed * omega), (row, float(gain), float(const)))
+        row, gain = np.eye(8)[Z_BETA_D], 0.0
+        for _ in range(GOVERNOR_STEPS):  # e' (F dz + g du)
+            gain, row = gain + row @ m.g, row @ m.F
+        final = task.final_speed * omega
+        ahead = np.r_[x[GOVERNOR_STEPS:, 5], np.full(min(GOVERNOR_STEPS, u.size), final)]
+        return cls(u, x, relative_state(x), steady_motion(p, final), (row, float(gain)), ahead)
 
 
 def track_law(K: np.ndarray, ref: Reference, k: np.ndarray, x: np.ndarray, p: CraneParams, bound: float, limit: float | None):
     """Feedback around a :class:`Reference`: ``u_ref - K (z - z_ref[, beta - beta_ref])``, ``K`` ``(8,)``
     (no position) or ``(9,)`` / ``(n, 9)`` (with the angle from the target), clipped to ``bound`` [N m].
 
-    With a speed ``limit`` [rad/s] (the move's), a governor keeps the feedback from pushing the
-    crane faster than the reference does: the command may exceed ``u_ref`` only as far as the
-    crane's speed :data:`GOVERNOR_STEPS` periods ahead (``Reference.governor``) stays below ``limit``.
+    With a speed ``limit`` [rad/s] (the move's), a governor keeps the crane below ``limit`` as far
+    as the reference does: the command's deviation from ``u_ref`` is capped so that the predicted
+    speed :data:`GOVERNOR_STEPS` periods ahead (the reference's, plus the deviations' effect,
+    ``Reference.governor``) stays below ``limit``: on the design plant the deviation is zero where
+    the reference keeps the limit (the ramp's move, whose transmission overshoots ``omega*`` by
+    0.9 %, is braked to 0.3 %); off it the cap may brake below ``u_ref``. (Predicting 1-5 periods
+    ahead makes the cap a high-gain loop that destabilises off-design plants; 20 periods brake
+    the design plant's reference; 10 keep every off-design plant of the tuning within 7 %, and
+    without it the tracking plan reaches 18 %: measured for ``tracking`` and ``lqr`` at 30 and 90
+    degrees over :func:`tuning_plants`, ``rho`` aside.)
     """
     inside = k < ref.steps
     i = np.clip(k, 0, ref.steps - 1)
@@ -166,9 +184,9 @@ def track_law(K: np.ndarray, ref: Reference, k: np.ndarray, x: np.ndarray, p: Cr
     if K.shape[-1] == 9:
         u = u - K[..., 8] * (x[:, 1] - np.where(inside, ref.x[i, 1], 0.0))
     if limit is not None:
-        row, gain, const = ref.governor
-        room = (limit - (z @ row + gain * u_ref + const)) / gain
-        u = np.minimum(u, u_ref + np.maximum(room, 0.0))
+        row, gain = ref.governor
+        ahead = np.where(inside, ref.ahead[i], ref.final[Z_BETA_D])
+        u = np.minimum(u, u_ref + (limit - ahead - err @ row) / gain)
     return np.clip(u, -bound, bound)
 
 
