@@ -160,7 +160,9 @@ class Reference:
         return cls(u, x, relative_state(x), steady_motion(p, final), (row, float(gain)), ahead)
 
 
-def track_law(K: np.ndarray, ref: Reference, k: np.ndarray, x: np.ndarray, p: CraneParams, bound: float, limit: float | None):
+def track_law(
+    K: np.ndarray, ref: Reference, k: np.ndarray, x: np.ndarray, p: CraneParams, bound: float, limit: float | None
+) -> np.ndarray:
     """Feedback around a :class:`Reference`: ``u_ref - K (z - z_ref[, beta - beta_ref])``, ``K`` ``(8,)``
     (no position) or ``(9,)`` / ``(n, 9)`` (with the angle from the target), clipped to ``bound`` [N m].
 
@@ -194,7 +196,8 @@ def move_reference(p: CraneParams, omega: float, theta: float, dt: float) -> Ref
     """The LQR move's reference: the ``ramp`` baseline's move (:class:`~agents.baselines.ramp.Ramp`) on ``p``."""
     from .ramp import Ramp
 
-    return Reference.simulate(p, Ramp(p, target_speed=omega, dt=dt, task="move", theta=theta).commands, omega, dt, make_task("move"), theta)
+    ramp = Ramp(p, target_speed=omega, dt=dt, task="move", theta=theta)
+    return Reference.simulate(p, ramp.commands, omega, dt, make_task("move"), theta)
 
 
 def _weights(log_weights, task: Task):
@@ -234,12 +237,14 @@ class LQRController(Controller):
     def torque(self, k, x, memory):
         p = self.params
         if self.moving:
-            return track_law(self.K, self.reference, k, x, p, p.M_max, self.task.speed_limit * self.target_speed), memory
+            limit = self.task.speed_limit * self.target_speed
+            return track_law(self.K, self.reference, k, x, p, p.M_max, limit), memory
         err = relative_state(x) - self.target
         return lqr_law(self.K, err, memory[:, 0], p, self.dt, INTEGRATION_ZONE * self.target_speed)
 
     def describe(self):
-        return {"name": self.name, "task": self.task.name, "log_weights": self.log_weights, "target_speed": self.target_speed}
+        return {"name": self.name, "task": self.task.name, "log_weights": self.log_weights,
+                "target_speed": self.target_speed}  # fmt: skip
 
 
 def lqr_law(K: np.ndarray, err: np.ndarray, xi: np.ndarray, p: CraneParams, dt: float, zone: float):
@@ -309,9 +314,9 @@ def tune_lqr(
     """Search the LQR weights for the fastest ``task`` (the move's by ``theta`` [rad]) on the design plant ``p``.
 
     The gain is always computed from the design plant's model; the score of a design is its worst
-    ``time_to_usable`` over :func:`tuning_plants` (min-max tuning), a run that does not end
-    within 0.5 % of ``omega*`` of its final speed counting as not usable. Search: random log-uniform weights (states ``10^-3..10^2``, ``r``
-    ``10^-1..10^5``), then ``n_refine`` rounds of Gaussian perturbations (0.3 decades) of the ten best.
+    ``time_to_usable`` over :func:`tuning_plants` (min-max tuning, :func:`_scores`), a run that does
+    not end within 0.5 % of ``omega*`` of its final speed counting as not usable. Search: random
+    log-uniform weights (states ``10^-3..10^2``, ``r`` ``10^-1..10^5``), then ``n_refine`` rounds of Gaussian perturbations (0.3 decades) of the ten best.
 
     :return: log10 weights (:data:`WEIGHT_NAMES`).
     """
@@ -321,7 +326,8 @@ def tune_lqr(
     rng = np.random.default_rng(seed)
     lo, hi = np.r_[np.full(9, -3.0), -1.0], np.r_[np.full(9, 2.0), 5.0]
     cand = rng.uniform(lo, hi, size=(n_random, 10))
-    s = np.concatenate([_scores(p, omega, dt, c, kind, theta) for c in np.array_split(cand, max(1, n_random // batch))])
+    chunks = np.array_split(cand, max(1, n_random // batch))
+    s = np.concatenate([_scores(p, omega, dt, c, kind, theta) for c in chunks])
     top = np.argsort(s, kind="stable")[:10]
     best, best_s = cand[top], s[top]
     for _ in range(n_refine):

@@ -13,12 +13,16 @@ Duration ``T`` and edge fraction ``f`` are tuned by a scan on the design plant f
 ``time_to_usable`` of the task (:func:`tune_ramp`): the sway left behind depends on how much of
 the profile's spectrum falls on the two pendulum modes.
 
-* move (by ``theta``): the tuned start S-curve, a cruise at ``M0``, the tuned stop S-curve
-  (reused, not re-tuned per angle: each is the fastest of its kind to leave nothing swinging,
-  and the cruise between them only shifts the second one). The braking curve starts at a
-  fractional time, period-averaged like every edge, timed so that the rigid crane travels exactly
-  ``theta`` (:func:`move_commands`); a move too short for a cruise at ``omega*`` keeps both curves'
-  shapes at a lower peak speed.
+* move (by ``theta``): an accelerating S-curve, a cruise at ``M0`` and a braking S-curve with the
+  same duration and edge (:func:`move_commands`). The braking curve starts at a fractional time,
+  period-averaged like every edge, timed so that the rigid crane travels exactly ``theta``; a move
+  too short for a cruise at ``omega*`` keeps both curves' shapes at a lower peak speed. ``T`` and
+  ``f`` are tuned per angle by the same scan on the move's yardsticks (a design above the speed
+  limit at a control step counts as not usable; 1-3 s per angle, cached), not reused from the
+  start and the stop: reusing those (8.25 s, 0.3 each; the stop's scan finds the start's mirror
+  image) leaves the two curves' residual sways adding with a phase set by the cruise -- at 180
+  degrees not usable (4.9 cm payload residual), at 30 degrees a 15.7 s move at 0.67 ``omega*``,
+  against 10.85 s tuned (measured on the nominal plant through the env).
 """
 
 from __future__ import annotations
@@ -105,7 +109,9 @@ def s_curve_commands(
     return p.M0 + scaled_excess(p, s_curve_shape(duration, edge, max(K, 1), dt), speed_change, dt)
 
 
-def shortest_duration(p: CraneParams, edge: float, omega: float | None = None, speed_change: float | None = None) -> float:
+def shortest_duration(
+    p: CraneParams, edge: float, omega: float | None = None, speed_change: float | None = None
+) -> float:
     """The shortest S-curve the torque limit allows: area ``A (1 - f) T = J_tot |speed change|``,
     ``A`` at most :func:`_torque_room`."""
     omega = p.omega_star if omega is None else float(omega)

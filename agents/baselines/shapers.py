@@ -207,6 +207,14 @@ class ShapedSpeedController(Controller):
     rigid body exactly along the reference), clipped to ``M_max``; ``I`` integrates the speed error
     only while the command is not saturated, or when the error drives it out of saturation.
 
+    The task's reference (:func:`speed_ramps`): the start-up's ramp up, the stop's ramp down, the
+    move's trapezoid of area ``theta``. For the move, the payload's swing during the shaped
+    transitions pushes the jib past the motor's reference (a ZV 90-degree move with a reference at
+    ``omega*`` peaks at 1.087 ``omega*``, measured), so the trapezoid's peak is lowered, keeping its
+    area, until the design plant's crane keeps ``beta' <= omega*`` at the control steps
+    (:data:`PEAK_ITERATIONS`; the reference peaks of ZV, ZVD, EI at 90 degrees: 0.916, 0.966, 0.982
+    ``omega*``).
+
     :param kind: ``"zv"``, ``"zvd"`` or ``"ei"``.
     :param bandwidth: speed-loop bandwidth [rad/s]: ``kp = J_tot bandwidth``, ``ki = kp bandwidth / 4``.
     :param accel_fraction: the unshaped ramp's acceleration as a fraction of
@@ -249,7 +257,8 @@ class ShapedSpeedController(Controller):
         if task.speed_limit is not None:  # the move: lower the peak until the crane keeps the limit
             limit = task.speed_limit * w
             for _ in range(PEAK_ITERATIONS):
-                peak = float(batch_closed_loop(p, self.torque, 1, 1, dt=self.dt, omega=w, task=task, theta=self.theta)["peak_speed"][0])
+                run = batch_closed_loop(p, self.torque, 1, 1, dt=self.dt, omega=w, task=task, theta=self.theta)
+                peak = float(run["peak_speed"][0])
                 if peak <= limit * (1.0 + PEAK_TOL):
                     break
                 self.peak *= limit / peak

@@ -51,7 +51,8 @@ class TrackingPlan(Controller):
 
     def torque(self, k, x, memory):
         limit = None if self.task.speed_limit is None else self.task.speed_limit * self.target_speed
-        return track_law(self.K, self.reference, k, x, self.params, self.limits.command * self.params.M_max, limit), memory
+        bound = self.limits.command * self.params.M_max
+        return track_law(self.K, self.reference, k, x, self.params, bound, limit), memory
 
     def describe(self):
         return {"name": self.name, "task": self.task.name, "plan_s": self.plan.seconds,
