@@ -252,7 +252,7 @@ class ShapedSpeedController(Controller):
         self.shaper = convolve(*(SHAPERS[kind](wn, z) for wn, z in self.modes))
         task, w = self.task, self.target_speed
         self.final_ref = task.final_speed * w
-        self.peak = w if task.target_position else self.final_ref
+        self.peak = w  # the reference's highest speed (the start's end, the stop's start, the move's cruise)
         self._set_reference(self.peak)
         if task.speed_limit is not None:  # the move: lower the peak until the crane keeps the limit
             limit = task.speed_limit * w
