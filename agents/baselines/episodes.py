@@ -1,18 +1,15 @@
 """One episode of a controller through a task's env, scored with the task's yardsticks.
 
 The design checks of the baselines (tests, ``bench/bench_baselines_tasks.py``) run the stop and the
-move here: the env of the task (``SlewCraneStop-v0``, ``SlewCraneMove-v0`` with its
-``target_angle``) over the task's horizon, every RK4 substep recorded, SB3's ``predict`` loop, and
-the env's own :meth:`~crane_env.env.SlewCraneEnv.yardsticks` (the task's band and reported figures).
+move here: :func:`agents.evaluation.evaluate_controller` (the one rollout loop) on the env of the
+task (``SlewCraneStop-v0``, ``SlewCraneMove-v0`` with its ``target_angle``) over the task's horizon.
 """
 
 from __future__ import annotations
 
 import math
 
-import numpy as np
-
-from crane_env import CONTROL_DT, DEFAULT_PARAMS, CraneParams, Rollout
+from crane_env import DEFAULT_PARAMS, CraneParams, Rollout
 from crane_env.tasks import Task, make_task
 
 
@@ -29,24 +26,11 @@ def task_episode(
     :param params: the plant (nominal by default).
     :param horizon: [s], the task's :meth:`~crane_env.tasks.base.Task.horizon` by default.
     """
-    import gymnasium as gym
-
-    import crane_env.env  # noqa: F401  (registers the envs)
+    from agents.evaluation import evaluate_controller
 
     t = make_task(task)
     p = DEFAULT_PARAMS if params is None else params
     theta = math.radians(target_angle) if target_angle is not None else 0.0
     horizon = t.horizon(p, p.omega_star, theta) if horizon is None else horizon
-    extra = {"target_angle": target_angle} if target_angle is not None else {}
-    env = gym.make(t.env_id, params=p, episode_seconds=horizon, max_episode_steps=int(round(horizon / CONTROL_DT)),
-                   record_substeps=True, **extra)  # fmt: skip
-    try:
-        obs, _ = env.reset(seed=0)
-        state, start, done = None, np.ones(1, dtype=bool), False
-        while not done:
-            action, state = controller.predict(obs, state, start)
-            obs, _, terminated, truncated, _ = env.step(action)
-            start, done = np.zeros(1, dtype=bool), terminated or truncated
-        return env.unwrapped.rollout(), env.unwrapped.yardsticks()
-    finally:
-        env.close()
+    options = {"target_angle": target_angle} if target_angle is not None else None
+    return evaluate_controller(controller, p, horizon, env_id=t.env_id, seed=0, options=options)
