@@ -36,15 +36,16 @@ SlewCrane-v0: &slewcrane
 SlewCraneRandom-v0:
   <<: *slewcrane
 
-# Braking (SPEC §8): the start-up's configuration with a 25x torque-rate weight, and demonstration
+# Braking (SPEC §8): the start-up's configuration with a 50x torque-rate weight (5x, cost cap 2:
+# 4.54 s, 1.23x, but a torque-rate integral of 886 kN m, twice the direct stop's), and demonstration
 # starts on the smoothest 5 s stop (the LP plan of that length: usable at 4.70 s, 1.27x the stop's
 # LP limit of 3.7 s, torque-rate integral 295 kN m against the direct stop's 431; the shortest
 # plans need 1.0 MN m: a stop within 1.15x cannot beat the direct stop on that yardstick).
 SlewCraneStop-v0: &stop
   <<: *slewcrane
   env_kwargs:
-    reward_config: {w_speed_lin: 0.5, w_oscillation_lin: 1.0, cost_cap: 2.0, bonus_usable: 3.0, w_torque_reserve: 1.0,
-                    w_torque_rate: 5.0}
+    reward_config: {w_speed_lin: 0.5, w_oscillation_lin: 1.0, cost_cap: 3.0, bonus_usable: 3.0, w_torque_reserve: 1.0,
+                    w_torque_rate: 10.0}
   demo_starts:
     teacher: optimal
     fraction: 0.5

@@ -46,7 +46,7 @@ SlewCraneStop-v0:
   policy: MlpPolicy
   normalize: {norm_obs: true, norm_reward: false}
   env_kwargs:
-    reward_config: {w_speed_lin: 0.5, w_oscillation_lin: 1.0, cost_cap: 2.0, bonus_usable: 3.0, w_torque_reserve: 1.0, w_torque_rate: 5.0}
+    reward_config: {w_speed_lin: 0.5, w_oscillation_lin: 1.0, cost_cap: 3.0, bonus_usable: 3.0, w_torque_reserve: 1.0, w_torque_rate: 10.0}
   n_steps: 256
   batch_size: 1024
   n_epochs: 10
@@ -63,7 +63,7 @@ SlewCraneStopRandom-v0:
   policy: MlpPolicy
   normalize: {norm_obs: true, norm_reward: false}
   env_kwargs:
-    reward_config: {w_speed_lin: 0.5, w_oscillation_lin: 1.0, cost_cap: 2.0, bonus_usable: 3.0, w_torque_reserve: 1.0, w_torque_rate: 5.0}
+    reward_config: {w_speed_lin: 0.5, w_oscillation_lin: 1.0, cost_cap: 3.0, bonus_usable: 3.0, w_torque_reserve: 1.0, w_torque_rate: 10.0}
   n_steps: 256
   batch_size: 1024
   n_epochs: 10
