@@ -103,7 +103,6 @@ def kickstart(model, venv, env_id: str, env_kwargs: dict[str, Any] | None, cfg: 
     :param venv: the training env; its ``VecNormalize`` (if any) gets observation statistics.
     :return: a report (imitation loss per iteration, value loss, samples).
     """
-    import gymnasium as gym
     import torch as th
     from stable_baselines3.common.vec_env import VecNormalize
 

@@ -32,7 +32,6 @@ from .task import (
     O_DG,
     O_DP,
     O_M,
-    O_MC,
     O_MCN,
     O_NU,
     O_NU1,

@@ -50,7 +50,6 @@ from .task import (
     O_ZG,
     O_ZP,
     OBS_DIM,
-    OBS_HIGH,
     RewardConfig,
     RowsWork,
     TaskMaps,

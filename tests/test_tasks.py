@@ -17,7 +17,7 @@ from agents.baselines.optimal import lp_plan
 from agents.evaluation import evaluate_controller
 from crane_env import DEFAULT_PARAMS, metrics, task
 from crane_env.env import SlewCraneEnv, SlewCraneMoveEnv, SlewCraneStopEnv, state_from_observation
-from crane_env.tasks import MoveTask, StopTask, make_task
+from crane_env.tasks import MoveTask, make_task
 from crane_env.tasks.base import rigid_inertia
 from crane_env.vector_env import SlewCraneMoveVectorEnv, SlewCraneStopVectorEnv
 

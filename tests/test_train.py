@@ -6,7 +6,6 @@ Smoke runs are a few thousand steps; full training belongs to train.py and bench
 from __future__ import annotations
 
 import json
-import os
 import signal
 import subprocess
 import sys

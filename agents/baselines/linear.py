@@ -19,7 +19,6 @@ from functools import lru_cache
 import numpy as np
 
 from crane_env import CONTROL_DT, N_SUBSTEPS, CraneParams, torque_drive_plant
-from crane_env import dynamics as dyn
 from crane_env import metrics
 
 #: Names of the relative coordinates ``z`` (see the module docstring).

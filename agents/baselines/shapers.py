@@ -24,7 +24,6 @@ The shaped reference then carries no energy at the two pendulum modes of the clo
 from __future__ import annotations
 
 import math
-from functools import lru_cache
 
 import numpy as np
 from scipy.optimize import brentq, fsolve
