@@ -4,6 +4,11 @@ A model ``X.zip`` saved by ``train.py`` has its VecNormalize statistics at
 ``X_vecnormalize.pkl`` beside it (else ``vecnormalize.pkl`` in the same folder). Its algorithm
 comes from a sidecar ``X.yml`` or the run folder's ``config.yml`` (key ``algo``) when present,
 else from trying the known SB3 / sb3-contrib classes in turn.
+
+A model without its statistics is refused (it would see raw observations it was not trained on),
+unless its configuration says it was trained without normalisation (``hyperparams.normalize``
+false in the sidecar or ``config.yml``) or the caller says so (``raw_obs=True``,
+``evaluate.py --raw-obs``).
 """
 
 from __future__ import annotations
@@ -42,19 +47,39 @@ def stats_path(path: Path) -> Path | None:
     return None
 
 
-def algo_of(path: Path) -> str | None:
-    """The algorithm named by a sidecar ``X.yml`` or the folder's ``config.yml`` (key ``algo``), if any."""
+def _sidecars(path: Path) -> list[dict]:
+    """The mappings of a sidecar ``X.yml`` / ``X.yaml`` and of the folder's ``config.yml`` (those present)."""
     import yaml
 
     path = Path(path)
+    found = []
     for cand in (path.with_suffix(".yml"), path.with_suffix(".yaml"), path.with_name("config.yml")):
         if cand.is_file():
             try:
                 cfg = yaml.safe_load(cand.read_text())
             except yaml.YAMLError as exc:
                 raise ValueError(f"{cand}: not valid YAML ({exc})") from None
-            if isinstance(cfg, dict) and cfg.get("algo"):
-                return str(cfg["algo"]).lower()
+            if isinstance(cfg, dict):
+                found.append(cfg)
+    return found
+
+
+def algo_of(path: Path) -> str | None:
+    """The algorithm named by a sidecar ``X.yml`` or the folder's ``config.yml`` (key ``algo``), if any."""
+    for cfg in _sidecars(path):
+        if cfg.get("algo"):
+            return str(cfg["algo"]).lower()
+    return None
+
+
+def trained_normalized(path: Path) -> bool | None:
+    """Whether the sidecar / ``config.yml`` of model ``path`` says it was trained with observation
+    normalisation (``hyperparams.normalize``, also under ``config``); ``None`` if none says."""
+    for cfg in _sidecars(path):
+        for node in (cfg, cfg.get("config")):
+            if isinstance(node, dict) and isinstance(node.get("hyperparams"), dict):
+                norm = node["hyperparams"].get("normalize")
+                return bool(norm) and (not isinstance(norm, dict) or bool(norm.get("norm_obs", True)))
     return None
 
 
@@ -131,12 +156,21 @@ class SB3Policy:
         return f"SB3Policy({type(self.model).__name__}, normalized={self.vec_normalize is not None})"
 
 
-def load_policy(path: str | Path, algo: str | None = None, device: str = "cpu", name: str = "policy") -> SB3Policy:
+def load_policy(path: str | Path, algo: str | None = None, device: str = "cpu", name: str = "policy",
+                raw_obs: bool = False) -> SB3Policy:
     """Load ``X.zip`` saved by ``train.py`` with its VecNormalize statistics, as a controller.
 
-    :raises ValueError: naming the file, if the model or its statistics are missing, corrupted or mismatched.
+    :param raw_obs: accept a model without statistics (raw observations), for one trained
+        without normalisation whose configuration does not say so.
+    :raises ValueError: naming the file, if the model or its statistics are missing, corrupted or
+        mismatched; missing statistics are fine only if the model's configuration says it was
+        trained without normalisation, or with ``raw_obs``.
     """
     model, stats = load_model(path, algo=algo, device=device)
+    if stats is None and not raw_obs and trained_normalized(path) is not False:
+        path = Path(path)
+        raise ValueError(f"{path}: no VecNormalize statistics ({path.stem}{VECNORM_SUFFIX}) beside it; a model trained "
+                         "with normalisation needs them (a model trained without: --raw-obs)")
     vn = load_vecnormalize(stats) if stats is not None else None
     try:
         return SB3Policy(model, vn, name=name)

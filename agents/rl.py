@@ -19,8 +19,10 @@ import ast
 import csv
 import dataclasses
 import math
+import shutil
 import sys
 import time
+import warnings
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -32,6 +34,7 @@ import yaml
 from agents.demo_starts import demo_config, demo_states
 from agents.kickstart import kick_config, kickstart
 from agents.policy import VECNORM_SUFFIX
+from agents.validation import check_hyperparams
 from crane_env.metrics import beats
 
 HYPERPARAMS_DIR = Path(__file__).resolve().parent / "hyperparams"
@@ -146,7 +149,9 @@ def make_vec_env(
 
         return VecMonitor(SlewCraneSB3VecEnv(int(n_envs), seed=seed, **kwargs))
     cls = DummyVecEnv if kind == "dummy" else SubprocVecEnv
-    return sb3_make_vec_env(env_id, n_envs=int(n_envs), seed=seed, vec_env_cls=cls, env_kwargs=env_kwargs)
+    # "crane_env:<id>": gym.make imports crane_env (which registers the envs) in a subprocess worker too
+    qualified = env_id if ":" in env_id else f"crane_env:{env_id}"
+    return sb3_make_vec_env(qualified, n_envs=int(n_envs), seed=seed, vec_env_cls=cls, env_kwargs=env_kwargs)
 
 
 # ----------------------------------------------------------------------------- model
@@ -375,6 +380,7 @@ class TrainConfig:
     torch_threads: int = 1
     final_evaluation: bool = True
     verbose: int = 0
+    overwrite: bool = False  # a new run may replace the run in its folder (agents.runs.own_run_dir)
 
     def run_dir(self) -> Path:
         """``out``; else the resumed run's folder; else ``runs/<algo>_<env>_<seed>``."""
@@ -419,7 +425,8 @@ def eval_plants(env_id: str, episodes: int, seed: int) -> list:
 
 def resolve(cfg: TrainConfig) -> tuple[dict[str, Any], int, int]:
     """Hyperparameters, total timesteps and number of envs of a configuration."""
-    hp = load_hyperparams(cfg.algo, cfg.env_id, cfg.hyperparams)
+    hp = check_hyperparams(cfg.algo, algorithms()[cfg.algo], load_hyperparams(cfg.algo, cfg.env_id, cfg.hyperparams),
+                           SPECIAL_KEYS)
     n_timesteps = int(cfg.n_timesteps if cfg.n_timesteps is not None else hp["n_timesteps"])
     n_envs = int(cfg.n_envs if cfg.n_envs is not None else hp.get("n_envs", 1))
     for name, value in (("n_timesteps", n_timesteps), ("n_envs", n_envs)):
@@ -441,6 +448,28 @@ def _checkpoint_of(path: Path) -> Path:
     return path
 
 
+def _resumed_env(ckpt: Path, stats: Path | None, venv, normalize: bool):
+    """The training env of a resumed run: ``venv`` wrapped in the checkpoint's VecNormalize statistics.
+
+    Raises:
+        ValueError: if the run normalises and the statistics are missing, or they are unreadable
+            or do not fit ``venv``.
+    """
+    from stable_baselines3.common.vec_env import VecNormalize
+
+    if stats is None:
+        if normalize:
+            raise ValueError(f"--resume {ckpt}: its VecNormalize statistics ({ckpt.stem}{VECNORM_SUFFIX}) are missing, "
+                             "and this run normalises observations; resume from a checkpoint that has them")
+        return venv
+    try:
+        venv = VecNormalize.load(str(stats), venv)
+    except Exception as exc:  # noqa: BLE001 - a corrupted or foreign pickle raises anything
+        raise ValueError(f"{stats}: cannot use these VecNormalize statistics ({type(exc).__name__}: {exc})") from None
+    venv.training = True
+    return venv
+
+
 def build(cfg: TrainConfig, trial=None):
     """Environment, model and callbacks of a run (new, or resumed from ``cfg.resume``)."""
     import torch
@@ -459,26 +488,33 @@ def build(cfg: TrainConfig, trial=None):
     if cfg.resume:
         ckpt = _checkpoint_of(cfg.resume)
         model, stats = load_model(ckpt, algo=cfg.algo, env=None, device=cfg.device)
-        if stats is not None:
-            venv = VecNormalize.load(str(stats), venv)
-            venv.training = True
-        model.set_env(venv)
+        venv = _resumed_env(ckpt, stats, venv, bool(normalize))
+        try:
+            model.set_env(venv)
+        except ValueError as exc:
+            raise ValueError(f"--resume {ckpt}: does not fit this run's env ({' '.join(str(exc).split())})") from None
         replay = Path(str(ckpt.with_suffix("")) + REPLAY_SUFFIX)
         if replay.exists() and hasattr(model, "load_replay_buffer"):
-            model.load_replay_buffer(replay)
+            try:
+                model.load_replay_buffer(replay)
+            except Exception as exc:  # noqa: BLE001 - a corrupted pickle raises anything
+                raise ValueError(f"{replay}: cannot read the replay buffer ({type(exc).__name__}: {exc})") from None
     else:
         if normalize:
             venv = VecNormalize(venv, gamma=float(hp.get("gamma", 0.99)), **normalize)
         algo_cls = algorithms()[cfg.algo]
-        model = algo_cls(
-            hp.get("policy", "MlpPolicy"),
-            venv,
-            seed=cfg.seed,
-            device=cfg.device,
-            verbose=cfg.verbose,
-            tensorboard_log=str(cfg.tensorboard) if cfg.tensorboard else None,
-            **_algo_kwargs(cfg.algo, hp, venv.action_space.shape[0]),
-        )
+        try:
+            model = algo_cls(
+                hp.get("policy", "MlpPolicy"),
+                venv,
+                seed=cfg.seed,
+                device=cfg.device,
+                verbose=cfg.verbose,
+                tensorboard_log=str(cfg.tensorboard) if cfg.tensorboard else None,
+                **_algo_kwargs(cfg.algo, hp, venv.action_space.shape[0]),
+            )
+        except (TypeError, ValueError, AssertionError, RuntimeError) as exc:  # e.g. an unknown policy_kwargs key
+            raise ValueError(f"{cfg.algo} rejects the hyperparameters: {type(exc).__name__}: {exc}") from None
         if hp.get("hold_load_init"):
             init_hold_load(model, hold_load_action(cfg.env_id, env_kwargs))
         if kick is not None:
@@ -521,6 +557,7 @@ def build(cfg: TrainConfig, trial=None):
         "eval_horizon": cfg.eval_horizon,
         "save_freq": cfg.save_freq,
         "torch_threads": cfg.torch_threads,
+        "tensorboard": str(cfg.tensorboard) if cfg.tensorboard else None,
         "resumed_from": str(cfg.resume) if cfg.resume else None,
         "hyperparams": hp,
     }
@@ -534,6 +571,26 @@ def train(cfg: TrainConfig, trial=None) -> dict[str, Any]:
     Ctrl-C saves ``checkpoints/ckpt_<N>`` and returns with ``interrupted=True``; ``--resume``
     continues from it with the same step count.
     """
+    from agents.cli import writable_dir
+    from agents.runs import own_run_dir
+
+    resolve(cfg)  # every hyperparameter checked before anything is created
+    run_dir = cfg.run_dir()
+    if cfg.tensorboard:
+        writable_dir(cfg.tensorboard, "--tensorboard")
+    created = not run_dir.exists()
+    writable_dir(run_dir, "--out")
+    try:
+        with own_run_dir(run_dir, resume=cfg.resume is not None, overwrite=cfg.overwrite):
+            return _train_in(cfg, trial)
+    except BaseException:
+        if created and not (run_dir / "config.yml").exists():  # no run folder left behind by a failed start
+            shutil.rmtree(run_dir, ignore_errors=True)
+        raise
+
+
+def _train_in(cfg: TrainConfig, trial=None) -> dict[str, Any]:
+    """:func:`train` in its (owned) run folder."""
     model, callbacks, n_timesteps, run_dir = build(cfg, trial)
     remaining = n_timesteps - model.num_timesteps
     start_steps, t0 = model.num_timesteps, time.perf_counter()
@@ -552,8 +609,8 @@ def train(cfg: TrainConfig, trial=None) -> dict[str, Any]:
     wall = time.perf_counter() - t0
     if interrupted:
         path = save_model(model, run_dir / "checkpoints" / f"ckpt_{model.num_timesteps}", replay_buffer=True)
-        print(f"\ninterrupted at {model.num_timesteps} steps; saved {path}\nresume with: python train.py "
-              f"--algo {cfg.algo} --env {cfg.env_id} --resume {path}", file=sys.stderr)
+        print(f"\ninterrupted at {model.num_timesteps} steps; saved {path}\n"
+              f"resume with: python train.py --resume {run_dir}", file=sys.stderr)
     else:
         save_model(model, run_dir / "model")
         if not (run_dir / "best_model.zip").exists():
@@ -612,17 +669,54 @@ def sample_hyperparams(trial, algo: str) -> dict[str, Any]:
     return hp
 
 
-def optimize(cfg: TrainConfig, n_trials: int, storage: str | None = None, study_name: str | None = None):
-    """An Optuna study minimising the mean ``time_to_usable`` of the best evaluated model per trial.
+def open_storage(url: str, heartbeat: int = 60):
+    """Optuna's ``RDBStorage`` at ``url`` with a heartbeat: a trial whose process died (no beat for
+    ``2 * heartbeat`` s) is marked ``FAIL`` by the next worker that starts a trial, instead of
+    staying ``RUNNING`` for ever.
 
-    ``storage`` is any Optuna storage URL: a local SQLite file by default, or a database URL
-    (e.g. PostgreSQL) shared by several machines running the same study name.
+    Raises:
+        ValueError: naming the URL, if it is malformed, its database driver is not installed or
+            the database cannot be reached.
     """
     import optuna
 
+    if isinstance(heartbeat, bool) or not isinstance(heartbeat, int) or heartbeat < 1:
+        raise ValueError(f"--heartbeat must be a whole number of seconds >= 1, got {heartbeat!r}")
+    try:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", optuna.exceptions.ExperimentalWarning)  # (heartbeat_interval)
+            return optuna.storages.RDBStorage(url, heartbeat_interval=heartbeat, grace_period=2 * heartbeat)
+    except ImportError as exc:
+        raise ValueError(f"--storage {url}: its database driver is not installed ({exc})") from None
+    except Exception as exc:  # noqa: BLE001 - SQLAlchemy: ArgumentError (malformed), OperationalError (unreachable)
+        reason = " ".join(str(getattr(exc, "orig", None) or exc).split())[:300]
+        raise ValueError(f"--storage {url}: cannot open the Optuna storage ({type(exc).__name__}: {reason})") from None
+
+
+def optimize(cfg: TrainConfig, n_trials: int, storage: str | None = None, study_name: str | None = None,
+             heartbeat: int = 60):
+    """An Optuna study minimising the mean ``time_to_usable`` of the best evaluated model per trial.
+
+    ``storage`` is any Optuna RDB storage URL: a local SQLite file by default, or a database URL
+    (e.g. ``postgresql://user@host/db``) shared by several machines running the same study name.
+    Each trial trains in ``<out>/trial_<N>``. A worker that dies mid-trial stops its heartbeat
+    (every ``heartbeat`` s): another worker marks that trial ``FAIL`` and the study goes on.
+
+    Raises:
+        ValueError: for a meaningless setting (no evaluations, no trials) or an unusable storage.
+    """
+    import optuna
+
+    if isinstance(n_trials, bool) or not isinstance(n_trials, int) or n_trials < 1:
+        raise ValueError(f"--n-trials must be >= 1, got {n_trials!r}")
+    if cfg.eval_freq <= 0:
+        raise ValueError("--optimize needs evaluations (--eval-freq > 0): a trial's score is its best evaluation")
+    resolve(cfg)
     base = cfg.run_dir()
-    base.mkdir(parents=True, exist_ok=True)
-    storage = storage or f"sqlite:///{(base / 'optuna.db').resolve()}"
+    from agents.cli import writable_dir
+
+    writable_dir(base, "--out")
+    storage = open_storage(storage or f"sqlite:///{(base / 'optuna.db').resolve()}", heartbeat)
     study = optuna.create_study(
         study_name=study_name or f"{cfg.algo}_{cfg.env_id}",
         storage=storage,
@@ -639,6 +733,8 @@ def optimize(cfg: TrainConfig, n_trials: int, storage: str | None = None, study_
             hyperparams=_merge(cfg.hyperparams, sample_hyperparams(trial, cfg.algo)),
             final_evaluation=False,
             progress_bar=False,
+            resume=None,
+            overwrite=True,  # trial numbers are the study's: a folder trial_<N> left there is a stale one
         )
         hp, _, n_envs = resolve(tcfg)
         if "n_steps" in hp and hp.get("batch_size", 0) > hp["n_steps"] * n_envs:  # a minibatch fits one rollout

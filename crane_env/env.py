@@ -36,6 +36,7 @@ from .task import (
     OBS_DIM,
     RewardConfig,
     TaskMaps,
+    check_param_ranges,
     check_target_speed,
     default_param_ranges,
     episode_setup,
@@ -104,6 +105,7 @@ class EnvConfig:
             raise ValueError("param_ranges needs randomize=True (or SlewCraneRandom-v0)")
         if self.randomize:
             fix("param_ranges", merge_param_ranges(default_param_ranges(params), self.param_ranges))
+            check_param_ranges(params, self.param_ranges)
         modes = SlewCraneEnv.metadata["render_modes"]
         if self.render_mode is not None and self.render_mode not in modes:
             raise ValueError(f"render_mode must be one of {modes} or None, got {self.render_mode!r}")

@@ -40,6 +40,10 @@ def render_frame(x: np.ndarray, params: CraneParams, target_speed: float, time: 
         ``(400, 600, 3)`` uint8 RGB array.
     """
     x = np.asarray(x, dtype=np.float64)
+    if not np.isfinite(x).all():  # a blown-up state (the env terminates): say so rather than draw it
+        img = Image.new("RGB", FRAME_SIZE, _BG)
+        ImageDraw.Draw(img).multiline_text((8, 8), f"t = {time:6.2f} s\nstate not finite", fill=_FG, font=_FONT)
+        return np.asarray(img, dtype=np.uint8).copy()
     q, qd = x[dyn.Q], x[dyn.QD]
     d_g, d_p = (float(v) for v in dyn.offsets(q, params))
     Mc = float(dyn.elastic_torque(q, qd, params))

@@ -717,6 +717,25 @@ def merge_param_ranges(ranges: Mapping[str, tuple[float, float]], overrides: Map
     return out
 
 
+def check_param_ranges(base: CraneParams, ranges: Mapping[str, tuple[float, float]]) -> None:
+    """Refuse ``ranges`` (over ``base``) if some plant they can draw is invalid, before any draw.
+
+    CraneParams' constraints are positivity (worst at the ranges' lows) and ``M0`` below ``Mk``
+    and ``M_max`` (worst at the highest ``M0``, the lowest ``Mk`` and ``M_max``): the plant at
+    that corner is valid if and only if every drawable plant is.
+
+    Raises:
+        ValueError: naming the range and the constraint it breaks.
+    """
+    if not ranges:
+        return
+    corner = {name: (hi if name == "M0" else lo) for name, (lo, hi) in ranges.items()}
+    try:
+        base.replace(**corner)
+    except ValueError as exc:
+        raise ValueError(f"param_ranges can draw an invalid plant: {exc}") from None
+
+
 def positive(name: str, value: Any) -> float:
     """``value`` as a positive finite float; else ``ValueError`` naming ``name``."""
     try:
@@ -764,6 +783,7 @@ def episode_setup(
         if ranges is None:
             raise ValueError("options['param_ranges'] needs a randomised env (randomize=True, SlewCraneRandom-v0)")
         ranges = merge_param_ranges(ranges, options["param_ranges"])
+        check_param_ranges(base, ranges)
     if ranges is not None:
         for name, (lo, hi) in ranges.items():
             changes[name] = float(rng.uniform(lo, hi))

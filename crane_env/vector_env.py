@@ -291,13 +291,7 @@ class SlewCraneVectorEnv(VectorEnv):
         self._W[:, _BIAS] = 1.0
         self._cur = 0
         self._work = RowsWork(n, _OSC_RANK)
-        # per buffer c (the step's input): the reward's bound calls, the chunks of the state rows it
-        # writes (finite check), its rows of the info (d_g, d_p, M, Mc, beta'), their scales
-        self._programs = [
-            reward_program(self._W[1 - c][_Y:], self._W[c][_Y + O_M], self._reward_cfg, self._work)
-            for c in (0, 1)
-        ]
-        self._state_chunks = [_chunks(self._W[1 - c][_X:_Z].ravel()) for c in (0, 1)]
+        self._bind()
         self._steps = np.zeros(n)  # (float: the info's time is steps * dt)
         self._max_steps = np.array(float(self.max_episode_steps))
         self._dt = np.array(self.config.dt)
@@ -315,6 +309,30 @@ class SlewCraneVectorEnv(VectorEnv):
         self._masks = dict(zip(_INFO_MASKS, [self._every] * len(_INFO_KEYS)))
         self._setup(np.arange(n), None)
         self._write_reset(np.arange(n), self._start_rows(np.arange(n)))
+
+    def _bind(self) -> None:
+        """The calls bound to the buffers: per buffer c (the step's input), the reward's bound calls
+        and the chunks of the state rows it writes (finite check); the shared products (:meth:`_share`)."""
+        self._programs = [
+            reward_program(self._W[1 - c][_Y:], self._W[c][_Y + O_M], self._reward_cfg, self._work)
+            for c in (0, 1)
+        ]
+        self._state_chunks = [_chunks(self._W[1 - c][_X:_Z].ravel()) for c in (0, 1)]
+        if getattr(self, "_shared", False):
+            self._share(self._maps[0])
+
+    def __getstate__(self) -> dict[str, Any]:
+        """The state without the bound calls and views (a copy rebinds them to its own buffers)."""
+        state = self.__dict__.copy()
+        for key in ("_programs", "_state_chunks", "_products"):
+            state.pop(key, None)
+        return state
+
+    def __setstate__(self, state: dict[str, Any]) -> None:
+        """Restore a pickled or copied env: its buffers, then the calls bound to them (:meth:`_bind`)."""
+        self.__dict__.update(state)
+        self._products = [(), ()]
+        self._bind()
 
     # ------------------------------------------------------------------ episodes
     def _setup(self, idx: np.ndarray, options: Mapping[str, Any] | None) -> None:

@@ -155,5 +155,10 @@ def test_load_policy_errors_name_the_file(saved_model, tmp_path):
     (tmp_path / "config.yml").write_text("algo: sac\n")
     with pytest.raises(ValueError, match="m.zip"):
         load_policy(tmp_path / "m.zip")
+    # without statistics: refused, unless the run's configuration says normalize off (or raw_obs)
     (tmp_path / "config.yml").write_text("algo: ppo\n")
+    with pytest.raises(ValueError, match="no VecNormalize statistics"):
+        load_policy(tmp_path / "m.zip")
+    assert load_policy(tmp_path / "m.zip", raw_obs=True).vec_normalize is None
+    (tmp_path / "config.yml").write_text("algo: ppo\nhyperparams: {normalize: false}\n")
     assert load_policy(tmp_path / "m.zip").vec_normalize is None

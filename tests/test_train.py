@@ -175,12 +175,13 @@ def test_bad_model_files_give_clear_errors(tmp_path):
         load_policy(bad)
     with pytest.raises(ValueError, match="no such"):
         rl.train(smoke_config("ppo", tmp_path / "r", resume=tmp_path / "missing.zip"))
-    assert train.main(["--algo", "ppo", "--resume", str(bad), "--out", str(tmp_path / "r2"), "-n", "64"]) == 2
+    assert train.main(["--resume", str(bad), "--out", str(tmp_path / "r2"), "-n", "64"]) == 2
 
 
 def test_cli_rejects_bad_values(capsys):
-    assert train.main(["--algo", "ppo", "-n", "0"]) == 2
-    assert "n_timesteps" in capsys.readouterr().err
+    with pytest.raises(SystemExit) as exit_:
+        train.main(["--algo", "ppo", "-n", "0"])
+    assert exit_.value.code == 2 and "--n-timesteps: must be >= 1" in capsys.readouterr().err
     assert train.main(["--algo", "ppo", "--hyperparams", "oops"]) == 2
     with pytest.raises(SystemExit):
         train.main(["--algo", "dqn"])

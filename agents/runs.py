@@ -1,0 +1,107 @@
+"""Run folders: one run owns its folder (:func:`own_run_dir`), and a run resumes from its own
+configuration (:func:`resumed_config`).
+
+* A lock file (``.train.lock``, :mod:`filelock`: released by the OS when the process dies) keeps
+  a second ``train.py`` out of a folder a run is writing.
+* A new run refuses a folder that already holds a run (its ``config.yml``), so that it never
+  reports another run's best model; ``overwrite=True`` clears that run's files first.
+* ``--resume RUN_DIR`` takes the algorithm, env, flags and hyperparameters from the run's
+  ``config.yml`` (what :func:`agents.rl.build` wrote), so the resume command needs nothing else.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import shutil
+from collections.abc import Iterator
+from pathlib import Path
+from typing import Any
+
+import yaml
+
+LOCK_NAME = ".train.lock"
+CONFIG_NAME = "config.yml"
+#: What a run leaves in its folder (removed by ``overwrite``): files, globs and folders.
+RUN_FILES = ("config.yml", "summary.yml", "kickstart.yml", "evaluations.npz", "eval_yardsticks.csv",
+             "metrics.json", "metrics.md", "model*.zip", "model*.pkl", "best_model*", "*.png")
+RUN_DIRS = ("checkpoints",)
+#: config.yml keys that map onto TrainConfig fields of the same name.
+CONFIG_FIELDS = ("algo", "env_id", "seed", "n_timesteps", "n_envs", "vec_env", "device", "eval_freq",
+                 "eval_episodes", "eval_horizon", "save_freq", "torch_threads", "tensorboard")
+
+
+def run_dir_of(resume: Path) -> Path:
+    """The run folder of ``--resume PATH``: the folder itself, or a checkpoint's run folder."""
+    resume = Path(resume)
+    if resume.is_dir():
+        return resume
+    return resume.parent.parent if resume.parent.name == "checkpoints" else resume.parent
+
+
+def read_run_config(run_dir: Path) -> dict[str, Any]:
+    """The ``config.yml`` of a run folder.
+
+    Raises:
+        ValueError: if it is missing or not a mapping of the run's configuration.
+    """
+    path = Path(run_dir) / CONFIG_NAME
+    if not path.is_file():
+        raise ValueError(f"{path}: missing; --resume needs the run's folder (with its config.yml)")
+    try:
+        cfg = yaml.safe_load(path.read_text())
+    except (yaml.YAMLError, OSError) as exc:
+        raise ValueError(f"{path}: unreadable ({type(exc).__name__})") from None
+    if not isinstance(cfg, dict) or not isinstance(cfg.get("hyperparams"), dict) or "algo" not in cfg:
+        raise ValueError(f"{path}: not a run configuration (needs algo and hyperparams)")
+    return cfg
+
+
+def resumed_config(resume: Path, **changes: Any):
+    """A :class:`~agents.rl.TrainConfig` that continues the run of ``resume`` (folder or checkpoint)
+    with its own configuration; ``changes`` (e.g. a larger ``n_timesteps``) override it."""
+    from agents.rl import TrainConfig
+
+    saved = read_run_config(run_dir_of(resume))
+    fields = {k: saved[k] for k in CONFIG_FIELDS if saved.get(k) is not None}
+    if "tensorboard" in fields:
+        fields["tensorboard"] = Path(fields["tensorboard"])
+    return TrainConfig(**{**fields, "hyperparams": saved["hyperparams"], "resume": Path(resume), **changes})
+
+
+def clear_run(run_dir: Path) -> None:
+    """Remove the files a run leaves (:data:`RUN_FILES`, :data:`RUN_DIRS`) from ``run_dir``."""
+    for pattern in RUN_FILES:
+        for path in run_dir.glob(pattern):
+            if path.is_file():
+                path.unlink()
+    for name in RUN_DIRS:
+        shutil.rmtree(run_dir / name, ignore_errors=True)
+
+
+@contextlib.contextmanager
+def own_run_dir(run_dir: Path, resume: bool = False, overwrite: bool = False) -> Iterator[Path]:
+    """Hold ``run_dir`` for one run (create it, lock it); refuse it if another run holds it, or,
+    for a new run, if it holds a finished one (unless ``overwrite``: then its files are removed).
+
+    Raises:
+        ValueError: saying why the folder cannot be used and what to do.
+    """
+    from filelock import FileLock, Timeout
+
+    run_dir = Path(run_dir)
+    run_dir.mkdir(parents=True, exist_ok=True)
+    lock = FileLock(str(run_dir / LOCK_NAME))
+    try:
+        lock.acquire(timeout=0)
+    except Timeout:
+        raise ValueError(f"{run_dir} is in use by another run (lock {run_dir / LOCK_NAME} is held); "
+                         "wait for it to finish or choose another --out") from None
+    try:
+        if not resume and (run_dir / CONFIG_NAME).exists():
+            if not overwrite:
+                raise ValueError(f"{run_dir} already holds a run ({CONFIG_NAME}); continue it with "
+                                 f"--resume {run_dir}, choose another --out, or pass --overwrite to replace it")
+            clear_run(run_dir)
+        yield run_dir
+    finally:
+        lock.release()

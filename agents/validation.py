@@ -1,0 +1,128 @@
+"""Validation of a run's hyperparameters before anything is created (:func:`check_hyperparams`).
+
+Every key must be one the algorithm's constructor takes or one :mod:`agents.rl` handles
+(``SPECIAL_KEYS``); a value must have the type of the constructor's default (an integral float is
+taken as an int) and lie in the range that makes sense (:data:`RANGES`: ``gamma`` in ``(0, 1]``...).
+Errors are ``ValueError`` naming the key, so that ``train.py`` reports them in one line.
+"""
+
+from __future__ import annotations
+
+import inspect
+import math
+from collections.abc import Mapping
+from typing import Any
+
+#: ``key: (low, high, low_open, high_open)`` for numeric hyperparameters (``None``: unbounded).
+RANGES: dict[str, tuple[float | None, float | None, bool, bool]] = {
+    "gamma": (0.0, 1.0, True, False),
+    "gae_lambda": (0.0, 1.0, False, False),
+    "tau": (0.0, 1.0, True, False),
+    "learning_rate": (0.0, None, True, False),
+    "ent_coef": (0.0, None, False, False),
+    "vf_coef": (0.0, None, False, False),
+    "max_grad_norm": (0.0, None, True, False),
+    "clip_range": (0.0, None, True, False),
+    "target_kl": (0.0, None, True, False),
+    "n_steps": (1, None, False, False),
+    "batch_size": (1, None, False, False),
+    "n_epochs": (1, None, False, False),
+    "buffer_size": (1, None, False, False),
+    "learning_starts": (0, None, False, False),
+    "policy_delay": (1, None, False, False),
+    "target_policy_noise": (0.0, None, False, False),
+    "target_noise_clip": (0.0, None, False, False),
+    "noise_std": (0.0, None, False, False),
+    "n_envs": (1, None, False, False),
+    "n_timesteps": (1, None, False, False),
+}
+#: Constructor arguments that train.py sets from its flags (not hyperparameters).
+FROM_FLAGS = {"seed": "--seed", "device": "--device", "verbose": "-v", "tensorboard_log": "--tensorboard",
+              "env": "--env", "_init_setup_model": None}
+#: ``normalize``'s keys (VecNormalize's arguments; ``gamma`` comes from the hyperparameters).
+NORMALIZE_KEYS = ("norm_obs", "norm_reward", "clip_obs", "clip_reward", "epsilon", "norm_obs_keys")
+NOISE_TYPES = (None, "normal", "ornstein-uhlenbeck")
+
+
+def _constructor_defaults(algo_cls: type) -> dict[str, Any]:
+    """The algorithm's constructor arguments and their defaults (``inspect.Parameter.empty`` if none)."""
+    params = inspect.signature(algo_cls.__init__).parameters
+    kinds = (inspect.Parameter.POSITIONAL_OR_KEYWORD, inspect.Parameter.KEYWORD_ONLY)
+    return {k: p.default for k, p in params.items() if k not in ("self", "policy") and p.kind in kinds}
+
+
+def _typed(key: str, value: Any, default: Any) -> Any:
+    """``value`` checked against the type of ``default`` (bool, int, float; others unchecked)."""
+    if isinstance(default, bool):
+        if not isinstance(value, bool):
+            raise ValueError(f"hyperparameter {key} must be true or false, got {value!r}")
+        return value
+    if isinstance(default, int) and not isinstance(value, (list, tuple)):
+        if isinstance(value, float) and math.isfinite(value) and value.is_integer():
+            value = int(value)
+        if isinstance(value, bool) or not isinstance(value, int):
+            raise ValueError(f"hyperparameter {key} must be an integer, got {value!r}")
+        return value
+    if isinstance(default, float) and not callable(value):
+        if isinstance(value, bool) or not isinstance(value, (int, float)):
+            raise ValueError(f"hyperparameter {key} must be a number, got {value!r}")
+        return float(value)
+    return value
+
+
+def _in_range(key: str, value: Any) -> None:
+    if key not in RANGES or isinstance(value, (str, list, tuple, dict)) or value is None or callable(value):
+        return
+    lo, hi, lo_open, hi_open = RANGES[key]
+    if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
+        raise ValueError(f"hyperparameter {key} must be a finite number, got {value!r}")
+    bad = (lo is not None and (value <= lo if lo_open else value < lo)) or (
+        hi is not None and (value >= hi if hi_open else value > hi))
+    if bad:
+        interval = f"{'(' if lo_open else '['}{lo if lo is not None else '-inf'}, {hi if hi is not None else 'inf'}{')' if hi_open or hi is None else ']'}"
+        raise ValueError(f"hyperparameter {key} must be in {interval}, got {value!r}")
+
+
+def check_hyperparams(algo: str, algo_cls: type, hp: Mapping[str, Any], special: tuple[str, ...]) -> dict[str, Any]:
+    """``hp`` checked for ``algo_cls`` (see the module docstring); returns it with integral floats as ints.
+
+    ``special`` are the keys handled by :mod:`agents.rl` rather than the constructor.
+
+    Raises:
+        ValueError: naming the first bad key (unknown for the algorithm, wrong type, out of range).
+    """
+    from agents.demo_starts import demo_config
+    from agents.kickstart import kick_config
+
+    defaults = _constructor_defaults(algo_cls)
+    out = dict(hp)
+    for key, value in hp.items():
+        if key in FROM_FLAGS:
+            flag = FROM_FLAGS[key]
+            raise ValueError(f"hyperparameter {key} is not a hyperparameter" + (f": set it with {flag}" if flag else ""))
+        if key not in defaults and key not in special:
+            known = sorted(set(defaults) - set(FROM_FLAGS) | set(special))
+            raise ValueError(f"unknown hyperparameter {key!r} for {algo}; known: {', '.join(known)}")
+        if key in defaults and defaults[key] is not inspect.Parameter.empty:
+            value = _typed(key, value, defaults[key])
+        if key in ("n_envs", "n_timesteps"):
+            value = _typed(key, value, 1)
+        _in_range(key, value)
+        out[key] = value
+    normalize = out.get("normalize")
+    if normalize not in (None, False) and not isinstance(normalize, Mapping):
+        raise ValueError(f"hyperparameter normalize must be a mapping of {NORMALIZE_KEYS} or false, got {normalize!r}")
+    if isinstance(normalize, Mapping):
+        unknown = sorted(set(normalize) - set(NORMALIZE_KEYS))
+        if unknown:
+            raise ValueError(f"unknown normalize key(s) {unknown}; allowed: {list(NORMALIZE_KEYS)}")
+    if out.get("noise_type") not in NOISE_TYPES:
+        raise ValueError(f"hyperparameter noise_type must be one of {NOISE_TYPES}, got {out['noise_type']!r}")
+    for key in ("policy_kwargs", "env_kwargs"):
+        if out.get(key) is not None and not isinstance(out[key], Mapping):
+            raise ValueError(f"hyperparameter {key} must be a mapping, got {out[key]!r}")
+    if "hold_load_init" in out and not isinstance(out["hold_load_init"], bool):
+        raise ValueError(f"hyperparameter hold_load_init must be true or false, got {out['hold_load_init']!r}")
+    demo_config(out.get("demo_starts"))
+    kick_config(out.get("kickstart"))
+    return out
