@@ -19,7 +19,9 @@ import ast
 import csv
 import dataclasses
 import math
+import os
 import shutil
+import socket
 import sys
 import time
 import warnings
@@ -727,6 +729,7 @@ def optimize(cfg: TrainConfig, n_trials: int, storage: str | None = None, study_
     )
 
     def objective(trial) -> float:
+        trial.set_user_attr("worker", f"{socket.gethostname()}:{os.getpid()}")  # which process ran it
         tcfg = dataclasses.replace(
             cfg,
             out=base / f"trial_{trial.number}",

@@ -42,6 +42,7 @@ from .task import (
     episode_setup,
     merge_param_ranges,
     positive,
+    real_array,
     reward_scalar,
     state_from_observation,
     task_maps,
@@ -174,10 +175,7 @@ def action_value(action: Any) -> float:
     if type(action) is np.ndarray and action.shape == (1,) and action.dtype.kind == "f":
         v = action.item()
     else:
-        try:
-            arr = np.asarray(action, dtype=np.float64)
-        except (TypeError, ValueError):
-            raise ValueError(f"action must be a float array of shape (1,), got {action!r}") from None
+        arr = real_array(action, "action", "(1,)")
         if arr.shape != (1,):
             raise ValueError(f"action must have shape (1,), got shape {arr.shape}")
         v = float(arr[0])

@@ -33,6 +33,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import warnings
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from functools import lru_cache, partial
@@ -643,12 +644,24 @@ def task_maps(p: CraneParams, target_speed: float, dt: float, n_sub: int) -> Tas
 
     Raises:
         ValueError: if RK4 is unstable at substep ``dt/n_sub`` for these parameters (the
-            spectral radius of the step exceeds 1): use more substeps.
+            spectral radius of the step exceeds 1): use more substeps; or if the parameters are so
+            extreme (e.g. a length of 1e-200 m) that the model is not finite.
     """
+    from scipy.linalg import LinAlgWarning
+
+    try:
+        with np.errstate(over="raise", invalid="raise", divide="raise"), warnings.catch_warnings():
+            warnings.simplefilter("error", LinAlgWarning)
+            return _task_maps(p, target_speed, dt, n_sub)
+    except (FloatingPointError, ZeroDivisionError, np.linalg.LinAlgError, LinAlgWarning) as exc:
+        raise ValueError(f"these CraneParams give no finite model ({type(exc).__name__}: {exc}): {p}") from None
+
+
+def _task_maps(p: CraneParams, target_speed: float, dt: float, n_sub: int) -> TaskMaps:
     plant = torque_drive_plant(p, dt, n_sub)
+    radius = float(np.max(np.abs(np.linalg.eigvals(plant.affine.Phi))))
     aff = plant.affine
     n = dyn.N_TORQUE
-    radius = float(np.max(np.abs(np.linalg.eigvals(aff.Phi))))
     if not radius <= 1.0 + 1e-6:  # (the rigid-body mode is a Jordan block at 1: eigvals jitter by ~1e-8)
         raise ValueError(
             f"n_substeps={n_sub}: RK4 at h={dt / n_sub:g} s is unstable for these parameters "
@@ -734,6 +747,24 @@ def check_param_ranges(base: CraneParams, ranges: Mapping[str, tuple[float, floa
         base.replace(**corner)
     except ValueError as exc:
         raise ValueError(f"param_ranges can draw an invalid plant: {exc}") from None
+
+
+def real_array(value: Any, what: str, shape: str) -> np.ndarray:
+    """``value`` as a float64 array, if it holds real numbers (bool, int or float dtype).
+
+    Complex numbers, strings, dates and objects are refused rather than cast (numpy would drop
+    an imaginary part, parse ``"0.5"`` or count days).
+
+    Raises:
+        ValueError: naming ``what`` and the expected ``shape``, for anything else.
+    """
+    try:
+        arr = value if isinstance(value, np.ndarray) else np.asarray(value)
+    except (TypeError, ValueError):
+        raise ValueError(f"{what} must be a float array of shape {shape}, got {value!r}") from None
+    if arr.dtype.kind not in "biuf":
+        raise ValueError(f"{what} must be real numbers (a float array of shape {shape}), got dtype {arr.dtype}")
+    return arr.astype(np.float64, copy=False)
 
 
 def positive(name: str, value: Any) -> float:

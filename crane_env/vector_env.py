@@ -56,6 +56,7 @@ from .task import (
     episode_setup,
     observation,
     observation_rows,
+    real_array,
     reward_output_rows,
     reward_program,
 )
@@ -514,15 +515,12 @@ class SlewCraneVectorEnv(VectorEnv):
         """``clip(a, -1, 1)`` into ``out`` (``M_max`` is in the map); ``ValueError`` for a bad shape or a NaN/inf."""
         a = actions
         if not (type(a) is np.ndarray and a.dtype.kind == "f"):
-            try:
-                a = np.asarray(actions, dtype=np.float64)
-            except (TypeError, ValueError):
-                raise ValueError(f"actions must be a float array of shape ({self.num_envs}, 1), got {actions!r}") from None
+            a = real_array(actions, "actions", f"({self.num_envs}, 1)")
         if a.shape != (self.num_envs, 1):
             raise ValueError(f"actions must have shape ({self.num_envs}, 1), got shape {a.shape}")
         a = a.ravel()
-        check = np.dot(a, a) if len(a) <= _DOT_CHUNK else np.add.reduce(a)  # (NaN or inf if an entry is)
-        if not math.isfinite(check) and not np.isfinite(a).all():
+        # (max and min are NaN or inf if an entry is; unlike a sum or a dot, they cannot overflow)
+        if not (math.isfinite(np.maximum.reduce(a)) and math.isfinite(np.minimum.reduce(a))):
             raise ValueError(f"actions must be finite; envs {np.flatnonzero(~np.isfinite(a)).tolist()} are not")
         np.fmin(a, _ONE, out)  # (fmin/fmax: the fast ufunc calls with a positional output; no NaN here)
         np.fmax(out, _MINUS_ONE, out)

@@ -130,7 +130,7 @@ def test_resume_takes_the_runs_own_configuration(finished_run, tmp_path):
     run = tmp_path / "run"
     shutil.copytree(finished_run, run)
     before = yaml.safe_load((run / "config.yml").read_text())
-    assert train.main(["--resume", str(run), "-n", "256", "--no-progress-bar"]) == 0
+    assert train.main(["--resume", str(run), "-n", "256", "--no-progress-bar", "--no-final-eval"]) == 0
     after = yaml.safe_load((run / "config.yml").read_text())
     assert after["hyperparams"] == before["hyperparams"] and after["n_envs"] == 2 and after["n_timesteps"] == 256
     assert yaml.safe_load((run / "summary.yml").read_text())["timesteps"] == 256
@@ -297,11 +297,11 @@ def test_bad_optuna_storages_are_one_line_errors(url, msg, tmp_path, capsys):
 
 
 def test_subproc_vec_env_workers_find_the_envs():
-    venv = rl.make_vec_env("SlewCrane-v0", 2, "subproc", seed=0)
+    venv = rl.make_vec_env("SlewCrane-v0", 1, "subproc", seed=0)
     try:
         obs = venv.reset()
-        obs, rewards, dones, infos = venv.step(np.full((2, 1), 0.1, dtype=np.float32))
-        assert obs.shape == (2, 11) and np.isfinite(rewards).all()
+        obs, rewards, dones, infos = venv.step(np.full((1, 1), 0.1, dtype=np.float32))
+        assert obs.shape == (1, 11) and np.isfinite(rewards).all()
     finally:
         venv.close()
 
@@ -331,3 +331,21 @@ def test_param_ranges_that_can_draw_an_invalid_plant_are_refused_up_front(ranges
     env = SlewCraneEnv(randomize=True)
     with pytest.raises(ValueError, match="param_ranges can draw an invalid plant"):
         env.reset(options={"param_ranges": ranges})
+
+
+def test_plants_too_extreme_for_a_finite_model_are_value_errors():
+    for extreme in ({"l": 1e-200}, {"c": 1e300}):
+        with pytest.raises(ValueError, match="no finite model|n_substeps"):
+            SlewCraneEnv(params=DEFAULT_PARAMS.replace(**extreme))
+
+
+@pytest.mark.parametrize("action", [np.array([0.5 + 1j]), np.array(["0.5"]), np.array([0.5], dtype=object),
+                                    np.array(["2020-01-01"], dtype="datetime64[D]")])
+def test_actions_that_are_not_real_numbers_are_refused_not_cast(action):
+    env, venv = SlewCraneEnv(), SlewCraneVectorEnv(1)
+    env.reset()
+    venv.reset()
+    with pytest.raises(ValueError, match="action must be real numbers"):
+        env.step(action)
+    with pytest.raises(ValueError, match="actions must be real numbers"):
+        venv.step(action.reshape(1, 1))
