@@ -10,6 +10,7 @@
                                     (``ckpt_<N>_vecnormalize.pkl``, ``ckpt_<N>_replay_buffer.pkl``)
 ``evaluations.npz``                 EvalCallback's log, plus ``eval_yardsticks.csv``
 ``metrics.json``, ``metrics.md``    the final evaluation against the baselines, and plots
+``.train.lock``                     held while a run writes the folder (:mod:`agents.runs`)
 ==================================  ==========================================================
 """
 
@@ -571,7 +572,12 @@ def train(cfg: TrainConfig, trial=None) -> dict[str, Any]:
     """Train one agent; returns a summary (run folder, timesteps, wall time, steps/s, best yardsticks).
 
     Ctrl-C saves ``checkpoints/ckpt_<N>`` and returns with ``interrupted=True``; ``--resume``
-    continues from it with the same step count.
+    continues from it with the same step count. The run owns its folder while it runs
+    (:func:`agents.runs.own_run_dir`); a start that fails leaves no new folder behind.
+
+    Raises:
+        ValueError: for bad hyperparameters, an unwritable ``out``/``tensorboard``, a folder in
+            use or holding another run, or an unusable checkpoint (all before training starts).
     """
     from agents.cli import writable_dir
     from agents.runs import own_run_dir

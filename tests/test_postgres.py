@@ -84,32 +84,43 @@ def test_a_killed_worker_loses_no_trial_and_its_trial_is_marked_failed(postgres_
 
     optuna.logging.set_verbosity(optuna.logging.WARNING)
     out = tmp_path / "tune"  # one folder for both workers (trial_<N> folders are the study's numbers)
-    survivor = _worker(postgres_url, out, 3, tmp_path / "survivor.log")
     victim = _worker(postgres_url, out, 100, tmp_path / "victim.log")
-    victim_tag = f":{victim.pid}"
+    survivor = None
+    tags = {"victim": f":{victim.pid}"}
+    RUNNING = optuna.trial.TrialState.RUNNING
+
+    def running(tag: str):
+        try:
+            study = optuna.load_study(study_name="shared", storage=postgres_url)
+        except KeyError:  # not created yet
+            return []
+        return [t for t in study.get_trials(deepcopy=False, states=(RUNNING,))
+                if t.user_attrs.get("worker", "").endswith(tag)]
+
+    def wait_for(tag: str, log: str) -> None:
+        deadline = time.time() + 45
+        while not running(tag):
+            assert time.time() < deadline, (tmp_path / log).read_text()[-2000:]
+            time.sleep(0.3)
+
     killed, killed_at = None, 0.0
     try:
-        deadline = time.time() + 45
-        while killed is None and time.time() < deadline:  # kill the victim in the middle of a trial
-            time.sleep(0.5)
-            try:
-                study = optuna.load_study(study_name="shared", storage=postgres_url)
-            except KeyError:  # not created yet
-                continue
-            for t in study.get_trials(deepcopy=False, states=(optuna.trial.TrialState.RUNNING,)):
-                started = t.datetime_start is not None and time.time() - t.datetime_start.timestamp() > 1.0
-                if t.user_attrs.get("worker", "").endswith(victim_tag) and started:
-                    victim.send_signal(signal.SIGKILL)
-                    victim.wait(timeout=10)
-                    killed, killed_at = t.number, time.time()
-                    break
-        assert killed is not None, (tmp_path / "victim.log").read_text()[-2000:]
+        wait_for(tags["victim"], "victim.log")
+        survivor = _worker(postgres_url, out, 3, tmp_path / "survivor.log")  # both workers in trials at once
+        tags["survivor"] = f":{survivor.pid}"
+        wait_for(tags["survivor"], "survivor.log")
+        wait_for(tags["victim"], "victim.log")
+        killed = running(tags["victim"])[0].number
+        victim.send_signal(signal.SIGKILL)  # in the middle of a trial, no clean-up
+        victim.wait(timeout=10)
+        killed_at = time.time()
         assert survivor.wait(timeout=60) == 0, (tmp_path / "survivor.log").read_text()[-2000:]
     finally:
         for proc in (survivor, victim):
-            if proc.poll() is None:
+            if proc is not None and proc.poll() is None:
                 proc.kill()
                 proc.wait()
+    victim_tag = tags["victim"]
     storage = optuna.storages.RDBStorage(postgres_url, heartbeat_interval=HEARTBEAT, grace_period=2 * HEARTBEAT)
     study = optuna.load_study(study_name="shared", storage=storage)
     later = [t for t in study.trials if t.datetime_start is not None
