@@ -292,6 +292,7 @@ class SlewCraneVectorEnv(VectorEnv):
         self._W[:, _BIAS] = 1.0
         self._cur = 0
         self._work = RowsWork(n, _OSC_RANK)
+        self._finite_actions = np.empty(n, dtype=bool)  # (the actions' finite check)
         self._bind()
         self._steps = np.zeros(n)  # (float: the info's time is steps * dt)
         self._max_steps = np.array(float(self.max_episode_steps))
@@ -519,8 +520,7 @@ class SlewCraneVectorEnv(VectorEnv):
         if a.shape != (self.num_envs, 1):
             raise ValueError(f"actions must have shape ({self.num_envs}, 1), got shape {a.shape}")
         a = a.ravel()
-        # (max and min are NaN or inf if an entry is; unlike a sum or a dot, they cannot overflow)
-        if not (math.isfinite(np.maximum.reduce(a)) and math.isfinite(np.minimum.reduce(a))):
+        if not np.isfinite(a, self._finite_actions).all():  # (no sum or dot: they overflow, with a warning)
             raise ValueError(f"actions must be finite; envs {np.flatnonzero(~np.isfinite(a)).tolist()} are not")
         np.fmin(a, _ONE, out)  # (fmin/fmax: the fast ufunc calls with a positional output; no NaN here)
         np.fmax(out, _MINUS_ONE, out)
