@@ -719,12 +719,13 @@ def optimize(cfg: TrainConfig, n_trials: int, storage: str | None = None, study_
         raise ValueError(f"--n-trials must be >= 1, got {n_trials!r}")
     if cfg.eval_freq <= 0:
         raise ValueError("--optimize needs evaluations (--eval-freq > 0): a trial's score is its best evaluation")
-    resolve(cfg)
-    base = cfg.run_dir()
     from agents.cli import writable_dir
 
+    resolve(cfg)
+    base = cfg.run_dir()
+    shared = open_storage(storage, heartbeat) if storage else None  # (checked before any folder is made)
     writable_dir(base, "--out")
-    storage = open_storage(storage or f"sqlite:///{(base / 'optuna.db').resolve()}", heartbeat)
+    storage = shared or open_storage(f"sqlite:///{(base / 'optuna.db').resolve()}", heartbeat)
     study = optuna.create_study(
         study_name=study_name or f"{cfg.algo}_{cfg.env_id}",
         storage=storage,

@@ -294,6 +294,7 @@ def test_bad_optuna_storages_are_one_line_errors(url, msg, tmp_path, capsys):
     assert train.main(argv) == 2
     err = capsys.readouterr().err
     assert msg in err and url in err and len(err.strip().splitlines()) == 1
+    assert not (tmp_path / "tune").exists()  # nothing created
 
 
 def test_subproc_vec_env_workers_find_the_envs():
