@@ -42,12 +42,14 @@ from .task import (
     N_OUT,
     RewardConfig,
     TaskMaps,
+    check_param_ranges,
     check_target_speed,
     default_param_ranges,
     episode_setup,
     merge_param_ranges,
     obs_high,
     positive,
+    real_array,
     reward_plan,
     reward_scalar,
     state_from_observation,
@@ -119,6 +121,7 @@ class EnvConfig:
             raise ValueError("param_ranges needs randomize=True (or SlewCraneRandom-v0)")
         if self.randomize:
             fix("param_ranges", merge_param_ranges(default_param_ranges(params), self.param_ranges))
+            check_param_ranges(params, self.param_ranges)
         modes = SlewCraneEnv.metadata["render_modes"]
         if self.render_mode is not None and self.render_mode not in modes:
             raise ValueError(f"render_mode must be one of {modes} or None, got {self.render_mode!r}")
@@ -188,10 +191,7 @@ def action_value(action: Any) -> float:
     if type(action) is np.ndarray and action.shape == (1,) and action.dtype.kind == "f":
         v = action.item()
     else:
-        try:
-            arr = np.asarray(action, dtype=np.float64)
-        except (TypeError, ValueError):
-            raise ValueError(f"action must be a float array of shape (1,), got {action!r}") from None
+        arr = real_array(action, "action", "(1,)")
         if arr.shape != (1,):
             raise ValueError(f"action must have shape (1,), got shape {arr.shape}")
         v = float(arr[0])
