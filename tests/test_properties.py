@@ -54,15 +54,19 @@ def _step_ok(env, obs_space, action, vector: bool):
     return obs, r, term, trunc
 
 
+#: Every task (crane_env.tasks): the properties hold for each.
+TASK = st.sampled_from(["start", "stop", "move"])
+
+
 # --------------------------------------------------------------------------- parameters
 @FAST
-@given(params=valid_params(), seed=st.integers(0, 2**32 - 1),
+@given(params=valid_params(), seed=st.integers(0, 2**32 - 1), task=TASK,
        actions=st.lists(st.floats(-3.0, 3.0), min_size=1, max_size=8))
-def test_valid_plants_step_to_finite_observations_in_the_space(params, seed, actions):
-    env = SlewCraneEnv(params=params)
+def test_valid_plants_step_to_finite_observations_in_the_space(params, seed, task, actions):
+    env = SlewCraneEnv(params=params, task=task)
     obs, _ = env.reset(seed=seed)
     assert env.observation_space.contains(obs)
-    venv = SlewCraneVectorEnv(N_VEC, params=params)
+    venv = SlewCraneVectorEnv(N_VEC, params=params, task=task)
     venv.reset(seed=seed)
     for a in actions:
         _step_ok(env, env.observation_space, np.array([a]), False)
@@ -153,13 +157,14 @@ OPTION = st.one_of(
     st.tuples(st.just("target_speed"), st.floats(0.05, 0.095)),
     st.tuples(st.sampled_from(["m", "target_speed"]), BAD_VALUES),
     st.tuples(st.sampled_from(["bogus", "seed"]), st.just(1.0)),
+    st.tuples(st.just("target_angle"), st.one_of(st.floats(1.0, 359.0), BAD_VALUES)),  # (the move's only)
 )
 
 
 @FAST
-@given(options=st.lists(OPTION, max_size=3).map(dict), seed=st.integers(0, 2**32 - 1), vector=st.booleans())
-def test_reset_options_either_apply_or_raise_a_value_error_naming_them(options, seed, vector):
-    env = SlewCraneVectorEnv(N_VEC) if vector else SlewCraneEnv()
+@given(options=st.lists(OPTION, max_size=3).map(dict), seed=st.integers(0, 2**32 - 1), vector=st.booleans(), task=TASK)
+def test_reset_options_either_apply_or_raise_a_value_error_naming_them(options, seed, vector, task):
+    env = SlewCraneVectorEnv(N_VEC, task=task) if vector else SlewCraneEnv(task=task)
     try:
         obs, _ = env.reset(seed=seed, options=options)
     except ValueError as exc:
@@ -171,11 +176,11 @@ def test_reset_options_either_apply_or_raise_a_value_error_naming_them(options, 
 
 
 @FAST
-@given(seed=st.integers(0, 2**32 - 1), vector=st.booleans(),
+@given(seed=st.integers(0, 2**32 - 1), vector=st.booleans(), task=TASK,
        actions=st.lists(st.floats(-1.0, 1.0), min_size=1, max_size=10), n_copy=st.integers(0, 5))
-def test_same_seed_same_trajectory_and_copies_continue_exactly(seed, vector, actions, n_copy):
+def test_same_seed_same_trajectory_and_copies_continue_exactly(seed, vector, task, actions, n_copy):
     def make():
-        return SlewCraneVectorEnv(N_VEC, randomize=True) if vector else SlewCraneEnv(randomize=True)
+        return SlewCraneVectorEnv(N_VEC, randomize=True, task=task) if vector else SlewCraneEnv(randomize=True, task=task)
 
     def act(a):
         return np.full((N_VEC, 1), a) if vector else np.array([a])
