@@ -56,14 +56,15 @@ SlewCraneStopRandom-v0:
 
 # The point-to-point slew (SPEC §8): one policy for every target angle (drawn per episode, 15-180
 # degrees). Training reward: the move's terms (position instead of speed as the progress, the
-# speed limit charged in band units), the position terms light enough that a 2-4 % overspeed is
-# not lost under the cost cap (with w_position_log 0.5, w_position_lin 1, cap 2 a 2 M-step run
-# overspeeded to 1.46 omega* on 180-degree moves and crept the last metres, never usable);
-# demonstration starts on the LP plans under the start-up's limits to 30, 90 and 180 degrees.
+# speed limit charged in band units: 0.6 % over the limit costs the whole cap), a steep position
+# log term for the last metres; demonstration starts on the LP plans under the start-up's limits
+# to 30, 90 and 180 degrees. Not yet a working configuration (docs/experiments.md): with
+# w_position_log 0.5, w_position_lin 1, w_overspeed 2, cap 2 and with 0.3, 0.5, 1, cap 3, 5 M-step
+# runs overspeeded to 1.4-1.7 omega* on 180-degree moves and crept the last metres, never usable.
 SlewCraneMove-v0: &move
   <<: *slewcrane
   env_kwargs:
-    reward_config: {w_position_log: 0.3, w_position_lin: 0.5, w_oscillation_lin: 1.0, w_overspeed: 1.0,
+    reward_config: {w_position_log: 1.0, w_position_lin: 0.3, w_oscillation_lin: 1.0, w_overspeed: 10.0,
                     cost_cap: 3.0, bonus_usable: 3.0, w_torque_reserve: 1.0}
   demo_starts:
     teacher: optimal

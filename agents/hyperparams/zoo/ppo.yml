@@ -80,7 +80,7 @@ SlewCraneMove-v0:
   policy: MlpPolicy
   normalize: {norm_obs: true, norm_reward: false}
   env_kwargs:
-    reward_config: {w_position_log: 0.3, w_position_lin: 0.5, w_oscillation_lin: 1.0, w_overspeed: 1.0, cost_cap: 3.0, bonus_usable: 3.0,
+    reward_config: {w_position_log: 1.0, w_position_lin: 0.3, w_oscillation_lin: 1.0, w_overspeed: 10.0, cost_cap: 3.0, bonus_usable: 3.0,
       w_torque_reserve: 1.0}
   n_steps: 256
   batch_size: 1024
@@ -98,7 +98,7 @@ SlewCraneMoveRandom-v0:
   policy: MlpPolicy
   normalize: {norm_obs: true, norm_reward: false}
   env_kwargs:
-    reward_config: {w_position_log: 0.3, w_position_lin: 0.5, w_oscillation_lin: 1.0, w_overspeed: 1.0, cost_cap: 3.0, bonus_usable: 3.0,
+    reward_config: {w_position_log: 1.0, w_position_lin: 0.3, w_oscillation_lin: 1.0, w_overspeed: 10.0, cost_cap: 3.0, bonus_usable: 3.0,
       w_torque_reserve: 1.0}
   n_steps: 256
   batch_size: 1024
