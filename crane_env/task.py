@@ -267,12 +267,13 @@ def observation_rows(
     """
     k = len(task.extra_obs)
     O = np.empty((OBS_DIM + k, R.shape[1]), np.float32)
-    np.copyto(O[:OBS_DIM], R[:OBS_DIM], casting="unsafe")
+    np.copyto(O[:OBS_DIM] if k else O, R[:OBS_DIM], casting="unsafe")
     lin = O[:N_LINEAR]
     hi, lo = (_OBS_HI_COL, _OBS_LO_COL) if work is None else (work.obs_hi, work.obs_lo)
     np.minimum(lin, hi, out=lin)  # clip (np.clip is slower with per-entry bounds)
     np.maximum(lin, lo, out=lin)
-    np.tanh(O[N_LINEAR:OBS_DIM], out=O[N_LINEAR:OBS_DIM])
+    zoom = O[N_LINEAR:OBS_DIM] if k else O[N_LINEAR:]
+    np.tanh(zoom, out=zoom)
     if k:
         np.copyto(O[OBS_DIM:], R[N_OUT : N_OUT + k], casting="unsafe")
         for i, entry in enumerate(task.extra_obs):

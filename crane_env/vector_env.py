@@ -249,6 +249,7 @@ class SlewCraneVectorEnv(VectorEnv):
             None, False, reward_config, start_states, start_fraction, self.default_task if task is None else task,
         )  # fmt: skip
         self.task: Task = self.config.task
+        self._final_speed = float(self.task.final_speed)
         self._n_out = n_outputs(self.task)
         self._rows_kept = _map_rows(self._n_out)
         if render_mode not in (None, "rgb_array"):
@@ -591,7 +592,10 @@ class SlewCraneVectorEnv(VectorEnv):
         np.multiply(R[O_ZG : O_ZP + 1], _OFFSET_TOL, v[:2])
         np.multiply(R[O_M : O_MC + 1], m_max, v[2:4])
         np.multiply(R[O_SPEED], w, v[4])
-        np.add(v[4], w * self.task.final_speed, v[4])  # beta' = w (f + speed error)
+        if self._final_speed == 1.0:  # beta' = w (f + speed error)
+            np.add(v[4], w, v[4])
+        elif self._final_speed:
+            np.add(v[4], w * self._final_speed, v[4])
         if steps is None:
             v[5] = 0.0
         else:
