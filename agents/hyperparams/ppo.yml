@@ -60,7 +60,8 @@ SlewCraneStopRandom-v0:
 # log term for the last metres; demonstration starts on the LP plans under the start-up's limits
 # to 30, 90 and 180 degrees. Not yet a working configuration (docs/experiments.md): with
 # w_position_log 0.5, w_position_lin 1, w_overspeed 2, cap 2 and with 0.3, 0.5, 1, cap 3, 5 M-step
-# runs overspeeded to 1.4-1.7 omega* on 180-degree moves and crept the last metres, never usable.
+# runs overspeeded to 1.4-1.7 omega* on 180-degree moves and crept the last metres, never usable;
+# this one (seed 0, 5 M steps) is usable at 30 degrees after 29.8 s only and peaks at 1.44 omega*.
 SlewCraneMove-v0: &move
   <<: *slewcrane
   env_kwargs:
