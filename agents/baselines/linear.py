@@ -20,6 +20,7 @@ import numpy as np
 
 from crane_env import CONTROL_DT, N_SUBSTEPS, CraneParams, torque_drive_plant
 from crane_env import metrics
+from crane_env.tasks.base import rigid_inertia
 
 #: Names of the relative coordinates ``z`` (see the module docstring).
 REL_NAMES = ("alpha-beta", "beta-phi", "phi-psi", "alpha_d", "beta_d", "phi_d", "psi_d", "M")
@@ -55,9 +56,9 @@ def full_state(z: np.ndarray, beta: np.ndarray | float = 0.0) -> np.ndarray:
 
 
 def total_inertia(p: CraneParams) -> float:
-    """Rigid-body inertia about the slewing axis, ``J0 + J + (m1+m) rho^2`` [kg m^2] (trace of ``Mq``)."""
-    Mq, _, _ = p.matrices()
-    return float(np.trace(Mq))
+    """Rigid-body inertia about the slewing axis, ``J0 + J + (m1+m) rho^2`` [kg m^2] (trace of ``Mq``;
+    :func:`crane_env.tasks.base.rigid_inertia`, the one definition)."""
+    return rigid_inertia(p)
 
 
 def steady_motion(p: CraneParams, omega: float) -> np.ndarray:

@@ -179,8 +179,10 @@ class Task:
 
 
 def rigid_inertia(p: CraneParams) -> float:
-    """The rigid crane's inertia about the slewing axis, ``J0 + J + (m1 + m) rho^2`` [kg m^2]."""
-    return p.J0 + p.J + (p.m1 + p.m) * p.rho**2
+    """The rigid crane's inertia about the slewing axis, ``J0 + J + (m1 + m) rho^2`` [kg m^2] (the
+    trace of eq. 16's ``Mq``)."""
+    Mq, _, _ = p.matrices()
+    return float(np.trace(Mq))
 
 
 def angle_value(name: str, value: Any, low: float = 0.0, high: float = 360.0) -> float:
