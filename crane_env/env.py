@@ -521,7 +521,9 @@ class SlewCraneEnv(gym.Env[np.ndarray, np.ndarray]):
             return None
         from .render import HumanViewer, render_frame
 
-        frame = render_frame(self.state, self.params, self.target_speed, time=self._k * self.config.dt)
+        frame = render_frame(self.state, self.params, self.target_speed, time=self._k * self.config.dt,
+                             final_speed=self.task.final_speed,
+                             target_angle=self.target_angle if self.task.target_position else None)
         if self.render_mode == "rgb_array":
             return frame
         if self._viewer is None:

@@ -28,13 +28,19 @@ _FONT = ImageFont.load_default()
 _NON_INTERACTIVE = {"agg", "pdf", "ps", "svg", "pgf", "cairo", "template"}
 
 
-def render_frame(x: np.ndarray, params: CraneParams, target_speed: float, time: float = 0.0) -> np.ndarray:
+def render_frame(
+    x: np.ndarray, params: CraneParams, target_speed: float, time: float = 0.0, final_speed: float = 1.0,
+    target_angle: float | None = None,
+) -> np.ndarray:
     """One frame of state ``x`` (9 entries): top view of jib, gripper and payload, and bars.
 
     Top view: the jib rotates with ``beta``; gripper and payload are drawn at the jib head's
     radius, lagging it by their offsets ``d_g``, ``d_p`` exaggerated :data:`SWAY_EXAGGERATION`
-    times (the green arc is the +-5 cm band, exaggerated alike). Bars: crane and motor speed
-    over the target (the band is green), drive torque ``M`` and elastic torque ``Mc`` over ``M_max``.
+    times (the green arc is the +-5 cm band, exaggerated alike); ``target_angle`` [rad] (the
+    move's) is marked on the circle. Bars: crane and motor speed over the task's reference speed
+    ``target_speed``, marked at the speed the task ends at (``final_speed``: 1 for the start-up, 0
+    for the stop and the move; the band is green), drive torque ``M`` and elastic torque ``Mc``
+    over ``M_max``.
 
     Returns:
         ``(400, 600, 3)`` uint8 RGB array.
@@ -50,10 +56,14 @@ def render_frame(x: np.ndarray, params: CraneParams, target_speed: float, time: 
     img = Image.new("RGB", FRAME_SIZE, _BG)
     draw = ImageDraw.Draw(img)
     _top_view(draw, float(q[1]), d_g, d_p, params)
+    if target_angle is not None:
+        c = _VIEW / 2.0
+        ends = [(c + r * math.cos(target_angle), c - r * math.sin(target_angle)) for r in (_R_JIB - 12, _R_JIB + 12)]
+        draw.line(ends, fill=_BAND, width=3)
     speed, motor = float(qd[1]) / target_speed, float(qd[0]) / target_speed
     bars = (
-        ("crane", speed, 0.0, 1.25, 1.0, SPEED_TOL),
-        ("motor", motor, 0.0, 1.25, 1.0, SPEED_TOL),
+        ("crane", speed, 0.0, 1.25, final_speed, SPEED_TOL),
+        ("motor", motor, 0.0, 1.25, final_speed, SPEED_TOL),
         ("M", float(x[dyn.I_M]) / params.M_max, -1.0, 1.0, None, 0.0),
         ("Mc", Mc / params.M_max, -2.0, 2.0, params.M0 / params.M_max, 0.0),
     )
@@ -94,7 +104,8 @@ def _top_view(draw: ImageDraw.ImageDraw, beta: float, d_g: float, d_p: float, p:
 
 
 def _bar(draw, x0: float, label: str, value: float, lo: float, hi: float, mark: float | None, band: float) -> None:
-    """A vertical bar from 0 to ``value`` on the axis ``[lo, hi]``, with an optional mark (and band)."""
+    """A vertical bar from 0 to ``value`` on the axis ``[lo, hi]``, with an optional mark (and a band of
+    half-width ``band`` around it, in the value's units)."""
     top, bottom, width = 30.0, _VIEW - 40.0, 26.0
 
     def ypos(v: float) -> float:
@@ -103,11 +114,11 @@ def _bar(draw, x0: float, label: str, value: float, lo: float, hi: float, mark: 
 
     draw.rectangle([x0, top, x0 + width, bottom], outline=_GRID)
     y_zero, y_val = ypos(0.0), ypos(value)
-    colour = _BAND if (mark is not None and band > 0 and abs(value - mark) <= band * mark) else _GRIPPER
+    colour = _BAND if (mark is not None and band > 0 and abs(value - mark) <= band) else _GRIPPER
     draw.rectangle([x0 + 3, min(y_zero, y_val), x0 + width - 3, max(y_zero, y_val)], fill=colour)
     if mark is not None:
         if band > 0:
-            draw.rectangle([x0 - 3, ypos(mark * (1 + band)), x0 + width + 3, ypos(mark * (1 - band))], outline=_BAND)
+            draw.rectangle([x0 - 3, ypos(mark + band), x0 + width + 3, ypos(mark - band)], outline=_BAND)
         draw.line([(x0 - 5, ypos(mark)), (x0 + width + 5, ypos(mark))], fill=_FG, width=1)
     draw.line([(x0 - 2, y_zero), (x0 + width + 2, y_zero)], fill=_FG)
     draw.text((x0, bottom + 6), label, fill=_FG, font=_FONT)

@@ -688,7 +688,8 @@ class SlewCraneVectorEnv(VectorEnv):
 
         states = self.states
         return tuple(
-            render_frame(states[i], m.params, m.target_speed, float(self._steps[i]) * self.config.dt)
+            render_frame(states[i], m.params, m.target_speed, float(self._steps[i]) * self.config.dt,
+                         self._final_speed, self._theta[i] if self.task.target_position else None)
             for i, m in enumerate(self._maps)
         )
 
