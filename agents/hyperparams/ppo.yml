@@ -61,9 +61,13 @@ SlewCraneStopRandom-v0:
 # to 30, 90 and 180 degrees. Not yet a working configuration (docs/experiments.md): with
 # w_position_log 0.5, w_position_lin 1, w_overspeed 2, cap 2 and with 0.3, 0.5, 1, cap 3, 5 M-step
 # runs overspeeded to 1.4-1.7 omega* on 180-degree moves and crept the last metres, never usable;
-# this one (seed 0, 5 M steps) is usable at 30 degrees after 29.8 s only and peaks at 1.44 omega*.
+# these weights with gamma 0.995 were usable at 30 degrees only; with gamma 0.998 (a 25 s horizon)
+# and 512-step rollouts every angle is usable (seed 0: 1.45x the LP limit at 90 degrees) but the
+# 180-degree move still peaks at 1.75 omega*.
 SlewCraneMove-v0: &move
   <<: *slewcrane
+  gamma: 0.998
+  n_steps: 512
   env_kwargs:
     reward_config: {w_position_log: 1.0, w_position_lin: 0.3, w_oscillation_lin: 1.0, w_overspeed: 10.0,
                     cost_cap: 3.0, bonus_usable: 3.0, w_torque_reserve: 1.0}

@@ -82,10 +82,10 @@ SlewCraneMove-v0:
   env_kwargs:
     reward_config: {w_position_log: 1.0, w_position_lin: 0.3, w_oscillation_lin: 1.0, w_overspeed: 10.0, cost_cap: 3.0, bonus_usable: 3.0,
       w_torque_reserve: 1.0}
-  n_steps: 256
+  n_steps: 512
   batch_size: 1024
   n_epochs: 10
-  gamma: 0.995
+  gamma: 0.998
   gae_lambda: 0.95
   learning_rate: 0.0003
   clip_range: 0.2
@@ -100,10 +100,10 @@ SlewCraneMoveRandom-v0:
   env_kwargs:
     reward_config: {w_position_log: 1.0, w_position_lin: 0.3, w_oscillation_lin: 1.0, w_overspeed: 10.0, cost_cap: 3.0, bonus_usable: 3.0,
       w_torque_reserve: 1.0}
-  n_steps: 256
+  n_steps: 512
   batch_size: 1024
   n_epochs: 10
-  gamma: 0.995
+  gamma: 0.998
   gae_lambda: 0.95
   learning_rate: 0.0003
   clip_range: 0.2
