@@ -364,7 +364,7 @@ class SlewCraneVectorEnv(VectorEnv):
         if self._shareable:
             p, w, theta = episode_setup(options, cfg.params, cfg.target_speed, None, self.np_random, self.task)
             self._theta[idx[:1]] = theta
-            if len(idx) > 1 and self.task.option_keys:  # each env its own target angle
+            if len(idx) > 1 and self.task.target_position:  # each env its own target angle
                 self._theta[idx[1:]] = [self.task.episode_angle(options or {}, self.np_random) for _ in idx[1:]]
             maps = cfg.maps(p, w)
             if self._shared and maps is self._maps[0]:

@@ -173,10 +173,6 @@ class Task:
         is usable (SPEC §4: 40 s)."""
         return 40.0
 
-    def describe(self) -> dict[str, Any]:
-        """The task's configuration (for reports)."""
-        return {"task": self.name}
-
 
 def rigid_inertia(p: CraneParams) -> float:
     """The rigid crane's inertia about the slewing axis, ``J0 + J + (m1 + m) rho^2`` [kg m^2] (the

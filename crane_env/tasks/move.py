@@ -131,9 +131,6 @@ class MoveTask(Task):
     def horizon(self, p, w, theta):
         return max(40.0, 5.0 * math.ceil((rigid_move_time(p, w, theta) + SETTLE) / 5.0))
 
-    def describe(self):
-        return {"task": self.name, "target_angle": self.target_angle, "target_angle_range": list(self.target_angle_range)}
-
 
 def move_task(task: Task | str | None = None, target_angle: float | None = None,
               target_angle_range: tuple[float, float] = DEFAULT_ANGLE_RANGE) -> Task | str:  # fmt: skip
