@@ -52,6 +52,7 @@ from .task import (
     real_array,
     reward_plan,
     reward_scalar,
+    scalar_reward_task,
     state_from_observation,
     task_maps,
 )
@@ -368,6 +369,7 @@ class SlewCraneEnv(gym.Env[np.ndarray, np.ndarray]):
         self.observation_space = spaces.Box(-high, high, dtype=np.float32)
         self._extra_obs = tuple((N_OUT + i, e.bound, e.zoom) for i, e in enumerate(self.task.extra_obs))
         self._reward_cfg = self.config.reward_config
+        self._reward_task = scalar_reward_task(self._reward_cfg, self.task)
         self._n_steps, self._dt = self.config.n_steps, self.config.dt
         self._n_rec = self.config.n_substeps if self.config.record_substeps else 1  # recorded rows per step
         self._viewer = None
@@ -449,7 +451,7 @@ class SlewCraneEnv(gym.Env[np.ndarray, np.ndarray]):
         finite = math.isfinite(sum(yl))
         sway = abs(f[O_NU1]) > _SWAY or abs(f[O_NU]) > _SWAY
         if finite:
-            r = reward_scalar(f, m_prev, self._reward_cfg, self.task)
+            r = reward_scalar(f, m_prev, self._reward_cfg, self._reward_task)
             obs = self._obs(f)
         else:  # the state blew up: a valid observation, the lowest reward
             r, obs = 0.0, np.zeros(self.observation_space.shape, np.float32)

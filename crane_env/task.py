@@ -685,9 +685,12 @@ def reward_from_outputs(y: np.ndarray, m_prev: np.ndarray, cfg: RewardConfig, ta
     return reward_rows(output_rows(y), m, cfg, task=task).reshape(shape)
 
 
-def reward_scalar(f: list[float], m_prev: float, cfg: RewardConfig, task: Task = START) -> float:
-    """:func:`reward_rows` of one step's outputs as python floats (the single env's fast path)."""
-    bands = task.rows.bands
+def reward_scalar(f: list[float], m_prev: float, cfg: RewardConfig, task: Task | None = None) -> float:
+    """:func:`reward_rows` of one step's outputs as python floats (the single env's fast path).
+
+    ``task``: the task whose position rows and overspeed the reward charges; ``None`` when there
+    are none to charge (:func:`scalar_reward_task` picks it once per env).
+    """
     a_s, a_g, a_p = abs(f[O_ZS]), abs(f[O_ZG]), abs(f[O_ZP])
     e, dm, zc = abs(f[O_SPEED]), abs(f[O_M] - m_prev), f[O_ZC]
     excess = max(abs(f[O_M]) - cfg.torque_reserve, 0.0) / (1.0 - cfg.torque_reserve)
@@ -701,12 +704,20 @@ def reward_scalar(f: list[float], m_prev: float, cfg: RewardConfig, task: Task =
         cfg.cost_cap,
         log_cost + cfg.w_speed_lin * e + cfg.w_oscillation_lin * z_o / OSC_LIN_SCALE
         + cfg.w_torque_rate * dm + cfg.w_elastic * zc * zc + cfg.w_torque_reserve * excess
-        + (_position_cost(f, cfg, task) if bands or cfg.w_overspeed > 0 else 0.0),
+        + (0.0 if task is None else _position_cost(f, cfg, task)),
     )
     speed_ok, still = a_s <= 1.0, a_g <= 1.0 and a_p <= 1.0
-    usable = speed_ok and (not bands or all(abs(f[N_OUT + i]) <= 1.0 for i in bands))  # (the task's bands too)
+    usable = speed_ok if task is None else speed_ok and all(abs(f[N_OUT + i]) <= 1.0 for i in task.rows.bands)
     bonus = cfg.bonus_speed * speed_ok + still * (cfg.bonus_still * (1.0 - min(e, 1.0)) + cfg.bonus_usable * usable)
     return (cfg.cost_cap - cost + bonus) / cfg.scale
+
+
+def scalar_reward_task(cfg: RewardConfig, task: Task) -> Task | None:
+    """The ``task`` argument of :func:`reward_scalar` for an env: ``task`` if it has position rows or
+    ``cfg`` charges the overspeed, else ``None`` (the start-up's step skips those terms)."""
+    rows = task.rows
+    has_rows = rows.bands or rows.position_log is not None or rows.position_lin is not None
+    return task if has_rows or cfg.w_overspeed > 0 else None
 
 
 def _position_cost(f: list[float], cfg: RewardConfig, task: Task) -> float:
