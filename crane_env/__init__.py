@@ -15,6 +15,7 @@ from .simulate import (
     torque_drive_plant,
 )
 from .env import SlewCraneEnv, SlewCraneMoveEnv, SlewCraneStopEnv, state_from_observation
+from .sensors import SensorConfig
 from .task import RewardConfig
 from .tasks import TASKS, Task, make_task
 from .vector_env import SlewCraneVectorEnv
@@ -29,6 +30,7 @@ __all__ = [
     "DEFAULT_PARAMS",
     "N_SUBSTEPS",
     "RewardConfig",
+    "SensorConfig",
     "Rollout",
     "SlewCraneEnv",
     "SlewCraneMoveEnv",
@@ -59,15 +61,15 @@ def __getattr__(name: str):
 
 
 def _register_envs() -> None:
-    """Register each task's env and its randomised version with Gymnasium (once): ``SlewCrane-v0``,
-    ``SlewCraneRandom-v0``, ``SlewCraneStop-v0``, ``SlewCraneStopRandom-v0``, ``SlewCraneMove-v0``, ..."""
+    """Register each task's env, its randomised version and its informed one with Gymnasium (once):
+    ``SlewCrane-v0``, ``SlewCraneRandom-v0``, ``SlewCraneInformed-v0``, ``SlewCraneStop-v0``, ..."""
     import gymnasium
 
     from .env import EnvConfig
 
     for name, task in TASKS.items():
         steps = EnvConfig(task=name).n_steps  # episode_seconds / dt (400 steps for the start-up)
-        for env_id, kwargs in ((task.env_id, {}), (task.random_env_id(), {"randomize": True})):
+        for env_id, kwargs in task.env_variants().items():
             if env_id not in gymnasium.registry:
                 gymnasium.register(
                     id=env_id,

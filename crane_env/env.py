@@ -25,6 +25,7 @@ from . import dynamics as dyn
 from . import metrics
 from .params import DEFAULT_PARAMS, CraneParams
 from .simulate import Rollout
+from .sensors import PLANT_BOUND, PLANT_ENTRIES, SensorConfig, Sensors, make_sensors, measure_plant, plant_entries
 from .tasks import Task, make_task
 from .tasks.move import move_task
 from .task import (
@@ -92,11 +93,14 @@ class EnvConfig:
     start_states: Any = None
     start_fraction: float = 1.0
     task: Task | str | None = None
+    sensors: SensorConfig | str | Mapping[str, Any] | None = None
+    informed: bool = False
 
     def __post_init__(self) -> None:
         fix = lambda name, value: object.__setattr__(self, name, value)  # noqa: E731 (frozen)
         task = make_task(self.task)
         fix("task", task)
+        fix("sensors", make_sensors(self.sensors))
         if self.episode_seconds is None:
             fix("episode_seconds", task.episode_seconds)
         params = DEFAULT_PARAMS if self.params is None else self.params
@@ -114,7 +118,7 @@ class EnvConfig:
         if n < 1 or abs(n * self.dt - T) > 1e-9 * max(1.0, T):
             raise ValueError(f"episode_seconds ({T}) must be a whole number of control periods dt={self.dt}")
         fix("target_speed", check_target_speed(self.target_speed))
-        for name in ("randomize", "record_substeps"):
+        for name in ("randomize", "record_substeps", "informed"):
             if not isinstance(getattr(self, name), (bool, np.bool_)):
                 raise ValueError(f"{name} must be a bool, got {getattr(self, name)!r}")
             fix(name, bool(getattr(self, name)))
@@ -141,6 +145,30 @@ class EnvConfig:
             return None
         return self.start_states[rng.integers(len(self.start_states))]
 
+    def observation_high(self) -> np.ndarray:
+        """The observation's bounds (float32): the task's (:func:`~crane_env.task.obs_high`), then the
+        plant entries' if ``informed`` (:data:`~crane_env.sensors.PLANT_ENTRIES`)."""
+        high = obs_high(self.task)
+        if self.informed:
+            high = np.concatenate([high, np.full(len(PLANT_ENTRIES), PLANT_BOUND, np.float32)])
+        return high
+
+    def sensor_rows(self) -> tuple[int, tuple[int, ...]]:
+        """The output rows :class:`~crane_env.sensors.Sensors` measures: their number (the
+        observation's layout, :func:`~crane_env.task.observation_rows`) and the task's extra ones."""
+        extra = tuple(range(N_OUT, N_OUT + len(self.task.extra_obs)))
+        return N_OUT + len(extra), extra
+
+    def noise_generator(self, seed: int | None, current: np.random.Generator | None) -> np.random.Generator | None:
+        """The generator of the sensors' noise and the plant measurement after ``reset(seed=seed)``:
+        its own stream of ``seed`` (the plant draws do not depend on the sensors), ``current``
+        without a seed, a fresh one at first; ``None`` for ideal, blind sensing (nothing to draw)."""
+        if self.sensors.ideal and not self.informed:
+            return None
+        if seed is not None:
+            return np.random.default_rng([int(seed), _NOISE_STREAM])
+        return current if current is not None else np.random.default_rng()
+
     @property
     def n_steps(self) -> int:
         """Control steps in an episode (``episode_seconds / dt``)."""
@@ -150,6 +178,9 @@ class EnvConfig:
         """The cached :func:`~crane_env.task.task_maps` of an episode."""
         return task_maps(params, target_speed, self.dt, self.n_substeps, self.task)
 
+
+#: The second word of the noise generator's seed (its own stream of the reset's seed).
+_NOISE_STREAM = 0x5E5305
 
 #: The ``reset`` option that starts the episode from a given plant state instead of rest (eq. 17).
 INITIAL_STATE = "initial_state"
@@ -355,18 +386,28 @@ class SlewCraneEnv(gym.Env[np.ndarray, np.ndarray]):
         start_states: np.ndarray | None = None,
         start_fraction: float = 1.0,
         task: Task | str | None = None,
+        sensors: SensorConfig | str | Mapping[str, Any] | None = None,
+        informed: bool = False,
     ) -> None:
         self.config = EnvConfig(
             params, dt, n_substeps, episode_seconds, target_speed, randomize, param_ranges,
             render_mode, record_substeps, reward_config, start_states, start_fraction,
-            self.default_task if task is None else task,
+            self.default_task if task is None else task, sensors, informed,
         )  # fmt: skip
         self.task: Task = self.config.task
         self.render_mode = render_mode
         self.metadata = {**self.metadata, "render_fps": 1.0 / self.config.dt}
         self.action_space = spaces.Box(-1.0, 1.0, (1,), np.float32)
-        high = obs_high(self.task)
+        high = self.config.observation_high()
         self.observation_space = spaces.Box(-high, high, dtype=np.float32)
+        cfg = self.config
+        n_rows, extra = cfg.sensor_rows()
+        self._sensors = None if cfg.sensors.ideal else Sensors(cfg.sensors, 1, cfg.dt, n_rows, extra)
+        self._ideal = self._sensors is None and not cfg.informed  # the observation is the state's
+        self._noise: np.random.Generator | None = None  # the sensors' generator (EnvConfig.noise_generator)
+        #: The plant as measured at the episode's start (``informed`` envs, SPEC §9), else ``None``.
+        self.measured_params: CraneParams | None = None
+        self._plant_obs = np.zeros(0, np.float32)
         self._extra_obs = tuple((N_OUT + i, e.bound, e.zoom) for i, e in enumerate(self.task.extra_obs))
         self._reward_cfg = self.config.reward_config
         self._reward_task = scalar_reward_task(self._reward_cfg, self.task)
@@ -412,6 +453,7 @@ class SlewCraneEnv(gym.Env[np.ndarray, np.ndarray]):
     def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None) -> tuple[np.ndarray, dict]:
         """Start an episode at rest (eq. 17); see the class docstring for ``options``."""
         super().reset(seed=seed)
+        self._seed = seed  # (the sensors' stream: EnvConfig.noise_generator)
         cfg = self.config
         x0 = None
         if options is not None and isinstance(options, Mapping) and INITIAL_STATE in options:
@@ -426,7 +468,11 @@ class SlewCraneEnv(gym.Env[np.ndarray, np.ndarray]):
         elif (x0 := cfg.draw_start(self.np_random)) is not None:  # a start state: in the task frame
             self._set_state(self._maps.rows(x0))
         y = self._y0.tolist()
-        obs, info = self._obs(y[_N:]), self._info(y, 0.0, False, False)
+        if self._ideal:
+            obs = self._obs(y[_N:])
+        else:
+            obs = self._sense(y[_N:], start=True)
+        info = self._info(y, 0.0, False, False)
         if self.render_mode == "human":
             self.render()
         return obs, info
@@ -452,7 +498,7 @@ class SlewCraneEnv(gym.Env[np.ndarray, np.ndarray]):
         sway = abs(f[O_NU1]) > _SWAY or abs(f[O_NU]) > _SWAY
         if finite:
             r = reward_scalar(f, m_prev, self._reward_cfg, self._reward_task)
-            obs = self._obs(f)
+            obs = self._obs(f) if self._ideal else self._sense(f)
         else:  # the state blew up: a valid observation, the lowest reward
             r, obs = 0.0, np.zeros(self.observation_space.shape, np.float32)
         terminated = sway or not finite
@@ -463,6 +509,25 @@ class SlewCraneEnv(gym.Env[np.ndarray, np.ndarray]):
         if self.render_mode == "human":
             self.render()
         return obs, r, terminated, truncated, info
+
+    def _sense(self, f: list[float], start: bool = False) -> np.ndarray:
+        """The observation of the true outputs ``f`` through the env's sensors and plant measurement
+        (:mod:`crane_env.sensors`; ``start``: the episode's first, which also measures the plant)."""
+        cfg = self.config
+        if start:
+            self._noise = cfg.noise_generator(self._seed, self._noise)
+            if cfg.informed:
+                self.measured_params = measure_plant(self.params, self._noise, cfg.sensors, design=cfg.params)
+                self._plant_obs = plant_entries(self.measured_params)
+        if self._sensors is not None:
+            R = np.array(f[: self._sensors.n_rows])[:, None]
+            if start:
+                self._sensors.set_plants(np.zeros(1, np.intp), [self.params], np.array([self.target_speed]))
+                f = self._sensors.reset(np.zeros(1, np.intp), R, self._noise)[:, 0].tolist()
+            else:
+                f = self._sensors.step(R, self._noise)[:, 0].tolist()
+        obs = self._obs(f)
+        return np.concatenate([obs, self._plant_obs]) if cfg.informed else obs
 
     def _obs(self, f: list[float]) -> np.ndarray:
         """Scalar path of :func:`crane_env.task.observation` (tests check they agree)."""

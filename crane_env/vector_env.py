@@ -37,6 +37,7 @@ from . import metrics
 from .env import _INFO_KEYS, EnvConfig
 from .metrics import OFFSET_TOL
 from .params import CraneParams
+from .sensors import PLANT_ENTRIES, SensorConfig, Sensors, measure_plant, plant_entries
 from .simulate import Rollout
 from .tasks import Task
 from .task import (
@@ -233,6 +234,8 @@ class SlewCraneVectorEnv(VectorEnv):
         autoreset_mode: AutoresetMode | str = AutoresetMode.NEXT_STEP,
         episode_yardsticks: bool = False,
         task: Task | str | None = None,
+        sensors: SensorConfig | str | Mapping[str, Any] | None = None,
+        informed: bool = False,
     ) -> None:
         if isinstance(num_envs, bool) or not isinstance(num_envs, (int, np.integer)) or num_envs < 1:
             raise ValueError(f"num_envs must be a positive integer, got {num_envs!r}")
@@ -247,6 +250,7 @@ class SlewCraneVectorEnv(VectorEnv):
         self.config = EnvConfig(
             bases[0] if bases else params, dt, n_substeps, episode_seconds, target_speed, randomize, param_ranges,
             None, False, reward_config, start_states, start_fraction, self.default_task if task is None else task,
+            sensors, informed,
         )  # fmt: skip
         self.task: Task = self.config.task
         self._final_speed = float(self.task.final_speed)
@@ -279,7 +283,7 @@ class SlewCraneVectorEnv(VectorEnv):
         self.metadata = {**self.metadata, "render_fps": 1.0 / self.config.dt, "autoreset_mode": mode}
         self.single_action_space = spaces.Box(-1.0, 1.0, (1,), np.float32)
         self.action_space = batch_space(self.single_action_space, n)
-        high = obs_high(self.task)
+        high = self.config.observation_high()
         self.single_observation_space = spaces.Box(-high, high, dtype=np.float32)
         self.observation_space = batch_space(self.single_observation_space, n)
 
@@ -322,6 +326,13 @@ class SlewCraneVectorEnv(VectorEnv):
         self._ring = np.zeros((self.max_episode_steps + 1, _S, n)) if self.episode_yardsticks else None
         if self._ring is not None:
             self._ring.fill(0.0)
+        cfg = self.config
+        n_rows, extra = cfg.sensor_rows()
+        self._sensors = None if cfg.sensors.ideal else Sensors(cfg.sensors, n, cfg.dt, n_rows, extra)
+        self._n_sensed = n_rows
+        self._noise: np.random.Generator | None = None  # the sensors' generator (EnvConfig.noise_generator)
+        self._measured: list[CraneParams | None] = [None] * n
+        self._plant_obs = np.zeros((n, len(PLANT_ENTRIES) if cfg.informed else 0), np.float32)
         self._every = np.ones(n, dtype=bool)
         self._every.setflags(write=False)
         self._masks = dict(zip(_INFO_MASKS, [self._every] * len(_INFO_KEYS)))
@@ -354,6 +365,33 @@ class SlewCraneVectorEnv(VectorEnv):
 
     # ------------------------------------------------------------------ episodes
     def _setup(self, idx: np.ndarray, options: Mapping[str, Any] | None) -> None:
+        """New episodes of envs ``idx``: their plants (:meth:`_setup_plants`), then their sensing
+        (the sensors' noise scales, the informed envs' plant measurement)."""
+        self._setup_plants(idx, options)
+        cfg = self.config
+        if self._sensors is None and not cfg.informed:
+            return
+        self._noise = cfg.noise_generator(None, self._noise)
+        params = [self._maps[i].params for i in idx.tolist()]
+        if self._sensors is not None:
+            self._sensors.set_plants(idx, params, np.array([self._maps[i].target_speed for i in idx.tolist()]))
+        if cfg.informed:
+            for i, p in zip(idx.tolist(), params):
+                self._measured[i] = measure_plant(p, self._noise, cfg.sensors, design=self._bases[i])
+                self._plant_obs[i] = plant_entries(self._measured[i])
+
+    def _observe_start(self, idx: np.ndarray, R: np.ndarray) -> np.ndarray:
+        """The first observations ``(len(idx), obs_dim)`` of envs ``idx`` from their true output rows ``R``
+        ``(rows, len(idx))``: through the sensors (which start their episodes) and with the plant entries."""
+        if self._sensors is None:
+            obs = observation_rows(np.ascontiguousarray(R[: self._n_sensed]), task=self.task)
+        else:
+            obs = observation_rows(self._sensors.reset(idx, R, self._noise), task=self.task)
+        if self.config.informed:
+            obs = np.concatenate([obs, self._plant_obs[idx]], axis=1)
+        return obs
+
+    def _setup_plants(self, idx: np.ndarray, options: Mapping[str, Any] | None) -> None:
         """Parameters and maps of new episodes of envs ``idx`` (drawn with ``self.np_random`` if randomised).
 
         While every env runs the same parameters, one shared map steps them all; when an
@@ -460,6 +498,7 @@ class SlewCraneVectorEnv(VectorEnv):
             raise ValueError(f"seed must be an int or None, got {seed!r}")
         super().reset(seed=seed)
         idx = np.arange(self.num_envs)
+        self._noise = self.config.noise_generator(seed, self._noise)
         self._setup(idx, options)
         self._t = 0
         y0 = np.array(self._start_rows(idx))
@@ -468,6 +507,8 @@ class SlewCraneVectorEnv(VectorEnv):
         self._pending = False
         no = np.zeros(self.num_envs, dtype=bool)
         info = self._info(y0.T[1:], None, no, no.copy(), self._M_max, self._w)
+        if self._plant_obs.shape[1] or self._sensors is not None:
+            return self._observe_start(idx, y0.T[1:]), info
         return observation(y0[:, 1:], self.task), info
 
     def step(self, actions: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, dict[str, Any]]:
@@ -499,7 +540,14 @@ class SlewCraneVectorEnv(VectorEnv):
         for f in calls:
             f()
         r, sway = reward(), sway_check()  # (resetting envs: set to 0 below)
-        obs = observation_rows(R, False, self._work, self.task)
+        if self._sensors is None:
+            obs = observation_rows(R, False, self._work, self.task)
+        else:
+            obs = observation_rows(self._sensors.step(R[: self._n_sensed], self._noise), False, self._work, self.task)
+        if resetting is not None and self._sensors is not None:  # their episodes start: their first measurement
+            obs[resetting] = self._observe_start(resetting, R[:, resetting])[:, : obs.shape[1]]
+        if self.config.informed:
+            obs = np.concatenate([obs, self._plant_obs], axis=1)
         if _finite(self._state_chunks[c]):
             non_finite = np.zeros(self.num_envs, dtype=bool)
             terminated = sway.copy()
@@ -565,7 +613,10 @@ class SlewCraneVectorEnv(VectorEnv):
         self._setup(idx, None)
         y0 = self._start_rows(idx)
         self._write_reset(idx, y0)
-        obs[idx] = observation(y0[:, 1:], self.task)
+        if self._plant_obs.shape[1] or self._sensors is not None:
+            obs[idx] = self._observe_start(idx, y0.T[1:])
+        else:
+            obs[idx] = observation(y0[:, 1:], self.task)
         no = np.zeros(len(idx), dtype=bool)
         m_max, w = (self._M_max, self._w) if self._shared else (self._M_max[idx], self._w[idx])
         reset_info = self._info(y0.T[1:], None, no, no, m_max, w)
@@ -661,6 +712,11 @@ class SlewCraneVectorEnv(VectorEnv):
     def params(self) -> list[CraneParams]:
         """The parameters of every env's current episode."""
         return [m.params for m in self._maps]
+
+    @property
+    def measured_params(self) -> list[CraneParams | None]:
+        """Every env's plant as measured at its episode's start (``informed``, SPEC §9), else ``None``s."""
+        return list(self._measured)
 
     @property
     def target_speeds(self) -> np.ndarray:

@@ -114,6 +114,17 @@ class Task:
         """The id of the env that draws the plant at each reset (``...Random-v0``)."""
         return cls.env_id.replace("-v0", "Random-v0")
 
+    @classmethod
+    def informed_env_id(cls) -> str:
+        """The id of the random-plant env whose observation adds the measured plant (``...Informed-v0``, SPEC §9)."""
+        return cls.env_id.replace("-v0", "Informed-v0")
+
+    @classmethod
+    def env_variants(cls) -> dict[str, dict[str, bool]]:
+        """The registered env ids of the task and their constructor arguments: nominal, random, informed."""
+        return {cls.env_id: {}, cls.random_env_id(): {"randomize": True},
+                cls.informed_env_id(): {"randomize": True, "informed": True}}  # fmt: skip
+
     # ------------------------------------------------------------------ the episode
     def episode_angle(self, options: Mapping[str, Any], rng: np.random.Generator) -> float:
         """The target angle of an episode [rad] (the task frame's origin; 0 without one).
