@@ -92,10 +92,14 @@ class Controller:
         return np.zeros((n, self.n_memory))
 
     def state_of(self, observation: np.ndarray) -> np.ndarray:
-        """Plant states ``(n, 9)`` from observations ``(n, obs_dim)`` (the env's reconstruction)."""
+        """Plant states ``(n, 9)`` from observations ``(n, obs_dim)`` (the env's reconstruction; an
+        informed env's plant entries after the task's, :mod:`crane_env.sensors`, are not used: the
+        controller is designed for its ``params``)."""
         from crane_env.env import state_from_observation
+        from crane_env.task import obs_dim
 
-        return np.asarray(state_from_observation(observation, self.params, self.target_speed, self.task), dtype=np.float64)
+        obs = observation[:, : obs_dim(self.task)]
+        return np.asarray(state_from_observation(obs, self.params, self.target_speed, self.task), dtype=np.float64)
 
     def predict(
         self,

@@ -60,10 +60,10 @@ def env_task(env_id: str):
 
 
 def env_ids() -> list[str]:
-    """The registered SlewCrane env ids (each task's, and its ``Random`` version)."""
+    """The registered SlewCrane env ids (each task's, its ``Random`` and its ``Informed`` version)."""
     from crane_env.tasks import TASKS
 
-    return [i for t in TASKS.values() for i in (t.env_id, t.random_env_id())]
+    return [i for t in TASKS.values() for i in t.env_variants()]
 
 
 # --------------------------------------------------------------------------- one rollout
@@ -239,9 +239,11 @@ def run_evaluation(
     plots: bool = True,
     note: str = "",
     options: Mapping[str, Any] | None = None,
+    **env_kwargs: Any,
 ) -> dict[str, dict[str, float | None]]:
     """Evaluate ``controllers`` (``{name: controller}``) on one plant and write the report to ``out_dir``
-    (``options``: every episode's reset options, e.g. the move's target angle).
+    (``options``: every episode's reset options, e.g. the move's target angle; ``env_kwargs``: the
+    env's other arguments, e.g. ``sensors="realistic"``).
 
     With a randomised ``env_id`` and ``episodes > 1`` each episode draws a plant (seeds
     ``seed, seed+1, ...``, the same draws for every controller) and the yardsticks are averaged
@@ -265,7 +267,7 @@ def run_evaluation(
     for name, ctrl in controllers.items():
         runs = []
         for k in range(n_ep):
-            r, m = evaluate_controller(ctrl, params, horizon, env_id=env_id, seed=seed + k, options=options)
+            r, m = evaluate_controller(ctrl, params, horizon, env_id=env_id, seed=seed + k, options=options, **env_kwargs)
             runs.append(m)
             if k == 0:
                 rollouts[name] = r

@@ -49,6 +49,12 @@ REPLAY_SUFFIX = "_replay_buffer.pkl"
 #: The issue's quality bar: a start-up within this factor of the LP limit (SPEC §4) is on target;
 #: the best-model selection counts the yardsticks beaten against the direct start only for those.
 TARGET_OVER_LP = 1.5
+#: The env arguments that set what a policy observes (crane_env.sensors), kept by its evaluations.
+SENSING_ARGS = ("sensors", "informed")
+#: Plants per evaluation of a randomised env (train.py's --eval-episodes default there).
+RANDOM_EVAL_PLANTS = 8
+#: Reset seed of the evaluations' first episode (the sensors' noise; evaluation plants have their own seeds).
+EVAL_NOISE_SEED = 5000
 #: The move's evaluation target angles [degrees] (SPEC §8: 15-180; the issue's bars at 30, 90, 180).
 EVAL_ANGLES = (30.0, 90.0, 180.0)
 #: Constructor arguments of a task's env that configure its task (the move's target angles).
@@ -291,13 +297,14 @@ def _callbacks():
         """
 
         def __init__(self, eval_env, run_dir: Path, cases: list, horizon: float, trial=None, resumed: bool = False,
-                     env_id: str = "SlewCrane-v0", **kwargs):  # fmt: skip
+                     env_id: str = "SlewCrane-v0", sensing: dict[str, Any] | None = None, **kwargs):  # fmt: skip
             super().__init__(eval_env, best_model_save_path=None, log_path=str(run_dir), **kwargs)
             self.run_dir, self.cases, self.horizon, self.trial = run_dir, cases, horizon, trial
             from agents.evaluation import env_task
 
             self.task = env_task(env_id)
             self.env_id = self.task.env_id  # (the plants of the cases are given: the nominal env's id)
+            self.sensing = dict(sensing or {})  # the training env's sensors and plant measurement (sensing_kwargs)
             self.resumed = resumed
             self.best_score: tuple = (-math.inf,)
             self.best_summary: dict[str, Any] = {}
@@ -345,8 +352,9 @@ def _callbacks():
 
             policy = SB3Policy(self.model, self.model.get_vec_normalize_env())
             ttu, reached, on_target, beaten, resid = [], [], [], [], []
-            for c, (direct, target) in zip(self.cases, self.references):
-                _, m = evaluate_controller(policy, c.plant, horizon=self.horizon, env_id=self.env_id, options=c.options)
+            for k, (c, (direct, target)) in enumerate(zip(self.cases, self.references)):
+                _, m = evaluate_controller(policy, c.plant, horizon=self.horizon, env_id=self.env_id, options=c.options,
+                                           seed=EVAL_NOISE_SEED + k, **self.sensing)  # fmt: skip
                 t = m["time_to_usable"]
                 reached.append(t is not None)
                 ttu.append(t if t is not None else self.horizon)
@@ -411,7 +419,7 @@ class TrainConfig:
     n_envs: int | None = None  # None: from the hyperparameter file
     vec_env: str = "native"
     eval_freq: int = 100_000  # env steps
-    eval_episodes: int = 1
+    eval_episodes: int | None = None  # None: default_eval_episodes (1; a randomised env's: 8 plants)
     eval_horizon: float | None = None  # None: the task's horizon (40 s; the move's: its longest case's)
     save_freq: int = 1_000_000  # env steps
     out: Path | None = None
@@ -447,6 +455,19 @@ def _to_yaml(obj: Any) -> Any:
     if isinstance(obj, (np.floating, np.integer)):
         return obj.item()
     return obj
+
+
+def sensing_kwargs(env_id: str, env_kwargs: dict[str, Any] | None = None) -> dict[str, Any]:
+    """The sensing arguments (``sensors``, ``informed``) of ``env_id`` with ``env_kwargs``: what an
+    evaluation of its policy on a given plant passes to the nominal env of the task (the policy
+    sees the observations it was trained on)."""
+    kwargs = env_kwargs_of(env_id, env_kwargs)
+    return {k: kwargs[k] for k in SENSING_ARGS if k in kwargs}
+
+
+def default_eval_episodes(env_id: str) -> int:
+    """Plants per evaluation when not given: 1 for a nominal env, :data:`RANDOM_EVAL_PLANTS` for a randomised one."""
+    return RANDOM_EVAL_PLANTS if env_kwargs_of(env_id).get("randomize") else 1
 
 
 def eval_cases(env_id: str, episodes: int, seed: int) -> list[EvalCase]:
@@ -591,7 +612,8 @@ def build(cfg: TrainConfig, trial=None):
     eval_env = make_vec_env(cfg.env_id, 1, eval_kind, cfg.seed + 1000, env_kwargs)
     if isinstance(venv, VecNormalize):
         eval_env = VecNormalize(eval_env, training=False, norm_reward=False, **{k: v for k, v in normalize.items() if k != "norm_reward"})
-    cases = eval_cases(cfg.env_id, cfg.eval_episodes, cfg.seed)
+    eval_episodes = cfg.eval_episodes or default_eval_episodes(cfg.env_id)
+    cases = eval_cases(cfg.env_id, eval_episodes, cfg.seed)
     callbacks = [
         CheckpointSaver(run_dir / "checkpoints", cfg.save_freq),
         YardstickEvalCallback(
@@ -602,8 +624,9 @@ def build(cfg: TrainConfig, trial=None):
             trial=trial,
             resumed=cfg.resume is not None,
             env_id=cfg.env_id,
+            sensing=sensing_kwargs(cfg.env_id, env_kwargs),
             eval_freq=max(1, cfg.eval_freq // n_envs) if cfg.eval_freq > 0 else 0,  # 0: never
-            n_eval_episodes=max(1, cfg.eval_episodes),
+            n_eval_episodes=eval_episodes,
             deterministic=True,
             verbose=0,
         ),
@@ -617,7 +640,7 @@ def build(cfg: TrainConfig, trial=None):
         "vec_env": cfg.vec_env,
         "device": cfg.device,
         "eval_freq": cfg.eval_freq,
-        "eval_episodes": cfg.eval_episodes,
+        "eval_episodes": eval_episodes,
         "eval_horizon": eval_horizon(cfg, cases),
         "save_freq": cfg.save_freq,
         "torch_threads": cfg.torch_threads,
@@ -709,8 +732,10 @@ def final_evaluation(run_dir: Path, cfg: TrainConfig) -> dict[str, dict]:
     case = EvalCase(eval_plants(cfg.env_id, 1, cfg.seed)[0], 90.0 if task.target_position else None)
     controllers = dict(make_baselines(case.plant, task=task, theta=case.theta))
     controllers["policy"] = load_policy(run_dir / "best_model.zip")
+    hp = load_hyperparams(cfg.algo, cfg.env_id, cfg.hyperparams)
     return run_evaluation(controllers, case.plant, run_dir, horizon=eval_horizon(cfg, [case]), env_id=task.env_id,
-                          options=case.options)  # fmt: skip
+                          options=case.options, seed=EVAL_NOISE_SEED,
+                          **sensing_kwargs(cfg.env_id, hp.get("env_kwargs")))  # fmt: skip
 
 
 # ----------------------------------------------------------------------------- tuning

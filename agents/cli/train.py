@@ -35,7 +35,7 @@ def build_parser() -> argparse.ArgumentParser:
     ap.add_argument("--n-envs", type=positive_int, default=None, help="parallel envs (default: hyperparameter file)")
     ap.add_argument("--vec-env", default=d.vec_env, choices=VEC_ENV_KINDS, help="vectorisation: native numpy batch, or SB3's")
     ap.add_argument("--eval-freq", type=integer, default=d.eval_freq, help="evaluate every N env steps (<= 0: never)")
-    ap.add_argument("--eval-episodes", type=positive_int, default=d.eval_episodes, help="episodes (plants) per evaluation")
+    ap.add_argument("--eval-episodes", type=positive_int, default=d.eval_episodes, help="episodes (plants) per evaluation (default: 1; 8 on a randomised env)")
     ap.add_argument("--eval-horizon", type=positive_float, default=d.eval_horizon, help="evaluation rollout length [s]")
     ap.add_argument("--save-freq", type=integer, default=d.save_freq, help="checkpoint every N env steps (<= 0: never)")
     ap.add_argument("--out", type=Path, default=None, help="run folder (default: runs/<algo>_<env>_<seed>); one run owns it (a lock)")

@@ -33,8 +33,17 @@ SlewCrane-v0: &slewcrane
     activation_fn: tanh
     log_std_init: -1.0
 
-SlewCraneRandom-v0:
+# Robust start-ups (SPEC §9): the plant drawn at each reset, SPEC §9's realistic sensors (noise,
+# one control period late); the informed env also observes the measured plant (l, l1, rho, m, m1).
+SlewCraneRandom-v0: &robust
   <<: *slewcrane
+  n_timesteps: !!float 1e7
+  env_kwargs:
+    reward_config: {w_speed_lin: 0.5, w_oscillation_lin: 1.0, cost_cap: 2.0, bonus_usable: 3.0, w_torque_reserve: 1.0}
+    sensors: realistic
+
+SlewCraneInformed-v0:
+  <<: *robust
 
 # Braking (SPEC §8): the start-up's configuration with a 50x torque-rate weight (5x, cost cap 2:
 # 4.54 s, 1.23x, but a torque-rate integral of 886 kN m, twice the direct stop's), and demonstration
