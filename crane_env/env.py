@@ -321,6 +321,36 @@ class SlewCraneEnv(gym.Env[np.ndarray, np.ndarray]):
     into arrays (tianshou, torchrl) can store them. ``env.unwrapped.yardsticks()`` and the JSON
     reports give ``None`` (``null``) for these instead.
 
+    ## Sensors and the informed observation
+
+    ``sensors="ideal"`` (the default) observes the state exactly and at once. ``sensors="realistic"``
+    (SPEC §9, :mod:`crane_env.sensors`): the rope angles with white noise of 1 cm at the rope's end
+    (``sigma(nu1) = 0.01/l1``, ``sigma(nu) = 0.01/l`` rad; the offsets ``d_g``, ``d_p`` from the same
+    readings), the rope rates as the measured angles' filtered derivative (time constant 0.1 s), the
+    speeds with 0.2 % of ``omega*``, the torques with 1 % of ``M_max``, every reading one control
+    period (50 ms) late (the first observation repeats the start's). A dict of
+    :class:`~crane_env.sensors.SensorConfig` fields sets other figures (``{"rope_noise": 0.02,
+    "delay": 2}``, over the realistic ones). The noise has its own stream of the reset's seed.
+    Rewards, terminations, infos and yardsticks are those of the true state.
+
+    ``informed=True`` (``SlewCraneInformed-v0``: the random plant of ``SlewCraneRandom-v0``, which
+    stays blind) appends what the crane measures of its plant, drawn at each reset (uniform errors:
+    lengths within 1 %, masses within 5 %; ``c`` is not measured):
+
+    | idx    | name                | definition                     | bounds |
+    |--------|---------------------|--------------------------------|--------|
+    | d+0    | payload_rope_length | ``(l - 5.5 m) / 2.5 m``        | +-3    |
+    | d+1    | gripper_rope_length | ``(l1 - 10.5 m) / 4.5 m``      | +-3    |
+    | d+2    | outreach            | ``(rho - 25 m) / 10 m``        | +-3    |
+    | d+3    | payload_mass        | ``(m - 2000 kg) / 1000 kg``    | +-3    |
+    | d+4    | gripper_mass        | ``(m1 - 625 kg) / 375 kg``     | +-3    |
+
+    (``d`` = the task's observation length: 11 here, 13 for the move; SPEC §9's spread maps to
+    [-1, 1]). ``env.unwrapped.measured_params`` is the measured plant as a
+    :class:`~crane_env.params.CraneParams` (``c`` and the rest: the design values), for classical
+    controllers designed from it; ``None`` for a blind env. The stop's and the move's informed
+    envs: ``SlewCraneStopInformed-v0``, ``SlewCraneMoveInformed-v0``.
+
     ## Recording
 
     ``env.unwrapped.rollout()``: the episode so far as a :class:`~crane_env.simulate.Rollout`
@@ -335,6 +365,7 @@ class SlewCraneEnv(gym.Env[np.ndarray, np.ndarray]):
     env = gym.make("SlewCrane-v0", render_mode="rgb_array")
     env = gym.make("SlewCrane-v0", episode_seconds=40, max_episode_steps=800, record_substeps=True)
     env = gym.make("SlewCraneRandom-v0", param_ranges={"m": (1500, 2500), "c": None})
+    env = gym.make("SlewCraneInformed-v0", sensors="realistic")   # SPEC §9: unknown plant, real sensors
     envs = gym.make_vec("SlewCrane-v0", num_envs=1024, vectorization_mode="vector_entry_point")
     ```
 
@@ -354,6 +385,9 @@ class SlewCraneEnv(gym.Env[np.ndarray, np.ndarray]):
       states a good start passes through (:mod:`agents.demo_starts`); evaluation starts from rest.
     * ``task``: the task (:mod:`crane_env.tasks`; the start-up here; :class:`SlewCraneStopEnv` and
       :class:`SlewCraneMoveEnv` are this env with the stop and the move).
+    * ``sensors``: ``"ideal"`` (default), ``"realistic"``, or a dict of
+      :class:`~crane_env.sensors.SensorConfig` fields; ``informed``: append the measured plant
+      (see *Sensors and the informed observation*).
 
     ``reset(seed=..., options=...)``: ``options`` may set any CraneParams field, ``target_speed``
     and ``param_ranges`` for that episode, and ``initial_state`` (9 numbers: the plant state of

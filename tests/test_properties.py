@@ -56,17 +56,19 @@ def _step_ok(env, obs_space, action, vector: bool):
 
 #: Every task (crane_env.tasks): the properties hold for each.
 TASK = st.sampled_from(["start", "stop", "move"])
+#: Every sensing (crane_env.sensors): ideal or realistic sensors, blind or informed.
+SENSING = st.fixed_dictionaries({"sensors": st.sampled_from(["ideal", "realistic"]), "informed": st.booleans()})
 
 
 # --------------------------------------------------------------------------- parameters
 @FAST
-@given(params=valid_params(), seed=st.integers(0, 2**32 - 1), task=TASK,
+@given(params=valid_params(), seed=st.integers(0, 2**32 - 1), task=TASK, sensing=SENSING,
        actions=st.lists(st.floats(-3.0, 3.0), min_size=1, max_size=8))
-def test_valid_plants_step_to_finite_observations_in_the_space(params, seed, task, actions):
-    env = SlewCraneEnv(params=params, task=task)
+def test_valid_plants_step_to_finite_observations_in_the_space(params, seed, task, sensing, actions):
+    env = SlewCraneEnv(params=params, task=task, **sensing)
     obs, _ = env.reset(seed=seed)
     assert env.observation_space.contains(obs)
-    venv = SlewCraneVectorEnv(N_VEC, params=params, task=task)
+    venv = SlewCraneVectorEnv(N_VEC, params=params, task=task, **sensing)
     venv.reset(seed=seed)
     for a in actions:
         _step_ok(env, env.observation_space, np.array([a]), False)
@@ -176,11 +178,13 @@ def test_reset_options_either_apply_or_raise_a_value_error_naming_them(options, 
 
 
 @FAST
-@given(seed=st.integers(0, 2**32 - 1), vector=st.booleans(), task=TASK,
+@given(seed=st.integers(0, 2**32 - 1), vector=st.booleans(), task=TASK, sensing=SENSING,
        actions=st.lists(st.floats(-1.0, 1.0), min_size=1, max_size=10), n_copy=st.integers(0, 5))
-def test_same_seed_same_trajectory_and_copies_continue_exactly(seed, vector, task, actions, n_copy):
+def test_same_seed_same_trajectory_and_copies_continue_exactly(seed, vector, task, sensing, actions, n_copy):
     def make():
-        return SlewCraneVectorEnv(N_VEC, randomize=True, task=task) if vector else SlewCraneEnv(randomize=True, task=task)
+        if vector:
+            return SlewCraneVectorEnv(N_VEC, randomize=True, task=task, **sensing)
+        return SlewCraneEnv(randomize=True, task=task, **sensing)
 
     def act(a):
         return np.full((N_VEC, 1), a) if vector else np.array([a])
