@@ -21,6 +21,7 @@ hyperparameter.
 
 from __future__ import annotations
 
+import dataclasses
 from typing import Any
 
 import numpy as np
@@ -29,7 +30,9 @@ from agents.options import check_teacher, mapping_option
 
 #: The hyperparameter key (agents/hyperparams/*.yml) and its defaults.
 DEMO_KEY = "demo_starts"
-DEFAULTS = {"teacher": "optimal", "fraction": 0.5, "teacher_kwargs": None}
+DEFAULTS = {"teacher": "optimal", "fraction": 0.5, "teacher_kwargs": None, "plants": 0}
+#: Seed of the first demonstration plant (``plants > 0``; evaluation plants use 10_000 on, held-out ones other seeds).
+DEMO_PLANT_SEED = 90_000
 #: The teacher-free choice: states reached by random piecewise-constant commands ("exploring starts").
 RANDOM = "random"
 
@@ -48,7 +51,12 @@ def demo_config(value: Any) -> dict[str, Any] | None:
         raise ValueError(f"{DEMO_KEY}.fraction must be a number in [0, 1], got {fraction!r}")
     what = f"a torque-commanded baseline or {RANDOM!r}"
     teacher = check_teacher(DEMO_KEY, cfg["teacher"], excluded=("direct",), also=(RANDOM,), what=what)
-    return {"teacher": teacher, "fraction": float(fraction), "teacher_kwargs": cfg["teacher_kwargs"]}
+    plants = cfg["plants"]
+    if isinstance(plants, bool) or not isinstance(plants, int) or not 0 <= plants <= 1000:
+        raise ValueError(f"{DEMO_KEY}.plants must be an integer in [0, 1000], got {plants!r}")
+    if plants and teacher == RANDOM:
+        raise ValueError(f"{DEMO_KEY}.plants needs a teacher (not {RANDOM!r}): the states of each plant's own start")
+    return {"teacher": teacher, "fraction": float(fraction), "teacher_kwargs": cfg["teacher_kwargs"], "plants": plants}
 
 
 def demo_states(
@@ -57,21 +65,55 @@ def demo_states(
     """The plant states ``(K, 9)`` (in the task frame) after each control step of the teacher's
     episode from the task's start, up to the step at which it becomes usable (SPEC §4, §8), on the
     env's nominal plant; for the move, of the teacher's moves to each of :data:`agents.rl.EVAL_ANGLES`."""
+    return demo_library(env_id, env_kwargs, teacher, teacher_kwargs)[0]
+
+
+def demo_library(
+    env_id: str,
+    env_kwargs: dict[str, Any] | None,
+    teacher: str = "optimal",
+    teacher_kwargs: dict[str, Any] | None = None,
+    plants: int = 0,
+) -> tuple[np.ndarray, list | None]:
+    """The states of :func:`demo_states` and their plants: with ``plants = 0`` the nominal plant's
+    (plants ``None``: any episode may start from them); else the teacher's starts on ``plants``
+    plants drawn as the (randomised) env draws them (seeds from :data:`DEMO_PLANT_SEED`), each
+    teacher designed for its plant (a per-plant LP teacher), with one plant per state (the env's
+    ``start_plants``: an episode that starts from a state runs its plant)."""
     import gymnasium as gym
 
-    from agents.baselines import make_baseline
+    from agents.evaluation import env_task
     from agents.rl import EvalCase, eval_cases, env_kwargs_of
 
-    kwargs = {k: v for k, v in env_kwargs_of(env_id, env_kwargs).items() if k not in ("randomize", "param_ranges")}
-    nominal_id = env_id.replace("Random", "")
-    env = gym.make(nominal_id, **kwargs).unwrapped  # the nominal plant, also for the randomised env
+    kwargs = {k: v for k, v in env_kwargs_of(env_id, env_kwargs).items()
+              if k not in ("randomize", "param_ranges", "sensors", "informed")}  # fmt: skip
+    nominal_id = env_task(env_id).env_id
+    env = gym.make(nominal_id, **kwargs).unwrapped  # the teacher's episodes (true states: no sensors needed)
     if teacher == RANDOM:
         env.reset(seed=0)
-        return _random_states(env)
-    cases = [EvalCase(env.config.params, c.angle) for c in eval_cases(nominal_id, 1, 0)]
+        return _random_states(env), None
+    angles = [c.angle for c in eval_cases(nominal_id, 1, 0)]
+    if not plants:
+        return np.asarray(_teacher_states(env, [EvalCase(env.config.params, a) for a in angles], teacher, teacher_kwargs)), None
+    drawer = gym.make(env_id, **{k: v for k, v in env_kwargs_of(env_id, env_kwargs).items() if k == "param_ranges"}).unwrapped
+    states, owners = [], []
+    for j in range(plants):
+        drawer.reset(seed=DEMO_PLANT_SEED + j)
+        plant = drawer.params
+        got = _teacher_states(env, [EvalCase(plant, a) for a in angles], teacher, teacher_kwargs)
+        states += got
+        owners += [plant] * len(got)
+    drawer.close()
+    return np.asarray(states), owners
+
+
+def _teacher_states(env, cases: list, teacher: str, teacher_kwargs: dict[str, Any] | None) -> list[np.ndarray]:
+    """The task-frame states of the teacher's episodes of ``cases`` (each on its plant) up to where each becomes usable."""
+    from agents.baselines import make_baseline
+
     out = []
     for case in cases:
-        obs, _ = env.reset(seed=0, options=case.options)
+        obs, _ = env.reset(seed=0, options={**dataclasses.asdict(case.plant), **(case.options or {})})
         controller = make_baseline(teacher, env.params, task=env.task, theta=case.theta, **(teacher_kwargs or {}))
         states, state, start = [], None, np.ones(1, dtype=bool)
         for _ in range(env.config.n_steps):
@@ -84,8 +126,7 @@ def demo_states(
         usable = env.yardsticks()["time_to_usable"]
         k = len(states) if usable is None else max(1, int(round(usable / env.config.dt)))
         out += states[:k]
-    env.close()
-    return np.asarray(out)
+    return out
 
 
 def _random_states(env, episodes: int = 64, seconds: float = 8.0, seed: int = 0) -> np.ndarray:

@@ -34,7 +34,7 @@ import gymnasium as gym
 import numpy as np
 import yaml
 
-from agents.demo_starts import demo_config, demo_states
+from agents.demo_starts import demo_config, demo_library
 from agents.kickstart import kick_config, kickstart
 from agents.policy import VECNORM_SUFFIX
 from agents.validation import check_hyperparams
@@ -183,8 +183,10 @@ def make_vec_env(
         raise ValueError(f"n_envs must be >= 1, got {n_envs!r}")
     demo = demo_config(demo_starts)
     if demo is not None:  # the envs' start_states (crane_env.env.SlewCraneEnv)
-        states = demo_states(env_id, env_kwargs, demo["teacher"], demo["teacher_kwargs"])
+        states, plants = demo_library(env_id, env_kwargs, demo["teacher"], demo["teacher_kwargs"], demo["plants"])
         env_kwargs = {**(env_kwargs or {}), "start_states": states, "start_fraction": demo["fraction"]}
+        if plants is not None:
+            env_kwargs["start_plants"] = plants
     kwargs = env_kwargs_of(env_id, env_kwargs)
     if kind == "native":
         from crane_env.vector_env import SlewCraneSB3VecEnv

@@ -95,6 +95,7 @@ class EnvConfig:
     task: Task | str | None = None
     sensors: SensorConfig | str | Mapping[str, Any] | None = None
     informed: bool = False
+    start_plants: Any = None
 
     def __post_init__(self) -> None:
         fix = lambda name, value: object.__setattr__(self, name, value)  # noqa: E731 (frozen)
@@ -134,16 +135,24 @@ class EnvConfig:
         reward_plan(self.reward_config, task)  # (ValueError for weights the task has no rows for)
         if self.start_states is not None:
             fix("start_states", start_states_value(self.start_states))
+        if self.start_plants is not None:
+            plants = tuple(self.start_plants) if not isinstance(self.start_plants, CraneParams) else None
+            if self.start_states is None or plants is None or len(plants) != len(self.start_states) \
+                    or not all(isinstance(q, CraneParams) for q in plants):
+                raise ValueError("start_plants must be a sequence of CraneParams, one per row of start_states")
+            fix("start_plants", plants)
         f = self.start_fraction
         if isinstance(f, bool) or not isinstance(f, (int, float)) or not 0.0 <= f <= 1.0:
             raise ValueError(f"start_fraction must be a number in [0, 1], got {f!r}")
         fix("start_fraction", float(f))
 
-    def draw_start(self, rng: np.random.Generator) -> np.ndarray | None:
-        """A state of ``start_states`` with probability ``start_fraction`` (drawn with ``rng``), else ``None`` (rest)."""
+    def draw_start(self, rng: np.random.Generator) -> tuple[np.ndarray, CraneParams | None] | None:
+        """A state of ``start_states`` with probability ``start_fraction`` (drawn with ``rng``) and its
+        plant (``start_plants``' entry, else ``None``: the episode's own), else ``None`` (rest)."""
         if self.start_states is None or not rng.random() < self.start_fraction:
             return None
-        return self.start_states[rng.integers(len(self.start_states))]
+        i = rng.integers(len(self.start_states))
+        return self.start_states[i], None if self.start_plants is None else self.start_plants[i]
 
     def observation_high(self) -> np.ndarray:
         """The observation's bounds (float32): the task's (:func:`~crane_env.task.obs_high`), then the
@@ -381,7 +390,9 @@ class SlewCraneEnv(gym.Env[np.ndarray, np.ndarray]):
     * ``reward_config``: :class:`~crane_env.task.RewardConfig` or a dict of its fields.
     * ``start_states``: plant states ``(K, 9)`` in the task frame (:attr:`frame_state`: the move's
       angles from its target); each reset starts from one of them (drawn with ``np_random``) with
-      probability ``start_fraction`` (1), else from the task's start. For training from
+      probability ``start_fraction`` (1), else from the task's start; ``start_plants``: the
+      :class:`~crane_env.params.CraneParams` of each state (``K`` of them: an episode that starts
+      from a state runs its plant; per-plant demonstrations on a randomised env). For training from
       states a good start passes through (:mod:`agents.demo_starts`); evaluation starts from rest.
     * ``task``: the task (:mod:`crane_env.tasks`; the start-up here; :class:`SlewCraneStopEnv` and
       :class:`SlewCraneMoveEnv` are this env with the stop and the move).
@@ -422,11 +433,12 @@ class SlewCraneEnv(gym.Env[np.ndarray, np.ndarray]):
         task: Task | str | None = None,
         sensors: SensorConfig | str | Mapping[str, Any] | None = None,
         informed: bool = False,
+        start_plants: Any = None,
     ) -> None:
         self.config = EnvConfig(
             params, dt, n_substeps, episode_seconds, target_speed, randomize, param_ranges,
             render_mode, record_substeps, reward_config, start_states, start_fraction,
-            self.default_task if task is None else task, sensors, informed,
+            self.default_task if task is None else task, sensors, informed, start_plants,
         )  # fmt: skip
         self.task: Task = self.config.task
         self.render_mode = render_mode
@@ -499,7 +511,10 @@ class SlewCraneEnv(gym.Env[np.ndarray, np.ndarray]):
         self._begin(cfg.maps(params, target), theta)
         if x0 is not None:  # a given absolute start (initial_state): the state and its outputs
             self._set_state(self._maps.rows(self.task.from_absolute(x0, theta)))
-        elif (x0 := cfg.draw_start(self.np_random)) is not None:  # a start state: in the task frame
+        elif (drawn := cfg.draw_start(self.np_random)) is not None:  # a start state: in the task frame
+            x0, plant = drawn
+            if plant is not None:  # (a state of another plant's demonstration: the episode runs that plant)
+                self._begin(cfg.maps(plant, target), theta)
             self._set_state(self._maps.rows(x0))
         y = self._y0.tolist()
         if self._ideal:

@@ -236,6 +236,7 @@ class SlewCraneVectorEnv(VectorEnv):
         task: Task | str | None = None,
         sensors: SensorConfig | str | Mapping[str, Any] | None = None,
         informed: bool = False,
+        start_plants: Sequence[CraneParams] | None = None,
     ) -> None:
         if isinstance(num_envs, bool) or not isinstance(num_envs, (int, np.integer)) or num_envs < 1:
             raise ValueError(f"num_envs must be a positive integer, got {num_envs!r}")
@@ -250,7 +251,7 @@ class SlewCraneVectorEnv(VectorEnv):
         self.config = EnvConfig(
             bases[0] if bases else params, dt, n_substeps, episode_seconds, target_speed, randomize, param_ranges,
             None, False, reward_config, start_states, start_fraction, self.default_task if task is None else task,
-            sensors, informed,
+            sensors, informed, start_plants,
         )  # fmt: skip
         self.task: Task = self.config.task
         self._final_speed = float(self.task.final_speed)
@@ -288,7 +289,8 @@ class SlewCraneVectorEnv(VectorEnv):
         self.observation_space = batch_space(self.single_observation_space, n)
 
         self._bases = bases or [self.config.params] * n
-        self._shareable = bases is None and not self.config.randomize  # all envs may share one map
+        # all envs may share one map (not with per-env plants: drawn, given, or those of start states)
+        self._shareable = bases is None and not self.config.randomize and self.config.start_plants is None
         self._shared = False
         self._maps: list[TaskMaps] = [None] * n  # type: ignore[list-item]
         self._M_max: np.ndarray = np.empty(n)  # per env, or one (0-d) value while the map is shared
@@ -336,8 +338,7 @@ class SlewCraneVectorEnv(VectorEnv):
         self._every = np.ones(n, dtype=bool)
         self._every.setflags(write=False)
         self._masks = dict(zip(_INFO_MASKS, [self._every] * len(_INFO_KEYS)))
-        self._setup(np.arange(n), None)
-        self._write_reset(np.arange(n), self._start_rows(np.arange(n)))
+        self._write_reset(np.arange(n), self._setup(np.arange(n), None))
 
     def _bind(self) -> None:
         """The calls bound to the buffers: per buffer c (the step's input), the reward's bound calls
@@ -364,13 +365,15 @@ class SlewCraneVectorEnv(VectorEnv):
         self._bind()
 
     # ------------------------------------------------------------------ episodes
-    def _setup(self, idx: np.ndarray, options: Mapping[str, Any] | None) -> None:
-        """New episodes of envs ``idx``: their plants (:meth:`_setup_plants`), then their sensing
-        (the sensors' noise scales, the informed envs' plant measurement)."""
+    def _setup(self, idx: np.ndarray, options: Mapping[str, Any] | None) -> np.ndarray:
+        """New episodes of envs ``idx``: their plants (:meth:`_setup_plants`), their start rows
+        (:meth:`_start_rows`, returned), then their sensing (the sensors' noise scales, the informed
+        envs' plant measurement)."""
         self._setup_plants(idx, options)
+        y0 = self._start_rows(idx)
         cfg = self.config
         if self._sensors is None and not cfg.informed:
-            return
+            return y0
         self._noise = cfg.noise_generator(None, self._noise)
         params = [self._maps[i].params for i in idx.tolist()]
         if self._sensors is not None:
@@ -379,6 +382,7 @@ class SlewCraneVectorEnv(VectorEnv):
             for i, p in zip(idx.tolist(), params):
                 self._measured[i] = measure_plant(p, self._noise, cfg.sensors, design=self._bases[i])
                 self._plant_obs[i] = plant_entries(self._measured[i])
+        return y0
 
     def _observe_start(self, idx: np.ndarray, R: np.ndarray) -> np.ndarray:
         """The first observations ``(len(idx), obs_dim)`` of envs ``idx`` from their true output rows ``R``
@@ -427,11 +431,15 @@ class SlewCraneVectorEnv(VectorEnv):
             p, w, self._theta[i] = episode_setup(
                 options, self._bases[i], cfg.target_speed, cfg.param_ranges, self.np_random, self.task
             )
-            maps = self._maps[i] = cfg.maps(p, w)
-            G, self._P[i] = _step_map(maps)
-            self._G[i] = G[self._map_rows]
-            self._M_max[i] = p.M_max
-            self._w[i] = maps.target_speed
+            self._assign(i, cfg.maps(p, w))
+
+    def _assign(self, i: int, maps: TaskMaps) -> None:
+        """Env ``i`` (with per-env maps) runs ``maps`` from now on."""
+        self._maps[i] = maps
+        G, self._P[i] = _step_map(maps)
+        self._G[i] = G[self._map_rows]
+        self._M_max[i] = maps.params.M_max
+        self._w[i] = maps.target_speed
 
     def _share(self, maps: TaskMaps) -> None:
         """Step every env with one map: the products (block, input view, output view) per buffer."""
@@ -474,8 +482,11 @@ class SlewCraneVectorEnv(VectorEnv):
             return y0
         cfg, rng = self.config, self.np_random
         for j, i in enumerate(idx.tolist()):
-            x = cfg.draw_start(rng)
-            if x is not None:
+            drawn = cfg.draw_start(rng)
+            if drawn is not None:
+                x, plant = drawn
+                if plant is not None:  # (a state of another plant's demonstration: the episode runs that plant)
+                    self._assign(i, cfg.maps(plant, self._maps[i].target_speed))
                 if not y0.flags.writeable:
                     y0 = np.array(y0)
                 y0[j] = self._maps[i].rows(x)[self._rows_kept]  # (start states are in the task frame)
@@ -499,9 +510,8 @@ class SlewCraneVectorEnv(VectorEnv):
         super().reset(seed=seed)
         idx = np.arange(self.num_envs)
         self._noise = self.config.noise_generator(seed, self._noise)
-        self._setup(idx, options)
+        y0 = np.array(self._setup(idx, options))
         self._t = 0
-        y0 = np.array(self._start_rows(idx))
         self._write_reset(idx, y0)
         self._prev_done[:] = False
         self._pending = False
@@ -533,8 +543,7 @@ class SlewCraneVectorEnv(VectorEnv):
         resetting = None
         if self._pending:  # NEXT_STEP: the envs that ended on the last step restart (their action is ignored)
             resetting = np.flatnonzero(self._prev_done)
-            self._setup(resetting, None)
-            W[_X:, resetting] = self._start_rows(resetting).T
+            W[_X:, resetting] = self._setup(resetting, None).T
         R = W[_Y:]
         calls, reward, sway_check = self._programs[c]
         for f in calls:
@@ -610,8 +619,7 @@ class SlewCraneVectorEnv(VectorEnv):
             final_obs[i] = obs[i].copy()
         final_info = {k: (done if k.startswith("_") else v) for k, v in info.items()}
         final_info.update({k: np.array(info[k]) for k in _INFO_KEYS})
-        self._setup(idx, None)
-        y0 = self._start_rows(idx)
+        y0 = self._setup(idx, None)
         self._write_reset(idx, y0)
         if self._plant_obs.shape[1] or self._sensors is not None:
             obs[idx] = self._observe_start(idx, y0.T[1:])

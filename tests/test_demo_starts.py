@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from agents import rl
-from agents.demo_starts import demo_config, demo_states
+from agents.demo_starts import demo_config, demo_library, demo_states
 from crane_env import DEFAULT_PARAMS as P
 from crane_env import dynamics
 from crane_env.env import SlewCraneEnv
@@ -106,8 +106,36 @@ def test_bad_demo_config_raises(value, match):
 
 def test_demo_config_defaults_and_off():
     assert demo_config(None) is None and demo_config(False) is None
-    assert demo_config(True) == {"teacher": "optimal", "fraction": 0.5, "teacher_kwargs": {}}
-    assert demo_config({"teacher": "lqr", "fraction": 1}) == {"teacher": "lqr", "fraction": 1.0, "teacher_kwargs": {}}
+    assert demo_config(True) == {"teacher": "optimal", "fraction": 0.5, "teacher_kwargs": {}, "plants": 0}
+    assert demo_config({"teacher": "lqr", "fraction": 1}) == {"teacher": "lqr", "fraction": 1.0, "teacher_kwargs": {}, "plants": 0}
+    for bad in (-1, 1.5, True, "3"):
+        with pytest.raises(ValueError, match="plants"):
+            demo_config({"plants": bad})
+    with pytest.raises(ValueError, match="plants"):
+        demo_config({"plants": 2, "teacher": "random"})
+
+
+def test_per_plant_demonstrations_start_episodes_on_their_own_plant():
+    """plants > 0: each plant's own LP start; an episode that starts from one of its states runs that plant
+    (single and vector env), and the state is where the teacher's start on that plant passes."""
+    from crane_env.env import SlewCraneEnv
+    from crane_env.vector_env import SlewCraneVectorEnv
+
+    states, plants = demo_library("SlewCraneRandom-v0", None, "optimal", None, plants=2)
+    assert len(plants) == len(states) and len(set(plants)) == 2
+    assert all(p != plants[0] for p in plants[-3:])  # (the second plant's states come last)
+    env = SlewCraneEnv(randomize=True, start_states=states, start_plants=plants)
+    venv = SlewCraneVectorEnv(4, randomize=True, start_states=states, start_plants=plants)
+    for seed in range(3):
+        env.reset(seed=seed)
+        i = [k for k, x in enumerate(states) if np.array_equal(x, env.frame_state)]
+        assert i and env.params == plants[i[0]]
+        venv.reset(seed=seed)
+        for j, p in enumerate(venv.params):
+            rows = [k for k, x in enumerate(states) if np.allclose(x, venv.states[j], atol=1e-9)]
+            assert rows and p == plants[rows[0]]
+    with pytest.raises(ValueError, match="start_plants"):
+        SlewCraneEnv(start_states=states, start_plants=plants[:-1])
 
 
 def test_training_envs_with_demo_starts():

@@ -41,6 +41,13 @@ SlewCraneRandom-v0: &robust
   env_kwargs:
     reward_config: {w_speed_lin: 0.5, w_oscillation_lin: 1.0, cost_cap: 2.0, bonus_usable: 3.0, w_torque_reserve: 1.0}
     sensors: realistic
+  # Demonstration starts from each of 16 plants' own LP start (per-plant teachers; an episode that
+  # starts from a state runs that state's plant).
+  demo_starts:
+    teacher: optimal
+    fraction: 0.5
+    teacher_kwargs: {limits: {command: 0.95, offset: 1.2, elastic: 200000.0}}
+    plants: 16
 
 SlewCraneInformed-v0:
   <<: *robust
