@@ -58,7 +58,7 @@ EVAL_NOISE_SEED = 5000
 #: The move's evaluation target angles [degrees] (SPEC §8: 15-180; the issue's bars at 30, 90, 180).
 EVAL_ANGLES = (30.0, 90.0, 180.0)
 #: Constructor arguments of a task's env that configure its task (the move's target angles).
-TASK_ARGS = ("target_angle", "target_angle_range")
+TASK_ARGS = ("target_angle", "target_angle_range", "overspeed_trip")
 
 
 @dataclass(frozen=True)

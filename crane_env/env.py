@@ -36,6 +36,7 @@ from .task import (
     O_MCN,
     O_NU,
     O_NU1,
+    O_SPEED,
     NU_SCALE,
     OBS_HIGH,
     SWAY_LIMIT,
@@ -450,6 +451,7 @@ class SlewCraneEnv(gym.Env[np.ndarray, np.ndarray]):
         n_rows, extra = cfg.sensor_rows()
         self._sensors = None if cfg.sensors.ideal else Sensors(cfg.sensors, 1, cfg.dt, n_rows, extra)
         self._ideal = self._sensors is None and not cfg.informed  # the observation is the state's
+        self._trip = self.task.trip_level()  # (the move's overspeed trip, if set)
         self._noise: np.random.Generator | None = None  # the sensors' generator (EnvConfig.noise_generator)
         #: The plant as measured at the episode's start (``informed`` envs, SPEC §9), else ``None``.
         self.measured_params: CraneParams | None = None
@@ -545,12 +547,13 @@ class SlewCraneEnv(gym.Env[np.ndarray, np.ndarray]):
         m_prev, self._m = self._m, f[O_M]
         finite = math.isfinite(sum(yl))
         sway = abs(f[O_NU1]) > _SWAY or abs(f[O_NU]) > _SWAY
+        tripped = self._trip is not None and f[O_SPEED] > self._trip
         if finite:
             r = reward_scalar(f, m_prev, self._reward_cfg, self._reward_task)
             obs = self._obs(f) if self._ideal else self._sense(f)
         else:  # the state blew up: a valid observation, the lowest reward
             r, obs = 0.0, np.zeros(self.observation_space.shape, np.float32)
-        terminated = sway or not finite
+        terminated = sway or tripped or not finite
         truncated = k >= self._n_steps
         info = self._info(yl, k * self._dt, sway, not finite)
         if terminated or truncated:
@@ -791,7 +794,8 @@ class SlewCraneMoveEnv(SlewCraneEnv):
     ```
 
     Those of :class:`SlewCraneEnv`, and ``target_angle`` (degrees in (0, 360], ``None``: drawn),
-    ``target_angle_range`` (degrees, (15, 180)). ``target_speed`` is the speed limit ``w``. Bad
+    ``target_angle_range`` (degrees, (15, 180)), ``overspeed_trip`` (``None``; e.g. 0.02: the episode
+    ends, terminated, once ``beta' > 1.02 w``, as a drive's overspeed protection trips; for training). ``target_speed`` is the speed limit ``w``. Bad
     angles raise ``ValueError``.
 
     ## Version History
@@ -806,7 +810,8 @@ class SlewCraneMoveEnv(SlewCraneEnv):
         *args: Any,
         target_angle: float | None = None,
         target_angle_range: tuple[float, float] = (15.0, 180.0),
+        overspeed_trip: float | None = None,
         task: Task | str | None = None,
         **kwargs: Any,
     ) -> None:
-        super().__init__(*args, task=move_task(task, target_angle, target_angle_range), **kwargs)
+        super().__init__(*args, task=move_task(task, target_angle, target_angle_range, overspeed_trip), **kwargs)

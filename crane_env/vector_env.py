@@ -255,6 +255,7 @@ class SlewCraneVectorEnv(VectorEnv):
         )  # fmt: skip
         self.task: Task = self.config.task
         self._final_speed = float(self.task.final_speed)
+        self._trip = self.task.trip_level()  # (the move's overspeed trip, if set)
         self._n_out = n_outputs(self.task)
         self._rows_kept = _map_rows(self._n_out)
         if render_mode not in (None, "rgb_array"):
@@ -557,6 +558,8 @@ class SlewCraneVectorEnv(VectorEnv):
             obs[resetting] = self._observe_start(resetting, R[:, resetting])[:, : obs.shape[1]]
         if self.config.informed:
             obs = np.concatenate([obs, self._plant_obs], axis=1)
+        if self._trip is not None:  # (the move's overspeed trip: an end, not the sway limit)
+            tripped = np.greater(R[O_SPEED], self._trip)
         if _finite(self._state_chunks[c]):
             non_finite = np.zeros(self.num_envs, dtype=bool)
             terminated = sway.copy()
@@ -566,6 +569,8 @@ class SlewCraneVectorEnv(VectorEnv):
             sway[non_finite] = False
             obs[non_finite] = 0.0
             terminated = sway | non_finite
+        if self._trip is not None:
+            np.logical_or(terminated, tripped, out=terminated)
         may_truncate = self._t - self._min_start >= self.max_episode_steps
         if may_truncate:
             truncated = np.greater_equal(steps, self._max_steps)
@@ -891,9 +896,10 @@ class SlewCraneMoveVectorEnv(SlewCraneVectorEnv):
         *args: Any,
         target_angle: float | None = None,
         target_angle_range: tuple[float, float] = (15.0, 180.0),
+        overspeed_trip: float | None = None,
         task: Task | str | None = None,
         **kwargs: Any,
     ) -> None:
         from .tasks.move import move_task
 
-        super().__init__(num_envs, *args, task=move_task(task, target_angle, target_angle_range), **kwargs)
+        super().__init__(num_envs, *args, task=move_task(task, target_angle, target_angle_range, overspeed_trip), **kwargs)

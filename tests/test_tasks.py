@@ -282,3 +282,31 @@ def test_baselines_refuse_a_task_they_have_no_design_for_and_the_direct_baseline
     StartOnly(P)
     with pytest.raises(ValueError, match="supports the tasks start, not 'stop'"):
         StartOnly(P, task="stop")
+
+
+def test_the_moves_overspeed_trip_ends_the_episode_where_the_speed_passes_it():
+    """overspeed_trip=0.02: terminated at the first step with beta' > 1.02 w (single and vector env
+    alike); without it the same full-torque episode runs on past the speed limit."""
+    from crane_env.vector_env import SlewCraneMoveVectorEnv
+
+    full = np.ones((1,), np.float32)
+    ends = []
+    for trip in (0.02, None):
+        env = gym.make("SlewCraneMove-v0", target_angle=180, overspeed_trip=trip)
+        env.reset(seed=0)
+        speeds = []
+        for k in range(400):
+            _, _, terminated, truncated, info = env.step(full)
+            speeds.append(info["crane_speed"] / env.unwrapped.target_speed)
+            if terminated or truncated:
+                break
+        ends.append((k, speeds))
+    (k_trip, s_trip), (k_free, s_free) = ends
+    assert s_trip[-1] > 1.02 and max(s_trip[:-1]) <= 1.02 and k_free > k_trip and max(s_free) > 1.02
+    venv = SlewCraneMoveVectorEnv(2, target_angle=180, overspeed_trip=0.02)
+    venv.reset(seed=0)
+    for k in range(k_trip + 1):
+        _, _, terminated, _, _ = venv.step(np.ones((2, 1), np.float32))
+    assert terminated.all()
+    with pytest.raises(ValueError, match="overspeed_trip"):
+        gym.make("SlewCraneMove-v0", overspeed_trip=-0.1)

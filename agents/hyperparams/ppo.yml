@@ -87,6 +87,7 @@ SlewCraneMove-v0: &move
   env_kwargs:
     reward_config: {w_position_log: 1.0, w_position_lin: 0.3, w_oscillation_lin: 1.0, w_overspeed: 10.0,
                     cost_cap: 3.0, bonus_usable: 3.0, w_torque_reserve: 1.0}
+    overspeed_trip: 0.02        # training episodes end once beta' > 1.02 omega* (the bar's limit)
   demo_starts:
     teacher: optimal
     fraction: 0.5

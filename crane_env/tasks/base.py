@@ -106,6 +106,11 @@ class Task:
     target_position: ClassVar[bool] = False
     #: The task's speed limit ``beta' <= speed_limit w`` at every control step (the move's), or ``None``.
     speed_limit: ClassVar[float | None] = None
+
+    def trip_level(self) -> float | None:
+        """The speed error (output row 0, ``beta'/w - final_speed``) above which an episode ends
+        (the drive's overspeed protection trips), or ``None`` (no trip: the default of every task)."""
+        return None
     env_id: ClassVar[str] = ""
     env_class: ClassVar[str] = ""
 

@@ -52,10 +52,13 @@ class MoveTask(Task):
     Args:
         target_angle: a fixed target [degrees] for every episode; ``None`` draws one per episode.
         target_angle_range: the range of the drawn target [degrees] (15-180).
+        overspeed_trip: end the episode (terminated) when ``beta'`` exceeds ``(1 + overspeed_trip) w``
+            (the drive's overspeed protection; e.g. 0.02 for training under the 2 % bar); ``None``: never.
     """
 
     target_angle: float | None = None
     target_angle_range: tuple[float, float] = DEFAULT_ANGLE_RANGE
+    overspeed_trip: float | None = None
 
     name: ClassVar[str] = "move"
     env_id: ClassVar[str] = "SlewCraneMove-v0"
@@ -91,6 +94,14 @@ class MoveTask(Task):
         if not lo <= hi:
             raise ValueError(f"target_angle_range must have low <= high, got {rng!r}")
         object.__setattr__(self, "target_angle_range", (lo, hi))
+        trip = self.overspeed_trip
+        if trip is not None:
+            if isinstance(trip, bool) or not isinstance(trip, (int, float)) or not math.isfinite(trip) or trip < 0:
+                raise ValueError(f"overspeed_trip must be a number >= 0 (a fraction of w) or None, got {trip!r}")
+            object.__setattr__(self, "overspeed_trip", float(trip))
+
+    def trip_level(self) -> float | None:
+        return None if self.overspeed_trip is None else 1.0 + self.overspeed_trip  # (row 0 is beta'/w)
 
     def episode_angle(self, options: Mapping[str, Any], rng: np.random.Generator) -> float:
         if options.get(TARGET_ANGLE) is not None:
@@ -133,11 +144,12 @@ class MoveTask(Task):
 
 
 def move_task(task: Task | str | None = None, target_angle: float | None = None,
-              target_angle_range: tuple[float, float] = DEFAULT_ANGLE_RANGE) -> Task | str:  # fmt: skip
-    """The task of a move env's arguments: ``task`` as given, else a :class:`MoveTask` of the target
-    arguments (``ValueError`` for both)."""
+              target_angle_range: tuple[float, float] = DEFAULT_ANGLE_RANGE,
+              overspeed_trip: float | None = None) -> Task | str:  # fmt: skip
+    """The task of a move env's arguments: ``task`` as given, else a :class:`MoveTask` of the
+    task arguments (``ValueError`` for both)."""
     if task is None:
-        return MoveTask(target_angle, target_angle_range)
-    if target_angle is not None:
-        raise ValueError("pass either task or target_angle, not both")
+        return MoveTask(target_angle, target_angle_range, overspeed_trip)
+    if target_angle is not None or overspeed_trip is not None:
+        raise ValueError("pass either task or target_angle/overspeed_trip, not both")
     return task

@@ -101,6 +101,7 @@ SlewCraneMove-v0:
   env_kwargs:
     reward_config: {w_position_log: 1.0, w_position_lin: 0.3, w_oscillation_lin: 1.0, w_overspeed: 10.0, cost_cap: 3.0, bonus_usable: 3.0,
       w_torque_reserve: 1.0}
+    overspeed_trip: 0.02
   n_steps: 512
   batch_size: 1024
   n_epochs: 10
@@ -119,6 +120,7 @@ SlewCraneMoveRandom-v0:
   env_kwargs:
     reward_config: {w_position_log: 1.0, w_position_lin: 0.3, w_oscillation_lin: 1.0, w_overspeed: 10.0, cost_cap: 3.0, bonus_usable: 3.0,
       w_torque_reserve: 1.0}
+    overspeed_trip: 0.02
   n_steps: 512
   batch_size: 1024
   n_epochs: 10
