@@ -142,24 +142,48 @@ class SB3Policy:
     :param model: a loaded SB3 / sb3-contrib model.
     :param vec_normalize: its ``VecNormalize`` (statistics only), or ``None``.
     :param name: label in tables and plots.
+    :param n_stack: the model's frame stack (SB3's ``VecFrameStack`` over the normalised
+        observations, the ``frame_stack`` hyperparameter); ``None``: 1, or inferred from the
+        statistics (of one observation) against the model's input.
     """
 
-    def __init__(self, model, vec_normalize=None, name: str = "policy"):
+    def __init__(self, model, vec_normalize=None, name: str = "policy", n_stack: int | None = None):
         self.model = model
         self.vec_normalize = vec_normalize
         self.name = name
+        want = tuple(model.observation_space.shape)
         if vec_normalize is not None and getattr(vec_normalize, "norm_obs", False):
-            want = tuple(model.observation_space.shape)
             have = tuple(np.shape(vec_normalize.obs_rms.mean))
-            if want != have:
+            if n_stack is None and len(want) == len(have) == 1 and want[0] % have[0] == 0:
+                n_stack = want[0] // have[0]
+            if want != (have[0] * (n_stack or 1),) + have[1:]:
                 raise ValueError(f"VecNormalize statistics have shape {have}, the model expects observations {want}")
+        self.n_stack = int(n_stack or 1)
+        self._stack: np.ndarray | None = None  # (n, n_stack * obs_dim), newest last (VecFrameStack's layout)
 
     def predict(self, observation, state=None, episode_start=None, deterministic: bool = True):
-        """SB3's ``predict`` on the normalised observation (SB3 clips the action to the action space)."""
+        """SB3's ``predict`` on the normalised (and stacked) observation (SB3 clips the action to the
+        action space). With a frame stack, ``episode_start`` (or a first call) starts the stack anew
+        (zeros and the observation, as ``VecFrameStack`` does at a reset)."""
         obs = np.asarray(observation, dtype=np.float32)
         if self.vec_normalize is not None:
             obs = self.vec_normalize.normalize_obs(obs)
+        if self.n_stack > 1:
+            obs = self._stacked(obs, episode_start)
         return self.model.predict(obs, state=state, episode_start=episode_start, deterministic=deterministic)
+
+    def _stacked(self, obs: np.ndarray, episode_start) -> np.ndarray:
+        single = obs.ndim == 1
+        o = obs[None] if single else obs
+        n, d = o.shape
+        if self._stack is None or self._stack.shape[0] != n:
+            self._stack = np.zeros((n, self.n_stack * d), np.float32)
+            episode_start = np.ones(n, dtype=bool)
+        if episode_start is not None:
+            self._stack[np.asarray(episode_start, dtype=bool).reshape(n)] = 0.0
+        self._stack = np.roll(self._stack, -d, axis=1)
+        self._stack[:, -d:] = o
+        return self._stack[0].copy() if single else self._stack.copy()
 
     def rollout(self, params, horizon):
         """Always evaluated through the env."""

@@ -42,7 +42,8 @@ from crane_env.metrics import beats
 
 HYPERPARAMS_DIR = Path(__file__).resolve().parent / "hyperparams"
 #: Hyperparameter keys handled here rather than passed to the algorithm's constructor.
-SPECIAL_KEYS = ("n_envs", "n_timesteps", "policy", "normalize", "hold_load_init", "noise_type", "noise_std", "env_kwargs", "demo_starts", "kickstart")
+SPECIAL_KEYS = ("n_envs", "n_timesteps", "policy", "normalize", "hold_load_init", "noise_type", "noise_std", "env_kwargs", "demo_starts", "kickstart",
+                "frame_stack")
 VEC_ENV_KINDS = ("native", "dummy", "subproc")
 #: Suffix of the replay buffer saved beside a checkpoint (statistics: agents.policy.VECNORM_SUFFIX).
 REPLAY_SUFFIX = "_replay_buffer.pkl"
@@ -459,6 +460,17 @@ def _to_yaml(obj: Any) -> Any:
     return obj
 
 
+def frame_stack_of(hp: dict[str, Any]) -> int:
+    """The ``frame_stack`` hyperparameter (RL Zoo's: the policy sees the last ``k`` observations,
+    SB3's ``VecFrameStack``), 1 when absent; ``ValueError`` unless an integer in [1, 64]."""
+    k = hp.get("frame_stack", 1)
+    if k is None:
+        return 1
+    if isinstance(k, bool) or not isinstance(k, int) or not 1 <= k <= 64:
+        raise ValueError(f"frame_stack must be an integer in [1, 64], got {k!r}")
+    return k
+
+
 def sensing_kwargs(env_id: str, env_kwargs: dict[str, Any] | None = None) -> dict[str, Any]:
     """The sensing arguments (``sensors``, ``informed``) of ``env_id`` with ``env_kwargs``: what an
     evaluation of its policy on a given plant passes to the nominal env of the task (the policy
@@ -558,7 +570,7 @@ def _resumed_env(ckpt: Path, stats: Path | None, venv, normalize: bool):
 def build(cfg: TrainConfig, trial=None):
     """Environment, model and callbacks of a run (new, or resumed from ``cfg.resume``)."""
     import torch
-    from stable_baselines3.common.vec_env import VecNormalize
+    from stable_baselines3.common.vec_env import VecFrameStack, VecNormalize
 
     from agents.policy import load_model
 
@@ -570,10 +582,15 @@ def build(cfg: TrainConfig, trial=None):
     venv = make_vec_env(cfg.env_id, n_envs, cfg.vec_env, cfg.seed, env_kwargs, hp.get("demo_starts"))
     normalize = hp.get("normalize") or {}
     kick = kick_config(hp.get("kickstart"))
+    n_stack = frame_stack_of(hp)
+    if n_stack > 1 and kick is not None:
+        raise ValueError("frame_stack and kickstart cannot be combined (the imitation fits single observations)")
     if cfg.resume:
         ckpt = _checkpoint_of(cfg.resume)
         model, stats = load_model(ckpt, algo=cfg.algo, env=None, device=cfg.device)
         venv = _resumed_env(ckpt, stats, venv, bool(normalize))
+        if n_stack > 1:
+            venv = VecFrameStack(venv, n_stack)
         try:
             model.set_env(venv)
         except ValueError as exc:
@@ -587,6 +604,8 @@ def build(cfg: TrainConfig, trial=None):
     else:
         if normalize:
             venv = VecNormalize(venv, gamma=float(hp.get("gamma", 0.99)), **normalize)
+        if n_stack > 1:  # (RL Zoo's frame_stack: over the normalised observations)
+            venv = VecFrameStack(venv, n_stack)
         algo_cls = algorithms()[cfg.algo]
         try:
             model = algo_cls(
@@ -612,8 +631,10 @@ def build(cfg: TrainConfig, trial=None):
     # the eval env must be wrapped like the training env for sync_envs_normalization
     eval_kind = "native" if cfg.vec_env == "native" else "dummy"
     eval_env = make_vec_env(cfg.env_id, 1, eval_kind, cfg.seed + 1000, env_kwargs)
-    if isinstance(venv, VecNormalize):
+    if isinstance(venv, VecNormalize) or isinstance(getattr(venv, "venv", None), VecNormalize):
         eval_env = VecNormalize(eval_env, training=False, norm_reward=False, **{k: v for k, v in normalize.items() if k != "norm_reward"})
+    if n_stack > 1:
+        eval_env = VecFrameStack(eval_env, n_stack)
     eval_episodes = cfg.eval_episodes or default_eval_episodes(cfg.env_id)
     cases = eval_cases(cfg.env_id, eval_episodes, cfg.seed)
     callbacks = [

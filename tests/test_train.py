@@ -225,3 +225,29 @@ def test_subproc_workers_find_the_env():
         assert rewards.shape == (2,) and infos[0]["time"] == pytest.approx(0.05)
     finally:
         venv.close()
+
+
+def test_frame_stack_trains_and_evaluates_the_last_k_observations(tmp_path):
+    """frame_stack: k (RL Zoo's key): SB3's VecFrameStack over the normalised observations in training;
+    the loaded policy stacks the same way in the evaluation loop (k inferred from the statistics)."""
+    from stable_baselines3.common.vec_env import VecFrameStack
+
+    from agents.policy import load_policy
+    from agents.rl import TrainConfig, build, frame_stack_of
+
+    cfg = TrainConfig(env_id="SlewCrane-v0", n_timesteps=512, n_envs=2, eval_freq=0, out=tmp_path / "run",
+                      hyperparams={"frame_stack": 3, "n_steps": 128, "batch_size": 64, "demo_starts": None})
+    model, _, _, run_dir = build(cfg)
+    assert isinstance(model.get_env(), VecFrameStack) and model.observation_space.shape == (33,)
+    model.learn(256)
+    from agents.rl import save_model
+
+    save_model(model, run_dir / "best_model")
+    policy = load_policy(run_dir / "best_model.zip")
+    assert policy.n_stack == 3
+    obs = np.zeros(11, np.float32)
+    a1, _ = policy.predict(obs, episode_start=np.ones(1, bool))
+    assert policy._stack.shape == (1, 33) and np.array_equal(policy._stack[0, :22], np.zeros(22))
+    for bad in (0, 2.5, "4"):
+        with pytest.raises(ValueError, match="frame_stack"):
+            frame_stack_of({"frame_stack": bad})
