@@ -12,6 +12,13 @@ the task frame: the move's angles from its target), designed for *design* parame
 (:mod:`crane_env.tasks`: the start-up by default, the stop, the move by a target angle), with its memory (step counter, integrators) carried in
 SB3's recurrent ``state`` argument -- ``None`` starts an episode, ``episode_start`` restarts
 individual envs of a batch -- so a controller object is stateless and may drive a batch.
+
+Every controller takes the sensors it will see (``sensors=``: ``"ideal"``, the default,
+``"realistic"``, a :class:`~crane_env.sensors.SensorConfig` or a dict of its fields; SPEC §9). A
+full-state controller with non-ideal sensors estimates the state with a steady-state Kalman
+filter (:class:`~agents.baselines.observer.KalmanObserver`, its :attr:`Controller.observer`)
+instead of reading it off the observation; the filter's estimate and the commands it still has
+to account for ride in the same recurrent state, after the torque law's memory.
 """
 
 from __future__ import annotations
@@ -37,6 +44,9 @@ class Controller:
     :param dt: control period [s] (the env's).
     :param task: the task (a :class:`~crane_env.tasks.base.Task` or its name; the start-up by default).
     :param theta: the target angle [rad] (the move's; the open-loop plans need it).
+    :param sensors: the sensors the controller will see (ideal by default; :func:`crane_env.sensors.make_sensors`).
+        Open-loop controllers ignore them; the full-state ones put a :attr:`observer` in front of
+        their torque law when they are not ideal.
     """
 
     #: Short name used in tables and plots.
@@ -46,6 +56,8 @@ class Controller:
 
     #: The tasks a controller class supports (``None``: every task).
     tasks: tuple[str, ...] | None = None
+    #: The state estimator in front of the torque law (``None``: the state read off the observation).
+    observer: Any = None
 
     def __init__(
         self,
@@ -54,7 +66,11 @@ class Controller:
         dt: float = CONTROL_DT,
         task: Task | str | None = None,
         theta: float = 0.0,
+        sensors: Any = None,
     ):
+        from crane_env.sensors import make_sensors
+
+        self.sensors = make_sensors(sensors)
         self.task = make_task(task)
         if self.tasks is not None and self.task.name not in self.tasks:
             raise ValueError(f"controller {self.name!r} supports the tasks {', '.join(self.tasks)}, not {self.task.name!r}")
@@ -114,7 +130,8 @@ class Controller:
         :param state: the memory returned by the previous call (``None`` at an episode's start).
         :param episode_start: ``(n,)`` booleans; envs whose episode starts get fresh memory.
         :param deterministic: ignored (the classical controllers are deterministic).
-        :return: actions ``(1,)`` or ``(n, 1)`` in ``[-1, 1]`` (float32) and the new state ``(n, 1 + n_memory)``.
+        :return: actions ``(1,)`` or ``(n, 1)`` in ``[-1, 1]`` (float32) and the new state ``(n, 1 +
+            n_memory [+ observer.n_memory])``.
         """
         obs = np.asarray(observation, dtype=np.float64)
         single = obs.ndim == 1
@@ -122,7 +139,8 @@ class Controller:
         if obs.ndim != 2:
             raise ValueError(f"observation must have shape (obs_dim,) or (n, obs_dim), got {np.shape(observation)}")
         n = obs.shape[0]
-        fresh = np.column_stack([np.zeros(n), self.initial_memory(n)])
+        ob = self.observer
+        fresh = np.column_stack([np.zeros(n), self.initial_memory(n)] + ([] if ob is None else [np.zeros((n, ob.n_memory))]))
         if state is None:
             mem = fresh
         else:
@@ -135,10 +153,19 @@ class Controller:
             if restart.shape != (n,):
                 raise ValueError(f"episode_start must have shape ({n},), got {np.shape(episode_start)}")
             mem[restart] = fresh[restart]
-        M_cmd, memory = self.torque(mem[:, 0].astype(np.int64), self.state_of(obs), mem[:, 1:])
+        k = mem[:, 0].astype(np.int64)
+        if ob is None:
+            M_cmd, memory = self.torque(k, self.state_of(obs), mem[:, 1:])
+        else:
+            split = mem.shape[1] - ob.n_memory
+            x, post = ob.estimate(k, obs, mem[:, split:], self.state_of(obs))
+            M_cmd, memory = self.torque(k, x, mem[:, 1:split])
         action = np.clip(np.asarray(M_cmd, dtype=np.float64) / self.params.M_max, -1.0, 1.0)
-        new_state = np.column_stack([mem[:, 0] + 1.0, np.asarray(memory, dtype=np.float64).reshape(n, -1)])
         action = action.astype(np.float32).reshape(n, 1)
+        parts = [mem[:, 0] + 1.0, np.asarray(memory, dtype=np.float64).reshape(n, -1)]
+        if ob is not None:  # the command as the env applies it: the float32 action times M_max
+            parts.append(ob.advance(k, post, mem[:, split:], action[:, 0].astype(np.float64) * self.params.M_max))
+        new_state = np.column_stack(parts)
         return (action[0] if single else action), new_state
 
     def describe(self) -> dict[str, Any]:

@@ -25,8 +25,10 @@ with every error in units of its SPEC §4 tolerance (speeds 2 % of ``omega*``, o
   at ``beta = 0`` under ``M0``). A governor keeps the crane below ``omega*`` as far as the
   reference does (:func:`track_law`).
 
-Like every full-state controller here, it reads the state off the observation with its *design*
-parameters (:func:`~crane_env.task.state_from_observation`): the move's observation gives the
+With ideal sensors it reads the state off the observation with its *design* parameters
+(:func:`~crane_env.task.state_from_observation`); with non-ideal ones (``sensors=``, SPEC §9) a
+steady-state Kalman filter of the same design model estimates it (LQG,
+:mod:`~agents.baselines.observer`). Either way the state is in the design's units: the move's observation gives the
 remaining arc length ``rho (theta - beta)``, so a plant whose outreach ``rho`` differs from the
 design's misreads the angle still to go by as much (10 % of a 90-degree move is 9 degrees), and
 the angle feedback acts on the misread error until the crane is near the target.
@@ -54,6 +56,7 @@ from crane_env.tasks import Task, make_task
 
 from ..base import Controller
 from .linear import Z_BETA_D, relative_model, relative_state, steady_motion
+from .observer import observer_for
 from .tuning import batch_closed_loop, score
 
 #: Names of the weighted quantities (the relative coordinates, the ninth state -- the speed
@@ -212,14 +215,18 @@ class LQRController(Controller):
 
     :param log_weights: LQR weights (``None``: the task's :data:`TASK_LOG_WEIGHTS`); ``"tune"``
         re-tunes them for the design parameters with :func:`tune_lqr`.
+    :param observer: the Kalman filter in front of the gain (:func:`~agents.baselines.observer.observer_for`;
+        ``None``: with non-ideal ``sensors``); process_noise: its design knob.
     """
 
     name = "lqr"
     tasks = ("start", "stop", "move")
     n_memory = 1
 
-    def __init__(self, params: CraneParams | None = None, log_weights=None, **kwargs):
+    def __init__(self, params: CraneParams | None = None, log_weights=None, observer: bool | None = None,
+                 process_noise=None, **kwargs):  # fmt: skip
         super().__init__(params, **kwargs)
+        self.observer = observer_for(self, observer, process_noise)
         log_weights = _weights(log_weights, self.task)
         if isinstance(log_weights, str):
             if log_weights != "tune":
@@ -243,8 +250,9 @@ class LQRController(Controller):
         return lqr_law(self.K, err, memory[:, 0], p, self.dt, INTEGRATION_ZONE * self.target_speed)
 
     def describe(self):
-        return {"name": self.name, "task": self.task.name, "log_weights": self.log_weights,
-                "target_speed": self.target_speed}  # fmt: skip
+        out = {"name": self.name, "task": self.task.name, "log_weights": self.log_weights,
+               "target_speed": self.target_speed}  # fmt: skip
+        return out if self.observer is None else {**out, "observer": self.observer.describe()}
 
 
 def lqr_law(K: np.ndarray, err: np.ndarray, xi: np.ndarray, p: CraneParams, dt: float, zone: float):

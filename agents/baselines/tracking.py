@@ -15,7 +15,8 @@ coordinates (:mod:`~agents.baselines.linear`)::
 from pushing the crane past ``omega*``; clipped to the plan's command bound). On the design plant
 the error stays zero and the motion is the plan's; off it the feedback pulls the motion back onto
 the plan. Being a state feedback at every step, it is also a teacher that labels any state
-(:mod:`agents.kickstart`).
+(:mod:`agents.kickstart`). With non-ideal ``sensors`` (SPEC §9) the feedback acts on the
+estimate of a steady-state Kalman filter (:mod:`~agents.baselines.observer`), as the ``lqr``'s.
 """
 
 from __future__ import annotations
@@ -26,6 +27,7 @@ from crane_env import CraneParams
 
 from ..base import Controller
 from .lqr import Reference, TASK_LOG_WEIGHTS, lqr_gain, track_law
+from .observer import observer_for
 from .optimal import PlanLimits, lp_plan
 
 
@@ -34,13 +36,17 @@ class TrackingPlan(Controller):
 
     :param limits: the plan's limits (``None``: only the drive's).
     :param log_weights: the LQR weights (``None``: the task's :data:`~agents.baselines.lqr.TASK_LOG_WEIGHTS`).
+    :param observer: the Kalman filter in front of the feedback (:func:`~agents.baselines.observer.observer_for`;
+        ``None``: with non-ideal ``sensors``); process_noise: its design knob.
     """
 
     name = "tracking"
     tasks = ("start", "stop", "move")
 
-    def __init__(self, params: CraneParams | None = None, limits=None, log_weights=None, **kwargs):
+    def __init__(self, params: CraneParams | None = None, limits=None, log_weights=None, observer: bool | None = None,
+                 process_noise=None, **kwargs):  # fmt: skip
         super().__init__(params, **kwargs)
+        self.observer = observer_for(self, observer, process_noise)
         p, w, task = self.params, self.target_speed, self.task
         self.limits = PlanLimits.coerce(limits)
         self.plan = lp_plan(p, w, self.dt, limits=self.limits, task=task, theta=self.theta)
@@ -55,5 +61,6 @@ class TrackingPlan(Controller):
         return track_law(self.K, self.reference, k, x, self.params, bound, limit), memory
 
     def describe(self):
-        return {"name": self.name, "task": self.task.name, "plan_s": self.plan.seconds,
-                "limits": dataclasses.asdict(self.limits), "target_speed": self.target_speed}  # fmt: skip
+        out = {"name": self.name, "task": self.task.name, "plan_s": self.plan.seconds,
+               "limits": dataclasses.asdict(self.limits), "target_speed": self.target_speed}  # fmt: skip
+        return out if self.observer is None else {**out, "observer": self.observer.describe()}
