@@ -730,12 +730,13 @@ def final_evaluation(run_dir: Path, cfg: TrainConfig) -> dict[str, dict]:
 
     task = env_task(cfg.env_id)
     case = EvalCase(eval_plants(cfg.env_id, 1, cfg.seed)[0], 90.0 if task.target_position else None)
-    controllers = dict(make_baselines(case.plant, task=task, theta=case.theta))
-    controllers["policy"] = load_policy(run_dir / "best_model.zip")
     hp = load_hyperparams(cfg.algo, cfg.env_id, cfg.hyperparams)
+    sensing = sensing_kwargs(cfg.env_id, hp.get("env_kwargs"))
+    # the baselines know the sensors they see (the full-state ones filter non-ideal readings)
+    controllers = dict(make_baselines(case.plant, task=task, theta=case.theta, sensors=sensing.get("sensors")))
+    controllers["policy"] = load_policy(run_dir / "best_model.zip")
     return run_evaluation(controllers, case.plant, run_dir, horizon=eval_horizon(cfg, [case]), env_id=task.env_id,
-                          options=case.options, seed=EVAL_NOISE_SEED,
-                          **sensing_kwargs(cfg.env_id, hp.get("env_kwargs")))  # fmt: skip
+                          options=case.options, seed=EVAL_NOISE_SEED, **sensing)  # fmt: skip
 
 
 # ----------------------------------------------------------------------------- tuning

@@ -52,7 +52,7 @@ CONTROLLERS = ("lqr", "tracking")
 VARIANTS = {"ideal": ("ideal", None, None), "raw": ("realistic", False, None), "observer": ("realistic", None, None),
             "observer-swing": ("realistic", None, {"swing": 0.3})}  # fmt: skip
 #: The process-noise grid of ``--sweep`` and its plants.
-SWEEP_TORQUE = (0.002, 0.01)
+SWEEP_TORQUE = (0.002, 0.01)  # (the default: 0.002, 0.01)
 SWEEP_RATE = (0.01, 0.03, 0.1)
 SWEEP_SEEDS = tuple(range(100, 112))
 

@@ -63,12 +63,12 @@ def test_measurement_model_is_the_observation_of_the_state():
 
 
 def test_estimate_converges_to_the_true_state_under_realistic_sensors():
-    """After 3 s of the LQR start-up the estimate's errors are well below what the sensors read:
+    """From 5 s into the LQR start-up on the estimate's errors are well below what the sensors read:
     the rope angles' under 30 % of the readings' noise, the rope rates' under 10 % of the filtered
-    derivative's, the crane's speed under half the encoder's (measured: 0.23, 0.20; 0.04, 0.05; 0.35)."""
+    derivative's, the crane's speed under 30 % of the encoder's (measured: 0.20, 0.13; 0.02, 0.03; 0.17)."""
     c = make_baseline("lqr", sensors="realistic")
     _, _, X, E = _episode(c, sensors="realistic", steps=200)
-    late = slice(60, None)
+    late = slice(100, None)
     nu1, nu = (np.array(v) for v in dyn.rope_deviations(X[:, :4], P))
     e_nu1, e_nu = (np.array(v) for v in dyn.rope_deviations(E[:, :4], P))
     r_nu1, r_nu = (np.array(v) for v in dyn.rope_deviations(X[:, 4:8], P))
@@ -78,7 +78,7 @@ def test_estimate_converges_to_the_true_state_under_realistic_sensors():
     gain = rate_noise_gain(REALISTIC, 0.05)  # the filtered rates' noise per unit angle noise
     assert rms(e_nu1, nu1) < 0.3 * s1 and rms(e_nu, nu) < 0.3 * s
     assert rms(er_nu1, r_nu1) < 0.1 * gain * s1 and rms(er_nu, r_nu) < 0.1 * gain * s
-    assert rms(E[:, 5], X[:, 5]) < 0.5 * REALISTIC.speed_noise * P.omega_star
+    assert rms(E[:, 5], X[:, 5]) < 0.3 * REALISTIC.speed_noise * P.omega_star
     # and it starts from the (noisy) reading of the start: errors of the sensors' order
     assert abs(e_nu[0] - nu[0]) < 5 * s and abs(E[0, 5] - X[0, 5]) < 5 * REALISTIC.speed_noise * P.omega_star
 

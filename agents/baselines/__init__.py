@@ -19,6 +19,14 @@ Each is built for *design* parameters (nominal by default) and a task (``task=``
 default; ``theta=`` the move's target angle [rad]) and may be evaluated on another plant. A
 controller class lists the tasks it supports (``tasks``); :func:`make_baselines` without names
 builds every default baseline the task supports.
+
+Each also takes the sensors it will see (``sensors=``: ``"ideal"``, the default, ``"realistic"``,
+a :class:`~crane_env.sensors.SensorConfig` or a dict of its fields; SPEC §9). The open-loop ones
+(``direct``, ``ramp``, ``optimal``) ignore them; the input-shaped ones read the motor speed off the
+observation as it comes (:mod:`~agents.baselines.shapers`: the encoder noise hardly matters); the
+full-state ones (``lqr``, ``tracking``) put a steady-state Kalman filter in front of their gain when
+the sensors are not ideal (:mod:`~agents.baselines.observer`; ``observer=False`` reads the noisy
+state as it is, ``process_noise=`` tunes the filter). With ideal sensors every baseline is as before.
 """
 
 from __future__ import annotations
@@ -31,6 +39,7 @@ from crane_env.tasks import Task, make_task
 from ..base import Controller, ScheduleController
 from .direct import DirectMove, DirectStart, DirectStop, make_direct
 from .lqr import LQRController, lqr_gain, tune_lqr
+from .observer import KalmanObserver, ProcessNoise
 from .optimal import LPPlan, OptimalPlan, lp_limit, lp_plan
 from .ramp import Ramp, RampStart, s_curve_commands, tune_ramp
 from .tracking import TrackingPlan
@@ -61,7 +70,8 @@ ALL_BASELINES: dict[str, Callable[..., Controller]] = {**BASELINES, **EXTRA_BASE
 
 
 def make_baseline(name: str, params: CraneParams | None = None, **kwargs) -> Controller:
-    """One baseline by name, designed for ``params`` (nominal by default)."""
+    """One baseline by name, designed for ``params`` (nominal by default); ``kwargs``: the
+    controller's (``task``, ``theta``, ``sensors``, ...)."""
     if name not in ALL_BASELINES:
         raise ValueError(f"unknown controller {name!r}; choose from {', '.join(ALL_BASELINES)}")
     return ALL_BASELINES[name](params, **kwargs)
@@ -94,9 +104,11 @@ __all__ = [
     "DirectMove",
     "DirectStart",
     "DirectStop",
+    "KalmanObserver",
     "LPPlan",
     "LQRController",
     "OptimalPlan",
+    "ProcessNoise",
     "Ramp",
     "RampStart",
     "ScheduleController",

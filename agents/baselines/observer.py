@@ -47,9 +47,11 @@ drive torque ``M`` from the commands through the drive's known lag). :data:`DEFA
 is a modest compromise chosen on the start-up (``bench/bench_observer.py --sweep``, on plants of
 SlewCraneRandom-v0 other than the benchmark's): less noise filters the readings harder but lags
 behind off-design plants (a blind design's ``time_to_usable`` grows); more noise passes more of
-the readings' noise into the command (the torque-rate integral grows: with noise on every
-coordinate, 0.01 tolerances per step already double it; the default's is twice the ideal
-sensors' on the nominal plant).
+the readings' noise into the command (the torque-rate integral grows). The default keeps the
+nominal start-up's torque-rate integral within 1.3x of the ideal sensors' and, designed from the
+measured plant (SlewCraneInformed-v0), makes the tracking baseline as fast as with ideal sensors
+(median 1.26x the plant's LP limit on the sweep's plants, against 1.49x at ``torque=0.01,
+rate=0.03``, which the blind designs prefer: 2.6x against 3.0x, neither of them more often usable).
 
 Designed for the plant it runs on (nominal, or informed: from the measured parameters) the
 filter makes the baselines as fast as with ideal sensors. A *blind* design on SPEC §9's spread is
@@ -107,8 +109,8 @@ class ProcessNoise:
             of an unknown load and rope length; 0 by default, see the module docstring).
     """
 
-    torque: float = 0.01
-    rate: float = 0.03
+    torque: float = 0.002
+    rate: float = 0.01
     swing: float = 0.0
 
     def __post_init__(self) -> None:
