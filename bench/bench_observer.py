@@ -96,7 +96,11 @@ def run(name: str, design, task: str, case: str, seed: int, sensors: str, observ
 def summary(runs: list[dict]) -> dict:
     """Usable fraction, median / 90th percentile of the ratio (never usable: infinite), median torque-rate integral."""
     r = np.array([np.inf if x["ratio"] is None else x["ratio"] for x in runs])
-    pct = lambda q: (lambda v: None if not np.isfinite(v) else round(float(v), 3))(np.percentile(r, q, method="inverted_cdf"))  # noqa: E731
+
+    def pct(q: float) -> float | None:
+        v = float(np.percentile(r, q, method="inverted_cdf"))  # (nearest rank: an infinite one stays infinite)
+        return round(v, 3) if np.isfinite(v) else None
+
     return {"usable_fraction": round(float(np.mean(np.isfinite(r))), 3), "median_ratio": pct(50), "p90_ratio": pct(90),
             "median_torque_rate_integral": float(np.median([x["torque_rate_integral"] for x in runs]))}  # fmt: skip
 

@@ -49,19 +49,21 @@ SlewCraneRandom-v0 other than the benchmark's): less noise filters the readings 
 behind off-design plants (a blind design's ``time_to_usable`` grows); more noise passes more of
 the readings' noise into the command (the torque-rate integral grows). The default keeps the
 nominal start-up's torque-rate integral within 1.3x of the ideal sensors' and, designed from the
-measured plant (SlewCraneInformed-v0), makes the tracking baseline as fast as with ideal sensors
-(median 1.26x the plant's LP limit on the sweep's plants, against 1.49x at ``torque=0.01,
-rate=0.03``, which the blind designs prefer: 2.6x against 3.0x, neither of them more often usable).
+measured plant (SlewCraneInformed-v0), makes the tracking baseline nearly as fast as with ideal
+sensors (median 1.26x the plant's LP limit on the sweep's plants, against 1.49x at ``torque=0.01,
+rate=0.03``, which the blind designs prefer: 2.6x against 3.0x, neither of them more often usable;
+on the benchmark's 20 plants 1.27x, ideal sensors 1.16x).
 
 Designed for the plant it runs on (nominal, or informed: from the measured parameters) the
-filter makes the baselines as fast as with ideal sensors. A *blind* design on SPEC §9's spread is
+filter makes the baselines about as fast as with ideal sensors and usable on every plant. A *blind* design on SPEC §9's spread is
 another matter: the filter predicts the swing with the nominal ropes and load, and on plants far
 from them (long payload ropes, light grippers: pendulum modes 30-50 % off) the estimate's phase
 error undamps a pendulum mode of the loop (LQG has no LQR margins): linearised, the default LQG
-start-up loop is unstable on 11 of 60 random plants, the full-state LQR on none (the exact
-delayed state predicted by the nominal model: on 2). More process noise on the load's rates
-(``swing``) trusts the angle readings more and recovers some of them (5 of 60 at ``swing=3``) at
-the price of a much noisier command; ``bench/bench_observer.py`` measures the trade-off.
+start-up loop is unstable on 12 of 60 random plants, the full-state LQR on none (the exact
+delayed state predicted by the nominal model: on 2; ``bench/bench_observer.py --linear``). More
+process noise on the load's rates (``swing``) trusts the angle readings more and recovers some of
+them (5 of 60 at ``swing=3``) at the price of a much noisier command (at ``swing=0.3`` the
+torque-rate integral is already 5x the default's); the bench measures the trade-off.
 
 The gain: ``scipy.linalg.solve_discrete_are`` for the steady-state prior covariance ``P`` of the
 (tolerance- and noise-scaled) pair ``(A, C)``, ``L = P C' (C P C' + R)^-1`` (the measurement
@@ -84,6 +86,8 @@ from crane_env.metrics import OFFSET_TOL
 from crane_env.sensors import SensorConfig
 from crane_env.task import NU_SCALE, O_NU, O_NUD, O_SPEED, OBS_DIM, N_OUT, task_maps
 from crane_env.tasks import Task
+
+from ..options import mapping_option
 
 from .linear import Z_ALPHA_D, Z_BETA_D, Z_PHI_D, Z_PSI_D, full_state, full_transform, relative_model, relative_state
 
@@ -124,18 +128,14 @@ class ProcessNoise:
 
     @classmethod
     def coerce(cls, value: "ProcessNoise | dict | None") -> "ProcessNoise":
-        """A :class:`ProcessNoise` from itself, a dict of its fields, or ``None`` (the default)."""
+        """A :class:`ProcessNoise` from itself, a dict of its fields over the default's, or ``None`` (the default)."""
         if value is None:
             return DEFAULT_PROCESS_NOISE
         if isinstance(value, ProcessNoise):
             return value
-        if isinstance(value, dict):
-            valid = [f.name for f in dataclasses.fields(cls)]
-            unknown = sorted(set(value) - set(valid))
-            if unknown:
-                raise ValueError(f"unknown process_noise key(s) {unknown}; valid: {sorted(valid)}")
-            return cls(**value)
-        raise ValueError(f"process_noise must be a ProcessNoise, a dict of its fields or None, got {value!r}")
+        if not isinstance(value, dict):
+            raise ValueError(f"process_noise must be a ProcessNoise, a dict of its fields or None, got {value!r}")
+        return cls(**mapping_option("process_noise", value, dataclasses.asdict(DEFAULT_PROCESS_NOISE)))
 
 
 #: The default process noise (tuned modestly on the start-up: ``bench/bench_observer.py``).
