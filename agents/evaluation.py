@@ -312,8 +312,11 @@ def sweep(
     progress: Callable[[str], None] | None = None,
     env_id: str = DEFAULT_ENV_ID,
     options: Mapping[str, Any] | None = None,
+    seed: int = 0,
+    **env_kwargs: Any,
 ) -> list[dict[str, Any]]:
-    """Run every controller, as designed, on every plant of :func:`sweep_plants`.
+    """Run every controller, as designed, on every plant of :func:`sweep_plants` (``env_kwargs``: the
+    env's, e.g. its sensors; ``seed``: every episode's reset seed, that of the sensor noise).
 
     Writes ``sweep.csv`` (one row per controller and plant) and ``sweep_time_to_usable.png``,
     ``sweep_residual_sway.png`` to ``out_dir``.
@@ -326,7 +329,7 @@ def sweep(
         if progress is not None:
             progress(f"sweep: {param} x{factor:g}")
         for cname, ctrl in controllers.items():
-            _, m = evaluate_controller(ctrl, plant, horizon, env_id=env_id, options=options)
+            _, m = evaluate_controller(ctrl, plant, horizon, env_id=env_id, seed=seed, options=options, **env_kwargs)
             rows.append({"controller": cname, "param": param, "factor": factor, **{n: getattr(plant, n) for n in names}, **m})
     if out_dir is not None:
         out_dir = Path(out_dir)

@@ -10,6 +10,8 @@ Examples::
     python evaluate.py --model runs/ppo_SlewCrane-v0_0/best_model.zip --sweep --out out/sweep
     python evaluate.py --env SlewCraneStop-v0           # braking (SPEC §8)
     python evaluate.py --env SlewCraneMove-v0 --target-angle 30 90 180   # the move, one report per angle
+    python evaluate.py --env SlewCraneRandom-v0 --episodes 100 --seed 10000 --sensors realistic
+                                                        # per-plant report: 100 held-out plants (SPEC §9)
 """
 
 from __future__ import annotations
@@ -20,6 +22,8 @@ import time
 from pathlib import Path
 
 CONTROLLERS = ("direct", "ramp", "zv", "zvd", "ei", "lqr", "optimal")
+#: ``--sensors`` choices (the env's ``sensors`` argument).
+SENSORS = ("ideal", "realistic")
 #: The move's target angle when ``--target-angle`` is not given [degrees].
 DEFAULT_ANGLE = 90.0
 
@@ -44,11 +48,14 @@ def build_parser() -> argparse.ArgumentParser:
     ap.add_argument("--raw-obs", action="store_true", help="evaluate --model on raw observations when it has no VecNormalize statistics "
                     "(only for a model trained without normalisation)")
     ap.add_argument("--no-model", action="store_true", help="do not evaluate the default shipped policy")
-    ap.add_argument("--env", default="SlewCrane-v0", choices=env_ids(), help="SlewCrane-v0 (start-up), SlewCraneStop-v0, SlewCraneMove-v0, or their ...Random-v0 versions (plant drawn per episode)")
+    ap.add_argument("--env", default="SlewCrane-v0", choices=env_ids(), help="SlewCrane-v0 (start-up), SlewCraneStop-v0, SlewCraneMove-v0, "
+                    "or their ...Random-v0 / ...Informed-v0 versions (plant drawn per episode: the per-plant report)")
+    ap.add_argument("--sensors", default="ideal", choices=SENSORS, help="the env's sensors (SPEC §9; default ideal: no noise, no delay)")
     ap.add_argument("--target-angle", type=finite_float, nargs="+", default=None, metavar="DEG",
                     help=f"the move's target angle(s) [degrees] (default {DEFAULT_ANGLE:g}); several give one report each")
-    ap.add_argument("--episodes", type=positive_int, default=1, help="episodes per controller; >1 only differs on SlewCraneRandom-v0 (averaged)")
-    ap.add_argument("--seed", type=seed, default=0, help="seed of the first episode (random env)")
+    ap.add_argument("--episodes", type=positive_int, default=1, help="a random or informed env: the number of held-out plants "
+                    "of the per-plant report (reset seeds --seed, --seed+1, ...); a nominal env: one episode is run")
+    ap.add_argument("--seed", type=seed, default=0, help="reset seed of the first episode / plant (also the sensor noise's)")
     ap.add_argument("--horizon", type=positive_float, default=None, help="rollout length [s] (default: the task's, 40 s; the move's: its direct arrival + 20 s)")
     ap.add_argument("--param", action="append", default=[], metavar="NAME=VALUE", help="plant parameter override (repeatable), e.g. --param m=3000")
     ap.add_argument("--redesign", action="store_true", help="design the baselines for the overridden plant (default: for the nominal one)")
@@ -117,6 +124,8 @@ def main(argv: list[str] | None = None) -> int:
         if args.paper:
             from crane_env.paper import reproduce_paper
 
+            if args.sensors != "ideal":
+                raise ValueError("--sensors does not apply to --paper (the paper's direct-on-line start has no sensors)")
             reproduce_paper(args.out)
             return 0
         return _evaluate(args)
@@ -127,25 +136,18 @@ def main(argv: list[str] | None = None) -> int:
 def _evaluate(args) -> int:
     import math
 
-    from agents.baselines import BASELINES, lp_plan, make_baselines, supports
+    from agents.baselines import BASELINES, lp_plan, make_baselines
     from agents.evaluation import SWEEP_FACTORS, env_task, format_table, run_evaluation, sweep, sweep_summary
+    from agents.per_plant import is_per_plant, sensor_kwargs
     from crane_env import DEFAULT_PARAMS
     from crane_env.tasks.base import angle_value
 
     t0 = time.perf_counter()
     task = env_task(args.env)
-    if args.controllers is None:
-        names = [n for n in CONTROLLERS if supports(n, task)]
-    else:
-        names = [n.strip() for n in args.controllers.split(",") if n.strip()]
-        unknown = [n for n in names if n not in BASELINES]
-        if unknown:
-            raise ValueError(f"--controllers: unknown {', '.join(unknown)}; choose from {', '.join(BASELINES)}")
-        if not names:
-            raise ValueError(f"--controllers {args.controllers!r} names no controller; choose from {', '.join(BASELINES)}")
-        unsupported = [n for n in names if not supports(n, task)]
-        if unsupported:
-            raise ValueError(f"--controllers: {', '.join(unsupported)} have no design for the {task.name} task")
+    if is_per_plant(args.env):
+        return _per_plant(args, task, t0)
+    names = parse_controllers(args.controllers, task, CONTROLLERS, BASELINES)
+    env_kwargs = sensor_kwargs(args.sensors)
     factors = SWEEP_FACTORS if args.sweep_factors is None else parse_factors(args.sweep_factors)
     if args.target_angle is not None and not task.target_position:
         raise ValueError(f"--target-angle is for the move (SlewCraneMove-v0), not {args.env}")
@@ -163,8 +165,8 @@ def _evaluate(args) -> int:
         from agents.policy import load_policy
 
         policy = load_policy(model, raw_obs=args.raw_obs)
-    if "Random" not in args.env and args.episodes > 1:
-        print(f"note: {args.env} is deterministic, the {args.episodes} episodes would be identical; running one")
+    if args.episodes > 1:
+        print(f"note: {args.env} has one plant, the {args.episodes} episodes would be alike; running one")
     for deg in angles:
         theta = 0.0 if deg is None else math.radians(deg)
         out = args.out if len(angles) == 1 else args.out / f"theta_{deg:g}deg"
@@ -175,10 +177,11 @@ def _evaluate(args) -> int:
         options = None if deg is None else {"target_angle": deg}
         note = (f"Plant: {'nominal' if plant == DEFAULT_PARAMS else ', '.join(args.param)}; baselines designed for the "
                 f"{'overridden' if args.redesign else 'nominal'} plant."
-                + ("" if deg is None else f" Target angle {deg:g} degrees.") + f" Horizon {horizon:g} s.")  # fmt: skip
+                + ("" if deg is None else f" Target angle {deg:g} degrees.") + f" Horizon {horizon:g} s."
+                + ("" if args.sensors == "ideal" else f" Sensors: {args.sensors}."))  # fmt: skip
         results = run_evaluation(
             controllers, plant, out, horizon, env_id=args.env, episodes=args.episodes, seed=args.seed,
-            plots=not args.no_plots, note=note, options=options,
+            plots=not args.no_plots, note=note, options=options, **env_kwargs,
         )
         if deg is not None:
             print(f"\n## target angle {deg:g} degrees")
@@ -188,7 +191,8 @@ def _evaluate(args) -> int:
 
             ref = {} if "direct" in controllers else make_baselines(design, ["direct"], target_speed=plant.omega_star,
                                                                      task=task, theta=theta)  # fmt: skip
-            rollouts = video_rollouts({**controllers, **ref}, plant, horizon, env_id=args.env, options=options)
+            rollouts = video_rollouts({**controllers, **ref}, plant, horizon, env_id=args.env, options=options,
+                                      seed=args.seed, **env_kwargs)  # fmt: skip
             paths = write_videos(rollouts, plant, out, **video)
             print(f"wrote {', '.join(p.name for p in paths)} to {out}")
         plan = lp_plan(design, plant.omega_star, task=task, theta=theta)
@@ -200,11 +204,75 @@ def _evaluate(args) -> int:
                            **{k: v for k, v in controllers.items() if k == "policy"}}  # fmt: skip
             rows = sweep(nominal, out, DEFAULT_PARAMS, horizon, factors=factors, plots=not args.no_plots,
                          progress=lambda s: print(s, file=sys.stderr), env_id=args.env.replace("Random", ""),
-                         options=options)  # fmt: skip
+                         options=options, seed=args.seed, **env_kwargs)  # fmt: skip
             print("\nSweep over m, l, l1, rho (controllers designed for the nominal plant):")
             print(format_table(sweep_summary(rows)))
     wrote = "metrics.json, metrics.md" + (", sweep.csv" if args.sweep else "") + ("" if args.no_plots else " and plots")
     print(f"\nwrote {wrote} to {args.out} in {time.perf_counter() - t0:.1f} s")
+    return 0
+
+
+def parse_controllers(text: str | None, task, default, allowed) -> list[str]:
+    """``--controllers``: the names in ``text`` (comma-separated; ``None``: those of ``default`` the
+    task supports), each in ``allowed`` with a design for ``task`` (ValueError otherwise)."""
+    from agents.baselines import supports
+
+    if text is None:
+        return [n for n in default if supports(n, task)]
+    names = [n.strip() for n in text.split(",") if n.strip()]
+    unknown = [n for n in names if n not in allowed]
+    if unknown:
+        raise ValueError(f"--controllers: unknown {', '.join(unknown)}; choose from {', '.join(allowed)}")
+    if not names:
+        raise ValueError(f"--controllers {text!r} names no controller; choose from {', '.join(allowed)}")
+    unsupported = [n for n in names if not supports(n, task)]
+    if unsupported:
+        raise ValueError(f"--controllers: {', '.join(unsupported)} have no design for the {task.name} task")
+    return names
+
+
+def _per_plant(args, task, t0: float) -> int:
+    """The per-plant report (SPEC §9) of a random or informed env: ``--episodes`` held-out plants."""
+    import math
+
+    from agents.baselines import ALL_BASELINES
+    from agents.per_plant import PER_PLANT_BASELINES, format_ratio_table, per_plant_report
+    from crane_env.tasks.base import angle_value
+
+    unused = [flag for flag, given in (("--param", args.param), ("--redesign", args.redesign), ("--sweep", args.sweep),
+                                       ("--sweep-factors", args.sweep_factors is not None), ("--video", args.video))
+              if given]  # fmt: skip
+    if unused:
+        raise ValueError(f"{', '.join(unused)} not for the per-plant report of {args.env} (its plants are drawn; "
+                         f"use {args.env.replace('Random', '').replace('Informed', '')} for one plant)")  # fmt: skip
+    video_settings(args)  # (refuses --video-* without --video)
+    names = parse_controllers(args.controllers, task, PER_PLANT_BASELINES, ALL_BASELINES)
+    if args.target_angle is not None and not task.target_position:
+        raise ValueError(f"--target-angle is for the move (SlewCraneMove...-v0), not {args.env}")
+    angles = [None] if args.target_angle is None else [math.degrees(angle_value("--target-angle", a)) for a in args.target_angle]
+    model = args.model if args.model is not None else (None if args.no_model else default_model(args.env))
+    if model is None and not args.no_model:
+        print(f"note: no shipped model agents/models/ppo_{args.env}.zip; evaluating the baselines only")
+    policies = {}
+    if model is not None:
+        from agents.policy import load_policy
+
+        policies["policy"] = load_policy(model, raw_obs=args.raw_obs)
+    for deg in angles:
+        out = args.out if len(angles) == 1 else args.out / f"theta_{deg:g}deg"
+        options = None if deg is None else {"target_angle": deg}
+        result, summary = per_plant_report(
+            args.env, args.episodes, args.seed, names, policies, sensors=args.sensors, options=options,
+            horizon=args.horizon, out_dir=out, plots=not args.no_plots, progress=lambda s: print(s, file=sys.stderr),
+        )  # fmt: skip
+        head = f"{args.episodes} plants of {args.env} (seeds {args.seed}..{args.seed + args.episodes - 1}), sensors {args.sensors}"
+        print(f"\n## {head}" + ("" if deg is None else f", target angle {deg:g} degrees"))
+        print(format_ratio_table(summary))
+        lim = result.limits
+        print(f"\nLP limits (each plant's own): {lim.min():.2f}-{lim.max():.2f} s; draws and LP limits took "
+              f"{result.seconds['plants']:.1f} s")  # fmt: skip
+    plots = "" if args.no_plots else " and ratios.png"
+    print(f"\nwrote metrics.json, metrics.md, plants.csv{plots} to {args.out} in {time.perf_counter() - t0:.1f} s")
     return 0
 
 

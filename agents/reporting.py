@@ -1,0 +1,150 @@
+"""Summaries of scores where some are infinite, and the reporting over training seeds (SPEC §9).
+
+A per-plant ratio ``time_to_usable / LP limit`` is ``inf`` on a plant where the controller never
+becomes usable (SPEC §9: "counts as infinitely slow"), so every statistic here takes ``inf``
+as larger than any number and never turns it into NaN:
+
+* :func:`percentile` -- numpy's default (``"linear"``) percentile, ``inf`` wherever the
+  interpolation gives any weight to an infinite sample;
+* :func:`iqm` -- the interquartile mean (the mean of the middle 50 %, ``scipy.stats.trim_mean``
+  with 25 % cut at each end, as rliable computes it);
+* :func:`ratio_summary` -- per controller: ``ratio_median``, ``ratio_p90``, ``ratio_iqm`` and
+  ``usable_fraction`` of its per-plant ratios;
+* :func:`bootstrap_ci` -- a statistic (the IQM by default) over per-seed scores with its
+  percentile-bootstrap 95 % confidence interval (``scipy.stats.bootstrap``; the rliable protocol
+  for few runs without the rliable package and its dependencies);
+* :func:`json_value` -- a float for a JSON report: ``None`` (``null``) for ``inf`` or NaN.
+"""
+
+from __future__ import annotations
+
+import math
+import warnings
+from collections.abc import Callable, Iterable, Mapping, Sequence
+from typing import Any
+
+import numpy as np
+
+#: The confidence level of :func:`bootstrap_ci`.
+CONFIDENCE = 0.95
+#: Bootstrap resamples of :func:`bootstrap_ci`.
+N_RESAMPLES = 10_000
+#: The keys of :func:`ratio_summary`, in reporting order.
+RATIO_KEYS = ("ratio_median", "ratio_p90", "ratio_iqm", "usable_fraction")
+
+
+def _scores(values: Iterable[float | None], name: str = "values") -> np.ndarray:
+    """``values`` as a float64 array, ``None`` as ``inf``; ``ValueError`` for NaN, ``-inf`` or no value."""
+    x = np.array([math.inf if v is None else float(v) for v in values], dtype=np.float64)
+    if x.size == 0:
+        raise ValueError(f"{name}: no value")
+    if np.isnan(x).any() or np.isneginf(x).any():
+        raise ValueError(f"{name}: NaN or -inf among the values (an undefined score is None or inf)")
+    return x
+
+
+def percentile(values: Iterable[float | None], q: float) -> float:
+    """The ``q``-th percentile (0-100) of ``values`` by numpy's default linear interpolation,
+    with ``inf`` (or ``None``) larger than any number: ``inf`` as soon as an infinite sample
+    has a weight in the interpolation (where ``numpy.percentile`` may give NaN)."""
+    if not 0.0 <= q <= 100.0:
+        raise ValueError(f"q must be in [0, 100], got {q!r}")
+    x = np.sort(_scores(values))
+    h = (x.size - 1) * q / 100.0
+    lo = int(math.floor(h))
+    frac = h - lo
+    if frac == 0.0 or lo + 1 >= x.size:
+        return float(x[lo])
+    a, b = x[lo], x[lo + 1]
+    return math.inf if math.isinf(b) else float(a + (b - a) * frac)
+
+
+def iqm(values: Iterable[float | None], axis: int | None = None) -> float | np.ndarray:
+    """The interquartile mean: the mean of the middle 50 % (``scipy.stats.trim_mean``, 25 % cut
+    at each end); ``inf`` when an infinite sample is in the middle half.
+
+    With ``axis`` (an array of resamples, as ``scipy.stats.bootstrap`` passes them), the IQM along
+    that axis, unchecked.
+    """
+    from scipy.stats import trim_mean
+
+    if axis is not None:
+        return trim_mean(np.asarray(values, dtype=np.float64), 0.25, axis=axis)
+    return float(trim_mean(_scores(values), 0.25))
+
+
+def ratio_summary(ratios: Iterable[float | None]) -> dict[str, float]:
+    """The per-plant yardstick's summary (SPEC §9) of one controller's ratios
+    ``time_to_usable / limit`` (``inf`` or ``None``: never usable on that plant).
+
+    :return: ``ratio_median``, ``ratio_p90`` (:func:`percentile` 50, 90), ``ratio_iqm`` (:func:`iqm`),
+        ``usable_fraction`` (the fraction of finite ratios), ``n_plants``; the ratios may be ``inf``.
+    """
+    x = _scores(ratios, "ratios")
+    if (x < 0).any():
+        raise ValueError("ratios must be >= 0")
+    return {
+        "ratio_median": percentile(x, 50.0),
+        "ratio_p90": percentile(x, 90.0),
+        "ratio_iqm": iqm(x),
+        "usable_fraction": float(np.isfinite(x).mean()),
+        "n_plants": int(x.size),
+    }
+
+
+def bootstrap_ci(
+    scores: Sequence[float | None],
+    statistic: Callable[..., Any] = iqm,
+    confidence: float = CONFIDENCE,
+    n_resamples: int = N_RESAMPLES,
+    seed: int = 0,
+) -> dict[str, float]:
+    """``statistic`` of per-seed ``scores`` and its percentile-bootstrap confidence interval.
+
+    ``statistic(x, axis=...)`` reduces along ``axis`` (as :func:`iqm`, ``numpy.median``, ``numpy.mean``).
+
+    The resampling is ``scipy.stats.bootstrap`` (``method="percentile"``, which stays defined
+    for the handful of training seeds where BCa does not). ``inf`` scores (a seed never usable
+    on enough plants) are allowed: the interval's ends are then :func:`percentile` of the
+    bootstrap distribution, ``inf`` where it is. One score gives the interval ``[score, score]``.
+
+    :return: ``{"value", "ci_low", "ci_high", "n"}`` (floats; ``inf`` possible, never NaN).
+    """
+    from scipy.stats import bootstrap
+
+    x = _scores(scores, "scores")
+    if not 0.0 < confidence < 1.0:
+        raise ValueError(f"confidence must be in (0, 1), got {confidence!r}")
+    value = float(statistic(x, axis=0))
+    if x.size == 1 or np.all(x == x[0]):
+        return {"value": value, "ci_low": value, "ci_high": value, "n": int(x.size)}
+    with np.errstate(invalid="ignore"), warnings.catch_warnings():
+        warnings.simplefilter("ignore", RuntimeWarning)  # inf - inf in scipy's standard error of infinite resamples
+        res = bootstrap((x,), statistic, confidence_level=confidence, n_resamples=n_resamples, method="percentile",
+                        vectorized=True, rng=np.random.default_rng(seed))  # fmt: skip
+    lo, hi = float(res.confidence_interval.low), float(res.confidence_interval.high)
+    if not (math.isfinite(lo) and math.isfinite(hi)):  # infinite resamples: the percentiles taken inf-aware
+        dist = res.bootstrap_distribution
+        tail = 100.0 * (1.0 - confidence) / 2.0
+        lo, hi = percentile(dist, tail), percentile(dist, 100.0 - tail)
+    return {"value": value, "ci_low": lo, "ci_high": hi, "n": int(x.size)}
+
+
+def json_value(v: Any) -> Any:
+    """A JSON-ready number: ``None`` for ``inf`` / NaN (JSON has neither), ints and other values as given."""
+    if isinstance(v, (float, np.floating)):
+        v = float(v)
+        return v if math.isfinite(v) else None
+    if isinstance(v, np.integer):
+        return int(v)
+    return v
+
+
+def json_row(row: Mapping[str, Any]) -> dict[str, Any]:
+    """A row of numbers for JSON: infinite entries ``null`` and listed under ``"infinite"``
+    (so a reader tells "infinitely slow" from "not measured")."""
+    out = {k: json_value(v) for k, v in row.items()}
+    inf = [k for k, v in row.items() if isinstance(v, (float, np.floating)) and math.isinf(v)]
+    if inf:
+        out["infinite"] = inf
+    return out
