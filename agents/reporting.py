@@ -13,7 +13,8 @@ as larger than any number and never turns it into NaN:
 * :func:`bootstrap_ci` -- a statistic (the IQM by default) over per-seed scores with its
   percentile-bootstrap 95 % confidence interval (``scipy.stats.bootstrap``; the rliable protocol
   for few runs without the rliable package and its dependencies);
-* :func:`json_value` -- a float for a JSON report: ``None`` (``null``) for ``inf`` or NaN.
+* :func:`json_value`, :func:`json_row` -- numbers for a JSON report: ``None`` (``null``) for ``inf``
+  or NaN, the infinite ones listed.
 """
 
 from __future__ import annotations
@@ -135,16 +136,23 @@ def json_value(v: Any) -> Any:
     if isinstance(v, (float, np.floating)):
         v = float(v)
         return v if math.isfinite(v) else None
+    if isinstance(v, np.bool_):
+        return bool(v)
     if isinstance(v, np.integer):
         return int(v)
     return v
 
 
-def json_row(row: Mapping[str, Any]) -> dict[str, Any]:
-    """A row of numbers for JSON: infinite entries ``null`` and listed under ``"infinite"``
-    (so a reader tells "infinitely slow" from "not measured")."""
-    out = {k: json_value(v) for k, v in row.items()}
-    inf = [k for k, v in row.items() if isinstance(v, (float, np.floating)) and math.isinf(v)]
-    if inf:
-        out["infinite"] = inf
-    return out
+def json_row(row: Any) -> Any:
+    """Numbers for JSON, through nested dicts and lists: ``inf`` and NaN ``null``, and each dict
+    with infinite entries lists them under ``"infinite"`` (so a reader tells "infinitely slow"
+    from "not measured")."""
+    if isinstance(row, Mapping):
+        out = {k: json_row(v) for k, v in row.items()}
+        inf = [k for k, v in row.items() if isinstance(v, (float, np.floating)) and math.isinf(v)]
+        if inf:
+            out["infinite"] = inf
+        return out
+    if isinstance(row, (list, tuple)):
+        return [json_row(v) for v in row]
+    return json_value(row)

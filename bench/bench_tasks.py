@@ -29,10 +29,10 @@ import subprocess
 import sys
 from pathlib import Path
 
-import yaml
-
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
+
+from bench_train import run_timing  # noqa: E402  (bench/ is the script's folder, on sys.path)
 
 #: The bars of the issue: (angle [deg] or None, time_to_usable / LP limit at most).
 BARS = {"SlewCraneStop-v0": [(None, 1.3)], "SlewCraneMove-v0": [(30.0, 1.15), (90.0, 1.1), (180.0, 1.15)]}
@@ -107,14 +107,8 @@ def main(argv: list[str] | None = None) -> int:
             if not (run / "summary.yml").exists():
                 print(f"{env_id} seed {seed}: no finished run in {run}", file=sys.stderr)
                 continue
-            summary = yaml.safe_load((run / "summary.yml").read_text())
-            timing = run / "bench_command.json"
-            results[env_id].append({
-                "seed": seed, "run": str(run), "wall_time_s": summary["wall_time_s"], "steps": summary["timesteps"],
-                "steps_per_s": summary["steps_per_s"],
-                "command_wall_s": json.loads(timing.read_text())["command_wall_s"] if timing.exists() else None,
-                "rows": judge(env_id, run / "best_model.zip"),
-            })  # fmt: skip
+            results[env_id].append({"seed": seed, "run": str(run), **run_timing(run),
+                                    "rows": judge(env_id, run / "best_model.zip")})  # fmt: skip
 
     for env_id, runs in results.items():
         print(f"\n## {env_id}\n")

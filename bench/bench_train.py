@@ -31,17 +31,39 @@ sys.path.insert(0, str(ROOT))
 from crane_env.metrics import beats  # noqa: E402
 
 
+def train_run(algo: str, env_id: str, seed: int, run: Path, extra: list[str] | tuple[str, ...] = ()) -> float:
+    """``python train.py --algo A --seed S --env ENV --out RUN`` (and ``extra`` flags), timed as a
+    whole (training and the final evaluation); the time is kept in the run's ``bench_command.json``."""
+    t0 = time.perf_counter()
+    subprocess.run([sys.executable, str(ROOT / "train.py"), "--algo", algo, "--seed", str(seed), "--env", env_id,
+                    "--out", str(run), "--no-progress-bar", *extra], check=True, cwd=ROOT)  # fmt: skip
+    wall = time.perf_counter() - t0
+    (run / "bench_command.json").write_text(json.dumps({"command_wall_s": wall}))
+    return wall
+
+
+def run_timing(run: Path) -> dict:
+    """A finished run's ``wall_time_s``, ``steps``, ``steps_per_s`` (its ``summary.yml``) and the whole
+    command's ``command_wall_s`` (``bench_command.json``); ``None`` for what the run folder does not hold."""
+    path = run / "summary.yml"
+    summary = yaml.safe_load(path.read_text()) if path.exists() else {}
+    timing = run / "bench_command.json"
+    return {
+        "wall_time_s": summary.get("wall_time_s"),
+        "steps": summary.get("timesteps"),
+        "steps_per_s": summary.get("steps_per_s"),
+        "command_wall_s": json.loads(timing.read_text())["command_wall_s"] if timing.exists() else None,
+    }
+
+
 def summarise(run: Path, lp_limit: float, task=None) -> dict:
-    summary = yaml.safe_load((run / "summary.yml").read_text())
     metrics = json.loads((run / "metrics.json").read_text())
     pol, direct = metrics["policy"], metrics["direct"]
     ttu = pol["time_to_usable"]
     b = beats(pol, direct, task)
     return {
         "run": str(run),
-        "wall_time_s": summary["wall_time_s"],
-        "steps": summary["timesteps"],
-        "steps_per_s": summary["steps_per_s"],
+        **run_timing(run),
         "policy": pol,
         "direct": direct,
         "optimal": metrics.get("optimal"),
@@ -87,13 +109,8 @@ def main(argv: list[str] | None = None) -> int:
                 if args.no_train:
                     print(f"{algo} seed {seed}: no finished run in {run}", file=sys.stderr)
                     continue
-                t0 = time.perf_counter()
-                subprocess.run([sys.executable, str(ROOT / "train.py"), "--algo", algo, "--seed", str(seed),
-                                "--env", args.env, "--out", str(run), "--no-progress-bar"], check=True, cwd=ROOT)
-                (run / "bench_command.json").write_text(json.dumps({"command_wall_s": time.perf_counter() - t0}))
-            timing = run / "bench_command.json"
-            command = json.loads(timing.read_text())["command_wall_s"] if timing.exists() else None
-            rows.append({"algo": algo, "seed": seed, "command_wall_s": command, **summarise(run, limit, task)})
+                train_run(algo, args.env, seed, run)
+            rows.append({"algo": algo, "seed": seed, **summarise(run, limit, task)})
 
     print(f"{args.env}: LP limit (SPEC §4, §8): {limit:.2f} s")
     print("| algo | seed | command wall [s] | training wall [s] | steps/s | time_to_usable [s] | / LP limit "
