@@ -29,13 +29,12 @@ import math
 import time
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
-from functools import lru_cache
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-from crane_env import DEFAULT_PARAMS, CraneParams
+from crane_env import CONTROL_DT, DEFAULT_PARAMS, CraneParams
 
 from .reporting import RATIO_KEYS, json_row, ratio_summary
 
@@ -102,21 +101,13 @@ class Plant:
     limit: float
 
 
-@lru_cache(maxsize=None)
-def _limit(p: CraneParams, w: float, task_name: str, theta: float) -> float:
-    from agents.baselines import lp_plan
-
-    return lp_plan(p, w, task=task_name, theta=theta).seconds
-
-
 def plant_limit(p: CraneParams, target_speed: float | None = None, task=None, theta: float = 0.0) -> float:
-    """The LP limit of ``task`` on the plant ``p`` [s] (SPEC §4, §8: the shortest zero-residual
-    plan; ``theta`` the move's target angle [rad]), cached for the process."""
-    from crane_env.tasks import make_task
+    """The LP limit of ``task`` on the plant ``p`` [s] (SPEC §4, §8: the length of the shortest
+    zero-residual plan, :func:`~agents.baselines.optimal.lp_steps`, cached; ``theta`` the move's
+    target angle [rad])."""
+    from agents.baselines.optimal import lp_steps
 
-    t = make_task(task)
-    w = p.omega_star if target_speed is None else float(target_speed)
-    return _limit(p, w, t.name, float(theta) if t.target_position else 0.0)
+    return lp_steps(p, target_speed, task=task, theta=theta) * CONTROL_DT
 
 
 def draw_plants(

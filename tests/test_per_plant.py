@@ -100,6 +100,18 @@ def test_the_per_plant_limit_on_the_nominal_plant_is_the_nominal_limit(env_id):
     assert plant.limit == lp_plan(P, task=task).seconds == plant_limit(P, task=task)
 
 
+@pytest.mark.parametrize("task, deg", [("start", None), ("stop", None), ("move", 20.0)])
+def test_the_limit_alone_is_the_plans_length(task, deg):
+    from agents.baselines import lp_steps
+
+    theta = 0.0 if deg is None else math.radians(deg)
+    heavy = P.replace(m=2600.0, l=7.0)
+    for p in (P, heavy):
+        plan = lp_plan(p, task=task, theta=theta)
+        assert lp_steps(p, task=task, theta=theta) == plan.steps
+        assert plant_limit(p, task=task, theta=theta) == plan.seconds
+
+
 def test_every_controller_sees_the_same_plant_and_the_same_noise():
     plants = draw_plants("SlewCraneRandom-v0", 2, 11, sensors="realistic")
     res = evaluate_plants("SlewCraneRandom-v0", plants, ["lqr"], {"again": LQRController()}, sensors="realistic")

@@ -40,7 +40,7 @@ from ..base import Controller, ScheduleController
 from .direct import DirectMove, DirectStart, DirectStop, make_direct
 from .lqr import LQRController, lqr_gain, tune_lqr
 from .observer import KalmanObserver, ProcessNoise
-from .optimal import LPPlan, OptimalPlan, lp_limit, lp_plan
+from .optimal import LPPlan, OptimalPlan, lp_limit, lp_plan, lp_steps
 from .ramp import Ramp, RampStart, s_curve_commands, tune_ramp
 from .tracking import TrackingPlan
 from .shapers import ShapedSpeedController, convolve, ei_shaper, residual_vibration, zv_shaper, zvd_shaper
@@ -118,6 +118,7 @@ __all__ = [
     "ei_shaper",
     "lp_limit",
     "lp_plan",
+    "lp_steps",
     "lqr_gain",
     "make_baseline",
     "make_baselines",

@@ -244,6 +244,16 @@ def _solve(
     return res
 
 
+def _plan_key(p: CraneParams, omega, dt, n_sub, limits, task, theta) -> tuple:
+    """The arguments a plan depends on, normalised (one cache entry whether ``omega`` is given or
+    not; the task's kind and ``theta``, not its options)."""
+    task = make_task(task)
+    kind = type(task)()
+    theta = float(theta) if task.target_position else 0.0
+    omega = p.omega_star if omega is None else float(omega)
+    return p, omega, dt, n_sub, NO_LIMITS if limits is None else limits, kind, theta
+
+
 def lp_plan(
     p: CraneParams,
     omega: float | None = None,
@@ -260,17 +270,29 @@ def lp_plan(
     Raises:
         ValueError: if no plan of at most :data:`MAX_PLAN_SECONDS` exists.
     """
-    task = make_task(task)
-    kind = type(task)()  # (the plan depends on the task's kind and theta, not on its options)
-    theta = float(theta) if task.target_position else 0.0
-    omega = p.omega_star if omega is None else float(omega)  # (one cache entry whether omega is given or not)
-    return _lp_plan(p, omega, dt, n_sub, NO_LIMITS if limits is None else limits, kind, theta)
+    return _lp_plan(*_plan_key(p, omega, dt, n_sub, limits, task, theta))
 
 
-@lru_cache(maxsize=128)
-def _lp_plan(p: CraneParams, omega: float | None, dt: float, n_sub: int, limits: PlanLimits, task: Task, theta: float) -> LPPlan:
-    omega = p.omega_star if omega is None else float(omega)
-    limits = NO_LIMITS if limits is None else limits
+def lp_steps(
+    p: CraneParams,
+    omega: float | None = None,
+    dt: float = CONTROL_DT,
+    n_sub: int = N_SUBSTEPS,
+    limits: PlanLimits = None,
+    task: "Task | str | None" = None,
+    theta: float = 0.0,
+) -> int:
+    """The length ``K`` [control periods] of :func:`lp_plan`'s plan, by the bisection alone (cached;
+    without the LP that picks the smoothest plan of that length): the LP limit is ``K dt``.
+
+    Raises:
+        ValueError: if no plan of at most :data:`MAX_PLAN_SECONDS` exists.
+    """
+    return _lp_steps(*_plan_key(p, omega, dt, n_sub, limits, task, theta))
+
+
+@lru_cache(maxsize=256)
+def _lp_steps(p: CraneParams, omega: float, dt: float, n_sub: int, limits: PlanLimits, task: Task, theta: float) -> int:
     feasible = lambda K: _solve(p, omega, K, dt, n_sub, False, limits, task, theta).status == 0  # noqa: E731
     # lower bound: the rigid body cannot be faster than the command bound and M0 allow
     lo = max(1, int(task.min_time(p, omega, theta, limits.command * p.M_max) / dt) - 1)
@@ -278,11 +300,11 @@ def _lp_plan(p: CraneParams, omega: float | None, dt: float, n_sub: int, limits:
         K = max(1, math.ceil(limits.duration / dt - 1e-9))
         if not feasible(K):
             raise ValueError(f"no zero-residual plan of {limits.duration} s under {limits} for these parameters")
-        lo, hi = K - 1, K
+        return K
     # grow the gap above the rigid bound geometrically (a long move's bound is close: doubling K
     # itself would solve LPs of twice the plan's size), then bisect
     step = max(1, lo // 16)
-    hi = lo + step if limits.duration is None else hi
+    hi = lo + step
     while not feasible(hi):
         lo, hi, step = hi, hi + 2 * step, 2 * step
         if hi * dt > MAX_PLAN_SECONDS:
@@ -293,6 +315,12 @@ def _lp_plan(p: CraneParams, omega: float | None, dt: float, n_sub: int, limits:
             hi = mid
         else:
             lo = mid
+    return hi
+
+
+@lru_cache(maxsize=128)
+def _lp_plan(p: CraneParams, omega: float, dt: float, n_sub: int, limits: PlanLimits, task: Task, theta: float) -> LPPlan:
+    hi = _lp_steps(p, omega, dt, n_sub, limits, task, theta)
     res = _solve(p, omega, hi, dt, n_sub, True, limits, task, theta)
     if res.status != 0:  # the smoothing LP should never fail where the feasibility LP did not
         res = _solve(p, omega, hi, dt, n_sub, False, limits, task, theta)
