@@ -112,6 +112,23 @@ def test_the_limit_alone_is_the_plans_length(task, deg):
         assert plant_limit(p, task=task, theta=theta) == plan.seconds
 
 
+def test_the_moves_limit_is_not_held_up_by_the_rigid_crane():
+    """Under the speed limit on beta' alone the swinging load may run ahead of the crane: the
+    nominal 40 degree move's shortest plan (182 periods, 9.10 s) beats the rigid crane's 9.20 s,
+    where the bisection used to start as from a bound."""
+    from agents.baselines import lp_steps
+    from agents.baselines.optimal import NO_LIMITS, _solve
+    from crane_env import CONTROL_DT, N_SUBSTEPS
+    from crane_env.tasks import make_task
+    from crane_env.tasks.move import rigid_move_time
+
+    task, theta = make_task("move"), math.radians(40.0)
+    K = lp_steps(P, task=task, theta=theta)
+    assert K == 182 and K * CONTROL_DT < rigid_move_time(P, P.omega_star, theta)
+    solve = lambda k: _solve(P, P.omega_star, k, CONTROL_DT, N_SUBSTEPS, False, NO_LIMITS, task, theta).status  # noqa: E731
+    assert solve(K) == 0 and solve(K - 1) != 0
+
+
 def test_every_controller_sees_the_same_plant_and_the_same_noise():
     plants = draw_plants("SlewCraneRandom-v0", 2, 11, sensors="realistic")
     res = evaluate_plants("SlewCraneRandom-v0", plants, ["lqr"], {"again": LQRController()}, sensors="realistic")

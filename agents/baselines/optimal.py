@@ -294,7 +294,9 @@ def lp_steps(
 @lru_cache(maxsize=256)
 def _lp_steps(p: CraneParams, omega: float, dt: float, n_sub: int, limits: PlanLimits, task: Task, theta: float) -> int:
     feasible = lambda K: _solve(p, omega, K, dt, n_sub, False, limits, task, theta).status == 0  # noqa: E731
-    # lower bound: the rigid body cannot be faster than the command bound and M0 allow
+    # where to start: the rigid body cannot be faster than the command bound and M0 allow (the
+    # start-up, the stop); for the move it is only a guess, checked below: under the speed limit
+    # on beta' the swinging load may run ahead of the crane
     lo = max(1, int(task.min_time(p, omega, theta, limits.command * p.M_max) / dt) - 1)
     if limits.duration is not None:  # a given length: feasible or not
         K = max(1, math.ceil(limits.duration / dt - 1e-9))
@@ -304,18 +306,22 @@ def _lp_steps(p: CraneParams, omega: float, dt: float, n_sub: int, limits: PlanL
     # grow the gap above the rigid bound geometrically (a long move's bound is close: doubling K
     # itself would solve LPs of twice the plan's size), then bisect
     step = max(1, lo // 16)
-    hi = lo + step
+    bound, hi = lo, lo + step  # (bound: the one lo not solved for)
     while not feasible(hi):
         lo, hi, step = hi, hi + 2 * step, 2 * step
         if hi * dt > MAX_PLAN_SECONDS:
             raise ValueError(f"no zero-residual plan within {MAX_PLAN_SECONDS} s for these parameters")
-    while hi - lo > 1:  # invariant: lo infeasible (or the bound), hi feasible
-        mid = (lo + hi) // 2
-        if feasible(mid):
-            hi = mid
-        else:
-            lo = mid
-    return hi
+    while True:
+        while hi - lo > 1:  # invariant: lo infeasible (or the bound), hi feasible
+            mid = (lo + hi) // 2
+            if feasible(mid):
+                hi = mid
+            else:
+                lo = mid
+        if lo != bound or lo < 1 or not feasible(lo):
+            return hi
+        hi = lo  # the bound was feasible: search below it (from a new bound, to be checked alike)
+        lo = bound = max(0, lo - max(1, lo // 16))
 
 
 @lru_cache(maxsize=128)
