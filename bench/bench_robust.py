@@ -9,8 +9,9 @@ For each env and seed it trains (unless ``runs/robust_<env>_<seed>`` already has
 ``bench/bench_train.py``'s :func:`train_run`; ``--train-args`` adds flags), then judges every run's
 ``best_model.zip`` (SPEC §9, :mod:`agents.per_plant`):
 
-* on ``--plants`` (100) held-out plants drawn with ``--plant-seed`` (10000, a seed training never
-  uses: its envs are seeded from the run's seed) under ``--sensors`` (realistic): per seed the
+* on ``--plants`` (100) held-out plants drawn with ``--plant-seed`` (1000000 on: seeds training
+  never uses; its envs are seeded from the run's seed, its best-model evaluations draw their
+  plants at ``10000 + 100 seed + k``, :func:`agents.rl.eval_plants`) under ``--sensors`` (realistic): per seed the
   policy's ``ratio_median``, ``ratio_p90``, ``ratio_iqm``, ``usable_fraction`` (of ``time_to_usable``
   over each plant's own LP limit) against every baseline of the env's task (designed from nominal for
   a blind env, from the measured plant for an informed one; evaluated once, on the same plants, with
@@ -47,6 +48,9 @@ BARS = {
 }
 #: On the nominal plant with ideal sensors: at most this ratio to the LP limit.
 NOMINAL_BAR = 1.5
+#: The first held-out plant's reset seed: above every seed training uses (its envs' seeds are the
+#: run's, its best-model evaluations' plants ``10000 + 100 seed + k``, agents.rl.eval_plants).
+HELD_OUT_SEED = 1_000_000
 #: The figures summarised over seeds.
 FIGURES = ("ratio_median", "ratio_p90", "ratio_iqm", "usable_fraction", "nominal_ratio")
 
@@ -143,7 +147,8 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--no-train", action="store_true", help="only evaluate the run folders that have a best model")
     ap.add_argument("--train-args", default="", help="extra flags for train.py, e.g. \"-n 2000000\"")
     ap.add_argument("--plants", type=positive_int, default=100, help="held-out plants (default 100)")
-    ap.add_argument("--plant-seed", type=seed, default=10_000, help="reset seed of the first held-out plant (default 10000)")
+    ap.add_argument("--plant-seed", type=seed, default=HELD_OUT_SEED,
+                    help=f"reset seed of the first held-out plant (default {HELD_OUT_SEED})")
     ap.add_argument("--sensors", default="realistic", choices=SENSORS, help="the held-out plants' sensors (default realistic)")
     ap.add_argument("--runs", type=Path, default=ROOT / "runs")
     ap.add_argument("--out", type=Path, default=ROOT / "bench" / "results_robust.json")

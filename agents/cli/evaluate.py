@@ -10,7 +10,7 @@ Examples::
     python evaluate.py --model runs/ppo_SlewCrane-v0_0/best_model.zip --sweep --out out/sweep
     python evaluate.py --env SlewCraneStop-v0           # braking (SPEC §8)
     python evaluate.py --env SlewCraneMove-v0 --target-angle 30 90 180   # the move, one report per angle
-    python evaluate.py --env SlewCraneRandom-v0 --episodes 100 --seed 10000 --sensors realistic
+    python evaluate.py --env SlewCraneRandom-v0 --episodes 100 --seed 1000000 --sensors realistic
                                                         # per-plant report: 100 held-out plants (SPEC §9)
 """
 
