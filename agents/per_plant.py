@@ -235,7 +235,7 @@ def evaluate_plants(
     :param policies: ``{row name: controller}`` run as they are (e.g. ``{"policy": load_policy(...)}``).
     :param sensors: the env's sensors (ideal by default), the same for every controller.
     """
-    from agents.baselines import ALL_BASELINES, make_baseline, supports
+    from agents.baselines import ALL_BASELINES, supports
     from agents.evaluation import env_task, evaluate_controller
 
     task = env_task(env_id)
@@ -255,34 +255,40 @@ def evaluate_plants(
     env_kwargs = sensor_kwargs(sensors)
     opts = None if options is None else dict(options)
     result = PerPlantResult(env_id, plants[0].seed, sensors_label(sensors), list(plants), options=opts)
-    designs: dict[tuple, Any] = {}  # (name, design params, w, theta) -> controller (blind designs are shared)
-    for name in names + list(policies):
-        t0 = time.perf_counter()
-        ttu: list[float | None] = []
-        for plant in plants:
-            if name in policies:
-                ctrl = policies[name]
+    rows = names + list(policies)
+    result.time_to_usable = {n: [] for n in rows}
+    result.seconds = {n: 0.0 for n in rows}
+    designs: dict[tuple, Any] = {}  # (name, design params, w, theta) -> controller or its ValueError (blind designs are shared)
+    for k, plant in enumerate(plants):  # plant by plant: its designs share their caches (the move's ramp and lqr, an LP plan)
+        for name in rows:
+            t0 = time.perf_counter()
+            ctrl = policies[name] if name in policies else _design(name, plant, task, nominal, designs)
+            if isinstance(ctrl, ValueError):  # no design for this plant: never usable on it
+                result.design_failures.setdefault(name, []).append(plant.index)
+                result.failure_reasons.setdefault(name, " ".join(str(ctrl).split()))
+                ttu = None
             else:
-                key = (name, design_params(plant, nominal), plant.target_speed, plant.target_angle)
-                if key not in designs:
-                    try:
-                        designs[key] = make_baseline(name, key[1], target_speed=plant.target_speed, task=task,
-                                                     theta=plant.target_angle)  # fmt: skip
-                    except ValueError as exc:  # no design for this plant: never usable on it
-                        designs[key] = exc
-                ctrl = designs[key]
-                if isinstance(ctrl, ValueError):
-                    result.design_failures.setdefault(name, []).append(plant.index)
-                    result.failure_reasons.setdefault(name, " ".join(str(ctrl).split()))
-                    ttu.append(None)
-                    continue
-            _, m = evaluate_controller(ctrl, None, plant.horizon, env_id=env_id, seed=plant.seed, options=opts, **env_kwargs)
-            ttu.append(m["time_to_usable"])
-        result.time_to_usable[name] = ttu
-        result.seconds[name] = time.perf_counter() - t0
-        if progress is not None:
-            progress(f"{name}: {len(plants)} plants in {result.seconds[name]:.1f} s")
+                _, m = evaluate_controller(ctrl, None, plant.horizon, env_id=env_id, seed=plant.seed, options=opts, **env_kwargs)
+                ttu = m["time_to_usable"]
+            result.time_to_usable[name].append(ttu)
+            result.seconds[name] += time.perf_counter() - t0
+        if progress is not None and ((k + 1) % 10 == 0 or k + 1 == len(plants)):
+            progress(f"evaluated {k + 1}/{len(plants)} plants ({sum(result.seconds.values()):.0f} s)")
     return result
+
+
+def _design(name: str, plant: Plant, task, nominal: CraneParams, designs: dict):
+    """Baseline ``name`` designed for ``plant`` (:func:`design_params`; one per design, kept in
+    ``designs``), or the ``ValueError`` of a design that fails."""
+    from agents.baselines import make_baseline
+
+    key = (name, design_params(plant, nominal), plant.target_speed, plant.target_angle)
+    if key not in designs:
+        try:
+            designs[key] = make_baseline(name, key[1], target_speed=plant.target_speed, task=task, theta=plant.target_angle)
+        except ValueError as exc:
+            designs[key] = exc
+    return designs[key]
 
 
 def per_plant_report(
