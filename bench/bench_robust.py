@@ -84,13 +84,16 @@ def bench_env(env_id: str, runs: dict[int, Path], args) -> dict:
     import gymnasium as gym
 
     from agents.evaluation import env_task
-    from agents.per_plant import draw_plants, evaluate_plants, summarise, write_report
+    from agents.per_plant import check_policy, draw_plants, evaluate_plants, summarise, write_report
     from agents.policy import load_policy
     from agents.reporting import bootstrap_ci
 
     task = env_task(env_id)
     informed = bool(gym.spec(env_id).kwargs.get("informed", False))
-    policies = {f"seed {k}": load_policy(run / "best_model.zip") for k, run in runs.items()}
+    policies = {}
+    for k, run in runs.items():
+        policies[f"seed {k}"] = load_policy(run / "best_model.zip")
+        check_policy(policies[f"seed {k}"], env_id, str(run / "best_model.zip"))
     progress = lambda s: print(f"{env_id}: {s}", file=sys.stderr)  # noqa: E731
     t0 = time.perf_counter()
     plants = draw_plants(env_id, args.plants, args.plant_seed, sensors=args.sensors, progress=progress)
@@ -173,6 +176,8 @@ def main(argv: list[str] | None = None) -> int:
             res = bench_env(env_id, runs, args)
             print_env(res)
             results.append(res)
+        if not results:
+            raise ValueError(f"no run with a best model in {args.runs} to evaluate (drop --no-train to train them)")
         args.out.write_text(json.dumps(json_row({"results": results}), indent=2) + "\n")
         print(f"\nwrote {args.out}")
         return 0
