@@ -46,6 +46,8 @@ PLANT_FIELDS = ("m", "m1", "l", "l1", "rho", "c")
 #: The sensor settings of the command line.
 SENSORS = ("ideal", "realistic")
 SEED_MAX = 2**32 - 1
+#: The ratio axis' ticks of :func:`plot_ratios` (those within the data's range).
+PLOT_TICKS = (0.8, 0.9, 1.0, 1.1, 1.2, 1.5, 2.0, 3.0, 4.0, 5.0, 7.0, 10.0, 15.0, 20.0, 30.0, 50.0, 100.0)
 
 
 # --------------------------------------------------------------------------- env ids
@@ -415,10 +417,12 @@ def plot_ratios(result: PerPlantResult, path: Path) -> Path:
     from agents.evaluation import _pyplot
 
     plt = _pyplot()
-    from matplotlib.ticker import NullFormatter, ScalarFormatter
+    from matplotlib.ticker import FixedLocator, NullFormatter, NullLocator, ScalarFormatter
 
     fig, ax = plt.subplots(figsize=(8, 5))
     n = len(result.plants)
+    finite = np.concatenate([result.ratios(name) for name in result.time_to_usable])
+    finite = finite[np.isfinite(finite)]
     for name in result.time_to_usable:
         r = np.sort(result.ratios(name))
         fin = r[np.isfinite(r)]
@@ -429,7 +433,12 @@ def plot_ratios(result: PerPlantResult, path: Path) -> Path:
             ax.plot([], [], label=label)
     ax.axvline(1.0, color="k", lw=0.8, ls=":")
     ax.set_xscale("log")
+    lo, hi = (min(1.0, finite.min()), max(1.0, finite.max())) if finite.size else (1.0, 1.0)
+    ticks = [t for t in PLOT_TICKS if lo / 1.2 <= t <= hi * 1.2]
+    ax.set_xlim(lo / 1.1, hi * 1.1)
+    ax.xaxis.set_major_locator(FixedLocator(ticks))
     ax.xaxis.set_major_formatter(ScalarFormatter())
+    ax.xaxis.set_minor_locator(NullLocator())
     ax.xaxis.set_minor_formatter(NullFormatter())
     ax.set_xlabel("time_to_usable / the plant's LP limit")
     ax.set_ylabel("fraction of plants")
