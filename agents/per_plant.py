@@ -235,7 +235,8 @@ def evaluate_plants(
         supports), each designed per plant from :func:`design_params` (a design that fails on a plant
         counts as never usable there, see :attr:`PerPlantResult.design_failures`).
     :param policies: ``{row name: controller}`` run as they are (e.g. ``{"policy": load_policy(...)}``).
-    :param sensors: the env's sensors (ideal by default), the same for every controller.
+    :param sensors: the env's sensors (ideal by default), the same for every controller; the
+        baselines are designed for them (the full-state ones with a Kalman observer when not ideal).
     """
     from agents.baselines import ALL_BASELINES, supports
     from agents.evaluation import env_task, evaluate_controller
@@ -264,7 +265,7 @@ def evaluate_plants(
     for k, plant in enumerate(plants):  # plant by plant: its designs share their caches (the move's ramp and lqr, an LP plan)
         for name in rows:
             t0 = time.perf_counter()
-            ctrl = policies[name] if name in policies else _design(name, plant, task, nominal, designs)
+            ctrl = policies[name] if name in policies else _design(name, plant, task, nominal, designs, sensors)
             if isinstance(ctrl, ValueError):  # no design for this plant: never usable on it
                 result.design_failures.setdefault(name, []).append(plant.index)
                 result.failure_reasons.setdefault(name, " ".join(str(ctrl).split()))
@@ -279,15 +280,16 @@ def evaluate_plants(
     return result
 
 
-def _design(name: str, plant: Plant, task, nominal: CraneParams, designs: dict):
-    """Baseline ``name`` designed for ``plant`` (:func:`design_params`; one per design, kept in
-    ``designs``), or the ``ValueError`` of a design that fails."""
+def _design(name: str, plant: Plant, task, nominal: CraneParams, designs: dict, sensors=None):
+    """Baseline ``name`` designed for ``plant`` (:func:`design_params`) and the ``sensors`` it will see
+    (one per design, kept in ``designs``), or the ``ValueError`` of a design that fails."""
     from agents.baselines import make_baseline
 
     key = (name, design_params(plant, nominal), plant.target_speed, plant.target_angle)
     if key not in designs:
         try:
-            designs[key] = make_baseline(name, key[1], target_speed=plant.target_speed, task=task, theta=plant.target_angle)
+            designs[key] = make_baseline(name, key[1], target_speed=plant.target_speed, task=task, theta=plant.target_angle,
+                                         sensors=sensors)  # fmt: skip
         except ValueError as exc:
             designs[key] = exc
     return designs[key]

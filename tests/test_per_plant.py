@@ -131,7 +131,8 @@ def test_the_moves_limit_is_not_held_up_by_the_rigid_crane():
 
 def test_every_controller_sees_the_same_plant_and_the_same_noise():
     plants = draw_plants("SlewCraneRandom-v0", 2, 11, sensors="realistic")
-    res = evaluate_plants("SlewCraneRandom-v0", plants, ["lqr"], {"again": LQRController()}, sensors="realistic")
+    again = {"again": LQRController(sensors="realistic")}  # (the lqr row is designed for the sensors too)
+    res = evaluate_plants("SlewCraneRandom-v0", plants, ["lqr"], again, sensors="realistic")
     # the lqr row (designed for nominal) and the same design as a "policy" row: equal on each plant
     assert res.time_to_usable["lqr"] == res.time_to_usable["again"]
     _, m = evaluate_controller(LQRController(), None, 40.0, env_id="SlewCraneRandom-v0", seed=11)  # ideal sensors
@@ -181,7 +182,7 @@ def test_cli_sensors_reach_a_nominal_env(tmp_path):
     assert evaluate.main(base + ["--out", str(tmp_path / "ideal")]) == 0
     assert evaluate.main(base + ["--sensors", "realistic", "--out", str(tmp_path / "real")]) == 0
     ideal, real = (json.loads((tmp_path / d / "metrics.json").read_text())["lqr"] for d in ("ideal", "real"))
-    assert ideal["peak_drive_torque"] != real["peak_drive_torque"]
+    assert real["torque_rate_integral"] > ideal["torque_rate_integral"]  # the noise reaches the command
 
 
 @pytest.mark.parametrize("bad, msg", [

@@ -171,7 +171,7 @@ def _evaluate(args) -> int:
         theta = 0.0 if deg is None else math.radians(deg)
         out = args.out if len(angles) == 1 else args.out / f"theta_{deg:g}deg"
         horizon = args.horizon if args.horizon is not None else task.horizon(plant, plant.omega_star, theta)
-        controllers = make_baselines(design, names, target_speed=plant.omega_star, task=task, theta=theta)
+        controllers = make_baselines(design, names, target_speed=plant.omega_star, task=task, theta=theta, sensors=args.sensors)
         if policy is not None:
             controllers["policy"] = policy
         options = None if deg is None else {"target_angle": deg}
@@ -200,7 +200,7 @@ def _evaluate(args) -> int:
         if args.sweep:
             nominal = controllers
             if design != DEFAULT_PARAMS or plant.omega_star != DEFAULT_PARAMS.omega_star:  # the sweep is about nominal designs
-                nominal = {**make_baselines(DEFAULT_PARAMS, names, task=task, theta=theta),
+                nominal = {**make_baselines(DEFAULT_PARAMS, names, task=task, theta=theta, sensors=args.sensors),
                            **{k: v for k, v in controllers.items() if k == "policy"}}  # fmt: skip
             rows = sweep(nominal, out, DEFAULT_PARAMS, horizon, factors=factors, plots=not args.no_plots,
                          progress=lambda s: print(s, file=sys.stderr), env_id=args.env.replace("Random", ""),
