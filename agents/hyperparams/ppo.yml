@@ -35,9 +35,12 @@ SlewCrane-v0: &slewcrane
 
 # Robust start-ups (SPEC §9): the plant drawn at each reset, SPEC §9's realistic sensors (noise,
 # one control period late); the informed env also observes the measured plant (l, l1, rho, m, m1).
+# The policy sees its last 4 observations (RL Zoo's frame_stack): memory to filter the noise and
+# to tell the plant from its response (docs/robust.md: 8 M steps with it beat 10 M without).
 SlewCraneRandom-v0: &robust
   <<: *slewcrane
-  n_timesteps: !!float 1e7
+  n_timesteps: !!float 8e6
+  frame_stack: 4
   env_kwargs:
     reward_config: {w_speed_lin: 0.5, w_oscillation_lin: 1.0, cost_cap: 2.0, bonus_usable: 3.0, w_torque_reserve: 1.0}
     sensors: realistic

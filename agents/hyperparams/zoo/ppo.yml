@@ -25,7 +25,7 @@ SlewCrane-v0:
   policy_kwargs: dict(net_arch=dict(pi=[64, 64], vf=[64, 64]), activation_fn=nn.Tanh, log_std_init=-1.0)
 SlewCraneRandom-v0:
   n_envs: 16
-  n_timesteps: 10000000.0
+  n_timesteps: 8000000.0
   policy: MlpPolicy
   normalize: {norm_obs: true, norm_reward: false}
   env_kwargs:
@@ -41,9 +41,10 @@ SlewCraneRandom-v0:
   ent_coef: 0.01
   max_grad_norm: 0.5
   policy_kwargs: dict(net_arch=dict(pi=[64, 64], vf=[64, 64]), activation_fn=nn.Tanh, log_std_init=-1.0)
+  frame_stack: 4
 SlewCraneInformed-v0:
   n_envs: 16
-  n_timesteps: 10000000.0
+  n_timesteps: 8000000.0
   policy: MlpPolicy
   normalize: {norm_obs: true, norm_reward: false}
   env_kwargs:
@@ -59,6 +60,7 @@ SlewCraneInformed-v0:
   ent_coef: 0.01
   max_grad_norm: 0.5
   policy_kwargs: dict(net_arch=dict(pi=[64, 64], vf=[64, 64]), activation_fn=nn.Tanh, log_std_init=-1.0)
+  frame_stack: 4
 SlewCraneStop-v0:
   n_envs: 16
   n_timesteps: 5000000.0
