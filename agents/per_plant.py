@@ -205,7 +205,8 @@ class PerPlantResult:
 
 
 def check_policy(policy: Any, env_id: str, name: str = "policy") -> None:
-    """Refuse a policy whose observation does not have the env's shape (``ValueError`` naming ``name``)."""
+    """Refuse a policy whose observation does not have the env's shape (``ValueError`` naming ``name``;
+    a policy with a frame stack of ``k`` observes ``k`` of the env's observations)."""
     import gymnasium as gym
 
     space = getattr(getattr(policy, "model", None), "observation_space", None)
@@ -214,7 +215,8 @@ def check_policy(policy: Any, env_id: str, name: str = "policy") -> None:
     env = gym.make(env_id)
     have = env.observation_space.shape
     env.close()
-    if tuple(space.shape) != tuple(have):
+    k = int(getattr(policy, "n_stack", 1))
+    if tuple(space.shape) != (k * have[0],) + tuple(have[1:]):
         raise ValueError(f"{name}: the policy observes {tuple(space.shape)}, {env_id} gives {tuple(have)}")
 
 

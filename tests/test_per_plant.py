@@ -198,3 +198,21 @@ def test_cli_refuses_bad_per_plant_input(tmp_path, capsys, bad, msg):
     assert evaluate.main(args + ([] if "--model" in bad else ["--no-model"]) + bad) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and msg in err[0] and " error: " in err[0]
+
+
+def test_check_policy_counts_a_frame_stack():
+    """A policy with a frame stack of k observes k of the env's observations; any other shape is refused."""
+    from types import SimpleNamespace
+
+    from gymnasium import spaces
+
+    from agents.per_plant import check_policy
+
+    def fake(n, k):
+        return SimpleNamespace(model=SimpleNamespace(observation_space=spaces.Box(-1, 1, (n,))), n_stack=k)
+
+    check_policy(fake(11, 1), "SlewCraneRandom-v0")
+    check_policy(fake(64, 4), "SlewCraneInformed-v0")  # 4 x (11 + 5)
+    for n, k, env_id in ((44, 1, "SlewCraneRandom-v0"), (11, 1, "SlewCraneInformed-v0"), (48, 4, "SlewCraneInformed-v0")):
+        with pytest.raises(ValueError, match="observes"):
+            check_policy(fake(n, k), env_id)
