@@ -36,7 +36,9 @@ SlewCrane-v0: &slewcrane
 # Robust start-ups (SPEC §9): the plant drawn at each reset, SPEC §9's realistic sensors (noise,
 # one control period late); the informed env also observes the measured plant (l, l1, rho, m, m1).
 # The policy sees its last 4 observations (RL Zoo's frame_stack): memory to filter the noise and
-# to tell the plant from its response (docs/robust.md: 8 M steps with it beat 10 M without).
+# to tell the plant from its response (docs/robust.md: blind, 100 held-out plants, the 90th
+# percentile ratio 3.31 with it against 4.58 without; the median 2.29 against 2.38). Neither the
+# blind nor the informed configuration meets issue 13's bars yet.
 SlewCraneRandom-v0: &robust
   <<: *slewcrane
   n_timesteps: !!float 8e6
