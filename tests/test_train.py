@@ -251,3 +251,25 @@ def test_frame_stack_trains_and_evaluates_the_last_k_observations(tmp_path):
     for bad in (0, 2.5, "4"):
         with pytest.raises(ValueError, match="frame_stack"):
             frame_stack_of({"frame_stack": bad})
+
+
+def test_ctrl_c_is_caught_even_when_inherited_as_ignored(tmp_path):
+    """A training started with SIGINT ignored (the background of a non-interactive shell, a test
+    runner's worker) still stops at Ctrl-C with its checkpoint."""
+    out = tmp_path / "run"
+    cmd = [sys.executable, str(ROOT / "train.py"), "--algo", "ppo", "-n", "100000000", "--n-envs", "2",
+           "--eval-freq", "0", "--save-freq", "0", "--no-progress-bar", "--out", str(out),
+           "--hyperparams", "n_steps:64", "batch_size:64", "n_epochs:1"]
+    ignore = lambda: signal.signal(signal.SIGINT, signal.SIG_IGN)  # noqa: E731 (in the child, before exec)
+    proc = subprocess.Popen(cmd, cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, preexec_fn=ignore)
+    deadline = time.time() + 120
+    while not (out / "config.yml").exists() and time.time() < deadline:
+        time.sleep(0.2)
+    time.sleep(1.0)
+    proc.send_signal(signal.SIGINT)
+    try:
+        _, err = proc.communicate(timeout=60)
+    except subprocess.TimeoutExpired:
+        proc.kill()
+        raise AssertionError("SIGINT was ignored: the training ran on") from None
+    assert proc.returncode == 130 and "resume with" in err

@@ -70,9 +70,20 @@ def _given(ap: argparse.ArgumentParser, argv: list[str] | None) -> set[str]:
     return {k for k, v in vars(ns).items() if v is not unset}
 
 
+def catch_ctrl_c() -> None:
+    """Make SIGINT (Ctrl-C) raise ``KeyboardInterrupt`` even where it was inherited as ignored (a job
+    started in the background of a non-interactive shell, a test runner's worker), so that an
+    interrupted training always saves its checkpoint rather than running on."""
+    import signal
+
+    if signal.getsignal(signal.SIGINT) is signal.SIG_IGN:
+        signal.signal(signal.SIGINT, signal.default_int_handler)
+
+
 def main(argv: list[str] | None = None) -> int:
     from agents.cli import run_main
 
+    catch_ctrl_c()
     ap = build_parser()
     args = ap.parse_args(argv)
     if args.resume is not None:
