@@ -526,6 +526,7 @@ def resolve(cfg: TrainConfig) -> tuple[dict[str, Any], int, int]:
                            SPECIAL_KEYS)
     n_timesteps = int(cfg.n_timesteps if cfg.n_timesteps is not None else hp["n_timesteps"])
     n_envs = int(cfg.n_envs if cfg.n_envs is not None else hp.get("n_envs", 1))
+    frame_stack_of(hp)  # (a special key: checked here too, before any env or LP teacher is built)
     for name, value in (("n_timesteps", n_timesteps), ("n_envs", n_envs)):
         if value < 1:
             raise ValueError(f"{name} must be >= 1, got {value}")
@@ -570,7 +571,7 @@ def _resumed_env(ckpt: Path, stats: Path | None, venv, normalize: bool):
 def build(cfg: TrainConfig, trial=None):
     """Environment, model and callbacks of a run (new, or resumed from ``cfg.resume``)."""
     import torch
-    from stable_baselines3.common.vec_env import VecFrameStack, VecNormalize
+    from stable_baselines3.common.vec_env import VecFrameStack, VecNormalize, unwrap_vec_normalize
 
     from agents.policy import load_model
 
@@ -631,7 +632,7 @@ def build(cfg: TrainConfig, trial=None):
     # the eval env must be wrapped like the training env for sync_envs_normalization
     eval_kind = "native" if cfg.vec_env == "native" else "dummy"
     eval_env = make_vec_env(cfg.env_id, 1, eval_kind, cfg.seed + 1000, env_kwargs)
-    if isinstance(venv, VecNormalize) or isinstance(getattr(venv, "venv", None), VecNormalize):
+    if unwrap_vec_normalize(venv) is not None:  # (under the frame stack, if any)
         eval_env = VecNormalize(eval_env, training=False, norm_reward=False, **{k: v for k, v in normalize.items() if k != "norm_reward"})
     if n_stack > 1:
         eval_env = VecFrameStack(eval_env, n_stack)

@@ -51,6 +51,7 @@ import numpy as np
 
 from .metrics import OFFSET_TOL, SPEED_TOL
 from .params import DEFAULT_PARAMS, CraneParams
+from .task import NU_RATE_SCALE, NU_SCALE, O_NU, O_NU1, O_NU1D, O_NUD, O_SPEED, O_ZG, O_ZP, O_ZS
 
 __all__ = [
     "IDEAL",
@@ -62,12 +63,9 @@ __all__ = [
     "measure_plant",
     "plant_entries",
     "rate_noise_gain",
+    "reading_sigmas",
 ]
 
-# Output rows the sensors change (crane_env.task's O_*; imported lazily there to avoid a cycle:
-# task.py imports nothing from here). Checked in crane_env.task.
-_SPEED, _MOTOR, _M, _MC, _NU1, _NU, _NU1D, _NUD, _ZS, _ZG, _ZP = range(11)
-_NU_SCALE, _NU_RATE_SCALE = 0.1, 0.2  # crane_env.task.NU_SCALE, NU_RATE_SCALE (checked there)
 
 
 @dataclass(frozen=True)
@@ -167,6 +165,15 @@ def rate_noise_gain(config: SensorConfig, dt: float) -> float:
     return (1.0 - a) / dt * math.sqrt(2.0 / (1.0 + a))
 
 
+def reading_sigmas(config: SensorConfig, p: CraneParams, target_speed: float) -> np.ndarray:
+    """The standard deviations ``(6,)`` of the white-noise readings of output rows 0-5 (``beta'/w``,
+    ``alpha'/w``, ``M/M_max``, ``Mc/M_max``, ``nu1/0.1``, ``nu/0.1``) in those rows' units, on the
+    plant ``p`` at the target speed ``w`` (what :class:`Sensors` draws; the observer's model of it)."""
+    speed = config.speed_noise * p.omega_star / target_speed
+    return np.array([speed, speed, config.torque_noise, config.torque_noise,
+                     config.rope_noise / (p.l1 * NU_SCALE), config.rope_noise / (p.l * NU_SCALE)])  # fmt: skip
+
+
 # --------------------------------------------------------------------------- plant measurement
 #: The informed observation's entries: name, parameter, and the range mapped to [-1, 1] (SPEC §9's
 #: plant spread); the entries are clipped to +-PLANT_BOUND.
@@ -222,24 +229,17 @@ class Sensors:
     def __init__(self, config: SensorConfig, n: int, dt: float, rows: int, extra: tuple[int, ...] = ()) -> None:
         self.config, self.n, self.dt, self.n_rows = config, n, dt, rows
         self._a = config.rate_gain(dt)
-        self._rows = np.array([*range(_ZP + 1), *extra], dtype=np.intp)
+        self._rows = np.array([*range(O_ZP + 1), *extra], dtype=np.intp)
         self._line = np.zeros((config.delay + 1, rows, n))  # the delay line: slot k % (delay+1) = step k's
         self._slot = 0
-        self._sig = np.zeros((6, n))  # row-unit noise scales of speed, motor speed, M, Mc, nu1, nu
-        self._sig[2:4] = config.torque_noise
+        self._sig = np.zeros((6, n))  # row-unit noise scales of speed, motor speed, M, Mc, nu1, nu (set_plants)
         self._rope = config.rope_noise / OFFSET_TOL  # offsets' noise per unit draw, in their rows' units
         self._angle = np.zeros((2, n))  # the last measured rope angles [rad]
         self._rate = np.zeros((2, n))  # the filtered rates [rad/s]
 
     def set_plants(self, idx: np.ndarray, params: list[CraneParams], target_speeds: np.ndarray) -> None:
-        """The noise scales of envs ``idx`` for their plants and target speeds ``w`` (speed rows are ``beta'/w``)."""
-        l1 = np.array([p.l1 for p in params])
-        l = np.array([p.l for p in params])  # noqa: E741
-        star = np.array([p.omega_star for p in params])
-        c = self.config
-        self._sig[0, idx] = self._sig[1, idx] = c.speed_noise * star / np.asarray(target_speeds, dtype=np.float64)
-        self._sig[4, idx] = c.rope_noise / (l1 * _NU_SCALE)
-        self._sig[5, idx] = c.rope_noise / (l * _NU_SCALE)
+        """The noise scales of envs ``idx`` for their plants and target speeds ``w`` (:func:`reading_sigmas`)."""
+        self._sig[:, idx] = np.array([reading_sigmas(self.config, p, float(w)) for p, w in zip(params, target_speeds)]).T
 
     def _measure(self, R: np.ndarray, idx: np.ndarray | slice, rng: np.random.Generator, start: bool) -> np.ndarray:
         """One measurement ``(rows, len(idx))`` of the true rows ``R`` of envs ``idx``; updates the
@@ -247,18 +247,18 @@ class Sensors:
         u = rng.standard_normal((6, R.shape[1]))  # unit draws: speed, motor speed, M, Mc, nu1, nu
         out = np.zeros((self._line.shape[1], R.shape[1]))
         out[self._rows] = R[self._rows]
-        out[_SPEED : _NU + 1] += u * self._sig[:, idx]
-        out[_ZS] += u[0] * self._sig[0, idx] / SPEED_TOL  # (the speed's zoom: the same reading)
-        out[_ZG] += self._rope * u[4]  # d_g = l1 nu1: rope_noise per unit draw
-        out[_ZP] += self._rope * (u[4] + u[5])  # d_p = l1 nu1 + l nu, from the same readings
+        out[O_SPEED : O_NU + 1] += u * self._sig[:, idx]
+        out[O_ZS] += u[0] * self._sig[0, idx] / SPEED_TOL  # (the speed's zoom: the same reading)
+        out[O_ZG] += self._rope * u[4]  # d_g = l1 nu1: rope_noise per unit draw
+        out[O_ZP] += self._rope * (u[4] + u[5])  # d_p = l1 nu1 + l nu, from the same readings
         if self.config.rate_filter is not None:
-            angle = out[_NU1 : _NU + 1] * _NU_SCALE
+            angle = out[O_NU1 : O_NU + 1] * NU_SCALE
             if start:
-                rate = R[_NU1D : _NUD + 1] * _NU_RATE_SCALE
+                rate = R[O_NU1D : O_NUD + 1] * NU_RATE_SCALE
             else:
                 rate = self._a * self._rate[:, idx] + (1.0 - self._a) / self.dt * (angle - self._angle[:, idx])
             self._angle[:, idx], self._rate[:, idx] = angle, rate
-            out[_NU1D : _NUD + 1] = rate / _NU_RATE_SCALE
+            out[O_NU1D : O_NUD + 1] = rate / NU_RATE_SCALE
         return out
 
     def reset(self, idx: np.ndarray, R: np.ndarray, rng: np.random.Generator) -> np.ndarray:

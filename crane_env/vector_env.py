@@ -56,8 +56,6 @@ from .task import (
     TaskMaps,
     episode_setup,
     n_outputs,
-    obs_high,
-    observation,
     observation_rows,
     real_array,
     reward_output_rows,
@@ -385,14 +383,15 @@ class SlewCraneVectorEnv(VectorEnv):
                 self._plant_obs[i] = plant_entries(self._measured[i])
         return y0
 
-    def _observe_start(self, idx: np.ndarray, R: np.ndarray) -> np.ndarray:
+    def _observe_start(self, idx: np.ndarray, R: np.ndarray, plant: bool = True) -> np.ndarray:
         """The first observations ``(len(idx), obs_dim)`` of envs ``idx`` from their true output rows ``R``
-        ``(rows, len(idx))``: through the sensors (which start their episodes) and with the plant entries."""
+        ``(rows, len(idx))``: through the sensors (which start their episodes) and with the plant entries
+        (unless not ``plant``: a step adds them to every env's)."""
         if self._sensors is None:
             obs = observation_rows(np.ascontiguousarray(R[: self._n_sensed]), task=self.task)
         else:
             obs = observation_rows(self._sensors.reset(idx, R, self._noise), task=self.task)
-        if self.config.informed:
+        if plant and self.config.informed:
             obs = np.concatenate([obs, self._plant_obs[idx]], axis=1)
         return obs
 
@@ -518,9 +517,7 @@ class SlewCraneVectorEnv(VectorEnv):
         self._pending = False
         no = np.zeros(self.num_envs, dtype=bool)
         info = self._info(y0.T[1:], None, no, no.copy(), self._M_max, self._w)
-        if self._plant_obs.shape[1] or self._sensors is not None:
-            return self._observe_start(idx, y0.T[1:]), info
-        return observation(y0[:, 1:], self.task), info
+        return self._observe_start(idx, y0.T[1:]), info
 
     def step(self, actions: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, dict[str, Any]]:
         """Step every env with ``actions`` ``(N, 1)``; autoreset as ``self.autoreset_mode``."""
@@ -555,7 +552,7 @@ class SlewCraneVectorEnv(VectorEnv):
         else:
             obs = observation_rows(self._sensors.step(R[: self._n_sensed], self._noise), False, self._work, self.task)
         if resetting is not None and self._sensors is not None:  # their episodes start: their first measurement
-            obs[resetting] = self._observe_start(resetting, R[:, resetting])[:, : obs.shape[1]]
+            obs[resetting] = self._observe_start(resetting, R[:, resetting], plant=False)
         if self.config.informed:
             obs = np.concatenate([obs, self._plant_obs], axis=1)
         if self._trip is not None:  # (the move's overspeed trip: an end, not the sway limit)
@@ -626,10 +623,7 @@ class SlewCraneVectorEnv(VectorEnv):
         final_info.update({k: np.array(info[k]) for k in _INFO_KEYS})
         y0 = self._setup(idx, None)
         self._write_reset(idx, y0)
-        if self._plant_obs.shape[1] or self._sensors is not None:
-            obs[idx] = self._observe_start(idx, y0.T[1:])
-        else:
-            obs[idx] = observation(y0[:, 1:], self.task)
+        obs[idx] = self._observe_start(idx, y0.T[1:])
         no = np.zeros(len(idx), dtype=bool)
         m_max, w = (self._M_max, self._w) if self._shared else (self._M_max[idx], self._w[idx])
         reset_info = self._info(y0.T[1:], None, no, no, m_max, w)

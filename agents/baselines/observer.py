@@ -83,8 +83,8 @@ from crane_env import N_SUBSTEPS, CraneParams
 from crane_env.dynamics import linear_torque_drive_system
 from crane_env.integrators import rk4_affine_map
 from crane_env.metrics import OFFSET_TOL
-from crane_env.sensors import SensorConfig
-from crane_env.task import NU_SCALE, O_NU, O_NUD, O_SPEED, OBS_DIM, N_OUT, task_maps
+from crane_env.sensors import SensorConfig, reading_sigmas
+from crane_env.task import O_NU, O_NUD, O_SPEED, OBS_DIM, N_OUT, task_maps
 from crane_env.tasks import Task
 
 from ..options import mapping_option
@@ -147,9 +147,7 @@ def measurement_noise(config: SensorConfig, p: CraneParams, target_speed: float,
     """Standard deviations of the measured observation entries (:func:`measured_entries` order)
     [observation units] under the sensors ``config`` on the plant ``p`` (SPEC §9; the float32 floor
     :data:`FLOAT32_NOISE` added)."""
-    speed = config.speed_noise * p.omega_star / target_speed
-    sig = [speed, speed, config.torque_noise, config.torque_noise,
-           config.rope_noise / (p.l1 * NU_SCALE), config.rope_noise / (p.l * NU_SCALE)]  # fmt: skip
+    sig = reading_sigmas(config, p, target_speed).tolist()
     sig += [0.0, 0.0] if rates else []
     sig += [0.0] * n_extra
     return np.hypot(np.array(sig), FLOAT32_NOISE)
