@@ -40,7 +40,7 @@ from .reporting import RATIO_KEYS, json_row, ratio_summary
 
 #: The baselines of a per-plant report, in reporting order (those the task supports): the
 #: default ones of ``evaluate.py`` and the LP plan with LQR feedback.
-PER_PLANT_BASELINES = ("direct", "ramp", "zv", "zvd", "ei", "lqr", "optimal", "tracking")
+PER_PLANT_BASELINES = ("direct", "ramp", "zv", "zvd", "ei", "lqr", "optimal", "tracking", "robust")
 #: The plant parameters the random envs draw (SPEC §9), written to ``plants.csv``.
 PLANT_FIELDS = ("m", "m1", "l", "l1", "rho", "c")
 #: The sensor settings of the command line.
@@ -215,8 +215,8 @@ def check_policy(policy: Any, env_id: str, name: str = "policy") -> None:
     env = gym.make(env_id)
     have = env.observation_space.shape
     env.close()
-    k = int(getattr(policy, "n_stack", 1))
-    if tuple(space.shape) != (k * have[0],) + tuple(have[1:]):
+    k, extra = int(getattr(policy, "n_stack", 1)), int(getattr(policy, "obs_extra", 0))
+    if tuple(space.shape) != (k * (have[0] + extra),) + tuple(have[1:]):
         raise ValueError(f"{name}: the policy observes {tuple(space.shape)}, {env_id} gives {tuple(have)}")
 
 

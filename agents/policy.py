@@ -96,6 +96,25 @@ def trained_normalized(path: Path) -> bool | None:
     return None
 
 
+def residual_of(path: Path):
+    """The base controller (:class:`agents.residual.ResidualBase`) of a residual policy, from the
+    ``residual`` hyperparameter, ``env_id`` and ``env_kwargs`` of its sidecar / ``config.yml``;
+    ``None`` for a plain policy."""
+    from agents.residual import ResidualBase, residual_config
+
+    for cfg in _sidecars(path):
+        for node in (cfg, cfg.get("config")):
+            if isinstance(node, dict) and isinstance(node.get("hyperparams"), dict):
+                res = residual_config(node["hyperparams"].get("residual"))
+                if res is None:
+                    return None
+                env_id = node.get("env_id") or cfg.get("env_id")
+                if not env_id:
+                    raise ValueError(f"{path}: a residual policy whose configuration names no env_id")
+                return ResidualBase(str(env_id), node["hyperparams"].get("env_kwargs"), **res)
+    return None
+
+
 def load_model(path: str | Path, algo: str | None = None, env=None, device: str = "cpu") -> tuple[Any, Path | None]:
     """Load an SB3 model zip; returns ``(model, path of its VecNormalize statistics or None)``.
 
@@ -145,12 +164,16 @@ class SB3Policy:
     :param n_stack: the model's frame stack (SB3's ``VecFrameStack`` over the normalised
         observations, the ``frame_stack`` hyperparameter); ``None``: 1, or inferred from the
         statistics (of one observation) against the model's input.
+    :param residual: the base controller of a residual policy (:class:`agents.residual.ResidualBase`,
+        the ``residual`` hyperparameter): the model observes the env's observation with the base's
+        action appended and its action is added to the base's; ``None``: a plain policy.
     """
 
-    def __init__(self, model, vec_normalize=None, name: str = "policy", n_stack: int | None = None):
+    def __init__(self, model, vec_normalize=None, name: str = "policy", n_stack: int | None = None, residual=None):
         self.model = model
         self.vec_normalize = vec_normalize
         self.name = name
+        self.residual = residual
         want = tuple(model.observation_space.shape)
         if vec_normalize is not None and getattr(vec_normalize, "norm_obs", False):
             have = tuple(np.shape(vec_normalize.obs_rms.mean))
@@ -166,11 +189,21 @@ class SB3Policy:
         action space). With a frame stack, ``episode_start`` (or a first call) starts the stack anew
         (zeros and the observation, as ``VecFrameStack`` does at a reset)."""
         obs = np.asarray(observation, dtype=np.float32)
+        base = None
+        if self.residual is not None:
+            base = self.residual.actions(obs, episode_start)
+            obs = self.residual.augment(obs, base)
         if self.vec_normalize is not None:
             obs = self.vec_normalize.normalize_obs(obs)
         if self.n_stack > 1:
             obs = self._stacked(obs, episode_start)
-        return self.model.predict(obs, state=state, episode_start=episode_start, deterministic=deterministic)
+        action, state = self.model.predict(obs, state=state, episode_start=episode_start, deterministic=deterministic)
+        return (action, state) if base is None else (self.residual.compose(base, action), state)
+
+    @property
+    def obs_extra(self) -> int:
+        """Entries the model observes beyond the env's observation (a residual policy's base action)."""
+        return 0 if self.residual is None else int(self.residual.n_extra)
 
     def _stacked(self, obs: np.ndarray, episode_start) -> np.ndarray:
         single = obs.ndim == 1
@@ -209,7 +242,8 @@ def load_policy(path: str | Path, algo: str | None = None, device: str = "cpu", 
         raise ValueError(f"{path}: no VecNormalize statistics ({path.stem}{VECNORM_SUFFIX}) beside it; a model trained "
                          "with normalisation needs them (a model trained without: --raw-obs)")
     vn = load_vecnormalize(stats) if stats is not None else None
+    residual = residual_of(Path(path))
     try:
-        return SB3Policy(model, vn, name=name)
+        return SB3Policy(model, vn, name=name, residual=residual)
     except ValueError as exc:
         raise ValueError(f"{stats}: {exc}") from None

@@ -37,13 +37,14 @@ import yaml
 from agents.demo_starts import demo_config, demo_library
 from agents.kickstart import kick_config, kickstart
 from agents.policy import VECNORM_SUFFIX
+from agents.residual import RESIDUAL_CONFLICTS, ResidualBase, critic_warmup, residual_config, residual_vec_env
 from agents.validation import check_hyperparams
 from crane_env.metrics import beats
 
 HYPERPARAMS_DIR = Path(__file__).resolve().parent / "hyperparams"
 #: Hyperparameter keys handled here rather than passed to the algorithm's constructor.
 SPECIAL_KEYS = ("n_envs", "n_timesteps", "policy", "normalize", "hold_load_init", "noise_type", "noise_std", "env_kwargs", "demo_starts", "kickstart",
-                "frame_stack")
+                "frame_stack", "residual")
 VEC_ENV_KINDS = ("native", "dummy", "subproc")
 #: Suffix of the replay buffer saved beside a checkpoint (statistics: agents.policy.VECNORM_SUFFIX).
 REPLAY_SUFFIX = "_replay_buffer.pkl"
@@ -300,7 +301,7 @@ def _callbacks():
         """
 
         def __init__(self, eval_env, run_dir: Path, cases: list, horizon: float, trial=None, resumed: bool = False,
-                     env_id: str = "SlewCrane-v0", sensing: dict[str, Any] | None = None, **kwargs):  # fmt: skip
+                     env_id: str = "SlewCrane-v0", sensing: dict[str, Any] | None = None, residual=None, **kwargs):  # fmt: skip
             super().__init__(eval_env, best_model_save_path=None, log_path=str(run_dir), **kwargs)
             self.run_dir, self.cases, self.horizon, self.trial = run_dir, cases, horizon, trial
             from agents.evaluation import env_task
@@ -309,6 +310,7 @@ def _callbacks():
             self.env_id = self.task.env_id  # (the plants of the cases are given: the nominal env's id)
             self.sensing = dict(sensing or {})  # the training env's sensors and plant measurement (sensing_kwargs)
             self.resumed = resumed
+            self.residual = residual  # (a residual policy's base: agents.residual.ResidualBase)
             self.best_score: tuple = (-math.inf,)
             self.best_summary: dict[str, Any] = {}
             self._csv = run_dir / "eval_yardsticks.csv"
@@ -353,7 +355,7 @@ def _callbacks():
             from agents.evaluation import evaluate_controller
             from agents.policy import SB3Policy
 
-            policy = SB3Policy(self.model, self.model.get_vec_normalize_env())
+            policy = SB3Policy(self.model, self.model.get_vec_normalize_env(), residual=self.residual)
             ttu, reached, on_target, beaten, resid = [], [], [], [], []
             for k, (c, (direct, target)) in enumerate(zip(self.cases, self.references)):
                 _, m = evaluate_controller(policy, c.plant, horizon=self.horizon, env_id=self.env_id, options=c.options,
@@ -526,7 +528,11 @@ def resolve(cfg: TrainConfig) -> tuple[dict[str, Any], int, int]:
                            SPECIAL_KEYS)
     n_timesteps = int(cfg.n_timesteps if cfg.n_timesteps is not None else hp["n_timesteps"])
     n_envs = int(cfg.n_envs if cfg.n_envs is not None else hp.get("n_envs", 1))
-    frame_stack_of(hp)  # (a special key: checked here too, before any env or LP teacher is built)
+    frame_stack_of(hp)  # (special keys: checked here too, before any env or LP teacher is built)
+    if residual_config(hp.get("residual")) is not None:
+        for other in ("kickstart", "hold_load_init", "demo_starts"):
+            if hp.get(other):
+                raise ValueError(f"residual and {other} cannot be combined ({RESIDUAL_CONFLICTS[other]})")
     for name, value in (("n_timesteps", n_timesteps), ("n_envs", n_envs)):
         if value < 1:
             raise ValueError(f"{name} must be >= 1, got {value}")
@@ -581,6 +587,9 @@ def build(cfg: TrainConfig, trial=None):
     run_dir.mkdir(parents=True, exist_ok=True)
     env_kwargs = hp.get("env_kwargs") or {}
     venv = make_vec_env(cfg.env_id, n_envs, cfg.vec_env, cfg.seed, env_kwargs, hp.get("demo_starts"))
+    residual = residual_config(hp.get("residual"))
+    if residual is not None:  # (under VecNormalize and the frame stack: they see the base's action too)
+        venv = residual_vec_env(venv, ResidualBase(cfg.env_id, env_kwargs, **residual))
     normalize = hp.get("normalize") or {}
     kick = kick_config(hp.get("kickstart"))
     n_stack = frame_stack_of(hp)
@@ -632,6 +641,9 @@ def build(cfg: TrainConfig, trial=None):
     # the eval env must be wrapped like the training env for sync_envs_normalization
     eval_kind = "native" if cfg.vec_env == "native" else "dummy"
     eval_env = make_vec_env(cfg.env_id, 1, eval_kind, cfg.seed + 1000, env_kwargs)
+    eval_base = None if residual is None else ResidualBase(cfg.env_id, env_kwargs, **residual)
+    if eval_base is not None:
+        eval_env = residual_vec_env(eval_env, eval_base)
     if unwrap_vec_normalize(venv) is not None:  # (under the frame stack, if any)
         eval_env = VecNormalize(eval_env, training=False, norm_reward=False, **{k: v for k, v in normalize.items() if k != "norm_reward"})
     if n_stack > 1:
@@ -649,12 +661,15 @@ def build(cfg: TrainConfig, trial=None):
             resumed=cfg.resume is not None,
             env_id=cfg.env_id,
             sensing=sensing_kwargs(cfg.env_id, env_kwargs),
+            residual=None if residual is None else ResidualBase(cfg.env_id, env_kwargs, **residual),
             eval_freq=max(1, cfg.eval_freq // n_envs) if cfg.eval_freq > 0 else 0,  # 0: never
             n_eval_episodes=eval_episodes,
             deterministic=True,
             verbose=0,
         ),
     ]
+    if residual is not None and residual["warmup"]:
+        callbacks.append(critic_warmup(residual["warmup"]))
     resolved = {
         "algo": cfg.algo,
         "env_id": cfg.env_id,

@@ -62,6 +62,7 @@ __all__ = [
     "make_sensors",
     "measure_plant",
     "plant_entries",
+    "plant_from_entries",
     "rate_noise_gain",
     "reading_sigmas",
 ]
@@ -206,6 +207,23 @@ def plant_entries(measured: CraneParams) -> np.ndarray:
     ``2 (v - lo)/(hi - lo) - 1``, clipped to +-:data:`PLANT_BOUND`)."""
     v = np.array([getattr(measured, k) for _, k, _, _ in PLANT_ENTRIES])
     return np.clip((v - _PLANT_LO) / _PLANT_HALF - 1.0, -PLANT_BOUND, PLANT_BOUND).astype(np.float32)
+
+
+def plant_from_entries(entries: np.ndarray, design: CraneParams = DEFAULT_PARAMS) -> CraneParams:
+    """The measured plant read back from an informed observation's entries (the inverse of
+    :func:`plant_entries` within float32; every other field from ``design``, as :func:`measure_plant`).
+
+    Raises:
+        ValueError: for entries that are not :data:`PLANT_ENTRIES`' five finite numbers, or that sit
+            on the clip bound (the measured value is then not known).
+    """
+    e = np.asarray(entries, dtype=np.float64).reshape(-1)
+    if e.shape != (len(PLANT_ENTRIES),) or not np.all(np.isfinite(e)):
+        raise ValueError(f"plant entries must be {len(PLANT_ENTRIES)} finite numbers, got {np.shape(entries)}")
+    if np.any(np.abs(e) >= PLANT_BOUND):
+        raise ValueError(f"plant entries {e.tolist()} reach the clip bound +-{PLANT_BOUND}: the measured plant is not known")
+    v = (e + 1.0) * _PLANT_HALF + _PLANT_LO
+    return dataclasses.replace(design, **{k: float(x) for (_, k, _, _), x in zip(PLANT_ENTRIES, v)})
 
 
 # --------------------------------------------------------------------------- the sensors

@@ -1,0 +1,282 @@
+"""Residual policies: the RL policy adds a correction to a classical controller's command.
+
+Residual policy learning (Silver et al. 2018, "Residual Policy Learning"; Johannink et al. 2019,
+"Residual Reinforcement Learning for Robot Control"): the executed action is
+
+    a = clip(a_base + scale * a_policy, -1, 1)
+
+where ``a_base`` is a classical baseline (:mod:`agents.baselines`; ``tracking`` by default: the
+task's LP plan with LQR feedback, behind a Kalman filter with non-ideal sensors) and
+``a_policy`` the network's output. The policy observes the env's observation with ``a_base``
+appended, so it learns what to add to the base, not the whole manoeuvre. At the start of
+training the network's output is close to zero and the policy *is* the base; PPO then improves
+on it where the reward says so (SPEC §9: the plant the base was designed for is not the one it
+drives).
+
+The base is designed at every episode's start from what the controller knows, read off the
+episode's first observation, so that a trained residual policy is a controller of observations
+alone (:class:`agents.policy.SB3Policy`):
+
+* an informed env (``informed=True``): the measured plant (its observation entries,
+  :func:`crane_env.sensors.plant_from_entries`), as the per-plant report designs its informed
+  baselines (:mod:`agents.per_plant`);
+* a blind env: the nominal plant (one design shared by every episode).
+
+One :class:`ResidualBase` serves the training env (:class:`ResidualVecEnv`, under VecNormalize
+and the frame stack) and the trained policy (:class:`agents.policy.SB3Policy`): the same designs,
+the same observation, the same composition.
+
+Tasks with a target angle (the move) are not supported: the base's plan depends on the target,
+which the observation gives only through the remaining distance.
+
+The ``residual`` hyperparameter (agents/hyperparams/*.yml) turns it on::
+
+    residual: {base: tracking, base_kwargs: {}, scale: 0.5, warmup: 250000}
+
+``warmup``: env steps for which only the value function learns (:func:`critic_warmup`).
+"""
+
+from __future__ import annotations
+
+import math
+from collections import OrderedDict
+from typing import Any
+
+import numpy as np
+
+from agents.options import check_teacher, mapping_option
+
+#: The hyperparameter key and its defaults.
+RESIDUAL_KEY = "residual"
+DEFAULTS: dict[str, Any] = {"base": "tracking", "base_kwargs": None, "scale": 0.5, "warmup": 0}
+#: Hyperparameters a residual policy cannot take, and why (checked by :func:`agents.rl.resolve`).
+RESIDUAL_CONFLICTS = {
+    "kickstart": "the residual starts as its base: there is nothing to imitate",
+    "hold_load_init": "the base holds the load: the residual starts at zero",
+    "demo_starts": "the base's plan starts at rest: a start part-way through another plan derails it",
+}
+#: Designs kept per :class:`ResidualBase` (an informed env designs one per episode).
+DESIGN_CACHE = 256
+
+
+def residual_config(value: Any) -> dict[str, Any] | None:
+    """The ``residual`` hyperparameter with its defaults filled in (``None``/``False``: off).
+
+    Raises:
+        ValueError: naming the key, for an unknown key, a base that is not a baseline driven
+            through the env (``direct`` is not), a ``base_kwargs`` that is not a mapping or a
+            ``scale`` that is not a positive finite number.
+    """
+    raw = dict(value) if isinstance(value, dict) else value
+    if isinstance(raw, dict) and "base" in raw:  # (mapping_option's teacher fields are named teacher*)
+        raw["teacher"], raw["teacher_kwargs"] = raw.pop("base"), raw.pop("base_kwargs", None)
+    defaults = {"teacher": DEFAULTS["base"], "teacher_kwargs": None, "scale": DEFAULTS["scale"], "warmup": DEFAULTS["warmup"]}
+    try:
+        cfg = mapping_option(RESIDUAL_KEY, raw, defaults)
+    except ValueError as exc:
+        raise ValueError(str(exc).replace("teacher_kwargs", "base_kwargs").replace("'teacher'", "'base'")) from None
+    if cfg is None:
+        return None
+    base = check_teacher(RESIDUAL_KEY, cfg["teacher"], excluded=("direct",), what="a baseline other than direct")
+    scale = cfg["scale"]
+    if isinstance(scale, bool) or not isinstance(scale, (int, float)) or not (math.isfinite(scale) and scale > 0):
+        raise ValueError(f"{RESIDUAL_KEY}.scale must be a positive finite number, got {scale!r}")
+    warmup = cfg["warmup"]
+    if isinstance(warmup, bool) or not isinstance(warmup, (int, float)) or not (math.isfinite(warmup) and warmup >= 0) \
+            or warmup != int(warmup):  # fmt: skip
+        raise ValueError(f"{RESIDUAL_KEY}.warmup must be a whole number of env steps >= 0, got {warmup!r}")
+    return {"base": base, "base_kwargs": dict(cfg["teacher_kwargs"]), "scale": float(scale), "warmup": int(warmup)}
+
+
+class ResidualBase:
+    """The base controller of a residual policy, per env of a batch, and the composition.
+
+    :param env_id: the env the policy runs in (its registered kwargs updated with ``env_kwargs``
+        give the task, the nominal plant, the target speed, the sensors and ``informed``).
+    :param base: the baseline's name; base_kwargs: its design arguments.
+    :param scale: the policy's authority: ``a = clip(a_base + scale a_policy, -1, 1)``.
+
+    Holds, per env, the episode's design and its memory (SB3's recurrent state of the base); an
+    ``episode_start`` (or a batch of another size) designs anew from that env's observation.
+    """
+
+    n_extra = 1  #: entries appended to the observation (the base's action)
+
+    def __init__(self, env_id: str, env_kwargs: dict[str, Any] | None = None, base: str = DEFAULTS["base"],
+                 base_kwargs: dict[str, Any] | None = None, scale: float = DEFAULTS["scale"], warmup: int = 0):  # fmt: skip
+        from agents.rl import env_kwargs_of, task_of
+        from crane_env import DEFAULT_PARAMS
+        from crane_env.task import obs_dim
+
+        cfg = residual_config({"base": base, "base_kwargs": base_kwargs, "scale": scale, "warmup": warmup})
+        kwargs = env_kwargs_of(env_id, env_kwargs)
+        self.env_id = env_id
+        self.task = task_of(env_id, kwargs)
+        if self.task.target_position:
+            raise ValueError(f"residual: {env_id} has a target angle; residual policies support the tasks without one")
+        self.base, self.base_kwargs, self.scale, self.warmup = cfg["base"], cfg["base_kwargs"], cfg["scale"], cfg["warmup"]
+        self.nominal = kwargs.get("params") or DEFAULT_PARAMS
+        self.target_speed = kwargs.get("target_speed")
+        self.sensors = kwargs.get("sensors")
+        self.informed = bool(kwargs.get("informed", False))
+        self.n_task_obs = obs_dim(self.task)
+        self.design_failures = 0  #: episodes whose design failed (driven by the nominal design instead)
+        self._designs: OrderedDict = OrderedDict()
+        self._ctrl: list = []
+        self._state: np.ndarray | None = None
+        self.design(None)  # (the nominal design: fails here, naming the base, if it cannot be built at all)
+
+    def config(self) -> dict[str, Any]:
+        """The ``residual`` hyperparameter this base was built from."""
+        return {"base": self.base, "base_kwargs": dict(self.base_kwargs), "scale": self.scale, "warmup": self.warmup}
+
+    # ------------------------------------------------------------------ designs
+    def design(self, observation: np.ndarray | None):
+        """The base designed from one raw observation (the measured plant of an informed env; the
+        nominal plant for a blind env or ``None``), cached."""
+        from agents.baselines import make_baseline
+        from crane_env.sensors import plant_from_entries
+
+        p = self.nominal
+        if self.informed and observation is not None:
+            entries = np.asarray(observation)[self.n_task_obs : self.n_task_obs + 5]
+            try:
+                p = plant_from_entries(entries, self.nominal)
+            except ValueError:
+                self.design_failures += 1
+        if p in self._designs:
+            self._designs.move_to_end(p)
+            return self._designs[p]
+        try:
+            ctrl = make_baseline(self.base, p, target_speed=self.target_speed, task=self.task, sensors=self.sensors,
+                                 **self.base_kwargs)  # fmt: skip
+        except ValueError as exc:
+            if p is self.nominal:
+                raise ValueError(f"residual: the base {self.base!r} cannot be designed ({exc})") from None
+            self.design_failures += 1
+            ctrl = self.design(None)
+        self._designs[p] = ctrl
+        if len(self._designs) > DESIGN_CACHE:
+            self._designs.popitem(last=False)
+        return ctrl
+
+    # ------------------------------------------------------------------ actions
+    def actions(self, observation: np.ndarray, episode_start: np.ndarray | None = None) -> np.ndarray:
+        """The base's actions ``(n,)`` (or a scalar for one observation) for raw observations.
+
+        :param episode_start: ``(n,)``; those envs start an episode (a new design, fresh memory).
+            A first call, or a batch of another size, starts every env.
+        """
+        obs = np.asarray(observation, dtype=np.float32)
+        single = obs.ndim == 1
+        obs = obs[None] if single else obs
+        n = obs.shape[0]
+        start = np.zeros(n, dtype=bool) if episode_start is None else np.asarray(episode_start, dtype=bool).reshape(n)
+        if len(self._ctrl) != n:
+            self._ctrl, self._state, start = [None] * n, None, np.ones(n, dtype=bool)
+        ctrl = list(self._ctrl)
+        for i in np.flatnonzero(start):
+            ctrl[i] = self.design(obs[i])
+        out = np.empty(n, dtype=np.float32)
+        new_state: list = [None] * n
+        groups: dict[int, list[int]] = {}
+        for i, c in enumerate(ctrl):
+            groups.setdefault(id(c), []).append(i)
+        for idx in groups.values():
+            c = ctrl[idx[0]]
+            state = None if self._state is None else self._state[idx]
+            a, s = c.predict(obs[idx], state, start[idx])
+            out[idx] = np.asarray(a, dtype=np.float32).reshape(-1)
+            for j, i in enumerate(idx):
+                new_state[i] = s[j]
+        self._ctrl, self._state = ctrl, np.stack(new_state)
+        return out[0] if single else out
+
+    def look(self, i: int, observation: np.ndarray) -> float:
+        """Env ``i``'s base action for one raw observation within its episode, memory kept as it is."""
+        obs = np.asarray(observation, dtype=np.float32)[None]
+        a, _ = self._ctrl[i].predict(obs, self._state[i : i + 1], np.zeros(1, dtype=bool))
+        return float(np.asarray(a).reshape(-1)[0])
+
+    def augment(self, observation: np.ndarray, base_action: np.ndarray) -> np.ndarray:
+        """The policy's observation: the env's with the base's action appended (float32)."""
+        obs = np.asarray(observation, dtype=np.float32)
+        b = np.asarray(base_action, dtype=np.float32).reshape(obs.shape[:-1] + (1,))
+        return np.concatenate([obs, b], axis=-1)
+
+    def compose(self, base_action: np.ndarray, policy_action: np.ndarray) -> np.ndarray:
+        """The executed action ``clip(a_base + scale a_policy, -1, 1)``, shaped like ``policy_action``."""
+        a = np.asarray(policy_action, dtype=np.float32)
+        b = np.asarray(base_action, dtype=np.float32).reshape(a.shape)
+        return np.clip(b + self.scale * a, -1.0, 1.0).astype(np.float32)
+
+
+def _vec_env_wrapper():
+    from gymnasium import spaces
+    from stable_baselines3.common.vec_env import VecEnvWrapper
+
+    class ResidualVecEnv(VecEnvWrapper):
+        """An SB3 VecEnv whose actions are residuals on :class:`ResidualBase`'s and whose
+        observations carry the base's action (the training env of a residual policy; terminal
+        observations are augmented with the base's action at them, for SB3's bootstrapping)."""
+
+        def __init__(self, venv, base: ResidualBase):
+            space = venv.observation_space
+            low = np.concatenate([space.low, [-1.0]]).astype(np.float32)
+            high = np.concatenate([space.high, [1.0]]).astype(np.float32)
+            super().__init__(venv, observation_space=spaces.Box(low, high, dtype=np.float32))
+            self.base = base
+            self._base_action = np.zeros(venv.num_envs, dtype=np.float32)
+
+        def reset(self):
+            obs = self.venv.reset()
+            self._base_action = self.base.actions(obs, np.ones(self.num_envs, dtype=bool))
+            return self.base.augment(obs, self._base_action)
+
+        def step_async(self, actions: np.ndarray) -> None:
+            self.venv.step_async(self.base.compose(self._base_action[:, None], np.reshape(actions, (self.num_envs, 1))))
+
+        def step_wait(self):
+            obs, rewards, dones, infos = self.venv.step_wait()
+            for i in np.flatnonzero(dones):
+                term = infos[i].get("terminal_observation")
+                if term is not None:  # (the base's action there, with the memory of the episode that ended)
+                    infos[i]["terminal_observation"] = self.base.augment(term, self.base.look(int(i), term))
+            self._base_action = self.base.actions(obs, dones)
+            return self.base.augment(obs, self._base_action), rewards, dones, infos
+
+    return ResidualVecEnv
+
+
+def critic_warmup(steps: int):
+    """An SB3 callback that keeps the actor (its network, action head and ``log_std``) frozen for the
+    first ``steps`` env steps: the value function learns the base's returns before its advantages
+    move the policy (otherwise PPO's first updates, on a random critic, walk the residual away from
+    its base)."""
+    from stable_baselines3.common.callbacks import BaseCallback
+
+    class CriticWarmup(BaseCallback):
+        def _actor(self):
+            pol = self.model.policy
+            params = [*pol.mlp_extractor.policy_net.parameters(), *pol.action_net.parameters()]
+            return params + ([pol.log_std] if isinstance(getattr(pol, "log_std", None), __import__("torch").nn.Parameter) else [])
+
+        def _on_training_start(self) -> None:
+            self._set(self.model.num_timesteps >= steps)
+
+        def _on_rollout_end(self) -> None:
+            self._set(self.model.num_timesteps >= steps)
+
+        def _set(self, trainable: bool) -> None:
+            for p in self._actor():
+                p.requires_grad_(trainable)
+
+        def _on_step(self) -> bool:
+            return True
+
+    return CriticWarmup()
+
+
+def residual_vec_env(venv, base: ResidualBase):
+    """``venv`` (an SB3 VecEnv of the base's env) driven through ``base`` (:class:`ResidualVecEnv`)."""
+    return _vec_env_wrapper()(venv, base)

@@ -1,0 +1,143 @@
+"""Residual policies (agents/residual.py): the base, the composition, training and loading."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from agents.policy import SB3Policy
+from agents.residual import ResidualBase, residual_config, residual_vec_env
+from crane_env import DEFAULT_PARAMS
+from crane_env.sensors import PLANT_BOUND, measure_plant, plant_entries, plant_from_entries
+
+
+class ZeroModel:
+    """A model whose action is always zero (the residual policy is then its base)."""
+
+    def __init__(self, obs_dim: int):
+        import gymnasium as gym
+
+        self.observation_space = gym.spaces.Box(-np.inf, np.inf, (obs_dim,), np.float32)
+
+    def predict(self, obs, state=None, episode_start=None, deterministic=True):
+        return np.zeros(np.shape(obs)[:-1] + (1,), np.float32), state
+
+
+def test_plant_entries_read_back_within_float32():
+    rng = np.random.default_rng(0)
+    for _ in range(5):
+        p = measure_plant(DEFAULT_PARAMS, rng)
+        q = plant_from_entries(plant_entries(p))
+        for k in ("l", "l1", "rho", "m", "m1"):
+            assert getattr(q, k) == pytest.approx(getattr(p, k), rel=1e-6)
+        assert q.c == DEFAULT_PARAMS.c
+    with pytest.raises(ValueError, match="clip bound"):
+        plant_from_entries(np.array([PLANT_BOUND, 0, 0, 0, 0]))
+    with pytest.raises(ValueError, match="five|5 finite"):
+        plant_from_entries(np.zeros(4))
+
+
+def test_residual_config_defaults_and_errors():
+    assert residual_config(None) is None and residual_config(False) is None
+    assert residual_config(True) == {"base": "tracking", "base_kwargs": {}, "scale": 0.5, "warmup": 0}
+    assert residual_config({"base": "lqr", "scale": 1})["base"] == "lqr"
+    with pytest.raises(ValueError, match="residual.scale"):
+        residual_config({"scale": 0})
+    with pytest.raises(ValueError, match="other than direct"):
+        residual_config({"base": "direct"})
+    with pytest.raises(ValueError, match="unknown residual key"):
+        residual_config({"gain": 1})
+    with pytest.raises(ValueError, match="target angle"):
+        ResidualBase("SlewCraneMove-v0")
+
+
+@pytest.mark.parametrize("env_id,sensors", [("SlewCraneInformed-v0", "realistic"), ("SlewCraneRandom-v0", "ideal")])
+def test_zero_residual_is_its_base_on_every_plant(env_id, sensors):
+    """A residual policy whose network says zero drives each plant exactly as the base designed as
+    the per-plant report designs it (the measured plant of an informed env, nominal when blind)."""
+    from agents.per_plant import draw_plants, evaluate_plants
+
+    base = ResidualBase(env_id, {"sensors": sensors})
+    n_obs = base.n_task_obs + (5 if base.informed else 0)
+    zero = SB3Policy(ZeroModel(n_obs + 1), residual=base)
+    plants = draw_plants(env_id, 2, 1_000_000, sensors=sensors, horizon=20.0)
+    r = evaluate_plants(env_id, plants, baselines=["tracking"], policies={"zero": zero}, sensors=sensors)
+    assert r.time_to_usable["zero"] == r.time_to_usable["tracking"]
+    assert not base.informed or all(t is not None for t in r.time_to_usable["zero"])
+    assert len(base._designs) == (3 if base.informed else 1)  # (nominal + one per measured plant)
+
+
+def test_residual_vec_env_appends_the_base_action_and_adds_the_residual():
+    from stable_baselines3.common.vec_env import VecMonitor
+
+    from agents.baselines import make_baseline
+    from crane_env.vector_env import SlewCraneSB3VecEnv
+
+    venv = residual_vec_env(VecMonitor(SlewCraneSB3VecEnv(3, seed=1, episode_seconds=1.0)), ResidualBase("SlewCrane-v0"))
+    ref = make_baseline("tracking")
+    assert venv.observation_space.shape == (12,)
+    obs = venv.reset()
+    state, start = None, np.ones(3, bool)
+    for k in range(25):  # (20 steps an episode: through an autoreset)
+        a_ref, state = ref.predict(obs[:, :11], state, start)
+        np.testing.assert_allclose(obs[:, 11], a_ref[:, 0], atol=1e-6)
+        residual = np.full((3, 1), 0.2 * (-1) ** k, np.float32)
+        obs, _, dones, infos = venv.step(residual)
+        start = dones
+        if dones.any():
+            term = infos[0]["terminal_observation"]
+            assert term.shape == (12,) and -1 <= term[11] <= 1
+    venv.close()
+
+
+def test_residual_cannot_be_combined_with_a_start_it_would_derail():
+    from agents.rl import TrainConfig, resolve
+
+    for other in ("kickstart", "hold_load_init", "demo_starts"):
+        hp = {"residual": True, "hold_load_init": False, "demo_starts": None, other: True}
+        with pytest.raises(ValueError, match=f"residual and {other}"):
+            resolve(TrainConfig(env_id="SlewCrane-v0", hyperparams=hp))
+
+
+def test_residual_policy_trains_saves_and_loads(tmp_path):
+    """A smoke training of the informed default (a residual on the measured plant's tracking design):
+    the loaded policy observes the env's 16 entries and the base action, four times (frame stack)."""
+    from agents.per_plant import check_policy
+    from agents.policy import load_policy
+    from agents.rl import TrainConfig, train
+
+    cfg = TrainConfig(env_id="SlewCraneInformed-v0", n_timesteps=256, n_envs=2, eval_freq=0, out=tmp_path / "run",
+                      hyperparams={"n_steps": 128, "batch_size": 64, "n_epochs": 1}, final_evaluation=False)
+    train(cfg)
+    policy = load_policy(tmp_path / "run" / "model.zip")
+    assert policy.residual is not None and policy.residual.informed and policy.n_stack == 4
+    assert policy.model.observation_space.shape == (4 * 17,)
+    check_policy(policy, "SlewCraneInformed-v0")
+    import gymnasium as gym
+
+    env = gym.make("SlewCraneInformed-v0", sensors="realistic")
+    obs, _ = env.reset(seed=3)
+    a, _ = policy.predict(obs, episode_start=np.ones(1, bool))
+    assert a.shape == (1,) and -1 <= a[0] <= 1
+    env.close()
+
+
+def test_critic_warmup_freezes_the_actor_only(tmp_path):
+    """residual.warmup: for those env steps PPO's updates move the value function, not the policy."""
+    import torch as th
+
+    from agents.rl import TrainConfig, build
+
+    cfg = TrainConfig(env_id="SlewCrane-v0", n_timesteps=256, n_envs=2, eval_freq=0, out=tmp_path / "run",
+                      hyperparams={"n_steps": 64, "batch_size": 64, "n_epochs": 2, "hold_load_init": False,
+                                   "demo_starts": None, "residual": {"warmup": 10_000}})
+    model, callbacks, _, _ = build(cfg)
+    pol = model.policy
+    actor = lambda: [p.detach().clone() for p in (*pol.mlp_extractor.policy_net.parameters(), *pol.action_net.parameters(), pol.log_std)]  # noqa: E731
+    critic = lambda: [p.detach().clone() for p in pol.mlp_extractor.value_net.parameters()]  # noqa: E731
+    a0, c0 = actor(), critic()
+    model.learn(256, callback=callbacks)
+    assert all(th.equal(x, y) for x, y in zip(a0, actor()))
+    assert not all(th.equal(x, y) for x, y in zip(c0, critic()))
+    with pytest.raises(ValueError, match="residual.warmup"):
+        residual_config({"warmup": -1})
