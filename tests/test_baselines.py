@@ -152,9 +152,33 @@ def test_touching_95_percent_first_is_fast_only_if_the_speed_may_fall_far_again(
         assert lowest < 0.5 if floor is None else lowest >= floor * (1 - 1e-9)
 
 
+def test_stiffness_robust_plan_ends_near_rest_on_every_stiffness_of_the_spread():
+    """PlanLimits.stiffness (SPEC §9: c is not measured): the plan still ends at rest on its design
+    plant and, simulated on c (1 +- 0.1, 0.2), ends within the band's tolerances there (offsets
+    <= 5 cm, speed within 2 %), where the plain LP plan does not; it is a little longer."""
+    robust = lp_plan(P, limits=PlanLimits(stiffness=0.2, stiffness_band=1.0))
+    plain = lp_plan(P)
+    assert robust.terminal_error < 1e-6 and plain.steps < robust.steps <= 1.15 * plain.steps
+
+    def end_error(plan, c_factor):  # the worst band ratio at the plan's end, on the plant c * factor
+        q = P.replace(c=P.c * c_factor)
+        r = simulate_commands(q, np.r_[plan.commands, np.full(400 - plan.steps, P.M0)])
+        k = np.searchsorted(r.t, plan.seconds - 1e-9)
+        return max(abs(r.d_g[k]) / metrics.OFFSET_TOL, abs(r.d_p[k]) / metrics.OFFSET_TOL,
+                   abs(r.beta_d[k] / W - 1.0) / metrics.SPEED_TOL)  # fmt: skip
+
+    for f in (0.8, 0.9, 1.1, 1.2):
+        assert end_error(robust, f) <= 1.0 + 1e-6, f
+    assert max(end_error(plain, f) for f in (0.8, 1.2)) > 1.0
+    ctrl = make_baseline("robust", P)
+    assert ctrl.limits.stiffness == 0.2 and ctrl.limits.stiffness_band == 1.0 and ctrl.plan.steps == robust.steps
+    assert make_baseline("robust", P, limits={"stiffness_band": 0.5}).limits.stiffness_band == 0.5
+
+
 @pytest.mark.parametrize(
     "limits, match",
-    [({"command": 1.5}, "command"), ({"command": 0.0}, "command"), ({"offset": -1.0}, "offset"),
+    [({"stiffness": 1.0}, "stiffness"), ({"stiffness_band": 0.0}, "stiffness_band"),
+     ({"command": 1.5}, "command"), ({"command": 0.0}, "command"), ({"offset": -1.0}, "offset"),
      ({"elastic": float("nan")}, "elastic"), ({"swing": 1.0}, "unknown"), ("tight", "limits"),
      ({"floor": 0.5}, "floor"), ({"touch": 2.0, "floor": 1.5}, "floor")],
 )  # fmt: skip

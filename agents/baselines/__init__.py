@@ -13,6 +13,7 @@ lqr         full-state LQR with anti-windup integral action (start, stop); LQR t
             move with the angle error (move), :class:`LQRController`
 optimal     the LP's time-optimal zero-residual plan of the task (the physical limit), :class:`OptimalPlan`
 tracking    the task's LP plan (under swing/load limits) with LQR feedback around it, :class:`TrackingPlan`
+robust      ``tracking`` with a plan that stands the unmeasured stiffness (+-20 %), :class:`RobustTracking`
 ==========  ==========================================================================
 
 Each is built for *design* parameters (nominal by default) and a task (``task=``, the start-up by
@@ -42,7 +43,7 @@ from .lqr import LQRController, lqr_gain, tune_lqr
 from .observer import KalmanObserver, ProcessNoise
 from .optimal import LPPlan, OptimalPlan, lp_limit, lp_plan, lp_steps
 from .ramp import Ramp, RampStart, s_curve_commands, tune_ramp
-from .tracking import TrackingPlan
+from .tracking import RobustTracking, TrackingPlan
 from .shapers import ShapedSpeedController, convolve, ei_shaper, residual_vibration, zv_shaper, zvd_shaper
 
 def _shaped(kind: str) -> Callable[..., Controller]:
@@ -64,7 +65,7 @@ BASELINES: dict[str, Callable[..., Controller]] = {
     "optimal": OptimalPlan,
 }
 #: Baselines that are built on request (``make_baseline``) but not part of the default reports.
-EXTRA_BASELINES: dict[str, Callable[..., Controller]] = {"tracking": TrackingPlan}
+EXTRA_BASELINES: dict[str, Callable[..., Controller]] = {"tracking": TrackingPlan, "robust": RobustTracking}
 #: Every baseline ``make_baseline`` builds: the default ones, then the extra ones.
 ALL_BASELINES: dict[str, Callable[..., Controller]] = {**BASELINES, **EXTRA_BASELINES}
 
@@ -109,6 +110,7 @@ __all__ = [
     "LQRController",
     "OptimalPlan",
     "ProcessNoise",
+    "RobustTracking",
     "Ramp",
     "RampStart",
     "ScheduleController",

@@ -75,6 +75,13 @@ class PlanLimits:
         duration: the plan's length [s] instead of the shortest (rounded up to whole control
             periods): the smoothest plan of that length (least total variation of the command,
             the objective every plan minimises at its length), e.g. for a torque-rate budget.
+        stiffness: a relative spread ``s`` of the transmission's stiffness ``c`` the plan must
+            stand (SPEC §9: ``c`` is not measured): on the plants with ``c (1 + f s)``,
+            ``f`` in :data:`STIFFNESS_POINTS`, the plan's terminal state lies within
+            ``stiffness_band`` of the task's terminal state, in units of the usable band's tolerances
+            (the zero-residual terminal state still holds on the design plant). A multi-model plan:
+            a little longer than the design plant's limit, far less residual off it.
+        stiffness_band: that bound (a fraction of the tolerances; 0.5 by default).
     """
 
     command: float = 1.0
@@ -84,14 +91,18 @@ class PlanLimits:
     touch: float | None = None
     floor: float | None = None
     duration: float | None = None
+    stiffness: float | None = None
+    stiffness_band: float = 0.5
 
     def __post_init__(self) -> None:
         if isinstance(self.command, bool) or not (isinstance(self.command, (int, float)) and 0.0 < self.command <= 1.0):
             raise ValueError(f"PlanLimits.command must be in (0, 1], got {self.command!r}")
-        for name in ("offset", "elastic", "reach", "touch", "floor", "duration"):
+        for name in ("offset", "elastic", "reach", "touch", "floor", "duration", "stiffness", "stiffness_band"):
             v = getattr(self, name)
             if v is not None and (isinstance(v, bool) or not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0)):
                 raise ValueError(f"PlanLimits.{name} must be a positive number or None, got {v!r}")
+        if self.stiffness is not None and self.stiffness >= 1.0:
+            raise ValueError(f"PlanLimits.stiffness must be a relative spread in (0, 1), got {self.stiffness!r}")
         if self.floor is not None and (self.touch is None or self.floor > 1.0):
             raise ValueError(f"PlanLimits.floor must be in (0, 1] and needs touch, got floor={self.floor!r}, touch={self.touch!r}")
 
@@ -111,6 +122,9 @@ class PlanLimits:
 
 
 NO_LIMITS = PlanLimits()
+#: The stiffness factors ``f`` of :attr:`PlanLimits.stiffness`'s plants, ``c (1 + f s)``: the
+#: spread's ends and midpoints (the terminal error is not linear in ``c``).
+STIFFNESS_POINTS = (-1.0, -0.5, 0.5, 1.0)
 
 
 @dataclass(frozen=True)
@@ -169,10 +183,18 @@ def _limit_rows(
         if limits.floor is not None:
             floors.append((step(limits.touch), K, limits.floor * omega))
     ceiling = task.speed_limit
-    if not rows and not floors and ceiling is None:
+    if not rows and not floors and ceiling is None and limits.stiffness is None:
         return np.zeros((0, K)), np.zeros(0)
-    Z, c = _responses(p, omega, K, dt, n_sub, task, theta)
     A, b = [], []
+    if limits.stiffness is not None:  # |z_K - z*| <= band (tolerance units) on every c (1 + f s)
+        for f in STIFFNESS_POINTS:
+            q = dataclasses.replace(p, c=p.c * (1.0 + f * limits.stiffness))
+            Ae, be = _terminal_system(q, omega, K, dt, n_sub, task, theta)
+            A += [Ae, -Ae]
+            b += [be + limits.stiffness_band, limits.stiffness_band - be]
+        if not rows and not floors and ceiling is None:
+            return np.concatenate(A), np.concatenate(b)
+    Z, c = _responses(p, omega, K, dt, n_sub, task, theta)
     if ceiling is not None:  # beta'_k / (limit omega) <= 1
         top = ceiling * omega
         A.append(Z[1:, Z_BETA_D] / top)

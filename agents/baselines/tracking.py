@@ -64,3 +64,37 @@ class TrackingPlan(Controller):
         out = {"name": self.name, "task": self.task.name, "plan_s": self.plan.seconds,
                "limits": dataclasses.asdict(self.limits), "target_speed": self.target_speed}  # fmt: skip
         return out if self.observer is None else {**out, "observer": self.observer.describe()}
+
+
+#: The stiffness spread a ``robust`` plan stands: SPEC §9's, the random envs' ``c`` within +-20 %.
+ROBUST_STIFFNESS = 0.2
+#: Its terminal bound off the design stiffness, in tolerance units (chosen on 40 plants of
+#: SlewCraneInformed-v0 at reset seeds 2000000 on, not the benchmark's held-out ones: with realistic
+#: sensors, median / 90th percentile 1.06 / 1.33 of the plant's limit, against 1.10 / 1.33 at 0.5 and
+#: 1.17 / 1.76 for the plain ``tracking``).
+ROBUST_BAND = 1.0
+
+
+class RobustTracking(TrackingPlan):
+    """``tracking`` with a plan that stands the unmeasured stiffness (SPEC §9: ``c`` within +-20 %).
+
+    The LP plan keeps the design plant's zero residual and also ends within :data:`ROBUST_BAND` of
+    the band's tolerances on the plants with ``c (1 +- 0.1, 0.2)`` (:attr:`PlanLimits.stiffness
+    <agents.baselines.optimal.PlanLimits>`, a multi-model plan); the LQR(G) feedback is the
+    ``tracking`` baseline's. Designed from the measured plant (an informed env), the unknown
+    stiffness is what leaves ``tracking`` slow: given the true ``c``, its 12 slowest held-out plants
+    of 100 fall from 1.7-2.9x their limit to 0.95x (11 of them).
+
+    :param limits: further plan limits (a :class:`~agents.baselines.optimal.PlanLimits` or dict); the
+        ``stiffness`` and ``stiffness_band`` default to :data:`ROBUST_STIFFNESS`, :data:`ROBUST_BAND`.
+    """
+
+    name = "robust"
+
+    def __init__(self, params: CraneParams | None = None, limits=None, **kwargs):
+        given = dataclasses.asdict(PlanLimits.coerce(limits))
+        if given["stiffness"] is None:  # (a band given with a spread, or alone, is kept)
+            given["stiffness"] = ROBUST_STIFFNESS
+            if not (isinstance(limits, dict) and "stiffness_band" in limits):
+                given["stiffness_band"] = ROBUST_BAND
+        super().__init__(params, limits=given, **kwargs)
