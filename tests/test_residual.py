@@ -100,17 +100,20 @@ def test_residual_cannot_be_combined_with_a_start_it_would_derail():
 
 
 def test_residual_policy_trains_saves_and_loads(tmp_path):
-    """A smoke training of the informed default (a residual on the measured plant's tracking design):
-    the loaded policy observes the env's 16 entries and the base action, four times (frame stack)."""
+    """A smoke training of a residual on the measured plant's robust tracking design: the loaded
+    policy observes the env's 16 entries and the base action, four times (frame stack)."""
     from agents.per_plant import check_policy
     from agents.policy import load_policy
     from agents.rl import TrainConfig, train
 
     cfg = TrainConfig(env_id="SlewCraneInformed-v0", n_timesteps=256, n_envs=2, eval_freq=0, out=tmp_path / "run",
-                      hyperparams={"n_steps": 128, "batch_size": 64, "n_epochs": 1}, final_evaluation=False)
+                      hyperparams={"n_steps": 128, "batch_size": 64, "n_epochs": 1, "frame_stack": 4, "hold_load_init": False,
+                                   "demo_starts": None, "residual": {"base": "robust", "warmup": 128}},
+                      final_evaluation=False)  # fmt: skip
     train(cfg)
     policy = load_policy(tmp_path / "run" / "model.zip")
     assert policy.residual is not None and policy.residual.informed and policy.n_stack == 4
+    assert policy.residual.config() == {"base": "robust", "base_kwargs": {}, "scale": 0.5, "warmup": 128}
     assert policy.model.observation_space.shape == (4 * 17,)
     check_policy(policy, "SlewCraneInformed-v0")
     import gymnasium as gym
