@@ -1,6 +1,6 @@
 # PPO hyperparameters, keyed by env id (RL Baselines3 Zoo's style).
 # Special keys (not PPO arguments): n_envs, n_timesteps, policy, normalize, hold_load_init,
-# env_kwargs, demo_starts, kickstart (agents/rl.py SPECIAL_KEYS).
+# env_kwargs, demo_starts, kickstart, frame_stack, residual (agents/rl.py SPECIAL_KEYS).
 # Override any of them with `python train.py --algo ppo --hyperparams key:value ...`.
 SlewCrane-v0: &slewcrane
   n_envs: 16
@@ -37,8 +37,8 @@ SlewCrane-v0: &slewcrane
 # one control period late); the informed env also observes the measured plant (l, l1, rho, m, m1).
 # The policy sees its last 4 observations (RL Zoo's frame_stack): memory to filter the noise and
 # to tell the plant from its response (docs/robust.md: blind, 100 held-out plants, the 90th
-# percentile ratio 3.31 with it against 4.58 without; the median 2.29 against 2.38). Neither the
-# blind nor the informed configuration meets issue 13's bars yet.
+# percentile ratio 3.31 with it against 4.58 without; the median 2.29 against 2.38). The blind
+# configuration does not meet issue 13's bars.
 SlewCraneRandom-v0: &robust
   <<: *slewcrane
   n_timesteps: !!float 8e6
@@ -54,8 +54,31 @@ SlewCraneRandom-v0: &robust
     teacher_kwargs: {limits: {command: 0.95, offset: 1.2, elastic: 200000.0}}
     plants: 16
 
-SlewCraneInformed-v0:
+# The informed start-up as a residual policy (agents/residual.py): the network adds a correction
+# (at most half the drive's torque) to the `robust` baseline designed, at each episode's start,
+# from the measured plant (the LP plan that stands the unmeasured stiffness, with LQG feedback: the
+# strongest informed design). It starts as that baseline (a near-zero output); the value function
+# alone learns for the first 250 k steps, then PPO with a small learning rate and exploration
+# noise (0.5 * exp(-2.3) = 5 % of M_max). No hold-load init, no demonstration starts (the base's
+# plan starts at rest), no torque-reserve term (the base's plan uses the full torque). Measured
+# (docs/robust.md): PPO finds no improvement on the base; larger learning rates or noise walk away
+# from it, this one stays near it for about 1 M steps, and the best model is chosen on the 8
+# evaluation plants. Does not beat `robust` (issue 13's bar).
+SlewCraneInformed-v0: &informed
   <<: *robust
+  n_timesteps: !!float 1e6
+  hold_load_init: false
+  demo_starts: null
+  residual: {base: robust, scale: 0.5, warmup: 250000}
+  env_kwargs:
+    reward_config: {w_speed_lin: 0.5, w_oscillation_lin: 1.0, cost_cap: 2.0, bonus_usable: 3.0}
+    sensors: realistic
+  learning_rate: !!float 3e-5
+  ent_coef: 0.0
+  policy_kwargs:
+    net_arch: {pi: [64, 64], vf: [64, 64]}
+    activation_fn: tanh
+    log_std_init: -2.3
 
 # Braking (SPEC §8): the start-up's configuration with a 50x torque-rate weight (5x, cost cap 2:
 # 4.54 s, 1.23x, but a torque-rate integral of 886 kN m, twice the direct stop's), and demonstration
@@ -74,6 +97,13 @@ SlewCraneStop-v0: &stop
 
 SlewCraneStopRandom-v0:
   <<: *stop
+
+# The informed stop: the informed start-up's residual policy on the stop's robust tracking design.
+SlewCraneStopInformed-v0:
+  <<: *informed
+  env_kwargs:
+    reward_config: {w_speed_lin: 0.5, w_oscillation_lin: 1.0, cost_cap: 3.0, bonus_usable: 3.0}
+    sensors: realistic
 
 # The point-to-point slew (SPEC §8): one policy for every target angle (drawn per episode, 15-180
 # degrees). Training reward: the move's terms (position instead of speed as the progress, the
