@@ -24,6 +24,8 @@ DROPPED = {
     "demo_starts": "every training episode starts from rest (none part-way through the LP plan)",
     "kickstart": "no imitation of a baseline before RL",
 }
+#: Keys that make an env's agent something the Zoo cannot train; such env ids are left out.
+OMITTED = {"residual": "a residual policy on a classical baseline (agents/residual.py)"}
 ZOO_DIR = Path(__file__).resolve().parent / "hyperparams" / "zoo"
 
 
@@ -46,8 +48,9 @@ def policy_kwargs_code(policy_kwargs: dict[str, Any]) -> str:
 
 
 def zoo_hyperparams(algo: str) -> dict[str, dict[str, Any]]:
-    """The Zoo's hyperparameters of ``algo`` for every env id of ``agents/hyperparams/<algo>.yml``:
-    the same values, without the keys of :data:`DROPPED`, ``policy_kwargs`` as Zoo code."""
+    """The Zoo's hyperparameters of ``algo`` for every env id of ``agents/hyperparams/<algo>.yml``
+    but those with a key of :data:`OMITTED` (:func:`omitted_envs`): the same values, without the
+    keys of :data:`DROPPED`, ``policy_kwargs`` as Zoo code."""
     from agents.rl import HYPERPARAMS_DIR, algorithms
 
     if algo not in algorithms():
@@ -55,11 +58,21 @@ def zoo_hyperparams(algo: str) -> dict[str, dict[str, Any]]:
     table = yaml.safe_load((HYPERPARAMS_DIR / f"{algo}.yml").read_text())
     out = {}
     for env_id, hp in table.items():
+        if any(hp.get(key) for key in OMITTED):
+            continue
         hp = {k: copy.deepcopy(v) for k, v in hp.items() if k not in DROPPED}  # no YAML aliases between envs
         if hp.get("policy_kwargs"):
             hp["policy_kwargs"] = policy_kwargs_code(hp["policy_kwargs"])
         out[env_id] = hp
     return out
+
+
+def omitted_envs(algo: str) -> dict[str, str]:
+    """The env ids of ``agents/hyperparams/<algo>.yml`` left out of the Zoo's file, with why."""
+    from agents.rl import HYPERPARAMS_DIR
+
+    table = yaml.safe_load((HYPERPARAMS_DIR / f"{algo}.yml").read_text())
+    return {env_id: OMITTED[key] for env_id, hp in table.items() for key in OMITTED if hp.get(key)}
 
 
 def zoo_yaml(algo: str) -> str:
@@ -73,6 +86,9 @@ def zoo_yaml(algo: str) -> str:
         f"{lost}\n"
         "# The Zoo also selects its best model by the evaluation reward, not by train.py's yardsticks.\n"
     )
+    omitted = omitted_envs(algo)
+    if omitted:
+        header += "# Left out (train.py only):\n" + "".join(f"#   {env_id}: {why}\n" for env_id, why in omitted.items())
     return header + yaml.safe_dump(zoo_hyperparams(algo), sort_keys=False, default_flow_style=None, width=120)
 
 

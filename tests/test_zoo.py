@@ -30,7 +30,9 @@ def test_shipped_zoo_files_are_generated_from_the_project_hyperparameters(algo):
 
 def test_zoo_file_has_only_what_the_zoo_reads():
     table = yaml.safe_load((zoo.ZOO_DIR / "ppo.yml").read_text())
-    assert set(table) == set(yaml.safe_load((rl.HYPERPARAMS_DIR / "ppo.yml").read_text()))  # every env id
+    project = set(yaml.safe_load((rl.HYPERPARAMS_DIR / "ppo.yml").read_text()))
+    assert set(table) == project - set(zoo.omitted_envs("ppo"))  # every env id the Zoo can train
+    assert set(zoo.omitted_envs("ppo")) == {"SlewCraneInformed-v0", "SlewCraneStopInformed-v0"}  # (residual policies)
     assert {"SlewCrane-v0", "SlewCraneRandom-v0", "SlewCraneStop-v0", "SlewCraneMove-v0"} <= set(table)
     for hp in table.values():
         assert not set(hp) & set(zoo.DROPPED)
