@@ -33,7 +33,8 @@ The ``residual`` hyperparameter (agents/hyperparams/*.yml) turns it on::
 
     residual: {base: tracking, base_kwargs: {}, scale: 0.5, warmup: 250000}
 
-``warmup``: env steps for which only the value function learns (:func:`critic_warmup`).
+``warmup``: env steps for which only the value function learns (:func:`critic_warmup`);
+``zero_init`` (true by default): the fresh policy's action head is zero (:func:`zero_action_head`).
 """
 
 from __future__ import annotations
@@ -48,7 +49,7 @@ from agents.options import check_teacher, mapping_option
 
 #: The hyperparameter key and its defaults.
 RESIDUAL_KEY = "residual"
-DEFAULTS: dict[str, Any] = {"base": "tracking", "base_kwargs": None, "scale": 0.5, "warmup": 0}
+DEFAULTS: dict[str, Any] = {"base": "tracking", "base_kwargs": None, "scale": 0.5, "warmup": 0, "zero_init": True}
 #: Hyperparameters a residual policy cannot take, and why (checked by :func:`agents.rl.resolve`).
 RESIDUAL_CONFLICTS = {
     "kickstart": "the residual starts as its base: there is nothing to imitate",
@@ -70,7 +71,8 @@ def residual_config(value: Any) -> dict[str, Any] | None:
     raw = dict(value) if isinstance(value, dict) else value
     if isinstance(raw, dict) and "base" in raw:  # (mapping_option's teacher fields are named teacher*)
         raw["teacher"], raw["teacher_kwargs"] = raw.pop("base"), raw.pop("base_kwargs", None)
-    defaults = {"teacher": DEFAULTS["base"], "teacher_kwargs": None, "scale": DEFAULTS["scale"], "warmup": DEFAULTS["warmup"]}
+    defaults = {"teacher": DEFAULTS["base"], "teacher_kwargs": None, "scale": DEFAULTS["scale"], "warmup": DEFAULTS["warmup"],
+                "zero_init": DEFAULTS["zero_init"]}  # fmt: skip
     try:
         cfg = mapping_option(RESIDUAL_KEY, raw, defaults)
     except ValueError as exc:
@@ -85,7 +87,10 @@ def residual_config(value: Any) -> dict[str, Any] | None:
     if isinstance(warmup, bool) or not isinstance(warmup, (int, float)) or not (math.isfinite(warmup) and warmup >= 0) \
             or warmup != int(warmup):  # fmt: skip
         raise ValueError(f"{RESIDUAL_KEY}.warmup must be a whole number of env steps >= 0, got {warmup!r}")
-    return {"base": base, "base_kwargs": dict(cfg["teacher_kwargs"]), "scale": float(scale), "warmup": int(warmup)}
+    if not isinstance(cfg["zero_init"], bool):
+        raise ValueError(f"{RESIDUAL_KEY}.zero_init must be true or false, got {cfg['zero_init']!r}")
+    return {"base": base, "base_kwargs": dict(cfg["teacher_kwargs"]), "scale": float(scale), "warmup": int(warmup),
+            "zero_init": cfg["zero_init"]}  # fmt: skip
 
 
 class ResidualBase:
@@ -103,18 +108,20 @@ class ResidualBase:
     n_extra = 1  #: entries appended to the observation (the base's action)
 
     def __init__(self, env_id: str, env_kwargs: dict[str, Any] | None = None, base: str = DEFAULTS["base"],
-                 base_kwargs: dict[str, Any] | None = None, scale: float = DEFAULTS["scale"], warmup: int = 0):  # fmt: skip
+                 base_kwargs: dict[str, Any] | None = None, scale: float = DEFAULTS["scale"], warmup: int = 0,
+                 zero_init: bool = True):  # fmt: skip
         from agents.rl import env_kwargs_of, task_of
         from crane_env import DEFAULT_PARAMS
         from crane_env.task import obs_dim
 
-        cfg = residual_config({"base": base, "base_kwargs": base_kwargs, "scale": scale, "warmup": warmup})
+        cfg = residual_config({"base": base, "base_kwargs": base_kwargs, "scale": scale, "warmup": warmup, "zero_init": zero_init})
         kwargs = env_kwargs_of(env_id, env_kwargs)
         self.env_id = env_id
         self.task = task_of(env_id, kwargs)
         if self.task.target_position:
             raise ValueError(f"residual: {env_id} has a target angle; residual policies support the tasks without one")
         self.base, self.base_kwargs, self.scale, self.warmup = cfg["base"], cfg["base_kwargs"], cfg["scale"], cfg["warmup"]
+        self.zero_init = cfg["zero_init"]
         self.nominal = kwargs.get("params") or DEFAULT_PARAMS
         self.target_speed = kwargs.get("target_speed")
         self.sensors = kwargs.get("sensors")
@@ -128,7 +135,8 @@ class ResidualBase:
 
     def config(self) -> dict[str, Any]:
         """The ``residual`` hyperparameter this base was built from."""
-        return {"base": self.base, "base_kwargs": dict(self.base_kwargs), "scale": self.scale, "warmup": self.warmup}
+        return {"base": self.base, "base_kwargs": dict(self.base_kwargs), "scale": self.scale, "warmup": self.warmup,
+                "zero_init": self.zero_init}  # fmt: skip
 
     # ------------------------------------------------------------------ designs
     def design(self, observation: np.ndarray | None):
@@ -246,6 +254,17 @@ def _vec_env_wrapper():
             return self.base.augment(obs, self._base_action), rewards, dones, infos
 
     return ResidualVecEnv
+
+
+def zero_action_head(model) -> None:
+    """Zero the policy's action head (weights and bias): a fresh residual policy's mean action is
+    then exactly zero, so it starts as its base (``zero_init``; SB3's own initialisation, gain
+    0.01, leaves a small state-dependent output that already moves the base's yardsticks)."""
+    import torch as th
+
+    with th.no_grad():
+        model.policy.action_net.weight.zero_()
+        model.policy.action_net.bias.zero_()
 
 
 def critic_warmup(steps: int):

@@ -37,7 +37,7 @@ import yaml
 from agents.demo_starts import demo_config, demo_library
 from agents.kickstart import kick_config, kickstart
 from agents.policy import VECNORM_SUFFIX
-from agents.residual import RESIDUAL_CONFLICTS, ResidualBase, critic_warmup, residual_config, residual_vec_env
+from agents.residual import RESIDUAL_CONFLICTS, ResidualBase, critic_warmup, residual_config, residual_vec_env, zero_action_head
 from agents.validation import check_hyperparams
 from crane_env.metrics import beats
 
@@ -631,6 +631,8 @@ def build(cfg: TrainConfig, trial=None):
             raise ValueError(f"{cfg.algo} rejects the hyperparameters: {type(exc).__name__}: {exc}") from None
         if hp.get("hold_load_init"):
             init_hold_load(model, hold_load_action(cfg.env_id, env_kwargs))
+        if residual is not None and residual["zero_init"]:
+            zero_action_head(model)
         if kick is not None:
             report = kickstart(model, venv, cfg.env_id, env_kwargs, kick, cfg.seed)
             (run_dir / "kickstart.yml").write_text(yaml.safe_dump(_to_yaml(report), sort_keys=False))

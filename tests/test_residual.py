@@ -39,7 +39,7 @@ def test_plant_entries_read_back_within_float32():
 
 def test_residual_config_defaults_and_errors():
     assert residual_config(None) is None and residual_config(False) is None
-    assert residual_config(True) == {"base": "tracking", "base_kwargs": {}, "scale": 0.5, "warmup": 0}
+    assert residual_config(True) == {"base": "tracking", "base_kwargs": {}, "scale": 0.5, "warmup": 0, "zero_init": True}
     assert residual_config({"base": "lqr", "scale": 1})["base"] == "lqr"
     with pytest.raises(ValueError, match="residual.scale"):
         residual_config({"scale": 0})
@@ -113,7 +113,7 @@ def test_residual_policy_trains_saves_and_loads(tmp_path):
     train(cfg)
     policy = load_policy(tmp_path / "run" / "model.zip")
     assert policy.residual is not None and policy.residual.informed and policy.n_stack == 4
-    assert policy.residual.config() == {"base": "robust", "base_kwargs": {}, "scale": 0.5, "warmup": 128}
+    assert policy.residual.config() == {"base": "robust", "base_kwargs": {}, "scale": 0.5, "warmup": 128, "zero_init": True}
     assert policy.model.observation_space.shape == (4 * 17,)
     check_policy(policy, "SlewCraneInformed-v0")
     import gymnasium as gym
@@ -139,8 +139,11 @@ def test_critic_warmup_freezes_the_actor_only(tmp_path):
     actor = lambda: [p.detach().clone() for p in (*pol.mlp_extractor.policy_net.parameters(), *pol.action_net.parameters(), pol.log_std)]  # noqa: E731
     critic = lambda: [p.detach().clone() for p in pol.mlp_extractor.value_net.parameters()]  # noqa: E731
     a0, c0 = actor(), critic()
+    assert not pol.action_net.weight.any() and not pol.action_net.bias.any()  # (zero_init: it starts as its base)
     model.learn(256, callback=callbacks)
     assert all(th.equal(x, y) for x, y in zip(a0, actor()))
     assert not all(th.equal(x, y) for x, y in zip(c0, critic()))
     with pytest.raises(ValueError, match="residual.warmup"):
         residual_config({"warmup": -1})
+    with pytest.raises(ValueError, match="residual.zero_init"):
+        residual_config({"zero_init": "yes"})

@@ -98,9 +98,12 @@ SlewCraneStop-v0: &stop
 SlewCraneStopRandom-v0:
   <<: *stop
 
-# The informed stop: the informed start-up's residual policy on the stop's robust tracking design.
+# The informed stop: the informed start-up's residual policy on the stop's robust tracking design,
+# with SB3's own initialisation of the action head (zero_init: false, as trained and shipped:
+# docs/robust.md).
 SlewCraneStopInformed-v0:
   <<: *informed
+  residual: {base: robust, scale: 0.5, warmup: 250000, zero_init: false}
   env_kwargs:
     reward_config: {w_speed_lin: 0.5, w_oscillation_lin: 1.0, cost_cap: 3.0, bonus_usable: 3.0}
     sensors: realistic
