@@ -33,11 +33,12 @@ def mapping_option(key: str, value: Any, defaults: dict[str, Any]) -> dict[str, 
     return cfg
 
 
-def check_teacher(key: str, name: Any, excluded: Iterable[str], also: Iterable[str] = (), what: str = "a baseline") -> str:
+def check_teacher(key: str, name: Any, excluded: Iterable[str], also: Iterable[str] = (), what: str = "a baseline",
+                  field: str = "teacher") -> str:  # fmt: skip
     """``name`` if it names a baseline (agents.baselines, extra ones included) not in ``excluded``,
-    or one of ``also``; else ``ValueError`` saying ``{key}.teacher must be {what}``."""
+    or one of ``also``; else ``ValueError`` saying ``{key}.{field} must be {what}``."""
     from agents.baselines import ALL_BASELINES
 
     if name in set(also) or (name in ALL_BASELINES and name not in set(excluded)):
         return str(name)
-    raise ValueError(f"{key}.teacher must be {what}, got {name!r}")
+    raise ValueError(f"{key}.{field} must be {what}, got {name!r}")

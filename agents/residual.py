@@ -68,18 +68,12 @@ def residual_config(value: Any) -> dict[str, Any] | None:
             through the env (``direct`` is not), a ``base_kwargs`` that is not a mapping or a
             ``scale`` that is not a positive finite number.
     """
-    raw = dict(value) if isinstance(value, dict) else value
-    if isinstance(raw, dict) and "base" in raw:  # (mapping_option's teacher fields are named teacher*)
-        raw["teacher"], raw["teacher_kwargs"] = raw.pop("base"), raw.pop("base_kwargs", None)
-    defaults = {"teacher": DEFAULTS["base"], "teacher_kwargs": None, "scale": DEFAULTS["scale"], "warmup": DEFAULTS["warmup"],
-                "zero_init": DEFAULTS["zero_init"]}  # fmt: skip
-    try:
-        cfg = mapping_option(RESIDUAL_KEY, raw, defaults)
-    except ValueError as exc:
-        raise ValueError(str(exc).replace("teacher_kwargs", "base_kwargs").replace("'teacher'", "'base'")) from None
+    cfg = mapping_option(RESIDUAL_KEY, value, DEFAULTS)
     if cfg is None:
         return None
-    base = check_teacher(RESIDUAL_KEY, cfg["teacher"], excluded=("direct",), what="a baseline other than direct")
+    base = check_teacher(RESIDUAL_KEY, cfg["base"], excluded=("direct",), what="a baseline other than direct", field="base")
+    if cfg["base_kwargs"] is not None and not isinstance(cfg["base_kwargs"], dict):
+        raise ValueError(f"{RESIDUAL_KEY}.base_kwargs must be a mapping, got {cfg['base_kwargs']!r}")
     scale = cfg["scale"]
     if isinstance(scale, bool) or not isinstance(scale, (int, float)) or not (math.isfinite(scale) and scale > 0):
         raise ValueError(f"{RESIDUAL_KEY}.scale must be a positive finite number, got {scale!r}")
@@ -89,7 +83,7 @@ def residual_config(value: Any) -> dict[str, Any] | None:
         raise ValueError(f"{RESIDUAL_KEY}.warmup must be a whole number of env steps >= 0, got {warmup!r}")
     if not isinstance(cfg["zero_init"], bool):
         raise ValueError(f"{RESIDUAL_KEY}.zero_init must be true or false, got {cfg['zero_init']!r}")
-    return {"base": base, "base_kwargs": dict(cfg["teacher_kwargs"]), "scale": float(scale), "warmup": int(warmup),
+    return {"base": base, "base_kwargs": dict(cfg["base_kwargs"] or {}), "scale": float(scale), "warmup": int(warmup),
             "zero_init": cfg["zero_init"]}  # fmt: skip
 
 
@@ -108,8 +102,8 @@ class ResidualBase:
     n_extra = 1  #: entries appended to the observation (the base's action)
 
     def __init__(self, env_id: str, env_kwargs: dict[str, Any] | None = None, base: str = DEFAULTS["base"],
-                 base_kwargs: dict[str, Any] | None = None, scale: float = DEFAULTS["scale"], warmup: int = 0,
-                 zero_init: bool = True):  # fmt: skip
+                 base_kwargs: dict[str, Any] | None = None, scale: float = DEFAULTS["scale"], warmup: int = DEFAULTS["warmup"],
+                 zero_init: bool = DEFAULTS["zero_init"]):  # fmt: skip
         from agents.rl import env_kwargs_of, task_of
         from crane_env import DEFAULT_PARAMS
         from crane_env.task import obs_dim
@@ -143,11 +137,11 @@ class ResidualBase:
         """The base designed from one raw observation (the measured plant of an informed env; the
         nominal plant for a blind env or ``None``), cached."""
         from agents.baselines import make_baseline
-        from crane_env.sensors import plant_from_entries
+        from crane_env.sensors import PLANT_ENTRIES, plant_from_entries
 
         p = self.nominal
         if self.informed and observation is not None:
-            entries = np.asarray(observation)[self.n_task_obs : self.n_task_obs + 5]
+            entries = np.asarray(observation)[self.n_task_obs : self.n_task_obs + len(PLANT_ENTRIES)]
             try:
                 p = plant_from_entries(entries, self.nominal)
             except ValueError:
@@ -272,13 +266,14 @@ def critic_warmup(steps: int):
     first ``steps`` env steps: the value function learns the base's returns before its advantages
     move the policy (otherwise PPO's first updates, on a random critic, walk the residual away from
     its base)."""
+    import torch as th
     from stable_baselines3.common.callbacks import BaseCallback
 
     class CriticWarmup(BaseCallback):
         def _actor(self):
             pol = self.model.policy
             params = [*pol.mlp_extractor.policy_net.parameters(), *pol.action_net.parameters()]
-            return params + ([pol.log_std] if isinstance(getattr(pol, "log_std", None), __import__("torch").nn.Parameter) else [])
+            return params + ([pol.log_std] if isinstance(getattr(pol, "log_std", None), th.nn.Parameter) else [])
 
         def _on_training_start(self) -> None:
             self._set(self.model.num_timesteps >= steps)

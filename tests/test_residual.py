@@ -41,6 +41,12 @@ def test_residual_config_defaults_and_errors():
     assert residual_config(None) is None and residual_config(False) is None
     assert residual_config(True) == {"base": "tracking", "base_kwargs": {}, "scale": 0.5, "warmup": 0, "zero_init": True}
     assert residual_config({"base": "lqr", "scale": 1})["base"] == "lqr"
+    assert residual_config({"base_kwargs": {"limits": {"command": 0.95}}}) == {  # (the default base, its arguments given)
+        "base": "tracking", "base_kwargs": {"limits": {"command": 0.95}}, "scale": 0.5, "warmup": 0, "zero_init": True}
+    with pytest.raises(ValueError, match="residual.base_kwargs must be a mapping"):
+        residual_config({"base_kwargs": 3})
+    with pytest.raises(ValueError, match="residual.base must be"):
+        residual_config({"base": "nothing"})
     with pytest.raises(ValueError, match="residual.scale"):
         residual_config({"scale": 0})
     with pytest.raises(ValueError, match="other than direct"):
