@@ -85,15 +85,24 @@ def algo_of(path: Path) -> str | None:
     return None
 
 
-def trained_normalized(path: Path) -> bool | None:
-    """Whether the sidecar / ``config.yml`` of model ``path`` says it was trained with observation
-    normalisation (``hyperparams.normalize``, also under ``config``); ``None`` if none says."""
+def _training_config(path: Path) -> tuple[dict, str | None] | None:
+    """The first training configuration of model ``path``'s sidecar / ``config.yml`` (a mapping with
+    ``hyperparams``, also under ``config``) and its env id; ``None`` if none has one."""
     for cfg in _sidecars(path):
         for node in (cfg, cfg.get("config")):
             if isinstance(node, dict) and isinstance(node.get("hyperparams"), dict):
-                norm = node["hyperparams"].get("normalize")
-                return bool(norm) and (not isinstance(norm, dict) or bool(norm.get("norm_obs", True)))
+                return node["hyperparams"], node.get("env_id") or cfg.get("env_id")
     return None
+
+
+def trained_normalized(path: Path) -> bool | None:
+    """Whether the sidecar / ``config.yml`` of model ``path`` says it was trained with observation
+    normalisation (``hyperparams.normalize``, also under ``config``); ``None`` if none says."""
+    found = _training_config(path)
+    if found is None:
+        return None
+    norm = found[0].get("normalize")
+    return bool(norm) and (not isinstance(norm, dict) or bool(norm.get("norm_obs", True)))
 
 
 def residual_of(path: Path):
@@ -102,17 +111,14 @@ def residual_of(path: Path):
     ``None`` for a plain policy."""
     from agents.residual import ResidualBase, residual_config
 
-    for cfg in _sidecars(path):
-        for node in (cfg, cfg.get("config")):
-            if isinstance(node, dict) and isinstance(node.get("hyperparams"), dict):
-                res = residual_config(node["hyperparams"].get("residual"))
-                if res is None:
-                    return None
-                env_id = node.get("env_id") or cfg.get("env_id")
-                if not env_id:
-                    raise ValueError(f"{path}: a residual policy whose configuration names no env_id")
-                return ResidualBase(str(env_id), node["hyperparams"].get("env_kwargs"), **res)
-    return None
+    found = _training_config(path)
+    res = None if found is None else residual_config(found[0].get("residual"))
+    if res is None:
+        return None
+    hp, env_id = found
+    if not env_id:
+        raise ValueError(f"{path}: a residual policy whose configuration names no env_id")
+    return ResidualBase(str(env_id), hp.get("env_kwargs"), **res)
 
 
 def load_model(path: str | Path, algo: str | None = None, env=None, device: str = "cpu") -> tuple[Any, Path | None]:

@@ -39,7 +39,7 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
-from bench_train import run_timing, train_run  # noqa: E402  (bench/ is the script's folder, on sys.path)
+from bench_train import ensure_run, run_timing  # noqa: E402  (bench/ is the script's folder, on sys.path)
 
 #: The issue's bars (realistic sensors, held-out plants, per training seed): informed and blind.
 BARS = {
@@ -165,12 +165,8 @@ def main(argv: list[str] | None = None) -> int:
             runs = {}
             for k in args.seeds:
                 run = args.runs / f"robust_{env_id}_{k}"
-                if not (run / "best_model.zip").exists():
-                    if args.no_train:
-                        print(f"{env_id} seed {k}: no best model in {run}", file=sys.stderr)
-                        continue
-                    train_run("ppo", env_id, k, run, shlex.split(args.train_args))
-                runs[k] = run
+                if ensure_run("ppo", env_id, k, run, "best_model.zip", args.no_train, shlex.split(args.train_args)):
+                    runs[k] = run
             if not runs:
                 continue
             res = bench_env(env_id, runs, args)

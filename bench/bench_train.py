@@ -42,6 +42,19 @@ def train_run(algo: str, env_id: str, seed: int, run: Path, extra: list[str] | t
     return wall
 
 
+def ensure_run(algo: str, env_id: str, seed: int, run: Path, done: str, no_train: bool,
+               extra: list[str] | tuple[str, ...] = ()) -> bool:  # fmt: skip
+    """Whether ``run`` holds a finished run (its file ``done``), trained first with :func:`train_run`
+    unless ``no_train`` (then a missing run is reported on stderr and ``False`` returned)."""
+    if (run / done).exists():
+        return True
+    if no_train:
+        print(f"{env_id} {algo} seed {seed}: no {done} in {run}", file=sys.stderr)
+        return False
+    train_run(algo, env_id, seed, run, extra)
+    return True
+
+
 def run_timing(run: Path) -> dict:
     """A finished run's ``wall_time_s``, ``steps``, ``steps_per_s`` (its ``summary.yml``) and the whole
     command's ``command_wall_s`` (``bench_command.json``); ``None`` for what the run folder does not hold."""
@@ -105,11 +118,8 @@ def main(argv: list[str] | None = None) -> int:
     for algo in args.algos:
         for seed in args.seeds:
             run = args.runs / f"{algo}_{args.env}_{seed}"
-            if not (run / "summary.yml").exists():
-                if args.no_train:
-                    print(f"{algo} seed {seed}: no finished run in {run}", file=sys.stderr)
-                    continue
-                train_run(algo, args.env, seed, run)
+            if not ensure_run(algo, args.env, seed, run, "summary.yml", args.no_train):
+                continue
             rows.append({"algo": algo, "seed": seed, **summarise(run, limit, task)})
 
     print(f"{args.env}: LP limit (SPEC §4, §8): {limit:.2f} s")

@@ -183,7 +183,8 @@ def _limit_rows(
         if limits.floor is not None:
             floors.append((step(limits.touch), K, limits.floor * omega))
     ceiling = task.speed_limit
-    if not rows and not floors and ceiling is None and limits.stiffness is None:
+    on_states = bool(rows or floors) or ceiling is not None  # (rows on the states along the plan)
+    if not on_states and limits.stiffness is None:
         return np.zeros((0, K)), np.zeros(0)
     A, b = [], []
     if limits.stiffness is not None:  # |z_K - z*| <= band (tolerance units) on every c (1 + f s)
@@ -192,7 +193,7 @@ def _limit_rows(
             Ae, be = _terminal_system(q, omega, K, dt, n_sub, task, theta)
             A += [Ae, -Ae]
             b += [be + limits.stiffness_band, limits.stiffness_band - be]
-        if not rows and not floors and ceiling is None:
+        if not on_states:
             return np.concatenate(A), np.concatenate(b)
     Z, c = _responses(p, omega, K, dt, n_sub, task, theta)
     if ceiling is not None:  # beta'_k / (limit omega) <= 1
