@@ -180,7 +180,8 @@ def test_stiffness_robust_plan_ends_near_rest_on_every_stiffness_of_the_spread()
     [({"stiffness": 1.0}, "stiffness"), ({"stiffness_band": 0.0}, "stiffness_band"),
      ({"command": 1.5}, "command"), ({"command": 0.0}, "command"), ({"offset": -1.0}, "offset"),
      ({"elastic": float("nan")}, "elastic"), ({"swing": 1.0}, "unknown"), ("tight", "limits"),
-     ({"floor": 0.5}, "floor"), ({"touch": 2.0, "floor": 1.5}, "floor")],
+     ({"floor": 0.5}, "floor"), ({"touch": 2.0, "floor": 1.5}, "floor"), ({"free_ends": 0.0}, "free_ends"),
+     ({"free_ends": True}, "free_ends")],
 )  # fmt: skip
 def test_bad_plan_limits_raise(limits, match):
     with pytest.raises(ValueError, match=match):

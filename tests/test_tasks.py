@@ -13,7 +13,7 @@ from scipy.integrate import solve_ivp
 import crane_env  # noqa: F401  (registers the envs)
 from agents.baselines import make_baseline, make_baselines
 from agents.baselines.direct import direct_move_commands, direct_stop_commands
-from agents.baselines.optimal import lp_plan
+from agents.baselines.optimal import PlanLimits, lp_plan, lp_steps
 from agents.evaluation import evaluate_controller
 from crane_env import DEFAULT_PARAMS, metrics, task
 from crane_env.env import SlewCraneEnv, SlewCraneMoveEnv, SlewCraneStopEnv, state_from_observation
@@ -190,10 +190,11 @@ def test_target_angle_is_an_option_of_the_move_only():
 
 
 # --------------------------------------------------------------------------- the LP limit, the direct baselines
-@pytest.mark.parametrize("name, deg", [("stop", None), ("move", 30.0), ("move", 60.0)])
-def test_lp_plans_end_at_the_terminal_state_with_zero_residual_and_keep_the_speed_limit(name, deg):
+@pytest.mark.parametrize("name, deg, free_ends", [("stop", None, None), ("move", 30.0, None), ("move", 60.0, None),
+                                             ("move", 100.0, 6.0), ("move", 101.3, 6.0)])  # fmt: skip
+def test_lp_plans_end_at_the_terminal_state_with_zero_residual_and_keep_the_speed_limit(name, deg, free_ends):
     theta = 0.0 if deg is None else math.radians(deg)
-    plan = lp_plan(P, task=name, theta=theta)
+    plan = lp_plan(P, task=name, theta=theta, limits=PlanLimits(free_ends=free_ends))
     assert plan.terminal_error < 1e-6
     env = gym.make(make_task(name).env_id, **({} if deg is None else {"target_angle": deg}),
                    episode_seconds=plan.seconds + 12.0, max_episode_steps=round((plan.seconds + 12.0) / 0.05))  # fmt: skip
@@ -213,6 +214,24 @@ def test_lp_plans_end_at_the_terminal_state_with_zero_residual_and_keep_the_spee
     y = env.unwrapped.yardsticks()
     assert y["time_to_usable"] is not None and y["time_to_usable"] <= plan.seconds
     assert max(y["residual_d_g"], y["residual_d_p"]) < 1e-6
+
+
+def test_a_move_plan_with_free_ends_holds_the_cruise_and_is_the_fewest_periods_of_its_family():
+    """PlanLimits.free_ends: the commands between the plan's first and last free_ends seconds are M0;
+    the plan is as long as the LP's where that leaves every command free, and otherwise the fewest
+    periods whose farthest plan reaches the target (the target between the farthest reaches of one
+    period less and of its own length: the mixture of the two plans)."""
+    from agents.baselines.optimal import _farthest
+    from crane_env import CONTROL_DT, N_SUBSTEPS
+
+    limits = PlanLimits(free_ends=6.0)
+    assert lp_plan(P, task="move", theta=math.radians(30), limits=limits).steps == lp_steps(P, task="move", theta=math.radians(30))
+    theta = math.radians(100.0)
+    plan = lp_plan(P, task="move", theta=theta, limits=limits)
+    np.testing.assert_array_equal(plan.commands[120:-121], P.M0)  # (the shorter plan of the mixture frees one more)
+    far = lambda K: _farthest(P, W, CONTROL_DT, N_SUBSTEPS, limits, make_task("move"), K)[0]  # noqa: E731
+    assert far(plan.steps - 1) < theta <= far(plan.steps) + 1e-12
+    assert plan.steps >= lp_steps(P, task="move", theta=theta)  # (no plan is shorter than the LP limit)
 
 
 def test_lp_limits_of_the_new_tasks_are_below_the_rigid_bounds_only_by_the_swing():

@@ -82,6 +82,18 @@ class PlanLimits:
             (the zero-residual terminal state still holds on the design plant). A multi-model plan:
             a little longer than the design plant's limit, far less residual off it.
         stiffness_band: that bound (a fraction of the tolerances; 0.5 by default).
+        free_ends: the commands are free only in the plan's first and last ``free_ends`` seconds;
+            in between the drive holds ``M0`` (the move's cruise at the speed limit, where the
+            time-optimal plan holds it too). A move's plan is then taken from a table per plant of
+            the farthest target each plan length reaches (:func:`_farthest`, LPs of at most
+            ``2 free_ends / dt`` commands, cached), as the mixture of two of its plans: a plan per
+            target angle in milliseconds once the table is filled (with 12 s, about 90 s for every
+            length of the 15-180 degree moves on this 2-core machine; the plain LP takes 3 s at 90
+            and 19 s at 180 degrees per target). The plan is at least as long as the LP limit, and
+            longer where the load's sway would have been cancelled during the cruise (with 12 s on
+            the nominal plant: 1.008x at 180 degrees; 30, 60, 75, 90 and 120 degrees exact). A plan
+            of at most ``2 free_ends`` is the plain LP's length. Not the smoothest plan of its length
+            (the table's plans are the LP's vertices).
     """
 
     command: float = 1.0
@@ -93,11 +105,13 @@ class PlanLimits:
     duration: float | None = None
     stiffness: float | None = None
     stiffness_band: float = 0.5
+    free_ends: float | None = None
 
     def __post_init__(self) -> None:
         if isinstance(self.command, bool) or not (isinstance(self.command, (int, float)) and 0.0 < self.command <= 1.0):
             raise ValueError(f"PlanLimits.command must be in (0, 1], got {self.command!r}")
-        for name in ("offset", "elastic", "reach", "touch", "floor", "duration", "stiffness", "stiffness_band"):
+        for name in ("offset", "elastic", "reach", "touch", "floor", "duration", "stiffness", "stiffness_band",
+                     "free_ends"):
             v = getattr(self, name)
             if v is not None and (isinstance(v, bool) or not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0)):
                 raise ValueError(f"PlanLimits.{name} must be a positive number or None, got {v!r}")
@@ -239,32 +253,117 @@ def _solve(
     task: Task = START, theta: float = 0.0,
 ):  # fmt: skip
     limits = NO_LIMITS if limits is None else limits
-    A, b = _terminal_system(p, omega, K, dt, n_sub, task, theta)
-    L, l = _limit_rows(p, omega, K, dt, n_sub, limits, task, theta)
-    bounds = [(-limits.command, limits.command)] * K
+    A, b, L, l, D, d, held = _system(p, omega, K, dt, n_sub, limits, task, theta)
+    n, m = A.shape[1], D.shape[0]  # (smooth: minimise sum s_k with s_k >= |u_k - u_(k-1)|, k = 0..K)
+    bounds = [(-limits.command, limits.command)] * n
     if not smooth:
         ub = {"A_ub": L, "b_ub": l} if len(l) else {}
-        return linprog(np.zeros(K), A_eq=A, b_eq=b, bounds=bounds, method="highs", **ub)
-    # minimise sum s_k with s_k >= |u_k - u_(k-1)|, k = 0..K (u_(-1) = u_K = M0/M_max)
+        res = linprog(np.zeros(n), A_eq=A, b_eq=b, bounds=bounds, method="highs", **ub)
+    else:
+        I = np.eye(m)
+        res = linprog(
+            np.r_[np.zeros(n), np.ones(m)],
+            A_ub=np.block([[D, -I], [-D, -I], [L, np.zeros((len(l), m))]]),
+            b_ub=np.r_[d, -d, l],
+            A_eq=np.c_[A, np.zeros((A.shape[0], m))],
+            b_eq=b,
+            bounds=bounds + [(0.0, None)] * m,
+            method="highs",
+        )
+    if res.status == 0:
+        u = np.full(K, p.M0 / p.M_max)
+        u[~held] = res.x[:n]
+        res.x = u
+    return res
+
+
+def _system(p: CraneParams, omega: float, K: int, dt: float, n_sub: int, limits: PlanLimits | None, task: Task, theta: float):
+    """The LP of a plan of ``K`` periods in its free commands (units of ``M_max``): the terminal
+    equalities ``A u = b``, the limits ``L u <= l``, the total variation's differences ``D u - d``
+    (``u_(-1) = u_K = M0/M_max``) and the mask ``held`` ``(K,)`` of the commands held at ``M0``
+    (:attr:`PlanLimits.free_ends`), whose share is on the right-hand sides."""
+    limits = NO_LIMITS if limits is None else limits
+    A, b = _terminal_system(p, omega, K, dt, n_sub, task, theta)
+    L, l = _limit_rows(p, omega, K, dt, n_sub, limits, task, theta)
     hold = p.M0 / p.M_max
     D = np.zeros((K + 1, K))
     D[np.arange(K), np.arange(K)] = 1.0
     D[np.arange(1, K + 1), np.arange(K)] = -1.0
     d = np.zeros(K + 1)
     d[0], d[-1] = hold, -hold  # D u - d = (u_k - u_(k-1))_k
-    I = np.eye(K + 1)
-    res = linprog(
-        np.r_[np.zeros(K), np.ones(K + 1)],
-        A_ub=np.block([[D, -I], [-D, -I], [L, np.zeros((len(l), K + 1))]]),
-        b_ub=np.r_[d, -d, l],
-        A_eq=np.c_[A, np.zeros((A.shape[0], K + 1))],
-        b_eq=b,
-        bounds=bounds + [(0.0, None)] * (K + 1),
-        method="highs",
-    )
-    if res.status == 0:
-        res.x = res.x[:K]
-    return res
+    held = np.zeros(K, dtype=bool)
+    if limits.free_ends is not None:
+        ends = math.ceil(limits.free_ends / dt - 1e-9)
+        held[ends : K - ends] = True
+    if held.any():  # the held commands move to the right-hand sides
+        b, l, d = b - A[:, held].sum(1) * hold, l - L[:, held].sum(1) * hold, d - D[:, held].sum(1) * hold
+        A, L, D = A[:, ~held], L[:, ~held], D[:, ~held]
+        D, d = D[D.any(1)], d[D.any(1)]  # (a step between two held commands varies by nothing)
+    return A, b, L, l, D, d, held
+
+
+def _by_reach(limits: PlanLimits, task: Task) -> bool:
+    """Whether a plan of ``task`` under ``limits`` comes from :func:`_farthest`'s table (a task with
+    a target angle, :attr:`PlanLimits.free_ends`, no limit that depends on the target)."""
+    return task.target_position and limits.free_ends is not None and limits.stiffness is None and limits.duration is None
+
+
+@lru_cache(maxsize=4096)
+def _farthest(p: CraneParams, omega: float, dt: float, n_sub: int, limits: PlanLimits, task: Task, K: int):
+    """The farthest target a plan of ``K`` periods reaches at rest under ``limits`` and the task's
+    speed limit: ``(theta_max [rad], commands (K,) [units of M_max])``, ``(-inf, None)`` if none.
+
+    The terminal state is affine in the commands and the target together, and the limits do not
+    depend on the target, so the plans of ``K`` periods and their targets form a convex set: every
+    target between those of two plans of ``K`` periods is reached by their mixture, in ``K``
+    periods, within every limit (:func:`_reach_plan`)."""
+    A, b, L, l, _, _, held = _system(p, omega, K, dt, n_sub, limits, task, 0.0)
+    # in the task frame of theta = 0 the end angle is beta_K = (A[0] u - b[0]) OFFSET_TOL / rho: maximise it
+    ub = {"A_ub": L, "b_ub": l} if len(l) else {}
+    res = linprog(-A[0], A_eq=A[1:], b_eq=b[1:], bounds=[(-limits.command, limits.command)] * A.shape[1], method="highs", **ub)
+    if res.status != 0:
+        return -math.inf, None
+    u = np.full(K, p.M0 / p.M_max)
+    u[~held] = np.clip(res.x, -limits.command, limits.command)
+    return float((A[0] @ res.x - b[0]) * metrics.OFFSET_TOL / p.rho), u
+
+
+def _reach_steps(p: CraneParams, omega: float, dt: float, n_sub: int, limits: PlanLimits, task: Task, theta: float) -> int:
+    """The fewest periods whose farthest plan (:func:`_farthest`) reaches ``theta``: from the rigid
+    crane's time, grown geometrically and bisected, then stepped down while a shorter one reaches
+    (the farthest targets are cached per length: a new target mostly costs no LP)."""
+    reach = lambda K: _farthest(p, omega, dt, n_sub, limits, task, K)[0] >= theta - 1e-12  # noqa: E731
+    lo = max(1, int(task.min_time(p, omega, theta, limits.command * p.M_max) / dt))
+    step, hi = 1, lo
+    while not reach(hi):
+        lo, hi, step = hi, hi + step, 2 * step
+        if hi * dt > MAX_PLAN_SECONDS:
+            raise ValueError(f"no zero-residual plan within {MAX_PLAN_SECONDS} s for these parameters")
+    while hi - lo > 1:  # lo does not reach (or is the guess), hi does
+        mid = (lo + hi) // 2
+        lo, hi = (lo, mid) if reach(mid) else (mid, hi)
+    while hi > 1 and reach(hi - 1):  # (the swinging load may run ahead of the crane: the rigid time is a guess)
+        hi -= 1
+    return hi
+
+
+def _reach_plan(p: CraneParams, omega: float, dt: float, n_sub: int, limits: PlanLimits, task: Task, theta: float) -> "LPPlan":
+    """The plan to ``theta`` of :func:`_reach_steps` periods: the mixture of that length's farthest
+    plan and the one period shorter's (then ``M0`` at rest: a plan of ``K`` periods too), which
+    reach either side of ``theta``: zero residual at ``theta``, every limit kept."""
+    K = _reach_steps(p, omega, dt, n_sub, limits, task, theta)
+    far, u_far = _farthest(p, omega, dt, n_sub, limits, task, K)
+    near, u_near = _farthest(p, omega, dt, n_sub, limits, task, K - 1) if K > 1 else (-math.inf, None)
+    if u_near is None or not near < theta:  # (a shorter plan that reaches past theta: the LP at K)
+        res = _solve(p, omega, K, dt, n_sub, False, limits, task, theta)
+        if res.status != 0:
+            raise ValueError(f"no zero-residual plan of {K * dt:.2f} s to {math.degrees(theta):.2f} degrees under {limits}")
+        u = res.x
+    else:
+        lam = min(1.0, (theta - near) / (far - near))
+        u = lam * u_far + (1.0 - lam) * np.r_[u_near, p.M0 / p.M_max]
+    A, b = _terminal_system(p, omega, K, dt, n_sub, task, theta)
+    return LPPlan(commands=u * p.M_max, seconds=K * dt, steps=K, terminal_error=float(np.abs(A @ u - b).max()))
 
 
 def _plan_key(p: CraneParams, omega, dt, n_sub, limits, task, theta) -> tuple:
@@ -316,6 +415,8 @@ def lp_steps(
 
 @lru_cache(maxsize=256)
 def _lp_steps(p: CraneParams, omega: float, dt: float, n_sub: int, limits: PlanLimits, task: Task, theta: float) -> int:
+    if _by_reach(limits, task):
+        return _reach_steps(p, omega, dt, n_sub, limits, task, theta)
     feasible = lambda K: _solve(p, omega, K, dt, n_sub, False, limits, task, theta).status == 0  # noqa: E731
     # where to start: the rigid body cannot be faster than the command bound and M0 allow (the
     # start-up, the stop); for the move it is only a guess, checked below: under the speed limit
@@ -349,6 +450,8 @@ def _lp_steps(p: CraneParams, omega: float, dt: float, n_sub: int, limits: PlanL
 
 @lru_cache(maxsize=128)
 def _lp_plan(p: CraneParams, omega: float, dt: float, n_sub: int, limits: PlanLimits, task: Task, theta: float) -> LPPlan:
+    if _by_reach(limits, task):
+        return _reach_plan(p, omega, dt, n_sub, limits, task, theta)
     hi = _lp_steps(p, omega, dt, n_sub, limits, task, theta)
     res = _solve(p, omega, hi, dt, n_sub, True, limits, task, theta)
     if res.status != 0:  # the smoothing LP should never fail where the feasibility LP did not
