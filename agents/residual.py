@@ -26,8 +26,11 @@ One :class:`ResidualBase` serves the training env (:class:`ResidualVecEnv`, unde
 and the frame stack) and the trained policy (:class:`agents.policy.SB3Policy`): the same designs,
 the same observation, the same composition.
 
-Tasks with a target angle (the move) are not supported: the base's plan depends on the target,
-which the observation gives only through the remaining distance.
+For a task with a target angle (the move) the design takes the target, too, from the episode's
+first observation: the remaining distance ``rho theta`` at rest (``MoveTask.beta_from_extra``).
+A base that plans per target should plan cheaply: the move's default is ``tracking`` on the
+plan of :attr:`~agents.baselines.optimal.PlanLimits.free_ends` (a table per plant, then a
+mixture of two of its plans per target).
 
 The ``residual`` hyperparameter (agents/hyperparams/*.yml) turns it on::
 
@@ -112,8 +115,6 @@ class ResidualBase:
         kwargs = env_kwargs_of(env_id, env_kwargs)
         self.env_id = env_id
         self.task = task_of(env_id, kwargs)
-        if self.task.target_position:
-            raise ValueError(f"residual: {env_id} has a target angle; residual policies support the tasks without one")
         self.base, self.base_kwargs, self.scale, self.warmup = cfg["base"], cfg["base_kwargs"], cfg["scale"], cfg["warmup"]
         self.zero_init = cfg["zero_init"]
         self.nominal = kwargs.get("params") or DEFAULT_PARAMS
@@ -135,9 +136,11 @@ class ResidualBase:
     # ------------------------------------------------------------------ designs
     def design(self, observation: np.ndarray | None):
         """The base designed from one raw observation (the measured plant of an informed env; the
-        nominal plant for a blind env or ``None``), cached."""
+        nominal plant for a blind env or ``None``; the target angle of a move from its remaining
+        distance, 90 degrees for ``None``), cached."""
         from agents.baselines import make_baseline
         from crane_env.sensors import PLANT_ENTRIES, plant_from_entries
+        from crane_env.task import OBS_DIM
 
         p = self.nominal
         if self.informed and observation is not None:
@@ -146,18 +149,23 @@ class ResidualBase:
                 p = plant_from_entries(entries, self.nominal)
             except ValueError:
                 self.design_failures += 1
-        if p in self._designs:
-            self._designs.move_to_end(p)
-            return self._designs[p]
+        theta = 0.0
+        if self.task.target_position:  # (at the episode's start: beta = 0, so the task frame's beta is -theta)
+            extra = None if observation is None else np.asarray(observation, dtype=np.float64)[OBS_DIM : self.n_task_obs]
+            theta = math.pi / 2 if extra is None else float(-self.task.beta_from_extra(extra, p))
+        key = (p, theta)
+        if key in self._designs:
+            self._designs.move_to_end(key)
+            return self._designs[key]
         try:
             ctrl = make_baseline(self.base, p, target_speed=self.target_speed, task=self.task, sensors=self.sensors,
-                                 **self.base_kwargs)  # fmt: skip
+                                 theta=theta, **self.base_kwargs)  # fmt: skip
         except ValueError as exc:
-            if p is self.nominal:
+            if observation is None:
                 raise ValueError(f"residual: the base {self.base!r} cannot be designed ({exc})") from None
             self.design_failures += 1
             ctrl = self.design(None)
-        self._designs[p] = ctrl
+        self._designs[key] = ctrl
         if len(self._designs) > DESIGN_CACHE:
             self._designs.popitem(last=False)
         return ctrl

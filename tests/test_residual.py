@@ -53,8 +53,6 @@ def test_residual_config_defaults_and_errors():
         residual_config({"base": "direct"})
     with pytest.raises(ValueError, match="unknown residual key"):
         residual_config({"gain": 1})
-    with pytest.raises(ValueError, match="target angle"):
-        ResidualBase("SlewCraneMove-v0")
 
 
 @pytest.mark.parametrize("env_id,sensors", [("SlewCraneInformed-v0", "realistic"), ("SlewCraneRandom-v0", "ideal")])
@@ -71,6 +69,32 @@ def test_zero_residual_is_its_base_on_every_plant(env_id, sensors):
     assert r.time_to_usable["zero"] == r.time_to_usable["tracking"]
     assert not base.informed or all(t is not None for t in r.time_to_usable["zero"])
     assert len(base._designs) == (3 if base.informed else 1)  # (nominal + one per measured plant)
+
+
+def test_a_moves_base_is_designed_for_the_target_of_the_first_observation():
+    """The move: the base plans for the target the episode's first observation gives (its remaining
+    distance), and a zero residual drives the env exactly as that baseline does, to rest at the target."""
+    import math
+
+    import gymnasium as gym
+
+    from agents.baselines import make_baseline
+
+    kwargs = {"limits": {"free_ends": 8.0}}
+    base = ResidualBase("SlewCraneMove-v0", base="tracking", base_kwargs=kwargs)
+    zero = SB3Policy(ZeroModel(base.n_task_obs + 1), residual=base)
+    env = gym.make("SlewCraneMove-v0", episode_seconds=20.0, max_episode_steps=400)
+    obs, _ = env.reset(seed=0, options={"target_angle": 35.0})
+    ref = make_baseline("tracking", DEFAULT_PARAMS, task="move", theta=math.radians(35.0), **kwargs)
+    state, start, done = None, np.ones(1, bool), False
+    while not done:
+        a, _ = zero.predict(obs, episode_start=start)
+        b, state = ref.predict(obs[None], state, start)
+        assert a[0] == pytest.approx(float(b[0, 0]), abs=1e-4)  # (the target read from a float32 observation)
+        obs, _, term, trunc, _ = env.step(a)
+        start, done = np.zeros(1, bool), term or trunc
+    assert base._ctrl[0].theta == pytest.approx(math.radians(35.0), abs=1e-6)
+    assert env.unwrapped.yardsticks()["time_to_usable"] is not None
 
 
 def test_residual_vec_env_appends_the_base_action_and_adds_the_residual():
