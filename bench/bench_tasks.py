@@ -17,7 +17,8 @@ task's direct baseline and LP limit (SPEC §8), with the evaluation horizon of t
   residual sway (bar: under 5 cm);
 * both: the direct baseline is not usable, the LP plan ends with zero residual.
 
-Writes ``bench/results_tasks.json`` and prints one markdown table per env.
+Writes ``bench/results_tasks.json`` (the envs judged now; the others keep their rows) and prints one
+markdown table per env.
 """
 
 from __future__ import annotations
@@ -124,7 +125,12 @@ def main(argv: list[str] | None = None) -> int:
                       f"| {_fmt(row['time_to_usable_over_lp'])} | {row['bar']} | {_fmt(row.get('peak_speed_over_omega'), '.3f')} "
                       f"| {max(p['residual_d_g'], p['residual_d_p']):.3f} | {', '.join(lost) or '-'} "
                       f"| {'yes' if row['direct_usable'] else 'no'} | {'yes' if row['meets_bars'] else 'no'} |")  # fmt: skip
-    args.out.write_text(json.dumps(results, indent=2))
+    if not any(results.values()):
+        print(f"bench_tasks.py: no finished run to judge; {args.out} left as it is", file=sys.stderr)
+        return 2
+    # (the envs not judged now keep their rows, and so does an env none of whose runs is finished)
+    old = json.loads(args.out.read_text()) if args.out.exists() else {}
+    args.out.write_text(json.dumps({**old, **{k: v for k, v in results.items() if v}}, indent=2))
     return 0
 
 

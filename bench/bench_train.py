@@ -122,6 +122,10 @@ def main(argv: list[str] | None = None) -> int:
                 continue
             rows.append({"algo": algo, "seed": seed, **summarise(run, limit, task)})
 
+    if not rows:  # (not an empty table over the results of another day)
+        print(f"bench_train.py: no finished run of {args.env} in {args.runs} (drop --no-train to train); "
+              f"{args.out} left as it is", file=sys.stderr)
+        return 2
     print(f"{args.env}: LP limit (SPEC §4, §8): {limit:.2f} s")
     print("| algo | seed | command wall [s] | training wall [s] | steps/s | time_to_usable [s] | / LP limit "
           "| t95 [s] | dynamic factor | peak M [kN m] | residual d_p [m] | beats direct on every yardstick |")
