@@ -37,7 +37,9 @@ The ``residual`` hyperparameter (agents/hyperparams/*.yml) turns it on::
     residual: {base: tracking, base_kwargs: {}, scale: 0.5, warmup: 250000}
 
 ``warmup``: env steps for which only the value function learns (:func:`critic_warmup`);
-``zero_init`` (true by default): the fresh policy's action head is zero (:func:`zero_action_head`).
+``zero_init`` (true by default): the fresh policy's action head is zero (:func:`zero_action_head`);
+``bound`` (``clip`` by default, or ``reflect``): how the sum is kept within the drive's limit
+(:meth:`ResidualBase.compose`).
 """
 
 from __future__ import annotations
@@ -52,7 +54,10 @@ from agents.options import check_teacher, mapping_option
 
 #: The hyperparameter key and its defaults.
 RESIDUAL_KEY = "residual"
-DEFAULTS: dict[str, Any] = {"base": "tracking", "base_kwargs": None, "scale": 0.5, "warmup": 0, "zero_init": True}
+DEFAULTS: dict[str, Any] = {"base": "tracking", "base_kwargs": None, "scale": 0.5, "warmup": 0, "zero_init": True,
+                            "bound": "clip"}
+#: How the composed action is kept within the drive's limit (:meth:`ResidualBase.compose`).
+BOUNDS = ("clip", "reflect")
 #: Hyperparameters a residual policy cannot take, and why (checked by :func:`agents.rl.resolve`).
 RESIDUAL_CONFLICTS = {
     "kickstart": "the residual starts as its base: there is nothing to imitate",
@@ -86,8 +91,10 @@ def residual_config(value: Any) -> dict[str, Any] | None:
         raise ValueError(f"{RESIDUAL_KEY}.warmup must be a whole number of env steps >= 0, got {warmup!r}")
     if not isinstance(cfg["zero_init"], bool):
         raise ValueError(f"{RESIDUAL_KEY}.zero_init must be true or false, got {cfg['zero_init']!r}")
+    if cfg["bound"] not in BOUNDS:
+        raise ValueError(f"{RESIDUAL_KEY}.bound must be one of {list(BOUNDS)}, got {cfg['bound']!r}")
     return {"base": base, "base_kwargs": dict(cfg["base_kwargs"] or {}), "scale": float(scale), "warmup": int(warmup),
-            "zero_init": cfg["zero_init"]}  # fmt: skip
+            "zero_init": cfg["zero_init"], "bound": cfg["bound"]}  # fmt: skip
 
 
 class ResidualBase:
@@ -106,17 +113,18 @@ class ResidualBase:
 
     def __init__(self, env_id: str, env_kwargs: dict[str, Any] | None = None, base: str = DEFAULTS["base"],
                  base_kwargs: dict[str, Any] | None = None, scale: float = DEFAULTS["scale"], warmup: int = DEFAULTS["warmup"],
-                 zero_init: bool = DEFAULTS["zero_init"]):  # fmt: skip
+                 zero_init: bool = DEFAULTS["zero_init"], bound: str = DEFAULTS["bound"]):  # fmt: skip
         from agents.rl import env_kwargs_of, task_of
         from crane_env import DEFAULT_PARAMS
         from crane_env.task import obs_dim
 
-        cfg = residual_config({"base": base, "base_kwargs": base_kwargs, "scale": scale, "warmup": warmup, "zero_init": zero_init})
+        cfg = residual_config({"base": base, "base_kwargs": base_kwargs, "scale": scale, "warmup": warmup, "zero_init": zero_init,
+                               "bound": bound})  # fmt: skip
         kwargs = env_kwargs_of(env_id, env_kwargs)
         self.env_id = env_id
         self.task = task_of(env_id, kwargs)
         self.base, self.base_kwargs, self.scale, self.warmup = cfg["base"], cfg["base_kwargs"], cfg["scale"], cfg["warmup"]
-        self.zero_init = cfg["zero_init"]
+        self.zero_init, self.bound = cfg["zero_init"], cfg["bound"]
         self.nominal = kwargs.get("params") or DEFAULT_PARAMS
         self.target_speed = kwargs.get("target_speed")
         self.sensors = kwargs.get("sensors")
@@ -131,7 +139,7 @@ class ResidualBase:
     def config(self) -> dict[str, Any]:
         """The ``residual`` hyperparameter this base was built from."""
         return {"base": self.base, "base_kwargs": dict(self.base_kwargs), "scale": self.scale, "warmup": self.warmup,
-                "zero_init": self.zero_init}  # fmt: skip
+                "zero_init": self.zero_init, "bound": self.bound}  # fmt: skip
 
     # ------------------------------------------------------------------ designs
     def design(self, observation: np.ndarray | None):
@@ -215,10 +223,22 @@ class ResidualBase:
         return np.concatenate([obs, b], axis=-1)
 
     def compose(self, base_action: np.ndarray, policy_action: np.ndarray) -> np.ndarray:
-        """The executed action ``clip(a_base + scale a_policy, -1, 1)``, shaped like ``policy_action``."""
+        """The executed action, shaped like ``policy_action``: ``x = a_base + scale a_policy``, then
+        ``clip(x, -1, 1)`` (``bound: clip``) or ``x`` reflected at the limits, ``sign(x) (2 - |x|)``
+        beyond them (``bound: reflect``, then clipped).
+
+        Why ``reflect``: where the base saturates (a time-optimal plan's full torque), clipping makes
+        the return flat in the residual on one side: exploration that would exceed the limit costs
+        nothing, exploration below it costs time, so the policy gradient pushes the mean residual
+        outward there without bound (the clipped-action bias of Fujita and Maeda 2018, "Clipped
+        Action Policy Gradient"), and the push spreads to the unsaturated states nearby. Reflected,
+        a residual past the limit lowers the command as much as one below it: no one-sided push."""
         a = np.asarray(policy_action, dtype=np.float32)
         b = np.asarray(base_action, dtype=np.float32).reshape(a.shape)
-        return np.clip(b + self.scale * a, -1.0, 1.0).astype(np.float32)
+        x = b + self.scale * a
+        if self.bound == "reflect":
+            x = np.where(x > 1.0, 2.0 - x, np.where(x < -1.0, -2.0 - x, x))
+        return np.clip(x, -1.0, 1.0).astype(np.float32)
 
 
 def _vec_env_wrapper():

@@ -39,10 +39,12 @@ def test_plant_entries_read_back_within_float32():
 
 def test_residual_config_defaults_and_errors():
     assert residual_config(None) is None and residual_config(False) is None
-    assert residual_config(True) == {"base": "tracking", "base_kwargs": {}, "scale": 0.5, "warmup": 0, "zero_init": True}
+    assert residual_config(True) == {"base": "tracking", "base_kwargs": {}, "scale": 0.5, "warmup": 0, "zero_init": True,
+                                     "bound": "clip"}
     assert residual_config({"base": "lqr", "scale": 1})["base"] == "lqr"
     assert residual_config({"base_kwargs": {"limits": {"command": 0.95}}}) == {  # (the default base, its arguments given)
-        "base": "tracking", "base_kwargs": {"limits": {"command": 0.95}}, "scale": 0.5, "warmup": 0, "zero_init": True}
+        "base": "tracking", "base_kwargs": {"limits": {"command": 0.95}}, "scale": 0.5, "warmup": 0, "zero_init": True,
+        "bound": "clip"}
     with pytest.raises(ValueError, match="residual.base_kwargs must be a mapping"):
         residual_config({"base_kwargs": 3})
     with pytest.raises(ValueError, match="residual.base must be"):
@@ -53,6 +55,19 @@ def test_residual_config_defaults_and_errors():
         residual_config({"base": "direct"})
     with pytest.raises(ValueError, match="unknown residual key"):
         residual_config({"gain": 1})
+    with pytest.raises(ValueError, match="residual.bound must be one of"):
+        residual_config({"bound": "wrap"})
+
+
+def test_compose_clips_or_reflects_at_the_drives_limit():
+    """bound: clip cuts the sum at +-1; reflect mirrors it there (a residual past the limit lowers the
+    command as much as one short of it), so the executed action is symmetric about a saturated base."""
+    base = np.array([1.0, 1.0, -1.0, 0.2, 0.9], np.float32)
+    resid = np.array([0.4, -0.4, -0.6, 0.4, 0.6], np.float32)  # (scale 0.5: +-0.2, -0.3, 0.2, 0.3)
+    clip = ResidualBase("SlewCrane-v0").compose(base, resid)
+    np.testing.assert_allclose(clip, [1.0, 0.8, -1.0, 0.4, 1.0], atol=1e-6)
+    reflect = ResidualBase("SlewCrane-v0", bound="reflect").compose(base, resid)
+    np.testing.assert_allclose(reflect, [0.8, 0.8, -0.7, 0.4, 0.8], atol=1e-6)
 
 
 @pytest.mark.parametrize("env_id,sensors", [("SlewCraneInformed-v0", "realistic"), ("SlewCraneRandom-v0", "ideal")])
@@ -143,7 +158,8 @@ def test_residual_policy_trains_saves_and_loads(tmp_path):
     train(cfg)
     policy = load_policy(tmp_path / "run" / "model.zip")
     assert policy.residual is not None and policy.residual.informed and policy.n_stack == 4
-    assert policy.residual.config() == {"base": "robust", "base_kwargs": {}, "scale": 0.5, "warmup": 128, "zero_init": True}
+    assert policy.residual.config() == {"base": "robust", "base_kwargs": {}, "scale": 0.5, "warmup": 128, "zero_init": True,
+                                       "bound": "clip"}
     assert policy.model.observation_space.shape == (4 * 17,)
     check_policy(policy, "SlewCraneInformed-v0")
     import gymnasium as gym
