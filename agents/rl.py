@@ -39,7 +39,7 @@ from agents.kickstart import kick_config, kickstart
 from agents.policy import VECNORM_SUFFIX
 from agents.residual import RESIDUAL_CONFLICTS, ResidualBase, critic_warmup, residual_config, residual_vec_env, zero_action_head
 from agents.validation import check_hyperparams
-from crane_env.metrics import beats
+from crane_env.metrics import SPEED_TOL, beats
 
 HYPERPARAMS_DIR = Path(__file__).resolve().parent / "hyperparams"
 #: Hyperparameter keys handled here rather than passed to the algorithm's constructor.
@@ -51,6 +51,8 @@ REPLAY_SUFFIX = "_replay_buffer.pkl"
 #: The issue's quality bar: a start-up within this factor of the LP limit (SPEC §4) is on target;
 #: the best-model selection counts the yardsticks beaten against the direct start only for those.
 TARGET_OVER_LP = 1.5
+#: The speed a model selected for a task with a speed limit may reach, over that limit (SPEC §8: 2 %).
+SPEED_BAR = 1.0 + SPEED_TOL
 #: The env arguments that set what a policy observes (crane_env.sensors), kept by its evaluations.
 SENSING_ARGS = ("sensors", "informed")
 #: Plants per evaluation of a randomised env (train.py's --eval-episodes default there).
@@ -290,7 +292,9 @@ def _callbacks():
         model is the one with, in this order of precedence:
 
         1. the most usable starts (``usable_fraction``);
-        2. the most starts within :data:`TARGET_OVER_LP` times the LP limit (``within_target``);
+        2. the most starts within :data:`TARGET_OVER_LP` times the LP limit (``within_target``) and,
+           for a task with a speed limit (the move), never above it by more than the band's 2 %
+           (SPEC §8; a faster move that breaks the limit is not on target);
         3. the most yardsticks beaten against the direct start, counted on those starts only
            (``beats_direct``, mean over plants; a start outside the target counts 0, so a slow
            but gentle start never outranks a fast one);
@@ -363,7 +367,7 @@ def _callbacks():
                 t = m["time_to_usable"]
                 reached.append(t is not None)
                 ttu.append(t if t is not None else self.horizon)
-                on_target.append(t is not None and t <= target)
+                on_target.append(on_target_case(m, target, self.task, c.plant.omega_star))
                 beaten.append(sum(beats(m, direct, self.task).values()) if on_target[-1] else 0)
                 resid.append(max(m["residual_d_g"], m["residual_d_p"]))
             return {
@@ -385,6 +389,14 @@ def _callbacks():
                 w.writerow(row)
 
     return CheckpointSaver, YardstickEvalCallback
+
+
+def on_target_case(yardsticks: dict[str, Any], target: float, task, omega: float) -> bool:
+    """Whether one evaluation case is on target for the best-model selection: usable within
+    ``target`` seconds and, for a task with a speed limit, never faster than :data:`SPEED_BAR` times it."""
+    t = yardsticks["time_to_usable"]
+    keeps = task.speed_limit is None or yardsticks["peak_speed"] <= SPEED_BAR * task.speed_limit * omega
+    return t is not None and t <= target and keeps
 
 
 def selection_score(summary: dict[str, float]) -> tuple[float, ...]:

@@ -104,6 +104,20 @@ def test_best_model_order_puts_fast_starts_first_then_yardsticks_beaten():
     assert ranked == [fast_clean, fast_kick, slow_gentle, never]
 
 
+def test_a_move_that_breaks_the_speed_limit_is_not_on_target():
+    """The move's best-model selection: a move usable in time but more than 2 % above omega* is off
+    target (its yardsticks do not count), as SPEC §8's limit says; the other tasks have no limit."""
+    from crane_env.tasks import make_task
+
+    move, start, w = make_task("move"), make_task("start"), 0.1
+    ok = {"time_to_usable": 20.0, "peak_speed": 1.019 * w}
+    fast = {"time_to_usable": 19.0, "peak_speed": 1.03 * w}
+    assert rl.on_target_case(ok, 30.0, move, w) and not rl.on_target_case(fast, 30.0, move, w)
+    assert not rl.on_target_case({"time_to_usable": 31.0, "peak_speed": w}, 30.0, move, w)
+    assert not rl.on_target_case({"time_to_usable": None, "peak_speed": w}, 30.0, move, w)
+    assert rl.on_target_case({"time_to_usable": 4.0}, 6.0, start, w)
+
+
 def test_a_resumed_run_keeps_its_best_score_from_the_log(tmp_path):
     log = tmp_path / "eval_yardsticks.csv"
     assert rl.best_logged_score(log) == (-float("inf"),)
