@@ -80,12 +80,32 @@ SlewCraneInformed-v0: &informed
     activation_fn: tanh
     log_std_init: -2.3
 
-# Braking (SPEC §8): the start-up's configuration with a 50x torque-rate weight (5x, cost cap 2:
-# 4.54 s, 1.23x, but a torque-rate integral of 886 kN m, twice the direct stop's), and demonstration
-# starts on the smoothest 5 s stop (the LP plan of that length: usable at 4.70 s, 1.27x the stop's
-# LP limit of 3.7 s, torque-rate integral 295 kN m against the direct stop's 431; the shortest
-# plans need 1.0 MN m: a stop within 1.15x cannot beat the direct stop on that yardstick).
+# Braking (SPEC §8): a residual policy (agents/residual.py) on the `tracking` baseline whose plan is
+# the smoothest zero-residual stop of 4.8 s (the LP plan of that length, `duration: 4.8`): the
+# base alone is usable after 4.545 s (1.23x the stop's LP limit of 3.70 s) and beats the direct
+# stop on every yardstick the issue names (its torque-rate integral 407 kN m against 431; the
+# shortest plans need 1.0 MN m, and the 4.7 s plan 473). The start-up's reward with a 50x
+# torque-rate weight (w_torque_rate 10), no torque-reserve term (the base's plan is the drive's
+# whole command), the value function alone for 250 k steps, then PPO with a small learning rate.
 SlewCraneStop-v0: &stop
+  <<: *slewcrane
+  n_timesteps: !!float 1e6
+  hold_load_init: false
+  demo_starts: null
+  residual: {base: tracking, base_kwargs: {limits: {duration: 4.8}}, scale: 0.5, warmup: 250000}
+  env_kwargs:
+    reward_config: {w_speed_lin: 0.5, w_oscillation_lin: 1.0, cost_cap: 3.0, bonus_usable: 3.0, w_torque_rate: 10.0}
+  learning_rate: !!float 3e-5
+  ent_coef: 0.0
+  policy_kwargs:
+    net_arch: {pi: [64, 64], vf: [64, 64]}
+    activation_fn: tanh
+    log_std_init: -2.3
+
+# The blind stop on drawn plants keeps the plain PPO configuration the nominal stop had before the
+# residual one (docs/experiments.md, "v3": the start-up's configuration with a 50x torque-rate
+# weight and demonstration starts on the smoothest 5 s stop): 1.30 / 1.33 / 1.31x on the nominal plant.
+SlewCraneStopRandom-v0:
   <<: *slewcrane
   env_kwargs:
     reward_config: {w_speed_lin: 0.5, w_oscillation_lin: 1.0, cost_cap: 3.0, bonus_usable: 3.0, w_torque_reserve: 1.0,
@@ -94,9 +114,6 @@ SlewCraneStop-v0: &stop
     teacher: optimal
     fraction: 0.5
     teacher_kwargs: {limits: {duration: 5.0}}
-
-SlewCraneStopRandom-v0:
-  <<: *stop
 
 # The informed stop: the informed start-up's residual policy on the stop's robust tracking design,
 # with SB3's own initialisation of the action head (zero_init: false, as trained and shipped:
@@ -109,27 +126,33 @@ SlewCraneStopInformed-v0:
     sensors: realistic
 
 # The point-to-point slew (SPEC §8): one policy for every target angle (drawn per episode, 15-180
-# degrees). Training reward: the move's terms (position instead of speed as the progress, the
-# speed limit charged in band units: 0.6 % over the limit costs the whole cap), a steep position
-# log term for the last metres; demonstration starts on the LP plans under the start-up's limits
-# to 30, 90 and 180 degrees. Not yet a working configuration (docs/experiments.md): with
-# w_position_log 0.5, w_position_lin 1, w_overspeed 2, cap 2 and with 0.3, 0.5, 1, cap 3, 5 M-step
-# runs overspeeded to 1.4-1.7 omega* on 180-degree moves and crept the last metres, never usable;
-# these weights with gamma 0.995 were usable at 30 degrees only; with gamma 0.998 (a 25 s horizon)
-# and 512-step rollouts every angle is usable (seed 0: 1.45x the LP limit at 90 degrees) but the
-# 180-degree move still peaks at 1.75 omega*.
+# degrees), a residual policy (agents/residual.py) on the `tracking` baseline whose plan holds the
+# cruise (`free_ends: 12`: the commands are free in the plan's first and last 12 s, M0 in between;
+# per target a mixture of two plans of a per-period table, agents/baselines/optimal.py), designed
+# at each episode's start for the target the first observation gives. The base alone: 0.97x /
+# 0.99x / 1.00x the LP limit at 30 / 90 / 180 degrees. Training reward: the move's terms (position
+# instead of speed as the progress, the speed limit charged in band units, a steep position log
+# term for the last metres), no torque-reserve term (the base's plan uses the full torque); the
+# overspeed trip ends a training episode above 1.02 omega*. The plain PPO configurations tried
+# before (docs/experiments.md) overspeeded or crept and never met the bars.
 SlewCraneMove-v0: &move
   <<: *slewcrane
+  n_timesteps: !!float 1e6
   gamma: 0.998
   n_steps: 512
+  hold_load_init: false
+  demo_starts: null
+  residual: {base: tracking, base_kwargs: {limits: {free_ends: 12.0}}, scale: 0.5, warmup: 250000}
   env_kwargs:
     reward_config: {w_position_log: 1.0, w_position_lin: 0.3, w_oscillation_lin: 1.0, w_overspeed: 10.0,
-                    cost_cap: 3.0, bonus_usable: 3.0, w_torque_reserve: 1.0}
+                    cost_cap: 3.0, bonus_usable: 3.0}
     overspeed_trip: 0.02        # training episodes end once beta' > 1.02 omega* (the bar's limit)
-  demo_starts:
-    teacher: optimal
-    fraction: 0.5
-    teacher_kwargs: {limits: {command: 0.95, offset: 1.2, elastic: 200000.0}}
+  learning_rate: !!float 3e-5
+  ent_coef: 0.0
+  policy_kwargs:
+    net_arch: {pi: [64, 64], vf: [64, 64]}
+    activation_fn: tanh
+    log_std_init: -2.3
 
 SlewCraneMoveRandom-v0:
   <<: *move
