@@ -87,11 +87,12 @@ class PlanLimits:
             time-optimal plan holds it too). A move's plan is then taken from a table per plant of
             the farthest target each plan length reaches (:func:`_farthest`, LPs of at most
             ``2 free_ends / dt`` commands, cached), as the mixture of two of its plans: a plan per
-            target angle in milliseconds once the table is filled (with 12 s, about 90 s for every
-            length of the 15-180 degree moves on this 2-core machine; the plain LP takes 3 s at 90
-            and 19 s at 180 degrees per target). The plan is at least as long as the LP limit, and
-            longer where the load's sway would have been cancelled during the cruise (with 12 s on
-            the nominal plant: 1.008x at 180 degrees; 30, 60, 75, 90 and 120 degrees exact). A plan
+            target angle in 1-2 ms once the table is filled (with 12 s on the nominal plant: 181 s
+            for every length of the 15-180 degree moves on this 2-core machine, where the plain LP
+            takes 1.3 s at 90 and 8.8 s at 180 degrees per target; ``bench/bench_move_plans.py``).
+            The plan is at least as long as the LP limit, and longer where the load's sway would
+            have been cancelled during the cruise (there: 1.003x at 75 and 1.008x at 180 degrees;
+            30, 45, 60, 90 and 120 degrees exact). A plan
             of at most ``2 free_ends`` is the plain LP's length. The table's plans trade a little reach
             for a smooth command (:data:`REACH_SMOOTHING`).
     """
