@@ -255,27 +255,38 @@ def _solve(
 ):  # fmt: skip
     limits = NO_LIMITS if limits is None else limits
     A, b, L, l, D, d, held = _system(p, omega, K, dt, n_sub, limits, task, theta)
-    n, m = A.shape[1], D.shape[0]  # (smooth: minimise sum s_k with s_k >= |u_k - u_(k-1)|, k = 0..K)
-    bounds = [(-limits.command, limits.command)] * n
-    if not smooth:
-        ub = {"A_ub": L, "b_ub": l} if len(l) else {}
-        res = linprog(np.zeros(n), A_eq=A, b_eq=b, bounds=bounds, method="highs", **ub)
+    if smooth:  # the least total variation
+        res = _tv_linprog(np.zeros(A.shape[1]), 1.0, A, b, L, l, D, d, limits.command)
     else:
-        I = np.eye(m)
-        res = linprog(
-            np.r_[np.zeros(n), np.ones(m)],
-            A_ub=np.block([[D, -I], [-D, -I], [L, np.zeros((len(l), m))]]),
-            b_ub=np.r_[d, -d, l],
-            A_eq=np.c_[A, np.zeros((A.shape[0], m))],
-            b_eq=b,
-            bounds=bounds + [(0.0, None)] * m,
-            method="highs",
-        )
+        ub = {"A_ub": L, "b_ub": l} if len(l) else {}
+        bounds = [(-limits.command, limits.command)] * A.shape[1]
+        res = linprog(np.zeros(A.shape[1]), A_eq=A, b_eq=b, bounds=bounds, method="highs", **ub)
     if res.status == 0:
-        u = np.full(K, p.M0 / p.M_max)
-        u[~held] = res.x[:n]
-        res.x = u
+        res.x = _with_held(res.x[: A.shape[1]], held, p)
     return res
+
+
+def _tv_linprog(cost, weight: float, A, b, L, l, D, d, command: float):
+    """``linprog`` of ``min cost u + weight sum_k s_k``, ``s_k >= |(D u - d)_k|`` (the commands' total
+    variation), ``A u = b``, ``L u <= l``, ``|u| <= command``: its ``x`` is ``(u, s)``."""
+    n, m = A.shape[1], D.shape[0]
+    I = np.eye(m)
+    return linprog(
+        np.r_[cost, np.full(m, weight)],
+        A_ub=np.block([[D, -I], [-D, -I], [L, np.zeros((len(l), m))]]),
+        b_ub=np.r_[d, -d, l],
+        A_eq=np.c_[A, np.zeros((A.shape[0], m))],
+        b_eq=b,
+        bounds=[(-command, command)] * n + [(0.0, None)] * m,
+        method="highs",
+    )
+
+
+def _with_held(x: np.ndarray, held: np.ndarray, p: CraneParams) -> np.ndarray:
+    """The ``(K,)`` commands [units of M_max] of the free ones ``x``, ``M0`` where ``held``."""
+    u = np.full(held.shape, p.M0 / p.M_max)
+    u[~held] = x
+    return u
 
 
 def _system(p: CraneParams, omega: float, K: int, dt: float, n_sub: int, limits: PlanLimits | None, task: Task, theta: float):
@@ -328,24 +339,12 @@ def _farthest(p: CraneParams, omega: float, dt: float, n_sub: int, limits: PlanL
     periods, within every limit (:func:`_reach_plan`)."""
     A, b, L, l, D, d, held = _system(p, omega, K, dt, n_sub, limits, task, 0.0)
     # in the task frame of theta = 0 the end angle is beta_K = (A[0] u - b[0]) OFFSET_TOL / rho:
-    # maximise it, less REACH_SMOOTHING per unit of the commands' total variation (s_k >= |u_k - u_(k-1)|)
-    n, m = A.shape[1], D.shape[0]
-    I = np.eye(m)
-    res = linprog(
-        np.r_[-A[0], np.full(m, REACH_SMOOTHING)],
-        A_ub=np.block([[D, -I], [-D, -I], [L, np.zeros((len(l), m))]]),
-        b_ub=np.r_[d, -d, l],
-        A_eq=np.c_[A[1:], np.zeros((A.shape[0] - 1, m))],
-        b_eq=b[1:],
-        bounds=[(-limits.command, limits.command)] * n + [(0.0, None)] * m,
-        method="highs",
-    )
+    # maximise it (free in the LP: A's other rows only), less REACH_SMOOTHING per unit of total variation
+    res = _tv_linprog(-A[0], REACH_SMOOTHING, A[1:], b[1:], L, l, D, d, limits.command)
     if res.status != 0:
         return -math.inf, None
-    x = np.clip(res.x[:n], -limits.command, limits.command)
-    u = np.full(K, p.M0 / p.M_max)
-    u[~held] = x
-    return float((A[0] @ x - b[0]) * metrics.OFFSET_TOL / p.rho), u
+    x = np.clip(res.x[: A.shape[1]], -limits.command, limits.command)
+    return float((A[0] @ x - b[0]) * metrics.OFFSET_TOL / p.rho), _with_held(x, held, p)
 
 
 def _reach_steps(p: CraneParams, omega: float, dt: float, n_sub: int, limits: PlanLimits, task: Task, theta: float) -> int:
@@ -374,7 +373,7 @@ def _reach_plan(p: CraneParams, omega: float, dt: float, n_sub: int, limits: Pla
     K = _reach_steps(p, omega, dt, n_sub, limits, task, theta)
     far, u_far = _farthest(p, omega, dt, n_sub, limits, task, K)
     near, u_near = _farthest(p, omega, dt, n_sub, limits, task, K - 1) if K > 1 else (-math.inf, None)
-    if u_near is None or not near < theta:  # (a shorter plan that reaches past theta: the LP at K)
+    if u_near is None:  # (no plan one period shorter to mix with: the LP at K; else near < theta, by _reach_steps)
         res = _solve(p, omega, K, dt, n_sub, False, limits, task, theta)
         if res.status != 0:
             raise ValueError(f"no zero-residual plan of {K * dt:.2f} s to {math.degrees(theta):.2f} degrees under {limits}")
