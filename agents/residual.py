@@ -145,8 +145,9 @@ class ResidualBase:
     def design(self, observation: np.ndarray | None):
         """The base designed from one raw observation (the measured plant of an informed env; the
         nominal plant for a blind env or ``None``; the target angle of a move from its remaining
-        distance, 90 degrees for ``None``), cached."""
-        from agents.baselines import make_baseline
+        distance over the design plant's ``rho``, 90 degrees for ``None``), cached. A measured plant that
+        cannot be read or designed for is replaced by the nominal one (counted in
+        :attr:`design_failures`), with the target the same reading gives on it."""
         from crane_env.sensors import PLANT_ENTRIES, plant_from_entries
         from crane_env.task import OBS_DIM
 
@@ -157,22 +158,33 @@ class ResidualBase:
                 p = plant_from_entries(entries, self.nominal)
             except ValueError:
                 self.design_failures += 1
-        theta = 0.0
-        if self.task.target_position:  # (at the episode's start: beta = 0, so the task frame's beta is -theta)
-            extra = None if observation is None else np.asarray(observation, dtype=np.float64)[OBS_DIM : self.n_task_obs]
-            theta = math.pi / 2 if extra is None else float(-self.task.beta_from_extra(extra, p))
+        extra = None if observation is None else np.asarray(observation, dtype=np.float64)[OBS_DIM : self.n_task_obs]
+
+        def target(q) -> float:  # (at the episode's start: beta = 0, so the task frame's beta is -theta; rho: q's)
+            if not self.task.target_position:
+                return 0.0
+            return math.pi / 2 if extra is None else float(-self.task.beta_from_extra(extra, q))
+
+        try:
+            return self._designed(p, target(p))
+        except ValueError as exc:
+            if p is not self.nominal:
+                self.design_failures += 1
+                try:
+                    return self._designed(self.nominal, target(self.nominal))
+                except ValueError as nominal_exc:
+                    exc = nominal_exc
+            raise ValueError(f"residual: the base {self.base!r} cannot be designed ({exc})") from None
+
+    def _designed(self, p, theta: float):
+        from agents.baselines import make_baseline
+
         key = (p, theta)
         if key in self._designs:
             self._designs.move_to_end(key)
             return self._designs[key]
-        try:
-            ctrl = make_baseline(self.base, p, target_speed=self.target_speed, task=self.task, sensors=self.sensors,
-                                 theta=theta, **self.base_kwargs)  # fmt: skip
-        except ValueError as exc:
-            if observation is None:
-                raise ValueError(f"residual: the base {self.base!r} cannot be designed ({exc})") from None
-            self.design_failures += 1
-            ctrl = self.design(None)
+        ctrl = make_baseline(self.base, p, target_speed=self.target_speed, task=self.task, sensors=self.sensors,
+                             theta=theta, **self.base_kwargs)  # fmt: skip
         self._designs[key] = ctrl
         if len(self._designs) > DESIGN_CACHE:
             self._designs.popitem(last=False)

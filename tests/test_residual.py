@@ -112,6 +112,37 @@ def test_a_moves_base_is_designed_for_the_target_of_the_first_observation():
     assert env.unwrapped.yardsticks()["time_to_usable"] is not None
 
 
+def test_a_measured_plant_the_base_cannot_be_designed_for_falls_back_to_the_nominal_one_for_the_same_target(monkeypatch):
+    """An informed move whose measured plant cannot be designed for is driven by the nominal
+    plant's design for the episode's own target (not the nominal design's default target), counted."""
+    import math
+
+    import gymnasium as gym
+
+    base = ResidualBase("SlewCraneMoveInformed-v0")
+    designed = base._designed
+
+    def only_nominal(p, theta):
+        if p != base.nominal:
+            raise ValueError("no plan for this plant")
+        return designed(p, theta)
+
+    monkeypatch.setattr(base, "_designed", only_nominal)
+    env = gym.make("SlewCraneMoveInformed-v0")
+    obs, _ = env.reset(seed=0, options={"target_angle": 35.0})
+    ctrl = base.design(obs)
+    from crane_env.task import OBS_DIM
+    from crane_env.tasks.move import REMAINING_SCALE
+
+    to_go = float(obs[OBS_DIM]) * REMAINING_SCALE  # (the remaining arc length at rest, rho theta [m])
+    assert ctrl.params == base.nominal and ctrl.theta == pytest.approx(to_go / base.nominal.rho, rel=1e-6)
+    assert ctrl.theta != pytest.approx(math.pi / 2, abs=0.1)  # (the episode's target on the nominal outreach, not 90)
+    assert base.design_failures == 1
+    monkeypatch.setattr(base, "_designed", lambda p, theta: (_ for _ in ()).throw(ValueError("never")))
+    with pytest.raises(ValueError, match="residual: the base 'tracking' cannot be designed"):
+        base.design(obs)
+
+
 def test_residual_vec_env_appends_the_base_action_and_adds_the_residual():
     from stable_baselines3.common.vec_env import VecMonitor
 
