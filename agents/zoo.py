@@ -56,9 +56,10 @@ def zoo_hyperparams(algo: str) -> dict[str, dict[str, Any]]:
     if algo not in algorithms():
         raise ValueError(f"unknown algo {algo!r}; choose from {sorted(algorithms())}")
     table = yaml.safe_load((HYPERPARAMS_DIR / f"{algo}.yml").read_text())
+    omitted = omitted_envs(algo)
     out = {}
     for env_id, hp in table.items():
-        if any(hp.get(key) for key in OMITTED):
+        if env_id in omitted:
             continue
         hp = {k: copy.deepcopy(v) for k, v in hp.items() if k not in DROPPED}  # no YAML aliases between envs
         if hp.get("policy_kwargs"):

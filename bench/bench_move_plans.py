@@ -38,7 +38,7 @@ def main(argv: list[str] | None = None) -> int:
 
     import numpy as np
 
-    from agents.baselines.lqr import torque_drive_plant
+    from agents.baselines.lqr import Reference
     from agents.baselines.optimal import PlanLimits, _farthest, lp_plan, lp_steps
     from crane_env import CONTROL_DT, DEFAULT_PARAMS as P, N_SUBSTEPS
     from crane_env.tasks import make_task
@@ -51,15 +51,11 @@ def main(argv: list[str] | None = None) -> int:
     for K in range(k_lo - 1, k_hi + 1):
         _farthest(P, w, CONTROL_DT, N_SUBSTEPS, limits, move, K)
     table_s = time.perf_counter() - t0
-    plant = torque_drive_plant(P, CONTROL_DT)
 
-    def peak_and_tv(u: np.ndarray, theta: float) -> tuple[float, float]:
-        x, peak = move.initial_state(P, w, theta), 0.0
-        for uk in u:
-            x = plant.step(x, uk)
-            peak = max(peak, x[5])
+    def peak_and_tv(u: np.ndarray, theta: float) -> tuple[float, float]:  # (the plan's states: its reference)
+        peak = Reference.simulate(P, u, w, CONTROL_DT, move, theta).x[:, 5].max()  # (then rest, at the target)
         tv = np.abs(np.diff(np.r_[P.M0, u, P.M0])).sum() / P.M_max
-        return peak / w, float(tv)
+        return float(peak / w), float(tv)
 
     rows = []
     for deg in args.angles:

@@ -33,7 +33,7 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
-from bench_train import run_timing  # noqa: E402  (bench/ is the script's folder, on sys.path)
+from bench_train import ensure_run, run_timing  # noqa: E402  (bench/ is the script's folder, on sys.path)
 
 #: The bars of the issue: (angle [deg] or None, time_to_usable / LP limit at most).
 BARS = {"SlewCraneStop-v0": [(None, 1.3)], "SlewCraneMove-v0": [(30.0, 1.15), (90.0, 1.1), (180.0, 1.15)]}
@@ -105,8 +105,7 @@ def main(argv: list[str] | None = None) -> int:
         results[env_id] = []
         for seed in args.seeds:
             run = args.runs / f"ppo_{env_id}_{seed}"
-            if not (run / "summary.yml").exists():
-                print(f"{env_id} seed {seed}: no finished run in {run}", file=sys.stderr)
+            if not ensure_run("ppo", env_id, seed, run, "summary.yml", no_train=True):  # (trained above)
                 continue
             results[env_id].append({"seed": seed, "run": str(run), **run_timing(run),
                                     "rows": judge(env_id, run / "best_model.zip")})  # fmt: skip
