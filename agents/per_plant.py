@@ -40,7 +40,7 @@ from .reporting import RATIO_KEYS, json_row, ratio_summary
 
 #: The baselines of a per-plant report, in reporting order (those the task supports): the
 #: default ones of ``evaluate.py`` and the LP plan with LQR feedback.
-PER_PLANT_BASELINES = ("direct", "ramp", "zv", "zvd", "ei", "lqr", "optimal", "tracking", "robust")
+PER_PLANT_BASELINES = ("direct", "ramp", "zv", "zvd", "ei", "lqr", "optimal", "tracking", "robust", "adaptive")
 #: The plant parameters the random envs draw (SPEC §9), written to ``plants.csv``.
 PLANT_FIELDS = ("m", "m1", "l", "l1", "rho", "c")
 #: The sensor settings of the command line.
@@ -285,13 +285,13 @@ def evaluate_plants(
 def _design(name: str, plant: Plant, task, nominal: CraneParams, designs: dict, sensors=None):
     """Baseline ``name`` designed for ``plant`` (:func:`design_params`) and the ``sensors`` it will see
     (one per design, kept in ``designs``), or the ``ValueError`` of a design that fails."""
-    from agents.baselines import make_baseline
+    from agents.baselines import design_kwargs, make_baseline
 
     key = (name, design_params(plant, nominal), plant.target_speed, plant.target_angle)
     if key not in designs:
         try:
             designs[key] = make_baseline(name, key[1], target_speed=plant.target_speed, task=task, theta=plant.target_angle,
-                                         sensors=sensors)  # fmt: skip
+                                         sensors=sensors, **design_kwargs(name, plant.measured is not None))  # fmt: skip
         except ValueError as exc:
             designs[key] = exc
     return designs[key]

@@ -204,7 +204,11 @@ class SB3Policy:
         if self.n_stack > 1:
             obs = self._stacked(obs, episode_start)
         action, state = self.model.predict(obs, state=state, episode_start=episode_start, deterministic=deterministic)
-        return (action, state) if base is None else (self.residual.compose(base, action), state)
+        if base is None:
+            return action, state
+        executed = self.residual.compose(base, action)
+        self.residual.executed(np.reshape(executed, -1))
+        return executed, state
 
     @property
     def obs_extra(self) -> int:

@@ -166,25 +166,25 @@ class ResidualBase:
             return math.pi / 2 if extra is None else float(-self.task.beta_from_extra(extra, q))
 
         try:
-            return self._designed(p, target(p))
+            return self._designed(p, target(p), p is not self.nominal)
         except ValueError as exc:
             if p is not self.nominal:
                 self.design_failures += 1
                 try:
-                    return self._designed(self.nominal, target(self.nominal))
+                    return self._designed(self.nominal, target(self.nominal), False)
                 except ValueError as nominal_exc:
                     exc = nominal_exc
             raise ValueError(f"residual: the base {self.base!r} cannot be designed ({exc})") from None
 
-    def _designed(self, p, theta: float):
-        from agents.baselines import make_baseline
+    def _designed(self, p, theta: float, measured: bool = False):
+        from agents.baselines import design_kwargs, make_baseline
 
-        key = (p, theta)
+        key = (p, theta, measured)
         if key in self._designs:
             self._designs.move_to_end(key)
             return self._designs[key]
         ctrl = make_baseline(self.base, p, target_speed=self.target_speed, task=self.task, sensors=self.sensors,
-                             theta=theta, **self.base_kwargs)  # fmt: skip
+                             theta=theta, **design_kwargs(self.base, measured), **self.base_kwargs)  # fmt: skip
         self._designs[key] = ctrl
         if len(self._designs) > DESIGN_CACHE:
             self._designs.popitem(last=False)
@@ -221,6 +221,15 @@ class ResidualBase:
                 new_state[i] = s[j]
         self._ctrl, self._state = ctrl, np.stack(new_state)
         return out[0] if single else out
+
+    def executed(self, actions: np.ndarray) -> None:
+        """Tell the bases the actions ``(n,)`` the env executes (the composed ones, :meth:`compose`), after
+        :meth:`actions`: a base that keeps its commands (its ``with_command``: ``adaptive``'s fit and
+        filter) keeps these instead of its own. The other bases do not look back at their commands."""
+        a = np.asarray(actions, dtype=np.float32).reshape(-1)
+        for i, c in enumerate(self._ctrl):
+            if hasattr(c, "with_command"):
+                self._state[i] = c.with_command(self._state[i : i + 1], a[i : i + 1])[0]
 
     def look(self, i: int, observation: np.ndarray) -> float:
         """Env ``i``'s base action for one raw observation within its episode, memory kept as it is."""
@@ -276,7 +285,9 @@ def _vec_env_wrapper():
             return self.base.augment(obs, self._base_action)
 
         def step_async(self, actions: np.ndarray) -> None:
-            self.venv.step_async(self.base.compose(self._base_action[:, None], np.reshape(actions, (self.num_envs, 1))))
+            executed = self.base.compose(self._base_action[:, None], np.reshape(actions, (self.num_envs, 1)))
+            self.base.executed(executed[:, 0])
+            self.venv.step_async(executed)
 
         def step_wait(self):
             obs, rewards, dones, infos = self.venv.step_wait()

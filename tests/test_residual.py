@@ -70,18 +70,22 @@ def test_compose_clips_or_reflects_at_the_drives_limit():
     np.testing.assert_allclose(reflect, [0.8, 0.8, -0.7, 0.4, 0.8], atol=1e-6)
 
 
-@pytest.mark.parametrize("env_id,sensors", [("SlewCraneInformed-v0", "realistic"), ("SlewCraneRandom-v0", "ideal")])
-def test_zero_residual_is_its_base_on_every_plant(env_id, sensors):
+@pytest.mark.parametrize("env_id,sensors,name", [("SlewCraneInformed-v0", "realistic", "tracking"),
+                                                ("SlewCraneRandom-v0", "ideal", "tracking"),
+                                                ("SlewCraneInformed-v0", "realistic", "adaptive"),
+                                                ("SlewCraneRandom-v0", "realistic", "adaptive")])  # fmt: skip
+def test_zero_residual_is_its_base_on_every_plant(env_id, sensors, name):
     """A residual policy whose network says zero drives each plant exactly as the base designed as
-    the per-plant report designs it (the measured plant of an informed env, nominal when blind)."""
+    the per-plant report designs it (the measured plant of an informed env, nominal when blind;
+    ``adaptive`` within the measurement's errors, its commands told back as executed)."""
     from agents.per_plant import draw_plants, evaluate_plants
 
-    base = ResidualBase(env_id, {"sensors": sensors})
+    base = ResidualBase(env_id, {"sensors": sensors}, base=name)
     n_obs = base.n_task_obs + (5 if base.informed else 0)
     zero = SB3Policy(ZeroModel(n_obs + 1), residual=base)
     plants = draw_plants(env_id, 2, 1_000_000, sensors=sensors, horizon=20.0)
-    r = evaluate_plants(env_id, plants, baselines=["tracking"], policies={"zero": zero}, sensors=sensors)
-    assert r.time_to_usable["zero"] == r.time_to_usable["tracking"]
+    r = evaluate_plants(env_id, plants, baselines=[name], policies={"zero": zero}, sensors=sensors)
+    assert r.time_to_usable["zero"] == r.time_to_usable[name]
     assert not base.informed or all(t is not None for t in r.time_to_usable["zero"])
     assert len(base._designs) == (3 if base.informed else 1)  # (nominal + one per measured plant)
 
@@ -122,10 +126,11 @@ def test_a_measured_plant_the_base_cannot_be_designed_for_falls_back_to_the_nomi
     base = ResidualBase("SlewCraneMoveInformed-v0")
     designed = base._designed
 
-    def only_nominal(p, theta):
+    def only_nominal(p, theta, measured):
         if p != base.nominal:
             raise ValueError("no plan for this plant")
-        return designed(p, theta)
+        assert not measured  # (the nominal design is not a measured plant's)
+        return designed(p, theta, measured)
 
     monkeypatch.setattr(base, "_designed", only_nominal)
     env = gym.make("SlewCraneMoveInformed-v0")
@@ -138,7 +143,7 @@ def test_a_measured_plant_the_base_cannot_be_designed_for_falls_back_to_the_nomi
     assert ctrl.params == base.nominal and ctrl.theta == pytest.approx(to_go / base.nominal.rho, rel=1e-6)
     assert ctrl.theta != pytest.approx(math.pi / 2, abs=0.1)  # (the episode's target on the nominal outreach, not 90)
     assert base.design_failures == 1
-    monkeypatch.setattr(base, "_designed", lambda p, theta: (_ for _ in ()).throw(ValueError("never")))
+    monkeypatch.setattr(base, "_designed", lambda p, theta, measured: (_ for _ in ()).throw(ValueError("never")))
     with pytest.raises(ValueError, match="residual: the base 'tracking' cannot be designed"):
         base.design(obs)
 

@@ -14,6 +14,7 @@ lqr         full-state LQR with anti-windup integral action (start, stop); LQR t
 optimal     the LP's time-optimal zero-residual plan of the task (the physical limit), :class:`OptimalPlan`
 tracking    the task's LP plan (under swing/load limits) with LQR feedback around it, :class:`TrackingPlan`
 robust      ``tracking`` with a plan that stands the unmeasured stiffness (+-20 %), :class:`RobustTracking`
+adaptive    identifies the plant while it moves, re-plans and tracks (start, stop; SPEC §9), :class:`AdaptiveTracking`
 ==========  ==========================================================================
 
 Each is built for *design* parameters (nominal by default) and a task (``task=``, the start-up by
@@ -38,6 +39,7 @@ from crane_env import CraneParams
 from crane_env.tasks import Task, make_task
 
 from ..base import Controller, ScheduleController
+from .adaptive import AdaptiveTracking, fit_plant
 from .direct import DirectMove, DirectStart, DirectStop, make_direct
 from .lqr import LQRController, lqr_gain, tune_lqr
 from .observer import KalmanObserver, ProcessNoise
@@ -65,7 +67,11 @@ BASELINES: dict[str, Callable[..., Controller]] = {
     "optimal": OptimalPlan,
 }
 #: Baselines that are built on request (``make_baseline``) but not part of the default reports.
-EXTRA_BASELINES: dict[str, Callable[..., Controller]] = {"tracking": TrackingPlan, "robust": RobustTracking}
+EXTRA_BASELINES: dict[str, Callable[..., Controller]] = {
+    "tracking": TrackingPlan,
+    "robust": RobustTracking,
+    "adaptive": AdaptiveTracking,
+}
 #: Every baseline ``make_baseline`` builds: the default ones, then the extra ones.
 ALL_BASELINES: dict[str, Callable[..., Controller]] = {**BASELINES, **EXTRA_BASELINES}
 
@@ -76,6 +82,15 @@ def make_baseline(name: str, params: CraneParams | None = None, **kwargs) -> Con
     if name not in ALL_BASELINES:
         raise ValueError(f"unknown controller {name!r}; choose from {', '.join(ALL_BASELINES)}")
     return ALL_BASELINES[name](params, **kwargs)
+
+
+def design_kwargs(name: str, measured: bool) -> dict:
+    """The extra design arguments of baseline ``name`` designed from ``measured`` parameters (an
+    informed env's plant) or not: ``{"measured": True}`` for the baselines that use it (their
+    ``takes_measured``; ``adaptive``'s fit stays within the measurement's errors), else none."""
+    factory = ALL_BASELINES[name]
+    cls = getattr(factory, "controller_class", factory)
+    return {"measured": True} if measured and getattr(cls, "takes_measured", False) else {}
 
 
 def supports(name: str, task: "Task | str | None" = None) -> bool:
@@ -101,6 +116,8 @@ __all__ = [
     "ALL_BASELINES",
     "BASELINES",
     "EXTRA_BASELINES",
+    "AdaptiveTracking",
+    "design_kwargs",
     "Controller",
     "DirectMove",
     "DirectStart",
