@@ -168,6 +168,18 @@ def outputs(x: np.ndarray, p: CraneParams, target_speed: float, task: Task = STA
     the task's :meth:`~crane_env.tasks.base.Task.extra_outputs`.
     """
     x = np.asarray(x, dtype=np.float64)
+    y, (d_g, d_p, Mc) = _observed_outputs(x, p, target_speed, task)
+    info = np.stack([(Mc - p.M0) / p.M_max, d_g, d_p, Mc], axis=-1)
+    return np.concatenate([y, oscillation_coordinates(x, p), info, task.extra_outputs(x, p, target_speed)], axis=-1)
+
+
+def observed_outputs(x: np.ndarray, p: CraneParams, target_speed: float, task: Task = START) -> np.ndarray:
+    """Rows 0-10 of :func:`outputs` ``(..., 11)``, the observation's shared entries before clipping
+    (without the oscillation coordinates: what a model of the readings needs, cheaply)."""
+    return _observed_outputs(np.asarray(x, dtype=np.float64), p, target_speed, task)[0]
+
+
+def _observed_outputs(x: np.ndarray, p: CraneParams, target_speed: float, task: Task):
     q, qd, M = x[..., dyn.Q], x[..., dyn.QD], x[..., dyn.I_M]
     nu1, nu = dyn.rope_deviations(q, p)  # eq. 5
     nu1_d, nu_d = dyn.rope_deviations(qd, p)  # eq. 5 differentiated (it is linear)
@@ -191,8 +203,7 @@ def outputs(x: np.ndarray, p: CraneParams, target_speed: float, task: Task = STA
         ],
         axis=-1,
     )
-    info = np.stack([(Mc - p.M0) / p.M_max, d_g, d_p, Mc], axis=-1)
-    return np.concatenate([y, oscillation_coordinates(x, p), info, task.extra_outputs(x, p, target_speed)], axis=-1)
+    return y, (d_g, d_p, Mc)
 
 
 def output_rows(y: np.ndarray) -> np.ndarray:

@@ -148,3 +148,20 @@ def test_the_executed_command_replaces_its_own_in_the_fit_and_the_filter():
     assert state[0, 1:][s["last"]][0] == pytest.approx(float(executed[0]) * P.M_max)
     again = ctrl.with_command(state[:, :], np.array([0.0], np.float32))
     assert again[0, 1:][s["commands"]][9] == 0.0 and state[0, 1:][s["commands"]][9] != 0.0  # (a copy)
+
+
+def test_observed_outputs_are_the_outputs_first_rows():
+    from crane_env.task import OBS_DIM, observed_outputs, outputs
+
+    x = np.random.default_rng(0).normal(size=(5, 9)) * 0.1
+    for task in ("start", "stop", "move"):
+        t = make_task(task)
+        assert np.array_equal(observed_outputs(x, PLANT, 0.2, t), outputs(x, PLANT, 0.2, t)[:, :OBS_DIM])
+
+
+@pytest.mark.parametrize("guess", [0.0, 1.0, 3.0, 10.0])
+def test_the_replans_guess_changes_only_where_the_bisection_starts(guess):
+    x0 = make_task("start").initial_state(PLANT, PLANT.omega_star)
+    assert replan(PLANT, x0, guess=guess).steps == lp_plan(PLANT).steps
+    with pytest.raises(ValueError, match="guess must be a time"):
+        replan(PLANT, x0, guess=-1.0)

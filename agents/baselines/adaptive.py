@@ -52,7 +52,7 @@ from scipy.optimize import least_squares
 
 from crane_env import CONTROL_DT, DEFAULT_PARAMS, CraneParams, torque_drive_plant
 from crane_env.sensors import SensorConfig, make_sensors, reading_sigmas
-from crane_env.task import default_param_ranges, outputs
+from crane_env.task import default_param_ranges, observed_outputs
 
 from ..base import Controller
 from .lqr import TASK_LOG_WEIGHTS, Reference, lqr_gain, track_law
@@ -83,7 +83,7 @@ def predicted_readings(p: CraneParams, commands: np.ndarray, target_speed: float
     for u in commands:
         x = plant.Phi @ x + plant.gamma_u * u + plant.gamma_c
         xs.append(x)
-    y = outputs(np.array(xs), p, target_speed, task)[:, :N_READINGS]
+    y = observed_outputs(np.array(xs), p, target_speed, task)[:, :N_READINGS]
     return np.vstack([np.repeat(y[:1], delay, axis=0), y])[: len(xs)]
 
 
@@ -131,10 +131,10 @@ def fit_plant(readings: np.ndarray, commands: np.ndarray, guess: CraneParams, si
 class _Design:
     """A re-plan: the fitted plant, its plan from ``x0`` at step ``k0`` as a reference, its LQR gain, its filter."""
 
-    def __init__(self, ctrl: "AdaptiveTracking", p: CraneParams, x0: np.ndarray):
+    def __init__(self, ctrl: "AdaptiveTracking", p: CraneParams, x0: np.ndarray, guess: float = 0.0):
         task, w = ctrl.task, ctrl.target_speed
         self.params = p
-        plan = replan(p, x0, w, ctrl.dt, task=task, theta=ctrl.theta)
+        plan = replan(p, x0, w, ctrl.dt, task=task, theta=ctrl.theta, guess=guess)
         start = from_state(task, x0)
         self.reference = Reference.simulate(p, plan.commands, w, ctrl.dt, start, ctrl.theta)
         self.K = lqr_gain(p, w, TASK_LOG_WEIGHTS[task.name], ctrl.dt)[:8]
@@ -201,12 +201,12 @@ class AdaptiveTracking(Controller):
         """The Kalman filter of plant ``p`` for this controller's sensors (``None``: ideal sensors)."""
         return None if self.sensors.ideal else KalmanObserver(p, self.target_speed, self.dt, self.task, self.sensors)
 
-    def _design(self, fit: np.ndarray, x0: np.ndarray) -> _Design:
+    def _design(self, fit: np.ndarray, x0: np.ndarray, guess: float = 0.0) -> _Design:
         key = np.r_[fit, x0].tobytes()
         if key in self._designs:
             self._designs.move_to_end(key)
         else:
-            self._designs[key] = _Design(self, self.params.replace(**dict(zip(IDENTIFIED, fit.tolist()))), x0)
+            self._designs[key] = _Design(self, self.params.replace(**dict(zip(IDENTIFIED, fit.tolist()))), x0, guess)
             if len(self._designs) > CACHE_SIZE:
                 self._designs.popitem(last=False)
         return self._designs[key]
@@ -216,7 +216,10 @@ class AdaptiveTracking(Controller):
         s = self._slices
         readings = mem[s["readings"]].reshape(self.n_history, N_READINGS)[: k + 1]
         commands = mem[s["commands"]][:k]
-        guess = self.params if k == self.steps[0] else self.params.replace(**dict(zip(IDENTIFIED, mem[s["fit"]].tolist())))
+        first = k == self.steps[0]
+        guess = self.params if first else self.params.replace(**dict(zip(IDENTIFIED, mem[s["fit"]].tolist())))
+        # the plan still to go, where the new plan's bisection starts: the opening's, or the last re-plan's
+        left = self.opening.plan.steps - k if first else int(mem[s["k0"]][0]) + self._design(mem[s["fit"]], mem[s["x0"]]).reference.steps - k
         p = fit_plant(readings, commands, guess, self.sigma, self.target_speed, self.task, self.sensors.delay, self.theta,
                       self.dt, self.box)  # fmt: skip
         ob = self.observer_of(p)
@@ -236,7 +239,7 @@ class AdaptiveTracking(Controller):
             mem[s["filter"]], mem[s["post"]] = f[0], post[0]
         fit = np.array([getattr(p, n) for n in IDENTIFIED])
         mem[s["fit"]], mem[s["x0"]], mem[s["k0"]] = fit, x, k
-        self._design(fit, x)
+        self._design(fit, x, max(left, 0) * self.dt)
 
     # ------------------------------------------------------------------ protocol
     def initial_memory(self, n: int) -> np.ndarray:

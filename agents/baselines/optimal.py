@@ -487,45 +487,52 @@ def _from_state_class(cls: type) -> type:
     @dataclass(frozen=True)
     class FromState(cls):  # type: ignore[valid-type, misc]
         x0: tuple = ()
+        guess: float = 0.0
 
         def initial_state(self, p: CraneParams, w: float, theta: float = 0.0) -> np.ndarray:
             return np.array(self.x0, dtype=np.float64)
 
         def min_time(self, p: CraneParams, w: float, theta: float, torque: float) -> float:
-            return 0.0  # (no rigid bound from an arbitrary state: the bisection grows from one period)
+            # no rigid bound from an arbitrary state: where the bisection starts, checked there
+            # (from one period without a guess)
+            return self.guess
 
     FromState.__name__ = FromState.__qualname__ = f"{cls.__name__}FromState"
     return FromState
 
 
-def from_state(task: "Task | str | None", x0: np.ndarray) -> Task:
+def from_state(task: "Task | str | None", x0: np.ndarray, guess: float = 0.0) -> Task:
     """``task`` started from the task-frame plant state ``x0`` ``(9,)`` instead of its own start: the
-    task a re-plan solves (:func:`replan`), and its :class:`~agents.baselines.lqr.Reference`'s start."""
+    task a re-plan solves (:func:`replan`), and its :class:`~agents.baselines.lqr.Reference`'s start.
+    ``guess`` [s]: where the plan's bisection starts (its length is searched above and below it)."""
     task = make_task(task)
     x0 = np.asarray(x0, dtype=np.float64).reshape(-1)
     if x0.shape != (9,) or not np.all(np.isfinite(x0)):
         raise ValueError(f"x0 must be a finite plant state of shape (9,), got shape {x0.shape}")
+    if not (np.isfinite(guess) and guess >= 0.0):
+        raise ValueError(f"guess must be a time >= 0 [s], got {guess!r}")
     fields = {f.name: getattr(task, f.name) for f in dataclasses.fields(task)}
-    return _from_state_class(type(task))(**fields, x0=tuple(float(v) for v in x0))
+    return _from_state_class(type(task))(**fields, x0=tuple(float(v) for v in x0), guess=float(guess))
 
 
 def replan(
     p: CraneParams, x0: np.ndarray, omega: float | None = None, dt: float = CONTROL_DT, n_sub: int = N_SUBSTEPS,
-    limits: PlanLimits = None, task: "Task | str | None" = None, theta: float = 0.0,
+    limits: PlanLimits = None, task: "Task | str | None" = None, theta: float = 0.0, guess: float = 0.0,
 ) -> LPPlan:  # fmt: skip
     """The time-optimal zero-residual plan of ``task`` on ``p`` from the plant state ``x0`` (task
     frame) instead of the task's start: the same LP and bisection (:func:`lp_plan`), the terminal
-    state the task's. A plan of a re-identified plant from where the crane is now
+    state the task's; ``guess`` [s] a length to start the bisection from (the same plan, fewer LPs
+    when close). A plan of a re-identified plant from where the crane is now
     (:mod:`~agents.baselines.adaptive`).
 
     Raises:
-        ValueError: for a bad ``x0``, or if no plan of at most :data:`MAX_PLAN_SECONDS` exists.
+        ValueError: for a bad ``x0`` or ``guess``, or if no plan of at most :data:`MAX_PLAN_SECONDS` exists.
     """
     task = make_task(task)
     if _by_reach(PlanLimits.coerce(limits), task):
         raise ValueError("replan: free_ends plans start at rest; give a move from a state no free_ends")
     omega = p.omega_star if omega is None else float(omega)
-    return _lp_plan(p, omega, dt, n_sub, PlanLimits.coerce(limits), from_state(task, x0), float(theta))
+    return _lp_plan(p, omega, dt, n_sub, PlanLimits.coerce(limits), from_state(task, x0, guess), float(theta))
 
 
 def lp_limit(
