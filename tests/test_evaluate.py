@@ -89,6 +89,13 @@ def test_cli_writes_the_report(tmp_path, capsys):
     assert "| optimal |" in out and "LP limit (design plant): 3.95 s" in out
 
 
+def test_cli_evaluates_the_baselines_built_on_request(tmp_path):
+    rc = evaluate.main(["--controllers", "robust,adaptive", "--horizon", "20", "--out", str(tmp_path), "--no-model", "--no-plots"])
+    assert rc == 0
+    data = json.loads((tmp_path / "metrics.json").read_text())
+    assert list(data) == ["robust", "adaptive"] and all(r["time_to_usable"] < 4.2 for r in data.values())
+
+
 def test_cli_plant_overrides_and_errors(tmp_path, capsys):
     rc = evaluate.main(["--controllers", "optimal", "--horizon", "20", "--param", "l=6", "--out", str(tmp_path), "--no-model", "--no-plots"])
     assert rc == 0

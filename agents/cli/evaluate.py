@@ -136,7 +136,7 @@ def main(argv: list[str] | None = None) -> int:
 def _evaluate(args) -> int:
     import math
 
-    from agents.baselines import BASELINES, lp_plan, make_baselines
+    from agents.baselines import ALL_BASELINES, lp_plan, make_baselines
     from agents.evaluation import SWEEP_FACTORS, env_task, format_table, run_evaluation, sweep, sweep_summary
     from agents.per_plant import is_per_plant, sensor_kwargs
     from crane_env import DEFAULT_PARAMS
@@ -146,7 +146,7 @@ def _evaluate(args) -> int:
     task = env_task(args.env)
     if is_per_plant(args.env):
         return _per_plant(args, task, t0)
-    names = parse_controllers(args.controllers, task, CONTROLLERS, BASELINES)
+    names = parse_controllers(args.controllers, task, CONTROLLERS, ALL_BASELINES)
     env_kwargs = sensor_kwargs(args.sensors)
     factors = SWEEP_FACTORS if args.sweep_factors is None else parse_factors(args.sweep_factors)
     if args.target_angle is not None and not task.target_position:
