@@ -165,3 +165,12 @@ def test_the_replans_guess_changes_only_where_the_bisection_starts(guess):
     assert replan(PLANT, x0, guess=guess).steps == lp_plan(PLANT).steps
     with pytest.raises(ValueError, match="guess must be a time"):
         replan(PLANT, x0, guess=-1.0)
+
+
+def test_readings_earlier_than_designed_for_are_found_by_the_first_fit():
+    """Built for realistic sensors (one period late), on ideal ones (at once): the first fit picks
+    the delay the readings have, and the start-up stays near the limit (it never became usable
+    when the fit assumed the late readings)."""
+    ctrl = make_baseline("adaptive", P, sensors="realistic")
+    _, m = evaluate_controller(ctrl, P, 20.0, sensors="ideal", seed=0)
+    assert m["time_to_usable"] is not None and m["time_to_usable"] <= 1.05 * lp_plan(P).seconds

@@ -44,6 +44,7 @@ per fit and start. Supported: the start-up and the stop. The move's plans start 
 
 from __future__ import annotations
 
+import dataclasses
 from collections import OrderedDict
 from typing import Any
 
@@ -109,11 +110,12 @@ def measured_box(measured: CraneParams, sensors: SensorConfig) -> dict[str, tupl
 
 def fit_plant(readings: np.ndarray, commands: np.ndarray, guess: CraneParams, sigma: np.ndarray, target_speed: float,
               task, delay: int, theta: float = 0.0, dt: float = CONTROL_DT,
-              box: dict[str, tuple[float, float]] | None = None) -> CraneParams:  # fmt: skip
+              box: dict[str, tuple[float, float]] | None = None, full_output: bool = False):  # fmt: skip
     """The plant ``guess`` with :data:`IDENTIFIED` fitted to ``readings`` ``(K+1, 6)`` of the
     ``commands`` ``(K,)``: output-error least squares (:func:`predicted_readings`), residuals in
     units of ``sigma`` ``(6,)``, bounded to ``box`` (``None``: SPEC §9's spread, :func:`spread_box`),
-    from ``guess``."""
+    from ``guess`` (a :class:`CraneParams`; with ``full_output``, and the fit's cost: half the sum
+    of the squared residuals)."""
     box = spread_box() if box is None else box
     scale = np.array([getattr(DEFAULT_PARAMS, n) for n in IDENTIFIED])
     lo = np.array([box[n][0] for n in IDENTIFIED]) / scale
@@ -124,21 +126,22 @@ def fit_plant(readings: np.ndarray, commands: np.ndarray, guess: CraneParams, si
         p = guess.replace(**dict(zip(IDENTIFIED, (q * scale).tolist())))
         return ((predicted_readings(p, commands, target_speed, task, delay, theta, dt) - readings) / sigma).ravel()
 
-    q = least_squares(residuals, start, bounds=(lo, hi)).x
-    return guess.replace(**dict(zip(IDENTIFIED, (q * scale).tolist())))
+    res = least_squares(residuals, start, bounds=(lo, hi))
+    p = guess.replace(**dict(zip(IDENTIFIED, (res.x * scale).tolist())))
+    return (p, float(res.cost)) if full_output else p
 
 
 class _Design:
     """A re-plan: the fitted plant, its plan from ``x0`` at step ``k0`` as a reference, its LQR gain, its filter."""
 
-    def __init__(self, ctrl: "AdaptiveTracking", p: CraneParams, x0: np.ndarray, guess: float = 0.0):
+    def __init__(self, ctrl: "AdaptiveTracking", p: CraneParams, x0: np.ndarray, delay: int, guess: float = 0.0):
         task, w = ctrl.task, ctrl.target_speed
         self.params = p
         plan = replan(p, x0, w, ctrl.dt, task=task, theta=ctrl.theta, guess=guess)
         start = from_state(task, x0)
         self.reference = Reference.simulate(p, plan.commands, w, ctrl.dt, start, ctrl.theta)
         self.K = lqr_gain(p, w, TASK_LOG_WEIGHTS[task.name], ctrl.dt)[:8]
-        self.observer = ctrl.observer_of(p)
+        self.observer = ctrl.observer_of(p, delay)
 
 
 class AdaptiveTracking(Controller):
@@ -190,23 +193,29 @@ class AdaptiveTracking(Controller):
         # memory: the opening's state | readings (n_history, 6) | commands (n_history) | fit (6) | x0 (9) | k0 |
         # the filter's memory before its last estimate | that estimate's posterior | the last command [N m]
         # (the filter advances by it at the next step: :meth:`with_command` may replace it first)
-        sizes = [self._opening_size, self.n_history * N_READINGS, self.n_history, len(IDENTIFIED), 9, 1, n_filter, n_post, 1]
-        self._slices = dict(zip(("opening", "readings", "commands", "fit", "x0", "k0", "filter", "post", "last"),
+        # | the readings' delay the first fit found [control periods]
+        sizes = [self._opening_size, self.n_history * N_READINGS, self.n_history, len(IDENTIFIED), 9, 1, n_filter, n_post, 1, 1]
+        self._slices = dict(zip(("opening", "readings", "commands", "fit", "x0", "k0", "filter", "post", "last", "delay"),
                                 (slice(a, b) for a, b in zip(np.cumsum([0] + sizes[:-1]), np.cumsum(sizes)))))  # fmt: skip
         self.n_memory = int(sum(sizes))
         self._designs: OrderedDict[bytes, _Design] = OrderedDict()
 
     # ------------------------------------------------------------------ parts
-    def observer_of(self, p: CraneParams) -> KalmanObserver | None:
-        """The Kalman filter of plant ``p`` for this controller's sensors (``None``: ideal sensors)."""
-        return None if self.sensors.ideal else KalmanObserver(p, self.target_speed, self.dt, self.task, self.sensors)
+    def observer_of(self, p: CraneParams, delay: int | None = None) -> KalmanObserver | None:
+        """The Kalman filter of plant ``p`` for this controller's sensors, with the readings ``delay``
+        periods late (``None``: the sensors'; ``None`` returned for ideal sensors)."""
+        if self.sensors.ideal:
+            return None
+        sensors = self.sensors if delay is None else dataclasses.replace(self.sensors, delay=int(delay))
+        return KalmanObserver(p, self.target_speed, self.dt, self.task, sensors)
 
-    def _design(self, fit: np.ndarray, x0: np.ndarray, guess: float = 0.0) -> _Design:
-        key = np.r_[fit, x0].tobytes()
+    def _design(self, fit: np.ndarray, x0: np.ndarray, delay: int, guess: float = 0.0) -> _Design:
+        key = np.r_[fit, x0, delay].tobytes()
         if key in self._designs:
             self._designs.move_to_end(key)
         else:
-            self._designs[key] = _Design(self, self.params.replace(**dict(zip(IDENTIFIED, fit.tolist()))), x0, guess)
+            p = self.params.replace(**dict(zip(IDENTIFIED, fit.tolist())))
+            self._designs[key] = _Design(self, p, x0, delay, guess)
             if len(self._designs) > CACHE_SIZE:
                 self._designs.popitem(last=False)
         return self._designs[key]
@@ -219,10 +228,18 @@ class AdaptiveTracking(Controller):
         first = k == self.steps[0]
         guess = self.params if first else self.params.replace(**dict(zip(IDENTIFIED, mem[s["fit"]].tolist())))
         # the plan still to go, where the new plan's bisection starts: the opening's, or the last re-plan's
-        left = self.opening.plan.steps - k if first else int(mem[s["k0"]][0]) + self._design(mem[s["fit"]], mem[s["x0"]]).reference.steps - k
-        p = fit_plant(readings, commands, guess, self.sigma, self.target_speed, self.task, self.sensors.delay, self.theta,
-                      self.dt, self.box)  # fmt: skip
-        ob = self.observer_of(p)
+        if first:
+            left = self.opening.plan.steps - k
+        else:
+            left = int(mem[s["k0"]][0]) + self._design(mem[s["fit"]], mem[s["x0"]], int(mem[s["delay"]][0])).reference.steps - k
+        # the readings' delay: the first fit tries every one up to the sensors' (a controller built for
+        # late readings that gets them at once, e.g. ideal sensors, fits that) and keeps the best
+        delays = range(self.sensors.delay + 1) if first else [int(mem[s["delay"]][0])]
+        fits = [fit_plant(readings, commands, guess, self.sigma, self.target_speed, self.task, d, self.theta, self.dt,
+                          self.box, full_output=True) for d in delays]  # fmt: skip
+        best = int(np.argmin([cost for _, cost in fits]))
+        p, delay = fits[best][0], list(delays)[best]
+        ob = self.observer_of(p, delay)
         if ob is None:  # ideal sensors: the observation read with the fitted plant
             x = Controller.state_of(_With(self, p), obs[None])[0]
         else:  # the fitted plant's filter over the episode's readings (entries 0-5 are all it measures)
@@ -236,10 +253,11 @@ class AdaptiveTracking(Controller):
                 if j < k:
                     f = ob.advance(np.array([j]), post, f, commands[j : j + 1])
             x = xj[0]
-            mem[s["filter"]], mem[s["post"]] = f[0], post[0]
+            mem[s["filter"]] = 0.0
+            mem[s["filter"]][: f.shape[1]], mem[s["post"]] = f[0], post[0]  # (a shorter delay: fewer commands kept)
         fit = np.array([getattr(p, n) for n in IDENTIFIED])
-        mem[s["fit"]], mem[s["x0"]], mem[s["k0"]] = fit, x, k
-        self._design(fit, x, max(left, 0) * self.dt)
+        mem[s["fit"]], mem[s["x0"]], mem[s["k0"]], mem[s["delay"]] = fit, x, k, delay
+        self._design(fit, x, delay, max(left, 0) * self.dt)
 
     # ------------------------------------------------------------------ protocol
     def initial_memory(self, n: int) -> np.ndarray:
@@ -277,16 +295,16 @@ class AdaptiveTracking(Controller):
                 m[s["opening"]] = opening_state[0]
                 actions[i] = a[0, 0]
             else:
-                d = self._design(m[s["fit"]], m[s["x0"]])
+                d = self._design(m[s["fit"]], m[s["x0"]], int(m[s["delay"]][0]))
                 p, k0 = d.params, int(m[s["k0"]][0])
                 if d.observer is None:
                     x = Controller.state_of(_With(self, p), obs[i][None])
                 else:
+                    f = m[s["filter"]][: d.observer.n_memory]  # (a view: the delay found may be shorter)
                     if k > k0:  # the filter forward by the last command as executed
-                        last = m[s["last"]]
-                        m[s["filter"]] = d.observer.advance(np.array([k - 1]), m[s["post"]][None], m[s["filter"]][None], last)[0]
+                        f[:] = d.observer.advance(np.array([k - 1]), m[s["post"]][None], f[None], m[s["last"]])[0]
                     start = self.task.initial_state(p, self.target_speed, self.theta)[None]
-                    x, post = d.observer.estimate(np.array([k]), obs[i][None], m[s["filter"]][None], start)
+                    x, post = d.observer.estimate(np.array([k]), obs[i][None], f[None], start)
                     m[s["post"]] = post[0]
                 u = track_law(d.K, d.reference, np.array([k - k0]), x, p, p.M_max, None)
                 actions[i] = np.float32(np.clip(u[0] / self.params.M_max, -1.0, 1.0))
