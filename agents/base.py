@@ -133,26 +133,9 @@ class Controller:
         :return: actions ``(1,)`` or ``(n, 1)`` in ``[-1, 1]`` (float32) and the new state ``(n, 1 +
             n_memory [+ observer.n_memory])``.
         """
-        obs = np.asarray(observation, dtype=np.float64)
-        single = obs.ndim == 1
-        obs = obs[None] if single else obs
-        if obs.ndim != 2:
-            raise ValueError(f"observation must have shape (obs_dim,) or (n, obs_dim), got {np.shape(observation)}")
-        n = obs.shape[0]
         ob = self.observer
-        fresh = np.column_stack([np.zeros(n), self.initial_memory(n)] + ([] if ob is None else [np.zeros((n, ob.n_memory))]))
-        if state is None:
-            mem = fresh
-        else:
-            mem = np.array(state, dtype=np.float64, copy=True)
-            if mem.size != fresh.size:
-                raise ValueError(f"state must have shape {fresh.shape}, got {np.shape(state)}")
-            mem = mem.reshape(fresh.shape)
-        if episode_start is not None:
-            restart = np.asarray(episode_start, dtype=bool).reshape(-1)
-            if restart.shape != (n,):
-                raise ValueError(f"episode_start must have shape ({n},), got {np.shape(episode_start)}")
-            mem[restart] = fresh[restart]
+        obs, single, mem = self.batch(observation, state, episode_start, 0 if ob is None else ob.n_memory)
+        n = obs.shape[0]
         k = mem[:, 0].astype(np.int64)
         if ob is None:
             M_cmd, memory = self.torque(k, self.state_of(obs), mem[:, 1:])
@@ -167,6 +150,31 @@ class Controller:
             parts.append(ob.advance(k, post, mem[:, split:], action[:, 0].astype(np.float64) * self.params.M_max))
         new_state = np.column_stack(parts)
         return (action[0] if single else action), new_state
+
+    def batch(self, observation, state, episode_start, n_extra: int = 0) -> tuple[np.ndarray, bool, np.ndarray]:
+        """:meth:`predict`'s arguments checked: the observations ``(n, obs_dim)`` (float64), whether one
+        was given, and the recurrent state ``(n, 1 + n_memory + n_extra)`` (a copy; fresh where
+        ``state`` is ``None`` or ``episode_start`` says so: zeros after :meth:`initial_memory`)."""
+        obs = np.asarray(observation, dtype=np.float64)
+        single = obs.ndim == 1
+        obs = obs[None] if single else obs
+        if obs.ndim != 2:
+            raise ValueError(f"observation must have shape (obs_dim,) or (n, obs_dim), got {np.shape(observation)}")
+        n = obs.shape[0]
+        fresh = np.column_stack([np.zeros(n), self.initial_memory(n), np.zeros((n, n_extra))])
+        if state is None:
+            mem = fresh
+        else:
+            mem = np.array(state, dtype=np.float64, copy=True)
+            if mem.size != fresh.size:
+                raise ValueError(f"state must have shape {fresh.shape}, got {np.shape(state)}")
+            mem = mem.reshape(fresh.shape)
+        if episode_start is not None:
+            restart = np.asarray(episode_start, dtype=bool).reshape(-1)
+            if restart.shape != (n,):
+                raise ValueError(f"episode_start must have shape ({n},), got {np.shape(episode_start)}")
+            mem[restart] = fresh[restart]
+        return obs, single, mem
 
     def describe(self) -> dict[str, Any]:
         """The design choices of this controller (for reports)."""

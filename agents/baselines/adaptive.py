@@ -265,22 +265,8 @@ class AdaptiveTracking(Controller):
 
     def predict(self, observation, state=None, episode_start=None, deterministic=True):
         """SB3's protocol (:meth:`agents.base.Controller.predict`), env by env."""
-        obs = np.asarray(observation, dtype=np.float64)
-        single = obs.ndim == 1
-        obs = obs[None] if single else obs
-        if obs.ndim != 2:
-            raise ValueError(f"observation must have shape (obs_dim,) or (n, obs_dim), got {np.shape(observation)}")
+        obs, single, mem = self.batch(observation, state, episode_start)
         n = obs.shape[0]
-        fresh = np.column_stack([np.zeros(n), self.initial_memory(n)])
-        mem = fresh if state is None else np.array(state, dtype=np.float64, copy=True)
-        if mem.size != fresh.size:
-            raise ValueError(f"state must have shape {fresh.shape}, got {np.shape(state)}")
-        mem = mem.reshape(fresh.shape)
-        if episode_start is not None:
-            restart = np.asarray(episode_start, dtype=bool).reshape(-1)
-            if restart.shape != (n,):
-                raise ValueError(f"episode_start must have shape ({n},), got {np.shape(episode_start)}")
-            mem[restart] = fresh[restart]
         actions = np.empty(n, dtype=np.float32)
         s = self._slices
         for i in range(n):
