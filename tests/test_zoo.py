@@ -32,9 +32,9 @@ def test_zoo_file_has_only_what_the_zoo_reads():
     table = yaml.safe_load((zoo.ZOO_DIR / "ppo.yml").read_text())
     project = set(yaml.safe_load((rl.HYPERPARAMS_DIR / "ppo.yml").read_text()))
     assert set(table) == project - set(zoo.omitted_envs("ppo"))  # every env id the Zoo can train
-    assert set(zoo.omitted_envs("ppo")) == {"SlewCraneInformed-v0", "SlewCraneStopInformed-v0", "SlewCraneStop-v0",
-                                            "SlewCraneMove-v0", "SlewCraneMoveRandom-v0"}  # (residual policies)
-    assert {"SlewCrane-v0", "SlewCraneRandom-v0", "SlewCraneStopRandom-v0"} <= set(table)
+    assert set(zoo.omitted_envs("ppo")) == {"SlewCraneRandom-v0", "SlewCraneInformed-v0", "SlewCraneStopInformed-v0",
+                                            "SlewCraneStop-v0", "SlewCraneMove-v0", "SlewCraneMoveRandom-v0"}  # (residual policies)
+    assert {"SlewCrane-v0", "SlewCraneStopRandom-v0"} <= set(table)
     for hp in table.values():
         assert not set(hp) & set(zoo.DROPPED)
         pk = eval(hp["policy_kwargs"], {"nn": nn})  # what rl_zoo3's ExperimentManager does

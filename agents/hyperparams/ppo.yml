@@ -35,41 +35,24 @@ SlewCrane-v0: &slewcrane
 
 # Robust start-ups (SPEC §9): the plant drawn at each reset, SPEC §9's realistic sensors (noise,
 # one control period late); the informed env also observes the measured plant (l, l1, rho, m, m1).
-# The policy sees its last 4 observations (RL Zoo's frame_stack): memory to filter the noise and
-# to tell the plant from its response (docs/robust.md: blind, 100 held-out plants, the 90th
-# percentile ratio 3.31 with it against 4.58 without; the median 2.29 against 2.38). The blind
-# configuration does not meet issue 13's bars.
+# Both are residual policies (agents/residual.py) on the `adaptive` baseline: it identifies the plant
+# from the readings while the crane accelerates, re-plans the LP's time-optimal start from there and
+# tracks it (agents/baselines/adaptive.py; blind: within SPEC §9's spread, designed for the nominal
+# plant; informed: within the measurement's errors of the measured plant). The network adds a
+# correction (at most half the drive's torque), starts as that baseline (its action head zeroed),
+# the value function alone learns for the first 200 k steps, then PPO (to 500 k) with a small learning rate
+# and exploration noise (0.5 * exp(-2.3) = 5 % of M_max); the policy sees its last 4 observations
+# (frame_stack). No hold-load init, no demonstration starts (the base's plan starts at rest), no
+# torque-reserve term (the base's plan uses the full torque). The plain-PPO blind configuration
+# shipped before (8 M steps, the start-up's reward, demonstration starts from 16 plants' LP starts)
+# is recorded with its figures in docs/robust.md ("v3").
 SlewCraneRandom-v0: &robust
   <<: *slewcrane
-  n_timesteps: !!float 8e6
+  n_timesteps: !!float 5e5
   frame_stack: 4
-  env_kwargs:
-    reward_config: {w_speed_lin: 0.5, w_oscillation_lin: 1.0, cost_cap: 2.0, bonus_usable: 3.0, w_torque_reserve: 1.0}
-    sensors: realistic
-  # Demonstration starts from each of 16 plants' own LP start (per-plant teachers; an episode that
-  # starts from a state runs that state's plant).
-  demo_starts:
-    teacher: optimal
-    fraction: 0.5
-    teacher_kwargs: {limits: {command: 0.95, offset: 1.2, elastic: 200000.0}}
-    plants: 16
-
-# The informed start-up as a residual policy (agents/residual.py): the network adds a correction
-# (at most half the drive's torque) to the `robust` baseline designed, at each episode's start,
-# from the measured plant (the LP plan that stands the unmeasured stiffness, with LQG feedback: the
-# strongest informed design). It starts as that baseline (a near-zero output); the value function
-# alone learns for the first 250 k steps, then PPO with a small learning rate and exploration
-# noise (0.5 * exp(-2.3) = 5 % of M_max). No hold-load init, no demonstration starts (the base's
-# plan starts at rest), no torque-reserve term (the base's plan uses the full torque). Measured
-# (docs/robust.md): PPO finds no improvement on the base; larger learning rates or noise walk away
-# from it, this one stays near it for about 1 M steps, and the best model is chosen on the 8
-# evaluation plants. Does not beat `robust` (issue 13's bar).
-SlewCraneInformed-v0: &informed
-  <<: *robust
-  n_timesteps: !!float 1e6
   hold_load_init: false
   demo_starts: null
-  residual: {base: robust, scale: 0.5, warmup: 250000}
+  residual: {base: adaptive, scale: 0.5, warmup: 200000}
   env_kwargs:
     reward_config: {w_speed_lin: 0.5, w_oscillation_lin: 1.0, cost_cap: 2.0, bonus_usable: 3.0}
     sensors: realistic
@@ -79,6 +62,11 @@ SlewCraneInformed-v0: &informed
     net_arch: {pi: [64, 64], vf: [64, 64]}
     activation_fn: tanh
     log_std_init: -2.3
+
+# The informed start-up: the same residual policy, its base designed at each episode's start from
+# the measured plant (the observation's plant entries).
+SlewCraneInformed-v0: &informed
+  <<: *robust
 
 # Braking (SPEC §8): a residual policy (agents/residual.py) on the `tracking` baseline whose plan is
 # the smoothest zero-residual stop of 4.8 s (the LP plan of that length, `duration: 4.8`): the

@@ -1,25 +1,26 @@
 algo: ppo
 env_id: SlewCraneInformed-v0
-source: '''python train.py --algo ppo --env SlewCraneInformed-v0 --seed 0'' (the default:
-  a residual policy on the robust design, zero-initialised, 1 M steps): runs/robust_SlewCraneInformed-v0_0/best_model.zip'
-note: 'its best model is from the critic warm-up: exactly its base, the robust design;
-  100 held-out plants, realistic sensors: median 1.08, p90 1.48, usable 100 % (= robust);
-  does not beat robust (issue 13''s bar); bench/results_robust_SlewCraneInformed-v0.json'
+source: '''python train.py --algo ppo --env SlewCraneInformed-v0 --seed 0'' (the default: a residual policy
+  on the adaptive design, zero-initialised, 500 k steps): runs/robust_SlewCraneInformed-v0_0/best_model.zip'
+note: 'its best model is from the end of the critic warm-up (200 k steps): exactly its base, the adaptive
+  design from the measured plant; 100 held-out plants, realistic sensors: median 0.985, p90 1.015, usable
+  100 % (= adaptive); nominal plant, ideal sensors 1.008x; seed 1 (not shipped: seed 0 is the convention)
+  is below adaptive by 0.02 % (median) and 0.6 % (p90); bench/results_robust_SlewCraneInformed-v0.json'
 best_eval:
-  timesteps: 100000.0
+  timesteps: 200000.0
   usable_fraction: 1.0
   within_target: 1.0
-  beats_direct: 9.0
-  time_to_usable: 4.559375
-  residual_offset: 0.003007427158175005
-  mean_reward: 303.07843017578125
-training_wall_time_s: 1561.9625767969992
-training_steps: 1003520
+  beats_direct: 8.375
+  time_to_usable: 4.084375
+  residual_offset: 0.00300374163189569
+  mean_reward: 312.49737548828125
+training_wall_time_s: 1620.2624279630004
+training_steps: 503808
 config:
   algo: ppo
   env_id: SlewCraneInformed-v0
   seed: 0
-  n_timesteps: 1000000
+  n_timesteps: 500000
   n_envs: 16
   vec_env: native
   device: cpu
@@ -32,7 +33,7 @@ config:
   resumed_from: null
   hyperparams:
     n_envs: 16
-    n_timesteps: 1000000
+    n_timesteps: 500000
     policy: MlpPolicy
     normalize:
       norm_obs: true
@@ -67,6 +68,6 @@ config:
       log_std_init: -2.3
     frame_stack: 4
     residual:
-      base: robust
+      base: adaptive
       scale: 0.5
-      warmup: 250000
+      warmup: 200000

@@ -1,28 +1,29 @@
 algo: ppo
 env_id: SlewCraneRandom-v0
-source: '''python train.py --algo ppo --env SlewCraneRandom-v0 --seed 0 --eval-freq
-  250000 --hyperparams frame_stack:4 -n 8000000 (the default configuration since,
-  with the evaluation every 250 k steps)'': runs/r3_SlewCraneRandom-v0_0/best_model.zip'
-note: 'does not meet issue 13''s bars: docs/robust.md, bench/results_robust.json'
+source: '''python train.py --algo ppo --env SlewCraneRandom-v0 --seed 0'' (the default: a residual policy
+  on the adaptive design, zero-initialised, 500 k steps): runs/robust_SlewCraneRandom-v0_0/best_model.zip'
+note: 'its best model is from the critic warm-up (100 k steps): exactly its base, the adaptive design;
+  100 held-out plants, realistic sensors: median 1.16, p90 1.28, usable 100 % (= adaptive); nominal plant,
+  ideal sensors 1.01x; does not beat adaptive (issue 13''s bar); bench/results_robust_SlewCraneRandom-v0.json'
 best_eval:
-  timesteps: 1500000.0
+  timesteps: 100000.0
   usable_fraction: 1.0
-  within_target: 0.125
-  beats_direct: 1.125
-  time_to_usable: 8.036249999999999
-  residual_offset: 0.013378329872239436
-  mean_reward: 222.21380615234375
-training_wall_time_s: 1635.2859783470003
-training_steps: 8003584
+  within_target: 1.0
+  beats_direct: 7.0
+  time_to_usable: 4.774375
+  residual_offset: 0.0027061205345306556
+  mean_reward: 298.880859375
+training_wall_time_s: 1839.764828839
+training_steps: 503808
 config:
   algo: ppo
   env_id: SlewCraneRandom-v0
   seed: 0
-  n_timesteps: 8000000
+  n_timesteps: 500000
   n_envs: 16
   vec_env: native
   device: cpu
-  eval_freq: 250000
+  eval_freq: 100000
   eval_episodes: 8
   eval_horizon: 40.0
   save_freq: 1000000
@@ -31,37 +32,28 @@ config:
   resumed_from: null
   hyperparams:
     n_envs: 16
-    n_timesteps: 10000000
+    n_timesteps: 500000
     policy: MlpPolicy
     normalize:
       norm_obs: true
       norm_reward: false
-    hold_load_init: true
+    hold_load_init: false
     env_kwargs:
       reward_config:
         w_speed_lin: 0.5
         w_oscillation_lin: 1.0
         cost_cap: 2.0
         bonus_usable: 3.0
-        w_torque_reserve: 1.0
       sensors: realistic
-    demo_starts:
-      teacher: optimal
-      fraction: 0.5
-      teacher_kwargs:
-        limits:
-          command: 0.95
-          offset: 1.2
-          elastic: 200000.0
-      plants: 16
+    demo_starts: null
     n_steps: 256
     batch_size: 1024
     n_epochs: 10
     gamma: 0.995
     gae_lambda: 0.95
-    learning_rate: 0.0003
+    learning_rate: 3.0e-05
     clip_range: 0.2
-    ent_coef: 0.01
+    ent_coef: 0.0
     max_grad_norm: 0.5
     policy_kwargs:
       net_arch:
@@ -72,5 +64,9 @@ config:
         - 64
         - 64
       activation_fn: tanh
-      log_std_init: -1.0
+      log_std_init: -2.3
     frame_stack: 4
+    residual:
+      base: adaptive
+      scale: 0.5
+      warmup: 200000

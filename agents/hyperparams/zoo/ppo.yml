@@ -7,6 +7,7 @@
 #   kickstart: no imitation of a baseline before RL
 # The Zoo also selects its best model by the evaluation reward, not by train.py's yardsticks.
 # Left out (train.py only):
+#   SlewCraneRandom-v0: a residual policy on a classical baseline (agents/residual.py)
 #   SlewCraneInformed-v0: a residual policy on a classical baseline (agents/residual.py)
 #   SlewCraneStop-v0: a residual policy on a classical baseline (agents/residual.py)
 #   SlewCraneStopInformed-v0: a residual policy on a classical baseline (agents/residual.py)
@@ -29,25 +30,6 @@ SlewCrane-v0:
   ent_coef: 0.01
   max_grad_norm: 0.5
   policy_kwargs: dict(net_arch=dict(pi=[64, 64], vf=[64, 64]), activation_fn=nn.Tanh, log_std_init=-1.0)
-SlewCraneRandom-v0:
-  n_envs: 16
-  n_timesteps: 8000000.0
-  policy: MlpPolicy
-  normalize: {norm_obs: true, norm_reward: false}
-  env_kwargs:
-    reward_config: {w_speed_lin: 0.5, w_oscillation_lin: 1.0, cost_cap: 2.0, bonus_usable: 3.0, w_torque_reserve: 1.0}
-    sensors: realistic
-  n_steps: 256
-  batch_size: 1024
-  n_epochs: 10
-  gamma: 0.995
-  gae_lambda: 0.95
-  learning_rate: 0.0003
-  clip_range: 0.2
-  ent_coef: 0.01
-  max_grad_norm: 0.5
-  policy_kwargs: dict(net_arch=dict(pi=[64, 64], vf=[64, 64]), activation_fn=nn.Tanh, log_std_init=-1.0)
-  frame_stack: 4
 SlewCraneStopRandom-v0:
   n_envs: 16
   n_timesteps: 5000000.0
