@@ -142,6 +142,7 @@ class _Design:
         self.reference = Reference.simulate(p, plan.commands, w, ctrl.dt, start, ctrl.theta)
         self.K = lqr_gain(p, w, TASK_LOG_WEIGHTS[task.name], ctrl.dt)[:8]
         self.observer = ctrl.observer_of(p, delay)
+        self.start = task.initial_state(p, w, ctrl.theta)[None]  # (the filter's estimate of a first reading)
 
 
 class AdaptiveTracking(Controller):
@@ -188,7 +189,7 @@ class AdaptiveTracking(Controller):
         self.sigma = reading_sigmas(weights, self.params, w)
         self.n_history = self.steps[-1] + 1
         self._opening_size = 1 + self.opening.n_memory + (0 if self.opening.observer is None else self.opening.observer.n_memory)
-        ob = None if self.sensors.ideal else KalmanObserver(self.params, w, self.dt, task, self.sensors)
+        ob = self.opening.observer  # (the design plant's filter for these sensors: its sizes are the largest kept)
         n_filter, n_post = (0, 0) if ob is None else (ob.n_memory, ob.n_state)
         # memory: the opening's state | readings (n_history, 6) | commands (n_history) | fit (6) | x0 (9) | k0 |
         # the filter's memory before its last estimate | that estimate's posterior | the last command [N m]
@@ -289,8 +290,7 @@ class AdaptiveTracking(Controller):
                     f = m[s["filter"]][: d.observer.n_memory]  # (a view: the delay found may be shorter)
                     if k > k0:  # the filter forward by the last command as executed
                         f[:] = d.observer.advance(np.array([k - 1]), m[s["post"]][None], f[None], m[s["last"]])[0]
-                    start = self.task.initial_state(p, self.target_speed, self.theta)[None]
-                    x, post = d.observer.estimate(np.array([k]), obs[i][None], f[None], start)
+                    x, post = d.observer.estimate(np.array([k]), obs[i][None], f[None], d.start)
                     m[s["post"]] = post[0]
                 u = track_law(d.K, d.reference, np.array([k - k0]), x, p, p.M_max, None)
                 actions[i] = np.float32(np.clip(u[0] / self.params.M_max, -1.0, 1.0))
