@@ -117,7 +117,7 @@ def kickstart(model, venv, env_id: str, env_kwargs: dict[str, Any] | None, cfg: 
     task = task_of(env_id, kwargs)
     if task.target_position:  # (one teacher per target angle; the envs draw theirs)
         raise ValueError(f"kickstart supports the tasks without a target angle, not {env_id}")
-    envs = SlewCraneVectorEnv(min(int(cfg["episodes"]), 64), task=task, **kwargs)
+    envs = SlewCraneVectorEnv(min(int(cfg["episodes"]), 64), **{**kwargs, "task": task})
     teacher = make_baseline(cfg["teacher"], kwargs.get("params"), task=task, **cfg["teacher_kwargs"])
     norm = venv if isinstance(venv, VecNormalize) else None
     rng = np.random.default_rng(seed)

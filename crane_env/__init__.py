@@ -16,7 +16,7 @@ from .simulate import (
 )
 from .env import SlewCraneEnv, SlewCraneMoveEnv, SlewCraneStopEnv, state_from_observation
 from .sensors import SensorConfig
-from .task import RewardConfig
+from .core.reward import RewardConfig
 from .tasks import TASKS, Task, make_task
 from .vector_env import SlewCraneVectorEnv
 
@@ -61,11 +61,12 @@ def __getattr__(name: str):
 
 
 def _register_envs() -> None:
-    """Register each task's env, its randomised version and its informed one with Gymnasium (once):
-    ``SlewCrane-v0``, ``SlewCraneRandom-v0``, ``SlewCraneInformed-v0``, ``SlewCraneStop-v0``, ..."""
+    """Register each task's variants with Gymnasium (once), one entry each, all :class:`SlewCraneEnv`
+    (and :class:`SlewCraneVectorEnv`) with the task's name in their arguments: ``SlewCrane-v0``,
+    ``SlewCraneRandom-v0``, ``SlewCraneInformed-v0``, ``SlewCraneStop-v0``, ..."""
     import gymnasium
 
-    from .env import EnvConfig
+    from .core.config import EnvConfig
 
     for name, task in TASKS.items():
         steps = EnvConfig(task=name).n_steps  # episode_seconds / dt (400 steps for the start-up)
@@ -73,10 +74,10 @@ def _register_envs() -> None:
             if env_id not in gymnasium.registry:
                 gymnasium.register(
                     id=env_id,
-                    entry_point=f"crane_env.env:{task.env_class}",
-                    vector_entry_point=f"crane_env.vector_env:{task.env_class.replace('Env', 'VectorEnv')}",
+                    entry_point="crane_env.env:SlewCraneEnv",
+                    vector_entry_point="crane_env.vector_env:SlewCraneVectorEnv",
                     max_episode_steps=steps,
-                    kwargs=kwargs,
+                    kwargs={"task": name, **kwargs},
                 )
 
 

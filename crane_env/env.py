@@ -1,20 +1,20 @@
-"""Gymnasium environments of a jib crane's slewing drive (SPEC §1-4, §8): the plant plus a task.
+"""The Gymnasium environment of a jib crane's slewing drive (SPEC §1-4, §8): the plant plus a task.
 
-Registered on ``import crane_env``: ``SlewCrane-v0`` (the anti-sway start-up, nominal
-parameters) and ``SlewCraneRandom-v0`` (parameters drawn at each reset), and the same pair for
-each other task of :mod:`crane_env.tasks` (``SlewCraneStop-v0``, ``SlewCraneMove-v0``, ...). The
-definitions every task shares (observation, reward, termination, randomisation) live in
-:mod:`crane_env.task`, the task's own in its module of :mod:`crane_env.tasks`; the vector env
-:mod:`crane_env.vector_env` uses the same. :class:`SlewCraneEnv` is the start-up's env (its
-docstring is ``SlewCrane-v0``'s card); :class:`SlewCraneStopEnv` and :class:`SlewCraneMoveEnv`
-are the same env with another task and their own cards.
+Registered on ``import crane_env``, each task of :mod:`crane_env.tasks` as one registry entry per
+variant: ``SlewCrane-v0`` (the anti-sway start-up, nominal parameters), ``SlewCraneRandom-v0``
+(parameters drawn at each reset), ``SlewCraneInformed-v0`` (and the measured plant observed), and
+the same for the stop (``SlewCraneStop-v0``, ...) and the move (``SlewCraneMove-v0``, ...). Every id
+is :class:`SlewCraneEnv` with its task's name and arguments (``task="move", target_angle=90``).
+The step's definitions (observation, reward, termination, info) are :mod:`crane_env.core`'s, which
+the vector env :mod:`crane_env.vector_env` evaluates on rows of ``N`` envs; this env evaluates them
+on one env's python floats. :class:`SlewCraneEnv`'s docstring is ``SlewCrane-v0``'s card; each
+task's module opens with its own (:mod:`crane_env.tasks.stop`, :mod:`crane_env.tasks.move`).
 """
 
 from __future__ import annotations
 
 import math
 from collections.abc import Mapping
-from dataclasses import dataclass
 from typing import Any, SupportsFloat
 
 import gymnasium as gym
@@ -23,224 +23,21 @@ from gymnasium import spaces
 
 from . import dynamics as dyn
 from . import metrics
-from .params import DEFAULT_PARAMS, CraneParams
+from .core.config import RENDER_MODES, EnvConfig
+from .core.episode import INITIAL_STATE, action_value, episode_setup, initial_state_value
+from .core.layout import O_M
+from .core.observation import observe, state_from_observation
+from .core.maps import TaskMaps
+from .core.reward import RewardConfig, reward_function
+from .core.step import step_info, sway_exceeded, tripped
+from .params import CraneParams
+from .sensors import SensorConfig, Sensors, measure_plant, plant_entries
 from .simulate import Rollout
-from .sensors import PLANT_BOUND, PLANT_ENTRIES, SensorConfig, Sensors, make_sensors, measure_plant, plant_entries
-from .tasks import Task, make_task
-from .tasks.move import move_task
-from .task import (
-    N_LINEAR,
-    O_DG,
-    O_DP,
-    O_M,
-    O_MCN,
-    O_NU,
-    O_NU1,
-    O_SPEED,
-    NU_SCALE,
-    OBS_HIGH,
-    SWAY_LIMIT,
-    OBS_DIM,
-    N_OUT,
-    RewardConfig,
-    TaskMaps,
-    check_param_ranges,
-    check_target_speed,
-    default_param_ranges,
-    episode_setup,
-    merge_param_ranges,
-    obs_high,
-    positive,
-    real_array,
-    reward_plan,
-    reward_scalar,
-    scalar_reward_task,
-    state_from_observation,
-    task_maps,
-)
+from .tasks import Task
 
 __all__ = ["EnvConfig", "RewardConfig", "SlewCraneEnv", "SlewCraneMoveEnv", "SlewCraneStopEnv", "state_from_observation"]
 
 _N = dyn.N_TORQUE  # 9 state entries; the step map's input is (x, M_cmd, 1)
-_SWAY = SWAY_LIMIT / NU_SCALE
-_HI = tuple(OBS_HIGH[:N_LINEAR].tolist())  # bounds of the observation's linear entries
-#: Keys of every step's info (SlewCraneEnv._info builds them; the vector env uses them too).
-_INFO_KEYS = ("d_g", "d_p", "M", "Mc", "crane_speed", "time", "sway_limit", "non_finite")
-
-
-@dataclass(frozen=True)
-class EnvConfig:
-    """The constructor arguments shared by the single and the vector env, validated.
-
-    ``param_ranges`` holds the ranges actually drawn (the defaults updated with the given
-    ones) when ``randomize``, else ``None``; ``reward_config`` is always a :class:`RewardConfig`
-    (a mapping overrides the task's default weights); ``task`` a :class:`~crane_env.tasks.base.Task`;
-    ``episode_seconds`` ``None`` is the task's default.
-
-    Raises:
-        ValueError: naming the argument, for a bad value.
-    """
-
-    params: CraneParams | None = None
-    dt: float = 0.05
-    n_substeps: int = 10
-    episode_seconds: float | None = None
-    target_speed: float | None = None
-    randomize: bool = False
-    param_ranges: Mapping[str, tuple[float, float]] | None = None
-    render_mode: str | None = None
-    record_substeps: bool = False
-    reward_config: RewardConfig | Mapping[str, float] | None = None
-    start_states: Any = None
-    start_fraction: float = 1.0
-    task: Task | str | None = None
-    sensors: SensorConfig | str | Mapping[str, Any] | None = None
-    informed: bool = False
-    start_plants: Any = None
-
-    def __post_init__(self) -> None:
-        fix = lambda name, value: object.__setattr__(self, name, value)  # noqa: E731 (frozen)
-        task = make_task(self.task)
-        fix("task", task)
-        fix("sensors", make_sensors(self.sensors))
-        if self.episode_seconds is None:
-            fix("episode_seconds", task.episode_seconds)
-        params = DEFAULT_PARAMS if self.params is None else self.params
-        if not isinstance(params, CraneParams):
-            raise ValueError(f"params must be a CraneParams or None, got {params!r}")
-        fix("params", params)
-        fix("dt", positive("dt", self.dt))
-        n_sub = self.n_substeps
-        if isinstance(n_sub, bool) or not isinstance(n_sub, (int, np.integer)) or n_sub < 1:
-            raise ValueError(f"n_substeps must be a positive integer, got {n_sub!r}")
-        fix("n_substeps", int(n_sub))
-        T = positive("episode_seconds", self.episode_seconds)
-        fix("episode_seconds", T)
-        n = round(T / self.dt)
-        if n < 1 or abs(n * self.dt - T) > 1e-9 * max(1.0, T):
-            raise ValueError(f"episode_seconds ({T}) must be a whole number of control periods dt={self.dt}")
-        fix("target_speed", check_target_speed(self.target_speed))
-        for name in ("randomize", "record_substeps", "informed"):
-            if not isinstance(getattr(self, name), (bool, np.bool_)):
-                raise ValueError(f"{name} must be a bool, got {getattr(self, name)!r}")
-            fix(name, bool(getattr(self, name)))
-        if self.param_ranges is not None and not self.randomize:
-            raise ValueError("param_ranges needs randomize=True (or SlewCraneRandom-v0)")
-        if self.randomize:
-            fix("param_ranges", merge_param_ranges(default_param_ranges(params), self.param_ranges))
-            check_param_ranges(params, self.param_ranges)
-        modes = SlewCraneEnv.metadata["render_modes"]
-        if self.render_mode is not None and self.render_mode not in modes:
-            raise ValueError(f"render_mode must be one of {modes} or None, got {self.render_mode!r}")
-        fix("reward_config", RewardConfig.coerce(self.reward_config, RewardConfig(**task.reward_defaults)))
-        reward_plan(self.reward_config, task)  # (ValueError for weights the task has no rows for)
-        if self.start_states is not None:
-            fix("start_states", start_states_value(self.start_states))
-        if self.start_plants is not None:
-            plants = tuple(self.start_plants) if not isinstance(self.start_plants, CraneParams) else None
-            if self.start_states is None or plants is None or len(plants) != len(self.start_states) \
-                    or not all(isinstance(q, CraneParams) for q in plants):
-                raise ValueError("start_plants must be a sequence of CraneParams, one per row of start_states")
-            fix("start_plants", plants)
-        f = self.start_fraction
-        if isinstance(f, bool) or not isinstance(f, (int, float)) or not 0.0 <= f <= 1.0:
-            raise ValueError(f"start_fraction must be a number in [0, 1], got {f!r}")
-        fix("start_fraction", float(f))
-
-    def draw_start(self, rng: np.random.Generator) -> tuple[np.ndarray, CraneParams | None] | None:
-        """A state of ``start_states`` with probability ``start_fraction`` (drawn with ``rng``) and its
-        plant (``start_plants``' entry, else ``None``: the episode's own), else ``None`` (rest)."""
-        if self.start_states is None or not rng.random() < self.start_fraction:
-            return None
-        i = rng.integers(len(self.start_states))
-        return self.start_states[i], None if self.start_plants is None else self.start_plants[i]
-
-    def observation_high(self) -> np.ndarray:
-        """The observation's bounds (float32): the task's (:func:`~crane_env.task.obs_high`), then the
-        plant entries' if ``informed`` (:data:`~crane_env.sensors.PLANT_ENTRIES`)."""
-        high = obs_high(self.task)
-        if self.informed:
-            high = np.concatenate([high, np.full(len(PLANT_ENTRIES), PLANT_BOUND, np.float32)])
-        return high
-
-    def sensor_rows(self) -> tuple[int, tuple[int, ...]]:
-        """The output rows :class:`~crane_env.sensors.Sensors` measures: their number (the
-        observation's layout, :func:`~crane_env.task.observation_rows`) and the task's extra ones."""
-        extra = tuple(range(N_OUT, N_OUT + len(self.task.extra_obs)))
-        return N_OUT + len(extra), extra
-
-    def noise_generator(self, seed: int | None, current: np.random.Generator | None) -> np.random.Generator | None:
-        """The generator of the sensors' noise and the plant measurement after ``reset(seed=seed)``:
-        its own stream of ``seed`` (the plant draws do not depend on the sensors), ``current``
-        without a seed, a fresh one at first; ``None`` for ideal, blind sensing (nothing to draw)."""
-        if self.sensors.ideal and not self.informed:
-            return None
-        if seed is not None:
-            return np.random.default_rng([int(seed), _NOISE_STREAM])
-        return current if current is not None else np.random.default_rng()
-
-    @property
-    def n_steps(self) -> int:
-        """Control steps in an episode (``episode_seconds / dt``)."""
-        return round(self.episode_seconds / self.dt)
-
-    def maps(self, params: CraneParams, target_speed: float) -> TaskMaps:
-        """The cached :func:`~crane_env.task.task_maps` of an episode."""
-        return task_maps(params, target_speed, self.dt, self.n_substeps, self.task)
-
-
-#: The second word of the noise generator's seed (its own stream of the reset's seed).
-_NOISE_STREAM = 0x5E5305
-
-#: The ``reset`` option that starts the episode from a given plant state instead of rest (eq. 17).
-INITIAL_STATE = "initial_state"
-
-
-def initial_state_value(value: Any) -> np.ndarray:
-    """``options["initial_state"]`` as a float64 state ``(9,)`` (``alpha, beta, phi, psi``, their
-    rates, ``M``: :mod:`crane_env.dynamics`); ``ValueError`` for a wrong shape or a non-finite entry."""
-    try:
-        x = np.array(value, dtype=np.float64)
-    except (TypeError, ValueError):
-        raise ValueError(f"options['{INITIAL_STATE}'] must be {_N} numbers (the plant state), got {value!r}") from None
-    if x.shape != (_N,):
-        raise ValueError(f"options['{INITIAL_STATE}'] must have shape ({_N},), got shape {x.shape}")
-    if not np.isfinite(x).all():
-        raise ValueError(f"options['{INITIAL_STATE}'] must be finite, got {x.tolist()}")
-    return x
-
-
-def start_states_value(value: Any) -> np.ndarray:
-    """The ``start_states`` argument as a read-only float64 array ``(K, 9)`` of finite plant states."""
-    try:
-        x = np.array(value, dtype=np.float64)
-    except (TypeError, ValueError):
-        raise ValueError(f"start_states must be an array of plant states (K, {_N}), got {value!r}") from None
-    if x.ndim != 2 or x.shape[1] != _N or len(x) == 0:
-        raise ValueError(f"start_states must have shape (K, {_N}) with K >= 1, got shape {x.shape}")
-    if not np.isfinite(x).all():
-        raise ValueError("start_states must be finite")
-    x.setflags(write=False)
-    return x
-
-
-def action_value(action: Any) -> float:
-    """The one action entry as a float clipped to ``[-1, 1]``.
-
-    Raises:
-        ValueError: if the action is not of shape ``(1,)`` or is NaN or infinite.
-    """
-    if type(action) is np.ndarray and action.shape == (1,) and action.dtype.kind == "f":
-        v = action.item()
-    else:
-        arr = real_array(action, "action", "(1,)")
-        if arr.shape != (1,):
-            raise ValueError(f"action must have shape (1,), got shape {arr.shape}")
-        v = float(arr[0])
-    if not math.isfinite(v):
-        raise ValueError(f"action must be finite, got {action!r}")
-    return -1.0 if v < -1.0 else (1.0 if v > 1.0 else v)
-
 
 class SlewCraneEnv(gym.Env[np.ndarray, np.ndarray]):
     """Start a jib crane's slewing drive without setting its double-pendulum load swinging.
@@ -412,10 +209,7 @@ class SlewCraneEnv(gym.Env[np.ndarray, np.ndarray]):
     * v0: initial version.
     """
 
-    metadata = {"render_modes": ["human", "rgb_array"], "render_fps": 20}
-
-    #: The task of an env made without a ``task`` argument (the subclasses' own).
-    default_task: str = "start"
+    metadata = {"render_modes": list(RENDER_MODES), "render_fps": 20}
 
     def __init__(
         self,
@@ -435,11 +229,12 @@ class SlewCraneEnv(gym.Env[np.ndarray, np.ndarray]):
         sensors: SensorConfig | str | Mapping[str, Any] | None = None,
         informed: bool = False,
         start_plants: Any = None,
+        **task_kwargs: Any,
     ) -> None:
         self.config = EnvConfig(
             params, dt, n_substeps, episode_seconds, target_speed, randomize, param_ranges,
             render_mode, record_substeps, reward_config, start_states, start_fraction,
-            self.default_task if task is None else task, sensors, informed, start_plants,
+            task, sensors, informed, start_plants, task_kwargs,
         )  # fmt: skip
         self.task: Task = self.config.task
         self.render_mode = render_mode
@@ -456,14 +251,25 @@ class SlewCraneEnv(gym.Env[np.ndarray, np.ndarray]):
         #: The plant as measured at the episode's start (``informed`` envs, SPEC §9), else ``None``.
         self.measured_params: CraneParams | None = None
         self._plant_obs = np.zeros(0, np.float32)
-        self._extra_obs = tuple((N_OUT + i, e.bound, e.zoom) for i, e in enumerate(self.task.extra_obs))
+        self._spec = cfg.observation_spec
         self._reward_cfg = self.config.reward_config
-        self._reward_task = scalar_reward_task(self._reward_cfg, self.task)
+        self._reward = reward_function(self._reward_cfg, self.task)
+        self._final_speed = float(self.task.final_speed)
         self._n_steps, self._dt = self.config.n_steps, self.config.dt
         self._n_rec = self.config.n_substeps if self.config.record_substeps else 1  # recorded rows per step
         self._viewer = None
         p = self.config.params
         self._begin(self.config.maps(p, p.omega_star if self.config.target_speed is None else self.config.target_speed))
+
+    def __getstate__(self) -> dict[str, Any]:
+        """The state without the bound reward function (a copy binds its own)."""
+        state = self.__dict__.copy()
+        state.pop("_reward", None)
+        return state
+
+    def __setstate__(self, state: dict[str, Any]) -> None:
+        self.__dict__.update(state)
+        self._reward = reward_function(self._reward_cfg, self.task)
 
     # ------------------------------------------------------------------ episode
     def _begin(self, maps: TaskMaps, theta: float = 0.0) -> None:
@@ -518,12 +324,9 @@ class SlewCraneEnv(gym.Env[np.ndarray, np.ndarray]):
             if plant is not None:  # (a state of another plant's demonstration: the episode runs that plant)
                 self._begin(cfg.maps(plant, target), theta)
             self._set_state(self._maps.rows(x0))
-        y = self._y0.tolist()
-        if self._ideal:
-            obs = self._obs(y[_N:])
-        else:
-            obs = self._sense(y[_N:], start=True)
-        info = self._info(y, 0.0, False, False)
+        f = self._y0.tolist()[_N:]
+        obs = observe(f, self._spec) if self._ideal else self._sense(f, start=True)
+        info = step_info(f, self._M_max, self.target_speed, self._final_speed, 0.0, False, False)
         if self.render_mode == "human":
             self.render()
         return obs, info
@@ -546,16 +349,16 @@ class SlewCraneEnv(gym.Env[np.ndarray, np.ndarray]):
         f = yl[_N:]
         m_prev, self._m = self._m, f[O_M]
         finite = math.isfinite(sum(yl))
-        sway = abs(f[O_NU1]) > _SWAY or abs(f[O_NU]) > _SWAY
-        tripped = self._trip is not None and f[O_SPEED] > self._trip
+        sway = sway_exceeded(f)
+        trip = tripped(f, self._trip)
         if finite:
-            r = reward_scalar(f, m_prev, self._reward_cfg, self._reward_task)
-            obs = self._obs(f) if self._ideal else self._sense(f)
+            r = self._reward(f, m_prev)
+            obs = observe(f, self._spec) if self._ideal else self._sense(f)
         else:  # the state blew up: a valid observation, the lowest reward
             r, obs = 0.0, np.zeros(self.observation_space.shape, np.float32)
-        terminated = sway or tripped or not finite
+        terminated = sway or trip or not finite
         truncated = k >= self._n_steps
-        info = self._info(yl, k * self._dt, sway, not finite)
+        info = step_info(f, self._M_max, self.target_speed, self._final_speed, k * self._dt, sway, not finite)
         if terminated or truncated:
             info["yardsticks"] = metrics.to_info(self.yardsticks())  # numeric: NaN, not None
         if self.render_mode == "human":
@@ -578,28 +381,8 @@ class SlewCraneEnv(gym.Env[np.ndarray, np.ndarray]):
                 f = self._sensors.reset(np.zeros(1, np.intp), R, self._noise)[:, 0].tolist()
             else:
                 f = self._sensors.step(R, self._noise)[:, 0].tolist()
-        obs = self._obs(f)
+        obs = observe(f, self._spec)
         return np.concatenate([obs, self._plant_obs]) if cfg.informed else obs
-
-    def _obs(self, f: list[float]) -> np.ndarray:
-        """Scalar path of :func:`crane_env.task.observation` (tests check they agree)."""
-        a, b, c, d, e, g, h, i, zs, zg, zp = f[:OBS_DIM]
-        if not (-_HI[0] <= a <= _HI[0] and -_HI[1] <= b <= _HI[1] and -_HI[2] <= c <= _HI[2]
-                and -_HI[3] <= d <= _HI[3] and -_HI[4] <= e <= _HI[4] and -_HI[5] <= g <= _HI[5]
-                and -_HI[6] <= h <= _HI[6] and -_HI[7] <= i <= _HI[7]):  # fmt: skip
-            a, b, c, d, e, g, h, i = (min(max(v, -bound), bound) for v, bound in zip((a, b, c, d, e, g, h, i), _HI))
-        if not self._extra_obs:
-            return np.array((a, b, c, d, e, g, h, i, math.tanh(zs), math.tanh(zg), math.tanh(zp)), dtype=np.float32)
-        extra = [math.tanh(f[row]) if zoom else min(max(f[row], -bound), bound) for row, bound, zoom in self._extra_obs]
-        return np.array((a, b, c, d, e, g, h, i, math.tanh(zs), math.tanh(zg), math.tanh(zp), *extra), dtype=np.float32)
-
-    @staticmethod
-    def _info(yl: list[float], t: float, sway: bool, non_finite: bool) -> dict[str, Any]:
-        """The step's physical quantities (keys :data:`_INFO_KEYS`) from ``(state, outputs)``."""
-        return {
-            "d_g": yl[_N + O_DG], "d_p": yl[_N + O_DP], "M": yl[dyn.I_M], "Mc": yl[_N + O_MCN],
-            "crane_speed": yl[5], "time": t, "sway_limit": sway, "non_finite": non_finite,
-        }  # fmt: skip
 
     # ------------------------------------------------------------------ recording
     @property
@@ -657,161 +440,12 @@ class SlewCraneEnv(gym.Env[np.ndarray, np.ndarray]):
             self._viewer = None
 
 
-class SlewCraneStopEnv(SlewCraneEnv):
-    """Brake a slewing jib crane to rest without leaving its double-pendulum load swinging.
-
-    ## Description
-
-    The plant of ``SlewCrane-v0`` (eq. 16 with the torque-controlled drive, RK4 over each
-    control period) with the paper's second mode as the task (SPEC §8, :mod:`crane_env.tasks.stop`):
-    the crane slews steadily at ``w`` (``omega*`` = 0.0947 rad/s by default); bring it to rest as
-    fast as possible with the gripper and the payload hanging still and no oscillation left in
-    the transmission (which stays pre-strained by ``M0``: the drive, or the brake, holds it).
-
-    ## Action Space
-
-    As ``SlewCrane-v0``: ``Box(-1, 1, (1,), float32)``, ``M_cmd = a * M_max`` held for ``dt``;
-    out-of-range actions are clipped, NaN/inf or wrongly shaped ones raise ``ValueError``.
-    Holding ``M0 / M_max`` (0.1355) keeps the crane slewing; braking is a negative command.
-
-    ## Observation Space
-
-    ``Box(-high, high, (11,), float32)``: ``SlewCrane-v0``'s eleven entries with the speed errors
-    measured from rest: ``speed_error = beta'/w`` (1 at the start, 0 at rest), ``motor_speed_error
-    = alpha'/w``, ``speed_zoom = tanh((beta'/w) / 0.02)``; the others as ``SlewCrane-v0``
-    (drive and elastic torque, rope angles and rates, offset zooms). No position entry: where the
-    crane stops is reported (``stopping_angle``), not a target.
-
-    ## Rewards
-
-    ``SlewCrane-v0``'s reward (:class:`~crane_env.task.RewardConfig`, same default weights) with
-    the speed error from rest: ``z_s = beta'/(0.02 w)``, ``e = |beta'|/w``; the usable bonus
-    while ``|beta'| <= 2 % w`` and ``|d_g|, |d_p| <= 5 cm``. In ``[0, 1]`` per step.
-
-    ## Starting State
-
-    Steady slewing at ``w``: every rate ``w``, ``alpha - beta = M0/c``, ropes vertical, ``M = M0``,
-    ``beta = 0``. ``SlewCraneStopRandom-v0`` draws the plant at each reset as ``SlewCraneRandom-v0``.
-
-    ## Episode End
-
-    Truncated after ``episode_seconds`` (20 s, 400 steps); terminated by the sway limit
-    (``|nu1|`` or ``|nu|`` > 0.5 rad) or a non-finite state, as ``SlewCrane-v0``.
-
-    ## Info
-
-    As ``SlewCrane-v0``; at the episode's end ``info["yardsticks"]`` holds SPEC §8's yardsticks:
-    ``time_to_usable`` (from rest: ``|beta'| <= 2 % w``, offsets within 5 cm to the end), the shared
-    ones and ``stopping_angle`` [rad], how far the crane turned (no ``t95``).
-
-    ## Arguments
-
-    ```python
-    import gymnasium as gym, crane_env
-    env = gym.make("SlewCraneStop-v0", render_mode="rgb_array")
-    envs = gym.make_vec("SlewCraneStop-v0", num_envs=1024, vectorization_mode="vector_entry_point")
-    ```
-
-    Those of :class:`SlewCraneEnv`; ``target_speed`` is the speed the crane slews at when braking
-    starts. ``reset(options=...)`` as ``SlewCrane-v0``'s.
-
-    ## Version History
-
-    * v0: initial version.
-    """
-
-    default_task = "stop"
+def SlewCraneStopEnv(*args: Any, **kwargs: Any) -> SlewCraneEnv:
+    """``SlewCraneEnv(task="stop", ...)``: ``SlewCraneStop-v0``'s env (:mod:`crane_env.tasks.stop`'s card)."""
+    return SlewCraneEnv(*args, task=kwargs.pop("task", "stop"), **kwargs)
 
 
-class SlewCraneMoveEnv(SlewCraneEnv):
-    """Slew a jib crane by a target angle and stop there with its double-pendulum load still.
-
-    ## Description
-
-    The plant of ``SlewCrane-v0`` with a crane's work cycle as the task (SPEC §8,
-    :mod:`crane_env.tasks.move`): from rest (eq. 17), slew by ``theta`` (drawn per episode in
-    15-180 degrees, or fixed) and stop over the target with the jib head, the gripper and the
-    payload within 5 cm of it on the slewing circle, as fast as possible and never faster than
-    the rated speed ``w`` (``omega*``: ``beta' <= w`` at every control step).
-
-    ## Action Space
-
-    As ``SlewCrane-v0``: ``Box(-1, 1, (1,), float32)``, ``M_cmd = a * M_max`` held for ``dt``.
-
-    ## Observation Space
-
-    ``Box(-high, high, (13,), float32)``: ``SlewCrane-v0``'s eleven entries with the speed errors
-    measured from rest (``speed_error = beta'/w``, ``motor_speed_error = alpha'/w``, ``speed_zoom =
-    tanh((beta'/w)/0.02)``), then what is left to go:
-
-    | idx | name           | definition                         | bounds |
-    |-----|----------------|------------------------------------|--------|
-    | 11  | remaining      | ``rho (theta - beta) / 10 m``      | +-50   |
-    | 12  | remaining_zoom | ``tanh(rho (theta - beta) / 0.05 m)`` | +-1 |
-
-    The observation has no ``theta`` otherwise: the state is kept with its angles measured from
-    the target, so one policy serves every target angle.
-
-    ## Rewards
-
-    In ``[0, 1]`` per step (:class:`~crane_env.task.RewardConfig`; the move's default weights):
-    with ``z_j = rho (beta - theta)/0.05 m`` and ``L(z) = log(1 + |z|)/log(51)``::
-
-        cost  = min(3, 0.5 L(z_j) + 1.0 |theta - beta|/pi + 1.0 L(z_o) + 0.5 z_o/20
-                       + 0.2 |dM|/M_max + 1.0 max(beta'/w - 1, 0)/0.02)
-        bonus = 1.0 [usable: |beta'| <= 2 % w, jib head, gripper, payload within 5 cm of the target]
-        r     = (3 - cost + bonus) / 4
-
-    ``z_o`` the oscillation left (as ``SlewCrane-v0``); the last cost term charges the speed
-    above the limit.
-
-    ## Starting State
-
-    Rest (eq. 17) at ``beta = 0``; the target ``theta`` drawn with ``np_random`` (uniformly in
-    ``target_angle_range``), or fixed by ``target_angle`` or ``reset(options={"target_angle": deg})``.
-    ``SlewCraneMoveRandom-v0`` draws the plant too (as ``SlewCraneRandom-v0``).
-
-    ## Episode End
-
-    Truncated after ``episode_seconds`` (60 s, 1200 steps); terminated by the sway limit or a
-    non-finite state, as ``SlewCrane-v0``.
-
-    ## Info
-
-    As ``SlewCrane-v0``; at the episode's end ``info["yardsticks"]`` holds SPEC §8's yardsticks:
-    ``time_to_usable`` (jib head, gripper, payload within 5 cm of the target and ``|beta'| <= 2 % w``
-    to the end), the shared ones and ``peak_speed`` [rad/s] (no ``t95``).
-    ``env.unwrapped.target_angle`` is the episode's target [rad]; ``.state`` and ``.rollout()``
-    give absolute angles.
-
-    ## Arguments
-
-    ```python
-    import gymnasium as gym, crane_env
-    env = gym.make("SlewCraneMove-v0", target_angle=90)          # every episode 90 degrees
-    env = gym.make("SlewCraneMove-v0", target_angle_range=(30, 120))
-    obs, info = env.reset(options={"target_angle": 45})           # this episode 45 degrees
-    ```
-
-    Those of :class:`SlewCraneEnv`, and ``target_angle`` (degrees in (0, 360], ``None``: drawn),
-    ``target_angle_range`` (degrees, (15, 180)), ``overspeed_trip`` (``None``; e.g. 0.02: the episode
-    ends, terminated, once ``beta' > 1.02 w``, as a drive's overspeed protection trips; for training). ``target_speed`` is the speed limit ``w``. Bad
-    angles raise ``ValueError``.
-
-    ## Version History
-
-    * v0: initial version.
-    """
-
-    default_task = "move"
-
-    def __init__(
-        self,
-        *args: Any,
-        target_angle: float | None = None,
-        target_angle_range: tuple[float, float] = (15.0, 180.0),
-        overspeed_trip: float | None = None,
-        task: Task | str | None = None,
-        **kwargs: Any,
-    ) -> None:
-        super().__init__(*args, task=move_task(task, target_angle, target_angle_range, overspeed_trip), **kwargs)
+def SlewCraneMoveEnv(*args: Any, **kwargs: Any) -> SlewCraneEnv:
+    """``SlewCraneEnv(task="move", ...)``: ``SlewCraneMove-v0``'s env (:mod:`crane_env.tasks.move`'s card),
+    with the move's arguments ``target_angle``, ``target_angle_range``, ``overspeed_trip``."""
+    return SlewCraneEnv(*args, task=kwargs.pop("task", "move"), **kwargs)

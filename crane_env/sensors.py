@@ -51,7 +51,7 @@ import numpy as np
 
 from .metrics import OFFSET_TOL, SPEED_TOL
 from .params import DEFAULT_PARAMS, CraneParams
-from .task import NU_RATE_SCALE, NU_SCALE, O_NU, O_NU1, O_NU1D, O_NUD, O_SPEED, O_ZG, O_ZP, O_ZS
+from .core.layout import NU_RATE_SCALE, NU_SCALE, O_NU, O_NU1, O_NU1D, O_NUD, O_SPEED, O_ZG, O_ZP, O_ZS
 
 __all__ = [
     "IDEAL",

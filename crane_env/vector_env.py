@@ -34,39 +34,24 @@ from gymnasium.vector.utils import batch_space
 
 from . import dynamics as dyn
 from . import metrics
-from .env import _INFO_KEYS, EnvConfig
-from .metrics import OFFSET_TOL
+from .core.config import EnvConfig
+from .core.episode import episode_setup, real_array
+from .core.layout import N_LINEAR, N_OSC, N_OUT, O_M, O_OSC, O_SPEED, OBS_DIM, n_outputs
+from .core.maps import TaskMaps
+from .core.observation import observe
+from .core.ops import ROWS
+from .core.reward import RewardConfig, reward_function, reward_rows_read
+from .core.step import INFO_KEYS, step_info, sway_exceeded
 from .params import CraneParams
 from .sensors import PLANT_ENTRIES, SensorConfig, Sensors, measure_plant, plant_entries
 from .simulate import Rollout
 from .tasks import Task
-from .task import (
-    N_LINEAR,
-    N_OSC,
-    N_OUT,
-    O_M,
-    O_MC,
-    O_OSC,
-    O_SPEED,
-    O_ZG,
-    O_ZP,
-    OBS_DIM,
-    RewardConfig,
-    RowsWork,
-    TaskMaps,
-    episode_setup,
-    n_outputs,
-    observation_rows,
-    real_array,
-    reward_output_rows,
-    reward_program,
-)
 
 __all__ = ["SlewCraneMoveVectorEnv", "SlewCraneSB3VecEnv", "SlewCraneStopVectorEnv", "SlewCraneVectorEnv"]
 
 _N = dyn.N_TORQUE
-_INFO_MASKS = tuple("_" + k for k in _INFO_KEYS)
-_K_DG, _K_DP, _K_M, _K_MC, _K_SPEED, _K_TIME, _K_SWAY, _K_NONFINITE = _INFO_KEYS
+_INFO_KEYS = INFO_KEYS
+_INFO_MASKS = tuple("_" + k for k in INFO_KEYS)
 _BETA = dyn.Q.start + 1  # the slew angle's index in the plant state
 #: Rows of a step buffer: the command ``M_cmd / M_max``, 1, ``beta``, the outputs (23). The state
 #: ``s = (beta, outputs 0-7)`` is rows 2-10 (``_X`` to ``_X + _S``); rows 0-10 are the step's
@@ -90,8 +75,7 @@ _BLAS_SINGLE_THREAD = 4 * 65536
 #: OpenBLAS threads a dot product above 10^4 entries: the finite checks sum squares in chunks.
 _DOT_CHUNK = 10_000
 # 0-d constants (cheaper than python floats in a ufunc call)
-_ONE, _MINUS_ONE, _OFFSET_TOL = np.array(1.0), np.array(-1.0), np.array(OFFSET_TOL)
-assert O_ZP == O_ZG + 1 and O_MC == O_M + 1  # (the info scales two rows at a time)
+_ONE, _MINUS_ONE = np.array(1.0), np.array(-1.0)
 #: The oscillation coordinates ``v`` (8 rows of the outputs) span 6 dimensions only (``dq`` has
 #: ``beta - beta = 0``, the rates relative to the centre of momentum have a zero weighted sum):
 #: the step map computes their norm from 6 orthonormal combinations ``U^T v`` (one SVD per map);
@@ -209,8 +193,6 @@ class SlewCraneVectorEnv(VectorEnv):
     Infos are dicts of ``(N,)`` arrays with Gymnasium's ``_key`` masks.
     """
 
-    #: The task of an env made without a ``task`` argument (the subclasses' own).
-    default_task: str = "start"
     metadata = {"render_modes": ["rgb_array"], "render_fps": 20, "autoreset_mode": AutoresetMode.NEXT_STEP}
 
     def __init__(
@@ -235,6 +217,7 @@ class SlewCraneVectorEnv(VectorEnv):
         sensors: SensorConfig | str | Mapping[str, Any] | None = None,
         informed: bool = False,
         start_plants: Sequence[CraneParams] | None = None,
+        **task_kwargs: Any,
     ) -> None:
         if isinstance(num_envs, bool) or not isinstance(num_envs, (int, np.integer)) or num_envs < 1:
             raise ValueError(f"num_envs must be a positive integer, got {num_envs!r}")
@@ -248,8 +231,8 @@ class SlewCraneVectorEnv(VectorEnv):
                 raise ValueError("params as a sequence cannot be combined with randomize=True")
         self.config = EnvConfig(
             bases[0] if bases else params, dt, n_substeps, episode_seconds, target_speed, randomize, param_ranges,
-            None, False, reward_config, start_states, start_fraction, self.default_task if task is None else task,
-            sensors, informed, start_plants,
+            None, False, reward_config, start_states, start_fraction, task, sensors, informed, start_plants,
+            task_kwargs,
         )  # fmt: skip
         self.task: Task = self.config.task
         self._final_speed = float(self.task.final_speed)
@@ -298,7 +281,7 @@ class SlewCraneVectorEnv(VectorEnv):
         self._reward_cfg = self.config.reward_config
         # the output rows a step computes: the observation's, the reward's (the info's are among them)
         obs_rows = [*range(OBS_DIM), *range(N_OUT, N_OUT + len(self.task.extra_obs))]
-        out_rows = sorted(set(obs_rows) | set(reward_output_rows(self._reward_cfg, self.task)))
+        out_rows = sorted(set(obs_rows) | set(reward_rows_read(self._reward_cfg, self.task)))
         out_rows = [i for i in out_rows if not O_OSC + _OSC_RANK <= i < O_OSC + N_OSC]
         self._blocks = _row_blocks(list(range(_X, _Z)) + [_Y + i for i in out_rows])
         self._products: list[tuple[Callable[[], Any], ...]] = [(), ()]  # bound products per buffer (_share)
@@ -311,7 +294,7 @@ class SlewCraneVectorEnv(VectorEnv):
         self._W = np.zeros((2, _Y + self._n_out, n))
         self._W[:, _BIAS] = 1.0
         self._cur = 0
-        self._work = RowsWork(n, _OSC_RANK)
+        self._spec = self.config.observation_spec
         self._theta = np.zeros(n)  # the episodes' target angles [rad] (the task frame's origins)
         self._finite_actions = np.empty(n, dtype=bool)  # (the actions' finite check)
         self._bind()
@@ -342,18 +325,15 @@ class SlewCraneVectorEnv(VectorEnv):
     def _bind(self) -> None:
         """The calls bound to the buffers: per buffer c (the step's input), the reward's bound calls
         and the chunks of the state rows it writes (finite check); the shared products (:meth:`_share`)."""
-        self._programs = [
-            reward_program(self._W[1 - c][_Y:], self._W[c][_Y + O_M], self._reward_cfg, self._work, self.task)
-            for c in (0, 1)
-        ]
         self._state_chunks = [_chunks(self._W[1 - c][_X:_Z].ravel()) for c in (0, 1)]
+        self._reward = reward_function(self._reward_cfg, self.task)
         if getattr(self, "_shared", False):
             self._share(self._maps[0])
 
     def __getstate__(self) -> dict[str, Any]:
         """The state without the bound calls and views (a copy rebinds them to its own buffers)."""
         state = self.__dict__.copy()
-        for key in ("_programs", "_state_chunks", "_products"):
+        for key in ("_state_chunks", "_products", "_reward"):
             state.pop(key, None)
         return state
 
@@ -369,7 +349,8 @@ class SlewCraneVectorEnv(VectorEnv):
         (:meth:`_start_rows`, returned), then their sensing (the sensors' noise scales, the informed
         envs' plant measurement)."""
         self._setup_plants(idx, options)
-        y0 = self._start_rows(idx)
+        y0 = np.array(self._start_rows(idx))
+        y0[:, 1 + O_OSC + _OSC_RANK : 1 + O_OSC + N_OSC] = 0.0  # (rows the step does not compute: see _OSC_RANK)
         cfg = self.config
         if self._sensors is None and not cfg.informed:
             return y0
@@ -388,9 +369,9 @@ class SlewCraneVectorEnv(VectorEnv):
         ``(rows, len(idx))``: through the sensors (which start their episodes) and with the plant entries
         (unless not ``plant``: a step adds them to every env's)."""
         if self._sensors is None:
-            obs = observation_rows(np.ascontiguousarray(R[: self._n_sensed]), task=self.task)
+            obs = np.ascontiguousarray(observe(R, self._spec, ROWS))
         else:
-            obs = observation_rows(self._sensors.reset(idx, R, self._noise), task=self.task)
+            obs = np.ascontiguousarray(observe(self._sensors.reset(idx, R, self._noise), self._spec, ROWS))
         if plant and self.config.informed:
             obs = np.concatenate([obs, self._plant_obs[idx]], axis=1)
         return obs
@@ -543,14 +524,10 @@ class SlewCraneVectorEnv(VectorEnv):
             resetting = np.flatnonzero(self._prev_done)
             W[_X:, resetting] = self._setup(resetting, None).T
         R = W[_Y:]
-        calls, reward, sway_check = self._programs[c]
-        for f in calls:
-            f()
-        r, sway = reward(), sway_check()  # (resetting envs: set to 0 below)
-        if self._sensors is None:
-            obs = observation_rows(R, False, self._work, self.task)
-        else:
-            obs = observation_rows(self._sensors.step(R[: self._n_sensed], self._noise), False, self._work, self.task)
+        r = self._reward(R, W_in[_Y + O_M], ROWS)  # (resetting envs: set to 0 below)
+        sway = sway_exceeded(R, ROWS)
+        obs = observe(R if self._sensors is None else self._sensors.step(R[: self._n_sensed], self._noise),
+                      self._spec, ROWS)  # fmt: skip
         if resetting is not None and self._sensors is not None:  # their episodes start: their first measurement
             obs[resetting] = self._observe_start(resetting, R[:, resetting], plant=False)
         if self.config.informed:
@@ -642,24 +619,13 @@ class SlewCraneVectorEnv(VectorEnv):
         m_max: np.ndarray,
         w: np.ndarray,
     ) -> dict[str, Any]:
-        """The physical info of output rows ``R`` ``(23, n)`` (target speeds ``w``, time ``steps dt``, 0
-        if ``None``): the single env's keys, as (new) arrays with masks; from the observation's rows
-        (the step computes no others)."""
+        """The physical info (:func:`~crane_env.core.step.step_info`) of output rows ``R`` ``(n_out, n)``
+        (target speeds ``w``, time ``steps dt``, 0 if ``None``), as (new) arrays with Gymnasium's masks."""
         n = R.shape[1]
-        v = np.empty((6, n))  # d_g, d_p, M, Mc, beta', t (_INFO_KEYS' order)
-        np.multiply(R[O_ZG : O_ZP + 1], _OFFSET_TOL, v[:2])
-        np.multiply(R[O_M : O_MC + 1], m_max, v[2:4])
-        np.multiply(R[O_SPEED], w, v[4])
-        if self._final_speed == 1.0:  # beta' = w (f + speed error)
-            np.add(v[4], w, v[4])
-        elif self._final_speed:
-            np.add(v[4], w * self._final_speed, v[4])
-        if steps is None:
-            v[5] = 0.0
-        else:
-            np.multiply(steps, self._dt, v[5])
-        info = {_K_DG: v[0], _K_DP: v[1], _K_M: v[2], _K_MC: v[3], _K_SPEED: v[4], _K_TIME: v[5],
-                _K_SWAY: sway, _K_NONFINITE: non_finite}  # fmt: skip
+        t = np.zeros(n) if steps is None else steps * self._dt
+        info = step_info(R, m_max, w, self._final_speed, t, sway, non_finite)
+        if info["crane_speed"].shape != (n,):  # (a shared target speed: a 0-d w)
+            info["crane_speed"] = np.broadcast_to(info["crane_speed"], (n,)).copy()
         if n == self.num_envs:
             info.update(self._masks)  # (read-only arrays, shared by the masks)
         else:
@@ -871,29 +837,12 @@ def __getattr__(name: str) -> Any:
     raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
 
-
-class SlewCraneStopVectorEnv(SlewCraneVectorEnv):
-    """``num_envs`` braking episodes stepped together (:class:`~crane_env.env.SlewCraneStopEnv`'s card)."""
-
-    default_task = "stop"
+def SlewCraneStopVectorEnv(num_envs: int = 1, *args: Any, **kwargs: Any) -> SlewCraneVectorEnv:
+    """``SlewCraneVectorEnv(num_envs, task="stop", ...)``: braking episodes stepped together."""
+    return SlewCraneVectorEnv(num_envs, *args, task=kwargs.pop("task", "stop"), **kwargs)
 
 
-class SlewCraneMoveVectorEnv(SlewCraneVectorEnv):
-    """``num_envs`` point-to-point slews stepped together (:class:`~crane_env.env.SlewCraneMoveEnv`'s card);
-    each env draws its own target angle (``target_angle`` fixes it for all)."""
-
-    default_task = "move"
-
-    def __init__(
-        self,
-        num_envs: int = 1,
-        *args: Any,
-        target_angle: float | None = None,
-        target_angle_range: tuple[float, float] = (15.0, 180.0),
-        overspeed_trip: float | None = None,
-        task: Task | str | None = None,
-        **kwargs: Any,
-    ) -> None:
-        from .tasks.move import move_task
-
-        super().__init__(num_envs, *args, task=move_task(task, target_angle, target_angle_range, overspeed_trip), **kwargs)
+def SlewCraneMoveVectorEnv(num_envs: int = 1, *args: Any, **kwargs: Any) -> SlewCraneVectorEnv:
+    """``SlewCraneVectorEnv(num_envs, task="move", ...)``: point-to-point slews stepped together; each
+    env draws its own target angle (``target_angle`` fixes it for all)."""
+    return SlewCraneVectorEnv(num_envs, *args, task=kwargs.pop("task", "move"), **kwargs)

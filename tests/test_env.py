@@ -142,7 +142,7 @@ def test_torque_reserve_term_charges_only_the_torque_above_the_reserve():
     y[task.O_SPEED], y[task.O_ZS] = -0.5, -25.0  # half speed, out of the band
     for m, extra in ((0.5, 0.0), (-0.95, 0.0), (0.975, 0.5), (-1.0, 1.0)):
         y[task.O_M] = m
-        r0, r = task.reward_scalar(list(y), m, base), task.reward_scalar(list(y), m, cfg)
+        r0, r = task.reward(list(y), m, base), task.reward(list(y), m, cfg)
         assert (r0 - r) * cfg.scale == pytest.approx(extra)
         assert task.reward_from_outputs(y[None], np.array([m]), cfg)[0] == pytest.approx(r, abs=1e-15)
     for bad in (0.0, 1.0, 1.5):
@@ -160,11 +160,11 @@ def test_reward_is_bounded_and_the_scalar_path_equals_the_batched_one():
     y[::11, task.O_ZC] = 30.0  # and the cost cap
     m_prev = rng.uniform(-1, 1, 5000)
     batched = task.reward_from_outputs(y, m_prev, cfg)
-    scalar = [task.reward_scalar(list(row), mp, cfg) for row, mp in zip(y, m_prev)]
+    scalar = [task.reward(list(row), mp, cfg) for row, mp in zip(y, m_prev)]
     np.testing.assert_allclose(batched, scalar, rtol=0, atol=1e-14)
     assert batched.min() >= 0.0 and batched.max() <= 1.0
     ideal = np.zeros(task.N_OUT)  # at the target speed, still, steady torque
-    assert task.reward_scalar(list(ideal), 0.0, cfg) == pytest.approx(1.0)
+    assert task.reward(list(ideal), 0.0, cfg) == pytest.approx(1.0)
 
 
 def test_state_from_observation_inverts_the_observation():

@@ -88,10 +88,13 @@ def test_a_killed_worker_loses_no_trial_and_its_trial_is_marked_failed(postgres_
     survivor = None
     tags = {"victim": f":{victim.pid}"}
     RUNNING = optuna.trial.TrialState.RUNNING
+    # one storage (one connection pool) for all the polls: a storage per poll left its pooled
+    # connections open until the server refused more ("too many clients already")
+    poll = optuna.storages.RDBStorage(postgres_url)
 
     def running(tag: str):
         try:
-            study = optuna.load_study(study_name="shared", storage=postgres_url)
+            study = optuna.load_study(study_name="shared", storage=poll)
         except KeyError:  # not created yet
             return []
         return [t for t in study.get_trials(deepcopy=False, states=(RUNNING,))
@@ -120,6 +123,7 @@ def test_a_killed_worker_loses_no_trial_and_its_trial_is_marked_failed(postgres_
             if proc is not None and proc.poll() is None:
                 proc.kill()
                 proc.wait()
+        poll.engine.dispose()
     victim_tag = tags["victim"]
     storage = optuna.storages.RDBStorage(postgres_url, heartbeat_interval=HEARTBEAT, grace_period=2 * HEARTBEAT)
     study = optuna.load_study(study_name="shared", storage=storage)

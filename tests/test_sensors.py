@@ -21,6 +21,7 @@ from crane_env.sensors import (
     rate_noise_gain,
 )
 from crane_env.task import NU_RATE_SCALE, NU_SCALE
+from agents.evaluation import env_task
 from crane_env.vector_env import SlewCraneMoveVectorEnv, SlewCraneVectorEnv
 
 ENV_IDS = ["SlewCrane-v0", "SlewCraneRandom-v0", "SlewCraneStop-v0", "SlewCraneMoveRandom-v0"]
@@ -199,4 +200,4 @@ def test_informed_and_realistic_envs_pass_both_checkers(env_id, sensors):
     vec = gym.make_vec(env_id, num_envs=2, vectorization_mode="vector_entry_point", sensors=sensors)
     obs, _ = vec.reset(seed=0)
     assert vec.observation_space.contains(obs)
-    assert gym.spec(env_id).kwargs == {"randomize": True, "informed": True}
+    assert gym.spec(env_id).kwargs == {"task": env_task(env_id).name, "randomize": True, "informed": True}

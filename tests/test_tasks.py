@@ -28,13 +28,17 @@ NEW_IDS = ["SlewCraneStop-v0", "SlewCraneStopRandom-v0", "SlewCraneMove-v0", "Sl
 
 # --------------------------------------------------------------------------- registration, checkers
 def test_registered_specs_of_the_new_tasks():
-    for env_id, cls, steps in (("SlewCraneStop-v0", "SlewCraneStopEnv", 400), ("SlewCraneMove-v0", "SlewCraneMoveEnv", 1200)):
+    """Every id is one registry entry of the one env class (no env subclass per task): the task's name
+    and the variant's arguments."""
+    for env_id, task, steps in (("SlewCraneStop-v0", "stop", 400), ("SlewCraneMove-v0", "move", 1200)):
         for eid, randomize in ((env_id, False), (env_id.replace("-v0", "Random-v0"), True)):
             spec = gym.spec(eid)
-            assert spec.entry_point == f"crane_env.env:{cls}"
-            assert spec.vector_entry_point == f"crane_env.vector_env:{cls.replace('Env', 'VectorEnv')}"
+            assert spec.entry_point == "crane_env.env:SlewCraneEnv"
+            assert spec.vector_entry_point == "crane_env.vector_env:SlewCraneVectorEnv"
             assert spec.max_episode_steps == steps
+            assert spec.kwargs["task"] == task
             assert spec.kwargs.get("randomize", False) is randomize
+    assert type(gym.make("SlewCraneMove-v0", target_angle=90).unwrapped) is SlewCraneEnv
 
 
 @pytest.mark.parametrize("env_id", NEW_IDS)
@@ -49,10 +53,13 @@ def test_gymnasium_and_sb3_checkers_without_warnings(env_id):
 
 
 def test_cards_describe_each_env():
-    for cls in (SlewCraneStopEnv, SlewCraneMoveEnv):
+    import crane_env.tasks.move
+    import crane_env.tasks.stop
+
+    for doc in (SlewCraneEnv.__doc__, crane_env.tasks.stop.__doc__, crane_env.tasks.move.__doc__):
         for section in ("## Description", "## Action Space", "## Observation Space", "## Rewards",
                         "## Starting State", "## Episode End", "## Arguments"):  # fmt: skip
-            assert section in cls.__doc__
+            assert section in doc
 
 
 # --------------------------------------------------------------------------- start states, observations
@@ -97,7 +104,7 @@ def test_observation_reward_and_yardsticks_follow_the_batched_definitions(make):
         y = task.outputs(env.frame_state, P, W, t)
         np.testing.assert_allclose(obs, task.observation(y, t), atol=1e-6)
         assert r == pytest.approx(float(task.reward_from_outputs(y, m_prev, env.config.reward_config, t)), abs=1e-9)
-        assert r == pytest.approx(task.reward_scalar(list(y), m_prev, env.config.reward_config, t), abs=1e-9)
+        assert r == pytest.approx(task.reward(list(y), m_prev, env.config.reward_config, t), abs=1e-9)
 
 
 def test_move_reward_pulls_to_the_target_and_charges_the_overspeed():

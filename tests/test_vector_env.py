@@ -149,7 +149,7 @@ def test_other_reward_weights_batched_vector_and_single_env_agree(weights):
     y[::3] *= 0.05  # in the band too
     y[::11, task.O_ZC] = 30.0
     m_prev = rng.uniform(-1, 1, 3000)
-    scalar = [task.reward_scalar(list(row), mp, cfg) for row, mp in zip(y, m_prev)]
+    scalar = [task.reward(list(row), mp, cfg) for row, mp in zip(y, m_prev)]
     np.testing.assert_allclose(task.reward_from_outputs(y, m_prev, cfg), scalar, rtol=0, atol=1e-14)
     n = 3
     vec = SlewCraneVectorEnv(n, episode_seconds=1.0, reward_config=weights)

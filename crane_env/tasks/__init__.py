@@ -11,6 +11,7 @@ move       ``SlewCraneMove-v0``        the point-to-point slew, :class:`~.move.M
 
 from __future__ import annotations
 
+import dataclasses
 from typing import Any
 
 from .base import ObsEntry, Task, TaskRows
@@ -33,7 +34,13 @@ def make_task(task: "Task | str | None" = None, **kwargs: Any) -> Task:
         return task
     if task not in TASKS:
         raise ValueError(f"unknown task {task!r}; choose from {', '.join(TASKS)}")
-    return TASKS[task](**kwargs)
+    cls = TASKS[task]
+    known = [f.name for f in dataclasses.fields(cls)] if dataclasses.is_dataclass(cls) else []
+    unknown = sorted(set(kwargs) - set(known))
+    if unknown:
+        takes = f"its arguments: {', '.join(known)}" if known else "it takes none"
+        raise ValueError(f"unknown argument(s) {', '.join(map(repr, unknown))} for task {task!r}; {takes}")
+    return cls(**kwargs)
 
 
 __all__ = ["MoveTask", "ObsEntry", "START", "StartTask", "StopTask", "TASKS", "Task", "TaskRows", "make_task"]

@@ -9,6 +9,86 @@ end of the rollout. Reported besides: the peak crane speed ``max beta'``.
 
 The state is kept in the task frame (angles from the target, :mod:`crane_env.tasks.base`), so the
 observation's extra entries tell what is left to go without ``theta`` in any map.
+
+# The env card (``SlewCraneMove-v0``)
+
+Slew a jib crane by a target angle and stop there with its double-pendulum load still.
+
+## Description
+
+The plant of ``SlewCrane-v0`` with a crane's work cycle as the task (SPEC §8,
+:mod:`crane_env.tasks.move`): from rest (eq. 17), slew by ``theta`` (drawn per episode in
+15-180 degrees, or fixed) and stop over the target with the jib head, the gripper and the
+payload within 5 cm of it on the slewing circle, as fast as possible and never faster than
+the rated speed ``w`` (``omega*``: ``beta' <= w`` at every control step).
+
+## Action Space
+
+As ``SlewCrane-v0``: ``Box(-1, 1, (1,), float32)``, ``M_cmd = a * M_max`` held for ``dt``.
+
+## Observation Space
+
+``Box(-high, high, (13,), float32)``: ``SlewCrane-v0``'s eleven entries with the speed errors
+measured from rest (``speed_error = beta'/w``, ``motor_speed_error = alpha'/w``, ``speed_zoom =
+tanh((beta'/w)/0.02)``), then what is left to go:
+
+| idx | name           | definition                         | bounds |
+|-----|----------------|------------------------------------|--------|
+| 11  | remaining      | ``rho (theta - beta) / 10 m``      | +-50   |
+| 12  | remaining_zoom | ``tanh(rho (theta - beta) / 0.05 m)`` | +-1 |
+
+The observation has no ``theta`` otherwise: the state is kept with its angles measured from
+the target, so one policy serves every target angle.
+
+## Rewards
+
+In ``[0, 1]`` per step (:class:`~crane_env.task.RewardConfig`; the move's default weights):
+with ``z_j = rho (beta - theta)/0.05 m`` and ``L(z) = log(1 + |z|)/log(51)``::
+
+    cost  = min(3, 0.5 L(z_j) + 1.0 |theta - beta|/pi + 1.0 L(z_o) + 0.5 z_o/20
+                   + 0.2 |dM|/M_max + 1.0 max(beta'/w - 1, 0)/0.02)
+    bonus = 1.0 [usable: |beta'| <= 2 % w, jib head, gripper, payload within 5 cm of the target]
+    r     = (3 - cost + bonus) / 4
+
+``z_o`` the oscillation left (as ``SlewCrane-v0``); the last cost term charges the speed
+above the limit.
+
+## Starting State
+
+Rest (eq. 17) at ``beta = 0``; the target ``theta`` drawn with ``np_random`` (uniformly in
+``target_angle_range``), or fixed by ``target_angle`` or ``reset(options={"target_angle": deg})``.
+``SlewCraneMoveRandom-v0`` draws the plant too (as ``SlewCraneRandom-v0``).
+
+## Episode End
+
+Truncated after ``episode_seconds`` (60 s, 1200 steps); terminated by the sway limit or a
+non-finite state, as ``SlewCrane-v0``.
+
+## Info
+
+As ``SlewCrane-v0``; at the episode's end ``info["yardsticks"]`` holds SPEC §8's yardsticks:
+``time_to_usable`` (jib head, gripper, payload within 5 cm of the target and ``|beta'| <= 2 % w``
+to the end), the shared ones and ``peak_speed`` [rad/s] (no ``t95``).
+``env.unwrapped.target_angle`` is the episode's target [rad]; ``.state`` and ``.rollout()``
+give absolute angles.
+
+## Arguments
+
+```python
+import gymnasium as gym, crane_env
+env = gym.make("SlewCraneMove-v0", target_angle=90)          # every episode 90 degrees
+env = gym.make("SlewCraneMove-v0", target_angle_range=(30, 120))
+obs, info = env.reset(options={"target_angle": 45})           # this episode 45 degrees
+```
+
+Those of :class:`SlewCraneEnv`, and ``target_angle`` (degrees in (0, 360], ``None``: drawn),
+``target_angle_range`` (degrees, (15, 180)), ``overspeed_trip`` (``None``; e.g. 0.02: the episode
+ends, terminated, once ``beta' > 1.02 w``, as a drive's overspeed protection trips; for training). ``target_speed`` is the speed limit ``w``. Bad
+angles raise ``ValueError``.
+
+## Version History
+
+* v0: initial version.
 """
 
 from __future__ import annotations

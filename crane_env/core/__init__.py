@@ -1,0 +1,21 @@
+"""The one definition of the step, which the env shells evaluate (SPEC §7).
+
+=================  =====================================================================================
+module             what it defines
+=================  =====================================================================================
+``layout``         the output rows every env reads from the plant (affine in the state), the observation's table
+``maps``           a control step and the outputs folded into one matrix (:class:`~.maps.TaskMaps`)
+``plant``          the plant interface, batched ``step(x, u)``, and its folded affine implementation
+``ops``            the two evaluations: one env on python floats, ``N`` envs on rows
+``observation``    the observation and its inverse (:func:`~.observation.state_from_observation`)
+``reward``         :class:`~.reward.RewardConfig` and :func:`~.reward.reward`
+``step``           the terminations and the info of a step
+``episode``        an episode's set-up: the plant spread, ``reset`` options, argument checks
+``config``         :class:`~.config.EnvConfig`, the arguments both shells share
+=================  =====================================================================================
+
+Data flows one way: physics (``params``, ``dynamics``, ``integrators``, ``simulate``) -> tasks ->
+``core`` -> the shells (:mod:`crane_env.env`, :mod:`crane_env.vector_env`) -> ``agents``. Nothing here
+imports a shell. (This package's ``__init__`` imports nothing, so that :mod:`crane_env.sensors`
+can read the layout without a circle.)
+"""

@@ -1,0 +1,216 @@
+"""One episode's set-up: the plant spread, ``reset`` options and the argument checks they share (SPEC §9)."""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from collections.abc import Mapping
+from typing import Any
+
+import numpy as np
+
+from .. import dynamics as dyn
+from ..params import CraneParams
+from ..tasks import START, Task
+
+N_STATE = dyn.N_TORQUE  # the plant state's entries
+
+#: Ranges of the parameters drawn at each reset by ``SlewCraneRandom-v0`` (``c``: +-20 % of the base value).
+DEFAULT_PARAM_RANGES: dict[str, tuple[float, float]] = {
+    "m": (1000.0, 3000.0),
+    "m1": (250.0, 1000.0),
+    "l": (3.0, 8.0),
+    "l1": (6.0, 15.0),
+    "rho": (15.0, 35.0),
+}
+C_SPREAD = 0.2
+_FIELDS = tuple(f.name for f in dataclasses.fields(CraneParams))
+#: Keys of ``reset(options=...)`` besides the CraneParams fields.
+OPTION_KEYS = ("target_speed", "param_ranges")
+
+
+def default_param_ranges(base: CraneParams) -> dict[str, tuple[float, float]]:
+    """:data:`DEFAULT_PARAM_RANGES` plus ``c`` within +-20 % of ``base.c``."""
+    return {**DEFAULT_PARAM_RANGES, "c": ((1.0 - C_SPREAD) * base.c, (1.0 + C_SPREAD) * base.c)}
+
+
+def merge_param_ranges(ranges: Mapping[str, tuple[float, float]], overrides: Mapping[str, Any] | None):
+    """``ranges`` updated with ``overrides`` (``{field: (low, high)}``; ``None`` stops drawing a field).
+
+    Raises:
+        ValueError: for an unknown field, or a range that is not two finite numbers ``low <= high``.
+    """
+    if overrides is None:
+        return dict(ranges)
+    if not isinstance(overrides, Mapping):
+        raise ValueError(f"param_ranges must be a mapping {{field: (low, high)}}, got {overrides!r}")
+    out = dict(ranges)
+    for name, rng in overrides.items():
+        if name not in _FIELDS:
+            raise ValueError(f"param_ranges: unknown CraneParams field {name!r}")
+        if rng is None:
+            out.pop(name, None)
+            continue
+        try:
+            lo, hi = (float(v) for v in rng)
+        except (TypeError, ValueError):
+            raise ValueError(f"param_ranges[{name!r}] must be (low, high), got {rng!r}") from None
+        if not (math.isfinite(lo) and math.isfinite(hi) and lo <= hi):
+            raise ValueError(f"param_ranges[{name!r}] must be finite with low <= high, got {rng!r}")
+        out[name] = (lo, hi)
+    return out
+
+
+def check_param_ranges(base: CraneParams, ranges: Mapping[str, tuple[float, float]]) -> None:
+    """Refuse ``ranges`` (over ``base``) if some plant they can draw is invalid, before any draw.
+
+    CraneParams' constraints are positivity (worst at the ranges' lows) and ``M0`` below ``Mk``
+    and ``M_max`` (worst at the highest ``M0``, the lowest ``Mk`` and ``M_max``): the plant at
+    that corner is valid if and only if every drawable plant is.
+
+    Raises:
+        ValueError: naming the range and the constraint it breaks.
+    """
+    if not ranges:
+        return
+    corner = {name: (hi if name == "M0" else lo) for name, (lo, hi) in ranges.items()}
+    try:
+        base.replace(**corner)
+    except ValueError as exc:
+        raise ValueError(f"param_ranges can draw an invalid plant: {exc}") from None
+
+
+def real_array(value: Any, what: str, shape: str) -> np.ndarray:
+    """``value`` as a float64 array, if it holds real numbers (bool, int or float dtype).
+
+    Complex numbers, strings, dates and objects are refused rather than cast (numpy would drop
+    an imaginary part, parse ``"0.5"`` or count days).
+
+    Raises:
+        ValueError: naming ``what`` and the expected ``shape``, for anything else.
+    """
+    try:
+        arr = value if isinstance(value, np.ndarray) else np.asarray(value)
+    except (TypeError, ValueError):
+        raise ValueError(f"{what} must be a float array of shape {shape}, got {value!r}") from None
+    if arr.dtype.kind not in "biuf":
+        raise ValueError(f"{what} must be real numbers (a float array of shape {shape}), got dtype {arr.dtype}")
+    return arr.astype(np.float64, copy=False)
+
+
+def positive(name: str, value: Any) -> float:
+    """``value`` as a positive finite float; else ``ValueError`` naming ``name``."""
+    try:
+        v = float(value)
+    except (TypeError, ValueError):
+        raise ValueError(f"{name} must be a positive number, got {value!r}") from None
+    if not (math.isfinite(v) and v > 0):
+        raise ValueError(f"{name} must be positive and finite, got {value!r}")
+    return v
+
+
+def check_target_speed(value: Any) -> float | None:
+    """``None`` or a positive finite target speed [rad/s]; else ``ValueError``."""
+    return None if value is None else positive("target_speed", value)
+
+
+def episode_setup(
+    options: Mapping[str, Any] | None,
+    base: CraneParams,
+    target_speed: float | None,
+    ranges: Mapping[str, tuple[float, float]] | None,
+    rng: np.random.Generator,
+    task: Task = START,
+) -> tuple[CraneParams, float, float]:
+    """Parameters, reference speed and target angle of one episode, from the env's configuration
+    and ``reset`` options.
+
+    Randomised fields (``ranges`` not ``None``) are drawn uniformly with ``rng`` in the ranges'
+    order; CraneParams fields in ``options`` override both the base and the drawn values;
+    ``options["param_ranges"]`` updates the ranges for this reset; ``options["target_speed"]``
+    the target (``None``: the episode's ``omega*``); the task's own keys (the move's
+    ``target_angle``) its target angle (:meth:`~crane_env.tasks.base.Task.episode_angle`, drawn
+    with ``rng`` after the parameters).
+
+    Raises:
+        ValueError: for an unknown option, a bad value, or ``param_ranges`` without randomisation.
+    """
+    options = {} if options is None else options
+    if not isinstance(options, Mapping):
+        raise ValueError(f"options must be a dict or None, got {options!r}")
+    unknown = sorted(set(options) - set(_FIELDS) - set(OPTION_KEYS) - set(task.option_keys))
+    if unknown:
+        raise ValueError(
+            f"unknown reset option(s) {', '.join(map(repr, unknown))}; "
+            f"allowed: CraneParams fields, {', '.join(OPTION_KEYS + task.option_keys)}"
+        )
+    changes: dict[str, float] = {}
+    if "param_ranges" in options:
+        if ranges is None:
+            raise ValueError("options['param_ranges'] needs a randomised env (randomize=True, SlewCraneRandom-v0)")
+        ranges = merge_param_ranges(ranges, options["param_ranges"])
+        check_param_ranges(base, ranges)
+    if ranges is not None:
+        for name, (lo, hi) in ranges.items():
+            changes[name] = float(rng.uniform(lo, hi))
+    changes.update({k: v for k, v in options.items() if k in _FIELDS})
+    params = base.replace(**changes) if changes else base
+    if "target_speed" in options:
+        target_speed = check_target_speed(options["target_speed"])
+    theta = task.episode_angle(options, rng)
+    return params, params.omega_star if target_speed is None else target_speed, theta
+
+
+#: The second word of the noise generator's seed (its own stream of the reset's seed).
+NOISE_STREAM = 0x5E5305
+
+#: The ``reset`` option that starts the episode from a given plant state instead of rest (eq. 17).
+INITIAL_STATE = "initial_state"
+
+
+def initial_state_value(value: Any) -> np.ndarray:
+    """``options["initial_state"]`` as a float64 state ``(9,)`` (``alpha, beta, phi, psi``, their
+    rates, ``M``: :mod:`crane_env.dynamics`); ``ValueError`` for a wrong shape or a non-finite entry."""
+    try:
+        x = np.array(value, dtype=np.float64)
+    except (TypeError, ValueError):
+        raise ValueError(f"options['{INITIAL_STATE}'] must be {N_STATE} numbers (the plant state), got {value!r}") from None
+    if x.shape != (N_STATE,):
+        raise ValueError(f"options['{INITIAL_STATE}'] must have shape ({N_STATE},), got shape {x.shape}")
+    if not np.isfinite(x).all():
+        raise ValueError(f"options['{INITIAL_STATE}'] must be finite, got {x.tolist()}")
+    return x
+
+
+def start_states_value(value: Any) -> np.ndarray:
+    """The ``start_states`` argument as a read-only float64 array ``(K, 9)`` of finite plant states."""
+    try:
+        x = np.array(value, dtype=np.float64)
+    except (TypeError, ValueError):
+        raise ValueError(f"start_states must be an array of plant states (K, {N_STATE}), got {value!r}") from None
+    if x.ndim != 2 or x.shape[1] != N_STATE or len(x) == 0:
+        raise ValueError(f"start_states must have shape (K, {N_STATE}) with K >= 1, got shape {x.shape}")
+    if not np.isfinite(x).all():
+        raise ValueError("start_states must be finite")
+    x.setflags(write=False)
+    return x
+
+
+def action_value(action: Any) -> float:
+    """The one action entry as a float clipped to ``[-1, 1]``.
+
+    Raises:
+        ValueError: if the action is not of shape ``(1,)`` or is NaN or infinite.
+    """
+    if type(action) is np.ndarray and action.shape == (1,) and action.dtype.kind == "f":
+        v = action.item()
+    else:
+        arr = real_array(action, "action", "(1,)")
+        if arr.shape != (1,):
+            raise ValueError(f"action must have shape (1,), got shape {arr.shape}")
+        v = float(arr[0])
+    if not math.isfinite(v):
+        raise ValueError(f"action must be finite, got {action!r}")
+    return -1.0 if v < -1.0 else (1.0 if v > 1.0 else v)
+
+

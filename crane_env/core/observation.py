@@ -1,0 +1,141 @@
+"""The observation, written once for both shells (:mod:`crane_env.core.ops`), and its inverse.
+
+The table of the shared entries is :data:`~crane_env.core.layout.OBS_ENTRIES` (the module docstring
+of :mod:`crane_env.core.layout`); a task appends its own (:attr:`~crane_env.tasks.base.Task.extra_obs`).
+:func:`observe` evaluates it on one env's floats or on rows of ``N`` envs; :func:`observation` on
+outputs of any batch shape; :func:`state_from_observation` rebuilds the plant state from it.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from ..params import CraneParams
+from ..tasks import START, Task
+from .layout import N_LINEAR, N_OUT, NU_RATE_SCALE, NU_SCALE, OBS_DIM, OBS_HIGH, obs_dim, output_rows
+from .ops import ROWS, SCALAR
+
+_HI = tuple(OBS_HIGH[:N_LINEAR].tolist())
+
+
+@dataclass(frozen=True)
+class ObservationSpec:
+    """A task's observation as a table: per entry, the output row it reads, its bound and whether it is
+    a ``tanh`` zoom (else clipped to ``[-bound, bound]``): the shared entries of
+    :data:`~crane_env.core.layout.OBS_ENTRIES` (rows 0-7 clipped, rows 8-10 zooms), then the task's
+    :attr:`~crane_env.tasks.base.Task.extra_obs` (its extra output rows from
+    :data:`~crane_env.core.layout.N_OUT` on).
+
+    Attributes:
+        rows: the output row of each entry.
+        bounds: each entry's bound (1 for a zoom).
+        zoom: whether each entry is ``tanh`` of its row.
+        n_rows: the output rows the sensors read (the shared ones, then the task's observed extra ones).
+        runs: the entries as runs ``(first, end, zoom)`` of one kind (the rows backend's blocks).
+        sources: the entries as runs ``(first entry, first row, count)`` of consecutive rows.
+        clipped, zoomed, contiguous: the one-env backend's view: ``(entry, bound)`` of the clipped
+            entries, the zooms' entries, whether entry ``i`` is row ``i`` for all.
+    """
+
+    rows: tuple[int, ...]
+    bounds: tuple[float, ...]
+    zoom: tuple[bool, ...]
+    n_rows: int
+    runs: tuple[tuple[int, int, bool], ...]
+    sources: tuple[tuple[int, int, int], ...]
+    clipped: tuple[tuple[int, float], ...] = ()
+    zoomed: tuple[int, ...] = ()
+    contiguous: bool = True
+
+    @classmethod
+    def of(cls, task: Task) -> ObservationSpec:
+        rows = list(range(OBS_DIM)) + [N_OUT + i for i in range(len(task.extra_obs))]
+        bounds = list(_HI) + [1.0] * (OBS_DIM - N_LINEAR) + [float(e.bound) for e in task.extra_obs]
+        zoom = [False] * N_LINEAR + [True] * (OBS_DIM - N_LINEAR) + [e.zoom for e in task.extra_obs]
+        n_rows = N_OUT + len(task.extra_obs)
+        clipped = tuple((i, b) for i, (b, z) in enumerate(zip(bounds, zoom)) if not z)
+        zoomed = tuple(i for i, z in enumerate(zoom) if z)
+        return cls(tuple(rows), tuple(bounds), tuple(zoom), n_rows, _runs(zoom), _sources(rows),
+                   clipped, zoomed, rows == list(range(len(rows))))  # fmt: skip
+
+    @property
+    def dim(self) -> int:
+        return len(self.rows)
+
+
+def _runs(kinds: list[bool]) -> tuple[tuple[int, int, bool], ...]:
+    runs: list[list] = []
+    for i, k in enumerate(kinds):
+        if runs and runs[-1][2] == k:
+            runs[-1][1] = i + 1
+        else:
+            runs.append([i, i + 1, k])
+    return tuple(tuple(r) for r in runs)
+
+
+def _sources(rows: list[int]) -> tuple[tuple[int, int, int], ...]:
+    runs: list[list[int]] = []
+    for i, r in enumerate(rows):
+        if runs and runs[-1][1] + runs[-1][2] == r:
+            runs[-1][2] += 1
+        else:
+            runs.append([i, r, 1])
+    return tuple(tuple(r) for r in runs)
+
+
+def observe(y: Any, spec: ObservationSpec, xp: Any = SCALAR) -> np.ndarray:
+    """The observation (float32) of the outputs ``y`` as the table ``spec`` says (one env: ``(obs_dim,)``
+    from a list of floats; ``N`` envs: ``(N, obs_dim)``, F-ordered, from rows ``(k, N)``). Entries are
+    rounded to float32, then clipped or ``tanh``'d."""
+    return xp.observation(y, spec)
+
+
+def observation(y: np.ndarray, task: Task = START) -> np.ndarray:
+    """The observation ``(..., obs_dim(task))`` float32 from the outputs ``y`` ``(..., n_outputs(task))``
+    of :func:`~crane_env.core.layout.outputs` (batched; :func:`observe` on their rows)."""
+    y = np.asarray(y, dtype=np.float64)
+    spec = ObservationSpec.of(task)
+    obs = observe(output_rows(y[..., : spec.n_rows]), spec, ROWS)
+    return np.ascontiguousarray(obs).reshape(y.shape[:-1] + (spec.dim,))
+
+
+def state_from_observation(
+    obs: np.ndarray, params: CraneParams, target_speed: float | None = None, task: Task = START
+) -> np.ndarray:
+    """The (task-frame) plant state ``(..., 9)`` reconstructed from observations of ``task`` (batched).
+
+    The absolute slewing angle is unobservable and fixed by ``beta = 0``, unless the task observes
+    it (the move's remaining distance: ``beta`` from the target); everything else
+    inverts the observation's linear entries exactly (up to float32 rounding): ``alpha - beta``
+    from ``Mc`` (``Mc = c (alpha-beta) + b2 (alpha'-beta')``), ``beta - phi`` and ``phi - psi``
+    from ``nu1``, ``nu`` (eq. 5), the rates from ``nu1'``, ``nu'``, ``beta'``, ``alpha'``, and ``M``.
+
+    Args:
+        obs: observations of :class:`~crane_env.env.SlewCraneEnv`.
+        params: the parameters the observation was made with.
+        target_speed: the env's target speed (``params.omega_star`` by default).
+        task: the env's task.
+    """
+    o = np.asarray(obs, dtype=np.float64)
+    n = obs_dim(task)
+    if o.shape[-1:] != (n,):
+        raise ValueError(f"obs must have shape (..., {n}), got {np.shape(obs)}")
+    w = params.omega_star if target_speed is None else float(target_speed)
+    f = task.final_speed
+    beta_d = w * (f + o[..., 0])
+    alpha_d = w * (f + o[..., 1])
+    M = o[..., 2] * params.M_max
+    Mc = o[..., 3] * params.M_max
+    nu1, nu = o[..., 4] * NU_SCALE, o[..., 5] * NU_SCALE
+    nu1_d, nu_d = o[..., 6] * NU_RATE_SCALE, o[..., 7] * NU_RATE_SCALE
+    beta = task.beta_from_extra(o[..., OBS_DIM:], params) if task.extra_obs else np.zeros_like(beta_d)
+    phi = beta - nu1 * params.l1 / params.rho  # eq. 5 inverted
+    psi = phi - nu * params.l / params.rho
+    phi_d = beta_d - nu1_d * params.l1 / params.rho
+    psi_d = phi_d - nu_d * params.l / params.rho
+    alpha = beta + (Mc - params.b2 * (alpha_d - beta_d)) / params.c  # Mc (SPEC §1) inverted
+    return np.stack([alpha, beta, phi, psi, alpha_d, beta_d, phi_d, psi_d, M], axis=-1)
+

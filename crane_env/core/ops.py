@@ -1,0 +1,124 @@
+"""The two ways the step's definitions are evaluated: one env on python floats, ``N`` envs on rows.
+
+Each definition of the step (:mod:`crane_env.core.step`: observation, reward, termination, info) is
+written once, against an *ops* namespace, and evaluated by both shells:
+
+* :data:`SCALAR`: one env, the outputs as a list of python floats (``y[i]`` a float). A numpy call
+  on a tiny array costs about a microsecond, a python float operation a few tens of nanoseconds
+  (SPEC §5): the single env's step stays as fast as Gymnasium's own.
+* :data:`ROWS`: ``N`` envs, the outputs as rows ``(k, N)`` (``y[i]`` one contiguous row of ``N``
+  values, the layout the vector env keeps).
+
+Only the elementwise operations differ; python's arithmetic and comparison operators, and ``&``
+and ``|`` on the resulting flags, work on both.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import numpy as np
+
+
+class ScalarOps:
+    """Python floats (one env)."""
+
+    abs = staticmethod(abs)
+    log1p = staticmethod(math.log1p)
+    tanh = staticmethod(math.tanh)
+    minimum = staticmethod(min)
+    maximum = staticmethod(max)
+
+    @staticmethod
+    def weighted_log1p(terms: list[tuple[float, Any]]) -> float:
+        """``sum(w log(1 + x))`` over the ``(w, x)`` of ``terms`` (``x >= 0``)."""
+        return sum(w * math.log1p(x) for w, x in terms)
+
+    @staticmethod
+    def norm(block: list[float]) -> float:
+        """The Euclidean norm of a block of rows."""
+        return math.hypot(*block)
+
+    @staticmethod
+    def observation(y: list[float], spec: Any) -> np.ndarray:
+        """An :class:`~crane_env.core.observation.ObservationSpec`'s entries of one env's outputs."""
+        v = y[: spec.dim] if spec.contiguous else [y[r] for r in spec.rows]
+        for i, h in spec.clipped:
+            x = v[i]
+            if x > h:
+                v[i] = h
+            elif x < -h:
+                v[i] = -h
+        tanh = math.tanh
+        for i in spec.zoomed:
+            v[i] = tanh(v[i])
+        return np.array(v, dtype=np.float32)
+
+
+class RowsOps:
+    """Rows of ``N`` values (``N`` envs)."""
+
+    abs = staticmethod(np.absolute)
+    log1p = staticmethod(np.log1p)
+    tanh = staticmethod(np.tanh)
+    minimum = staticmethod(np.minimum)
+    maximum = staticmethod(np.maximum)
+
+    @staticmethod
+    def weighted_log1p(terms: list[tuple[float, np.ndarray]]) -> np.ndarray:
+        """``sum(w log(1 + x))`` over the ``(w, x)`` of ``terms`` (``x >= 0``), with one logarithm per
+        group of weights that are 1-4 times the group's smallest: ``w1 log(1 + x1) + k w1 log(1 + x2)
+        = w1 log((1 + x1) (1 + x2)^k)`` (a logarithm of ``N`` values costs as much as ten products)."""
+        groups: dict[float, list[tuple[int, np.ndarray]]] = {}
+        for w, x in sorted(terms, key=lambda t: t[0]):
+            base = next((b for b in groups if w / b in (1.0, 2.0, 3.0, 4.0) and (w / b) * b == w), w)
+            groups.setdefault(base, []).append((round(w / base), x))
+        total = None
+        for base, factors in groups.items():
+            prod = None
+            for k, x in factors:
+                f = x + 1.0
+                f = f if k == 1 else f**k
+                prod = f if prod is None else np.multiply(prod, f, out=prod)
+            term = base * np.log(prod)
+            total = term if total is None else np.add(total, term, out=total)
+        return total
+
+    @staticmethod
+    def norm(block: np.ndarray) -> np.ndarray:
+        """The Euclidean norm of a block of rows ``(k, N)``, per env."""
+        return np.sqrt(np.einsum("kn,kn->n", block, block))
+
+    def __init__(self) -> None:
+        self._bounds: dict[tuple[Any, int, int, int], tuple[np.ndarray, np.ndarray]] = {}
+
+    def observation(self, y: np.ndarray, spec: Any) -> np.ndarray:
+        """An :class:`~crane_env.core.observation.ObservationSpec`'s entries of rows ``y`` ``(k, N)``:
+        ``(N, obs_dim)`` float32, F-ordered (as Gymnasium's CartPole vector env returns them)."""
+        n = y.shape[1]
+        O = np.empty((spec.dim, n), np.float32)
+        for first, row, count in spec.sources:
+            np.copyto(O[first : first + count], y[row : row + count], casting="unsafe")
+        for a, b, zoom in spec.runs:
+            block = O[a:b]
+            if zoom:
+                np.tanh(block, out=block)
+            else:  # (full-size bounds: np.minimum is twice as fast without broadcasting)
+                hi, lo = self._full_bounds(spec, a, b, n)
+                np.minimum(block, hi, out=block)
+                np.maximum(block, lo, out=block)
+        return O.T
+
+    def _full_bounds(self, spec: Any, a: int, b: int, n: int) -> tuple[np.ndarray, np.ndarray]:
+        key = (spec.bounds, a, b, n)
+        if key not in self._bounds:
+            if len(self._bounds) > 64:
+                self._bounds.clear()
+            hi = np.repeat(np.array(spec.bounds[a:b], np.float32)[:, None], n, axis=1)
+            self._bounds[key] = (hi, -hi)
+        return self._bounds[key]
+
+
+SCALAR = ScalarOps()
+ROWS = RowsOps()

@@ -1,0 +1,254 @@
+"""The reward (SPEC §6), written once for both shells (:mod:`crane_env.core.ops`).
+
+:class:`RewardConfig` holds the weights (one place to tune them); :func:`reward` is the definition,
+evaluated on one env's python floats by :class:`~crane_env.env.SlewCraneEnv` and on rows of ``N``
+envs by :class:`~crane_env.vector_env.SlewCraneVectorEnv`; :func:`reward_rows_read` says which
+output rows it reads (the vector env computes no others).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from ..metrics import SPEED_TOL
+from ..tasks import START, Task
+from .layout import N_OSC, N_OUT, O_M, O_OSC, O_SPEED, O_ZC, O_ZG, O_ZP, O_ZS, OSC_LIN_SCALE, output_rows
+from .ops import ROWS, SCALAR
+
+
+@dataclass(frozen=True)
+class RewardConfig:
+    """Weights of the reward (one place to tune them; see :func:`reward`).
+
+    The errors are normalised by the usable band's tolerances (``SPEED_TOL`` = 2 % of the
+    target speed, ``OFFSET_TOL`` = 5 cm, SPEC §4); ``L(z) = log(1 + |z|) / log_norm``.
+
+    Attributes:
+        w_speed_log: weight of ``L`` of the speed error (log-shaped, steep near the band).
+        w_speed_lin: weight of ``|beta'/w - 1|`` (a direct speed-error term: no stalling short).
+        w_oscillation: weight of ``L(z_o)``, ``z_o = sqrt(E_osc / E_ref)`` the oscillation left in
+            the ropes and the transmission relative to the quasi-static accelerating state
+            (:func:`~crane_env.core.layout.oscillation_coordinates`; ``z_o = 1`` is a 5 cm payload swing).
+        w_oscillation_lin: weight of ``z_o / OSC_LIN_SCALE`` (20: a 1 m payload swing), a linear
+            term that keeps a gradient where ``L`` flattens out (large swings).
+        w_offset: weight of ``L`` of each offset ``d_g``, ``d_p`` (0 by default: the offsets an
+            acceleration needs are not penalised, what is left to oscillate is).
+        w_torque_rate: weight of ``|dM| / M_max``, the drive-torque change over the step (no chatter).
+        w_elastic: weight of ``((Mc - M0) / M_max)^2``, the transmission's oscillation (mild).
+        w_torque_reserve: weight of ``max(|M|/M_max - torque_reserve, 0) / (1 - torque_reserve)``:
+            the drive kept off its limit (0 by default; 1 at ``M = M_max``).
+        w_position_log: weight of ``L(z_j)``, ``z_j`` the jib head's distance to the target in units
+            of the 5 cm band (tasks with a target position: the move; 0 by default).
+        w_position_lin: weight of ``|theta - beta| / pi``, the angle left to go over half a turn (the move).
+        w_overspeed: weight of ``max(beta'/w - 1, 0) / SPEED_TOL``, the speed above the reference
+            speed in band units (the move's speed limit ``beta' <= w``; 0 by default).
+        torque_reserve: the share of ``M_max`` above which that term counts, in ``(0, 1)``.
+        bonus_speed: bonus while the speed is in the band.
+        bonus_still: bonus while both offsets are in the band, times the speed's progress
+            ``1 - min(|beta'/w - 1|, 1)`` (nothing for standing still at rest).
+        bonus_usable: extra bonus while usable (speed and offsets, SPEC §4).
+        cost_cap: the cost is capped at this value (keeps the reward bounded).
+        log_norm: normaliser of ``L``: ``log(1 + 1/SPEED_TOL)``, so ``L = 1`` at standstill.
+    """
+
+    w_speed_log: float = 0.5
+    w_speed_lin: float = 1.0
+    w_oscillation: float = 1.0
+    w_oscillation_lin: float = 0.5
+    w_offset: float = 0.0
+    w_torque_rate: float = 0.2
+    w_elastic: float = 0.0
+    w_torque_reserve: float = 0.0
+    torque_reserve: float = 0.95
+    w_position_log: float = 0.0
+    w_position_lin: float = 0.0
+    w_overspeed: float = 0.0
+    bonus_speed: float = 0.0
+    bonus_still: float = 0.0
+    bonus_usable: float = 1.0
+    cost_cap: float = 3.0
+    log_norm: float = math.log1p(1.0 / SPEED_TOL)
+
+    def __post_init__(self) -> None:
+        for f in dataclasses.fields(self):
+            v = getattr(self, f.name)
+            if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v) or v < 0:
+                raise ValueError(f"RewardConfig.{f.name} must be a finite number >= 0, got {v!r}")
+            object.__setattr__(self, f.name, float(v))
+        for name in ("cost_cap", "log_norm"):
+            if getattr(self, name) <= 0:
+                raise ValueError(f"RewardConfig.{name} must be positive, got {getattr(self, name)!r}")
+        if not 0.0 < self.torque_reserve < 1.0:
+            raise ValueError(f"RewardConfig.torque_reserve must be in (0, 1), got {self.torque_reserve!r}")
+
+    @property
+    def scale(self) -> float:
+        """The normaliser that maps the reward into ``[0, 1]``."""
+        return self.cost_cap + self.bonus_speed + self.bonus_still + self.bonus_usable
+
+    @classmethod
+    def coerce(
+        cls, value: RewardConfig | Mapping[str, float] | None, base: RewardConfig | None = None
+    ) -> RewardConfig:
+        """A ``RewardConfig`` from itself, a mapping of field overrides of ``base``, or ``None`` (``base``;
+        both default to the class defaults)."""
+        base = cls() if base is None else base
+        if value is None:
+            return base
+        if isinstance(value, cls):
+            return value
+        if isinstance(value, Mapping):
+            names = {f.name for f in dataclasses.fields(cls)}
+            unknown = sorted(set(value) - names)
+            if unknown:
+                raise ValueError(f"unknown RewardConfig field(s): {', '.join(unknown)}")
+            return dataclasses.replace(base, **value)
+        raise ValueError(f"reward_config must be a RewardConfig, a mapping or None, got {value!r}")
+
+    def check(self, task: Task) -> None:
+        """Refuse weights ``task`` has no output rows for (``ValueError`` naming the weight)."""
+        for name, row in (("w_position_log", task.rows.position_log), ("w_position_lin", task.rows.position_lin)):
+            if getattr(self, name) > 0 and row is None:
+                raise ValueError(
+                    f"RewardConfig.{name} needs a task with a target position (the move), not {task.name!r}"
+                )
+
+
+def reward(y: Any, m_prev: Any, cfg: RewardConfig, task: Task = START, xp: Any = SCALAR) -> Any:
+    """The per-step reward in ``[0, 1]`` from the outputs ``y`` after a step that started at
+    ``M/M_max = m_prev``: the reward's one definition.
+
+    ``y``: the output rows of :func:`~crane_env.core.layout.outputs` (a list of floats with
+    ``xp=SCALAR``, rows ``(n_outputs, N)`` with ``xp=ROWS``). With ``z_s, z_g, z_p`` the speed
+    error and offsets over their tolerances (1 = the band's edge), ``z_o`` the oscillation amplitude
+    over a 5 cm payload swing (the norm of the oscillation coordinates), ``e = |beta'/w - f|``,
+    ``L(z) = log(1 + |z|) / log_norm``, ``dm`` the change of ``M/M_max`` over the step,
+    ``z_c = (Mc - M0)/M_max`` and ``r = max(|M|/M_max - torque_reserve, 0) / (1 - torque_reserve)``::
+
+        cost   = min(cap, w_speed_log L(z_s) + w_speed_lin e + w_oscillation L(z_o)
+                          + w_oscillation_lin z_o / OSC_LIN_SCALE
+                          + w_offset (L(z_g) + L(z_p)) + w_torque_rate |dm| + w_elastic z_c^2
+                          + w_torque_reserve r
+                          + w_position_log L(z_j) + w_position_lin |theta - beta|/pi + w_overspeed o)
+        bonus  = bonus_speed [|z_s| <= 1] + bonus_still [|z_g| <= 1 and |z_p| <= 1] (1 - min(e, 1))
+                 + bonus_usable [|z_s| <= 1 and |z_g| <= 1 and |z_p| <= 1 and the task's bands]
+        reward = (cap - cost + bonus) / (cap + bonus_speed + bonus_still + bonus_usable)
+
+    The position terms exist for tasks with a target position (the move: ``z_j`` the jib head's
+    distance to the target over 5 cm; its bands the jib head's, gripper's and payload's distances
+    to the target), ``o = max(beta'/w - 1, 0) / SPEED_TOL`` the overspeed. Terms of zero weight
+    are not computed.
+    """
+    return reward_function(cfg, task)(y, m_prev, xp)
+
+
+def reward_function(cfg: RewardConfig, task: Task = START) -> Callable[[Any, Any, Any], Any]:
+    """:func:`reward` for the weights ``cfg`` and ``task`` as a function ``(y, m_prev, xp)`` (cached):
+    the weights bound once, the terms of zero weight left out (the envs call it every step)."""
+    key = (cfg, task)
+    fn = _FUNCTIONS.get(key)
+    if fn is None:
+        if len(_FUNCTIONS) > 256:
+            _FUNCTIONS.clear()
+        fn = _FUNCTIONS[key] = _reward_function(cfg, task)
+    return fn
+
+
+_FUNCTIONS: dict[tuple[RewardConfig, Task], Callable[[Any, Any, Any], Any]] = {}
+
+
+def _reward_function(cfg: RewardConfig, task: Task) -> Callable[[Any, Any, Any], Any]:
+    c, rows, norm = cfg, task.rows, cfg.log_norm
+    # the L terms' weights over log_norm; the linear terms' weights
+    w_s, w_g, w_o, w_j = c.w_speed_log / norm, c.w_offset / norm, c.w_oscillation / norm, c.w_position_log / norm
+    w_e, w_ol, w_dm, w_c = c.w_speed_lin, c.w_oscillation_lin / OSC_LIN_SCALE, c.w_torque_rate, c.w_elastic
+    w_tr, level = c.w_torque_reserve / (1.0 - c.torque_reserve), c.torque_reserve
+    w_lin, w_os, over = c.w_position_lin, c.w_overspeed / SPEED_TOL, 1.0 - task.final_speed
+    b_speed, b_still, b_usable, cap, scale = c.bonus_speed, c.bonus_still, c.bonus_usable, c.cost_cap, c.scale
+    osc = w_o or w_ol
+    need_e = w_e or b_still
+    r_j = None if rows.position_log is None else N_OUT + rows.position_log
+    r_lin = None if rows.position_lin is None else N_OUT + rows.position_lin
+    bands = tuple(N_OUT + i for i in rows.bands)
+
+    def fn(y: Any, m_prev: Any, xp: Any = SCALAR) -> Any:
+        a_s = xp.abs(y[O_ZS])
+        logs = [(w_s, a_s)] if w_s else []
+        if w_g:
+            logs += [(w_g, xp.abs(y[O_ZG])), (w_g, xp.abs(y[O_ZP]))]
+        if osc:
+            z_o = xp.norm(y[O_OSC : O_OSC + N_OSC])
+            if w_o:
+                logs.append((w_o, z_o))
+        if w_j:
+            logs.append((w_j, xp.abs(y[r_j])))
+        cost = xp.weighted_log1p(logs) if logs else 0.0
+        if need_e:
+            e = xp.abs(y[O_SPEED])
+            if w_e:
+                cost = cost + w_e * e
+        if w_ol:
+            cost = cost + w_ol * z_o
+        if w_dm:
+            cost = cost + w_dm * xp.abs(y[O_M] - m_prev)
+        if w_c:
+            cost = cost + w_c * y[O_ZC] * y[O_ZC]
+        if w_tr:
+            cost = cost + w_tr * xp.maximum(xp.abs(y[O_M]) - level, 0.0)
+        if w_lin:
+            cost = cost + w_lin * xp.abs(y[r_lin])
+        if w_os:
+            cost = cost + w_os * xp.maximum(y[O_SPEED] - over, 0.0)
+        r = cap - xp.minimum(cost, cap)
+        speed_ok = a_s <= 1.0
+        if b_speed:
+            r = r + b_speed * speed_ok
+        if b_still or b_usable:
+            still = (xp.abs(y[O_ZG]) <= 1.0) & (xp.abs(y[O_ZP]) <= 1.0)
+            if b_still:
+                r = r + b_still * still * (1.0 - xp.minimum(e, 1.0))
+            if b_usable:
+                usable = speed_ok & still
+                for i in bands:
+                    usable = usable & (xp.abs(y[i]) <= 1.0)
+                r = r + b_usable * usable
+        return r / scale
+
+    return fn
+
+
+def reward_rows_read(cfg: RewardConfig, task: Task = START) -> tuple[int, ...]:
+    """The output rows :func:`reward` reads with the weights ``cfg`` (the vector env computes these)."""
+    rows = {O_ZS}
+    if cfg.w_offset or cfg.bonus_still or cfg.bonus_usable:
+        rows |= {O_ZG, O_ZP}
+    if cfg.w_oscillation or cfg.w_oscillation_lin:
+        rows |= set(range(O_OSC, O_OSC + N_OSC))
+    if cfg.w_speed_lin or cfg.bonus_still or cfg.w_overspeed:
+        rows.add(O_SPEED)
+    if cfg.w_torque_rate or cfg.w_torque_reserve:
+        rows.add(O_M)
+    if cfg.w_elastic:
+        rows.add(O_ZC)
+    if cfg.w_position_log:
+        rows.add(N_OUT + task.rows.position_log)
+    if cfg.w_position_lin:
+        rows.add(N_OUT + task.rows.position_lin)
+    if cfg.bonus_usable:
+        rows |= {N_OUT + i for i in task.rows.bands}
+    return tuple(sorted(rows))
+
+
+def reward_from_outputs(y: np.ndarray, m_prev: np.ndarray, cfg: RewardConfig, task: Task = START) -> np.ndarray:
+    """:func:`reward` of outputs ``y`` ``(..., n_outputs(task))`` after steps that started at
+    ``M/M_max = m_prev`` (batched over the leading axes)."""
+    y = np.asarray(y, dtype=np.float64)
+    shape = y.shape[:-1]
+    m = np.broadcast_to(np.asarray(m_prev, dtype=np.float64), shape).reshape(-1)
+    return np.asarray(reward(output_rows(y), m, cfg, task, ROWS), dtype=np.float64).reshape(shape)

@@ -1,0 +1,58 @@
+"""What one control step yields besides the plant's next state, written once for both shells.
+
+Every definition here reads the step's outputs ``y`` (:func:`~crane_env.core.layout.outputs`:
+a list of python floats for one env with :data:`~crane_env.core.ops.SCALAR`, rows ``(k, N)`` for
+``N`` envs with :data:`~crane_env.core.ops.ROWS`), so that the single env
+(:class:`~crane_env.env.SlewCraneEnv`) and the vector env (:class:`~crane_env.vector_env.SlewCraneVectorEnv`)
+evaluate the same formulas:
+
+* :func:`~crane_env.core.observation.observe`: the observation (its own module), from the
+  outputs as the sensors report them;
+* :func:`~crane_env.core.reward.reward`: the reward (its own module);
+* :func:`sway_exceeded`, :func:`tripped`: the terminations (the small-angle model's limit, the
+  move's overspeed trip; a non-finite state is the third);
+* :func:`step_info`: the physical quantities of every step's info (:data:`INFO_KEYS`).
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+from ..metrics import OFFSET_TOL
+from .layout import NU_SCALE, O_M, O_MC, O_NU, O_NU1, O_SPEED, O_ZG, O_ZP, SWAY_LIMIT
+from .observation import ObservationSpec, observe
+from .ops import SCALAR
+
+#: Keys of every step's info, in order (:func:`step_info`).
+INFO_KEYS = ("d_g", "d_p", "M", "Mc", "crane_speed", "time", "sway_limit", "non_finite")
+_SWAY_BOUND = SWAY_LIMIT / NU_SCALE  # in the observation's units of the rope angles (rows O_NU1, O_NU)
+
+
+def sway_exceeded(y: Any, xp: Any = SCALAR) -> Any:
+    """Whether ``|nu1|`` or ``|nu|`` is past :data:`~crane_env.core.layout.SWAY_LIMIT` (the small-angle
+    model no longer holds: the episode ends)."""
+    return xp.maximum(xp.abs(y[O_NU1]), xp.abs(y[O_NU])) > _SWAY_BOUND
+
+
+def tripped(y: Any, level: float | None) -> Any:
+    """Whether the speed error is past the task's overspeed trip ``level`` (``None``: no trip, ``False``)."""
+    return False if level is None else y[O_SPEED] > level
+
+
+def step_info(y: Any, m_max: Any, w: Any, final_speed: float, t: Any, sway: Any, non_finite: Any) -> dict[str, Any]:
+    """The step's physical quantities (keys :data:`INFO_KEYS`) from its outputs ``y``: ``d_g``,
+    ``d_p`` [m], ``M``, ``Mc`` [N m], ``crane_speed`` [rad/s] (``w (f + speed error)``), ``time`` [s]
+    and the termination flags."""
+    return {
+        "d_g": y[O_ZG] * OFFSET_TOL,
+        "d_p": y[O_ZP] * OFFSET_TOL,
+        "M": y[O_M] * m_max,
+        "Mc": y[O_MC] * m_max,
+        "crane_speed": (y[O_SPEED] + final_speed) * w,
+        "time": t,
+        "sway_limit": sway,
+        "non_finite": non_finite,
+    }
+
+
+__all__ = ["INFO_KEYS", "ObservationSpec", "observe", "step_info", "sway_exceeded", "tripped"]
