@@ -49,8 +49,10 @@ def demo_config(value: Any) -> dict[str, Any] | None:
     fraction = cfg["fraction"]
     if isinstance(fraction, bool) or not isinstance(fraction, (int, float)) or not 0.0 <= fraction <= 1.0:
         raise ValueError(f"{DEMO_KEY}.fraction must be a number in [0, 1], got {fraction!r}")
+    from agents.baselines import teachers
+
     what = f"a torque-commanded baseline or {RANDOM!r}"
-    teacher = check_teacher(DEMO_KEY, cfg["teacher"], excluded=("direct",), also=(RANDOM,), what=what)
+    teacher = check_teacher(DEMO_KEY, cfg["teacher"], teachers(), also=(RANDOM,), what=what)
     plants = cfg["plants"]
     if isinstance(plants, bool) or not isinstance(plants, int) or not 0 <= plants <= 1000:
         raise ValueError(f"{DEMO_KEY}.plants must be an integer in [0, 1000], got {plants!r}")

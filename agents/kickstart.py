@@ -56,8 +56,10 @@ def kick_config(value: Any) -> dict[str, Any] | None:
     cfg = mapping_option(KICK_KEY, value, DEFAULTS)
     if cfg is None:
         return None
+    from agents.baselines import teachers
+
     what = "a feedback baseline (tracking, lqr, zv, zvd, ei)"
-    cfg["teacher"] = check_teacher(KICK_KEY, cfg["teacher"], excluded=("direct", "optimal", "ramp"), what=what)
+    cfg["teacher"] = check_teacher(KICK_KEY, cfg["teacher"], teachers(feedback=True), what=what)
     for name in ("iterations", "episodes", "epochs", "batch_size", "value_epochs"):
         v = cfg[name]
         if isinstance(v, bool) or not isinstance(v, int) or v < (0 if name in ("value_epochs",) else 1):

@@ -1,5 +1,8 @@
 """Mapping-valued hyperparameters (``demo_starts``, ``kickstart`` in agents/hyperparams/*.yml):
-the one parser of their common form and of the teacher they name."""
+the one parser of their common form and of the teacher they name.
+
+A leaf module: the baselines' observer parses its options here too, so it imports nothing of
+``agents`` (the teachers allowed come from the caller, :func:`agents.baselines.teachers`)."""
 
 from __future__ import annotations
 
@@ -33,12 +36,13 @@ def mapping_option(key: str, value: Any, defaults: dict[str, Any]) -> dict[str, 
     return cfg
 
 
-def check_teacher(key: str, name: Any, excluded: Iterable[str], also: Iterable[str] = (), what: str = "a baseline",
+def check_teacher(key: str, name: Any, allowed: Iterable[str], also: Iterable[str] = (), what: str = "a baseline",
                   field: str = "teacher") -> str:  # fmt: skip
-    """``name`` if it names a baseline (agents.baselines, extra ones included) not in ``excluded``,
-    or one of ``also``; else ``ValueError`` saying ``{key}.{field} must be {what}``."""
-    from agents.baselines import ALL_BASELINES
+    """``name`` if it is one of ``allowed`` (baseline names: :func:`agents.baselines.teachers`) or of ``also``.
 
-    if name in set(also) or (name in ALL_BASELINES and name not in set(excluded)):
+    Raises:
+        ValueError: saying ``{key}.{field} must be {what}``, for any other name.
+    """
+    if name in set(also) or name in set(allowed):
         return str(name)
     raise ValueError(f"{key}.{field} must be {what}, got {name!r}")

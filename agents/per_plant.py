@@ -36,11 +36,10 @@ import numpy as np
 
 from crane_env import CONTROL_DT, DEFAULT_PARAMS, CraneParams
 
+from .baselines import ALL_BASELINES, PER_PLANT_BASELINES, design_kwargs, make_baseline, supports
+from .baselines.optimal import lp_steps
 from .reporting import RATIO_KEYS, json_row, ratio_summary
 
-#: The baselines of a per-plant report, in reporting order (those the task supports): the
-#: default ones of ``evaluate.py`` and the LP plan with LQR feedback.
-PER_PLANT_BASELINES = ("direct", "ramp", "zv", "zvd", "ei", "lqr", "optimal", "tracking", "robust", "adaptive")
 #: The plant parameters the random envs draw (SPEC §9), written to ``plants.csv``.
 PLANT_FIELDS = ("m", "m1", "l", "l1", "rho", "c")
 #: The sensor settings of the command line.
@@ -107,8 +106,6 @@ def plant_limit(p: CraneParams, target_speed: float | None = None, task=None, th
     """The LP limit of ``task`` on the plant ``p`` [s] (SPEC §4, §8: the length of the shortest
     zero-residual plan, :func:`~agents.baselines.optimal.lp_steps`, cached; ``theta`` the move's
     target angle [rad])."""
-    from agents.baselines.optimal import lp_steps
-
     return lp_steps(p, target_speed, task=task, theta=theta) * CONTROL_DT
 
 
@@ -240,7 +237,6 @@ def evaluate_plants(
     :param sensors: the env's sensors (ideal by default), the same for every controller; the
         baselines are designed for them (the full-state ones with a Kalman observer when not ideal).
     """
-    from agents.baselines import ALL_BASELINES, supports
     from agents.evaluation import env_task, evaluate_controller
 
     task = env_task(env_id)
@@ -285,8 +281,6 @@ def evaluate_plants(
 def _design(name: str, plant: Plant, task, nominal: CraneParams, designs: dict, sensors=None):
     """Baseline ``name`` designed for ``plant`` (:func:`design_params`) and the ``sensors`` it will see
     (one per design, kept in ``designs``), or the ``ValueError`` of a design that fails."""
-    from agents.baselines import design_kwargs, make_baseline
-
     key = (name, design_params(plant, nominal), plant.target_speed, plant.target_angle)
     if key not in designs:
         try:

@@ -79,7 +79,9 @@ def residual_config(value: Any) -> dict[str, Any] | None:
     cfg = mapping_option(RESIDUAL_KEY, value, DEFAULTS)
     if cfg is None:
         return None
-    base = check_teacher(RESIDUAL_KEY, cfg["base"], excluded=("direct",), what="a baseline other than direct", field="base")
+    from agents.baselines import teachers
+
+    base = check_teacher(RESIDUAL_KEY, cfg["base"], teachers(), what="a baseline other than direct", field="base")
     if cfg["base_kwargs"] is not None and not isinstance(cfg["base_kwargs"], dict):
         raise ValueError(f"{RESIDUAL_KEY}.base_kwargs must be a mapping, got {cfg['base_kwargs']!r}")
     scale = cfg["scale"]

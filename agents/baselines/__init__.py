@@ -20,7 +20,8 @@ adaptive    identifies the plant while it moves, re-plans and tracks (start, sto
 Each is built for *design* parameters (nominal by default) and a task (``task=``, the start-up by
 default; ``theta=`` the move's target angle [rad]) and may be evaluated on another plant. A
 controller class lists the tasks it supports (``tasks``); :func:`make_baselines` without names
-builds every default baseline the task supports.
+builds every default baseline the task supports. The table of them all, with where each is
+reported and what it may teach, is :mod:`~agents.baselines.registry`.
 
 Each also takes the sensors it will see (``sensors=``: ``"ideal"``, the default, ``"realistic"``,
 a :class:`~crane_env.sensors.SensorConfig` or a dict of its fields; SPEC §9). The open-loop ones
@@ -33,11 +34,6 @@ state as it is, ``process_noise=`` tunes the filter). With ideal sensors every b
 
 from __future__ import annotations
 
-from collections.abc import Callable, Iterable
-
-from crane_env import CraneParams
-from crane_env.tasks import Task, make_task
-
 from ..base import Controller, ScheduleController
 from .adaptive import AdaptiveTracking, fit_plant
 from .direct import DirectMove, DirectStart, DirectStop, make_direct
@@ -45,78 +41,32 @@ from .lqr import LQRController, lqr_gain, tune_lqr
 from .observer import KalmanObserver, ProcessNoise
 from .optimal import LPPlan, OptimalPlan, lp_limit, lp_plan, lp_steps
 from .ramp import Ramp, RampStart, s_curve_commands, tune_ramp
-from .tracking import RobustTracking, TrackingPlan
+from .registry import (
+    ALL_BASELINES,
+    BASELINES,
+    CONTROLLER_SPECS,
+    CONTROLLER_TABLE,
+    EXTRA_BASELINES,
+    PER_PLANT_BASELINES,
+    ControllerSpec,
+    design_kwargs,
+    make_baseline,
+    make_baselines,
+    supports,
+    teachers,
+)
 from .shapers import ShapedSpeedController, convolve, ei_shaper, residual_vibration, zv_shaper, zvd_shaper
-
-def _shaped(kind: str) -> Callable[..., Controller]:
-    def make(params: CraneParams | None = None, **kwargs) -> Controller:
-        return ShapedSpeedController(kind, params, **kwargs)
-
-    make.controller_class = ShapedSpeedController  # type: ignore[attr-defined]
-    return make
-
-
-#: Baseline names in reporting order, with their factories ``(design params, **kwargs) -> controller``.
-BASELINES: dict[str, Callable[..., Controller]] = {
-    "direct": make_direct,
-    "ramp": Ramp,
-    "zv": _shaped("zv"),
-    "zvd": _shaped("zvd"),
-    "ei": _shaped("ei"),
-    "lqr": LQRController,
-    "optimal": OptimalPlan,
-}
-#: Baselines that are built on request (``make_baseline``) but not part of the default reports.
-EXTRA_BASELINES: dict[str, Callable[..., Controller]] = {
-    "tracking": TrackingPlan,
-    "robust": RobustTracking,
-    "adaptive": AdaptiveTracking,
-}
-#: Every baseline ``make_baseline`` builds: the default ones, then the extra ones.
-ALL_BASELINES: dict[str, Callable[..., Controller]] = {**BASELINES, **EXTRA_BASELINES}
-
-
-def make_baseline(name: str, params: CraneParams | None = None, **kwargs) -> Controller:
-    """One baseline by name, designed for ``params`` (nominal by default); ``kwargs``: the
-    controller's (``task``, ``theta``, ``sensors``, ...)."""
-    if name not in ALL_BASELINES:
-        raise ValueError(f"unknown controller {name!r}; choose from {', '.join(ALL_BASELINES)}")
-    return ALL_BASELINES[name](params, **kwargs)
-
-
-def design_kwargs(name: str, measured: bool) -> dict:
-    """The extra design arguments of baseline ``name`` designed from ``measured`` parameters (an
-    informed env's plant) or not: ``{"measured": True}`` for the baselines that use it (their
-    ``takes_measured``; ``adaptive``'s fit stays within the measurement's errors), else none."""
-    factory = ALL_BASELINES[name]
-    cls = getattr(factory, "controller_class", factory)
-    return {"measured": True} if measured and getattr(cls, "takes_measured", False) else {}
-
-
-def supports(name: str, task: "Task | str | None" = None) -> bool:
-    """Whether the baseline ``name`` has a design for ``task`` (the start-up by default)."""
-    factory = ALL_BASELINES[name]
-    task = make_task(task).name
-    if factory is make_direct:
-        return task in ("start", "stop", "move")
-    cls = getattr(factory, "controller_class", factory)
-    allowed = getattr(cls, "tasks", None)
-    return allowed is None or task in allowed
-
-
-def make_baselines(params: CraneParams | None = None, names: Iterable[str] | None = None, **kwargs) -> dict[str, Controller]:
-    """The baselines ``names`` (by default every default one the task in ``kwargs`` supports),
-    designed for ``params``, as ``{name: controller}``."""
-    if names is None:
-        names = [n for n in BASELINES if supports(n, kwargs.get("task"))]
-    return {n: make_baseline(n, params, **kwargs) for n in names}
-
+from .tracking import RobustTracking, TrackingPlan
 
 __all__ = [
     "ALL_BASELINES",
     "BASELINES",
+    "CONTROLLER_SPECS",
+    "CONTROLLER_TABLE",
     "EXTRA_BASELINES",
+    "PER_PLANT_BASELINES",
     "AdaptiveTracking",
+    "ControllerSpec",
     "design_kwargs",
     "Controller",
     "DirectMove",
@@ -142,6 +92,7 @@ __all__ = [
     "make_baseline",
     "make_baselines",
     "supports",
+    "teachers",
     "residual_vibration",
     "s_curve_commands",
     "tune_lqr",

@@ -21,7 +21,10 @@ import sys
 import time
 from pathlib import Path
 
-CONTROLLERS = ("direct", "ramp", "zv", "zvd", "ei", "lqr", "optimal")
+from agents.baselines import ALL_BASELINES, BASELINES, PER_PLANT_BASELINES, lp_plan, make_baselines, supports
+
+#: The default baselines of a report on one plant (agents.baselines.registry: ``report="default"``).
+CONTROLLERS = tuple(BASELINES)
 #: ``--sensors`` choices (the env's ``sensors`` argument).
 SENSORS = ("ideal", "realistic")
 #: The move's target angle when ``--target-angle`` is not given [degrees].
@@ -136,7 +139,6 @@ def main(argv: list[str] | None = None) -> int:
 def _evaluate(args) -> int:
     import math
 
-    from agents.baselines import ALL_BASELINES, lp_plan, make_baselines
     from agents.evaluation import SWEEP_FACTORS, env_task, format_table, run_evaluation, sweep, sweep_summary
     from agents.per_plant import is_per_plant, sensor_kwargs
     from crane_env import DEFAULT_PARAMS
@@ -215,8 +217,6 @@ def _evaluate(args) -> int:
 def parse_controllers(text: str | None, task, default, allowed) -> list[str]:
     """``--controllers``: the names in ``text`` (comma-separated; ``None``: those of ``default`` the
     task supports), each in ``allowed`` with a design for ``task`` (ValueError otherwise)."""
-    from agents.baselines import supports
-
     if text is None:
         return [n for n in default if supports(n, task)]
     names = [n.strip() for n in text.split(",") if n.strip()]
@@ -235,8 +235,7 @@ def _per_plant(args, task, t0: float) -> int:
     """The per-plant report (SPEC §9) of a random or informed env: ``--episodes`` held-out plants."""
     import math
 
-    from agents.baselines import ALL_BASELINES
-    from agents.per_plant import PER_PLANT_BASELINES, format_ratio_table, per_plant_report
+    from agents.per_plant import format_ratio_table, per_plant_report
     from crane_env.tasks.base import angle_value
 
     unused = [flag for flag, given in (("--param", args.param), ("--redesign", args.redesign), ("--sweep", args.sweep),

@@ -1,0 +1,111 @@
+"""The layering of ``agents/``: no import circle between its modules, and no module over 600 lines.
+
+The graph is read with :mod:`ast`, not by importing: every ``import`` / ``from ... import`` of a
+module of ``agents``, at the top of a file and inside functions alike (a function-local import
+still ties the two modules together; it only postpones the circle to the first call). Importing a
+module first runs its packages' ``__init__`` files, so an import of ``agents.rl.config`` is also
+an edge to ``agents.rl`` (unless the importer is itself inside that package, which Python has then
+already started).
+"""
+
+from __future__ import annotations
+
+import ast
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+PACKAGE = "agents"
+#: The longest a module of ``agents/`` may be, in lines.
+MAX_LINES = 600
+
+
+def module_files(package: str = PACKAGE) -> dict[str, Path]:
+    """Every module of ``package`` by dotted name (``agents.rl`` for ``agents/rl/__init__.py``)."""
+    out = {}
+    for path in sorted((ROOT / package).rglob("*.py")):
+        parts = path.relative_to(ROOT).with_suffix("").parts
+        out[".".join(parts[:-1] if parts[-1] == "__init__" else parts)] = path
+    return out
+
+
+def _imported(node: ast.AST, name: str, is_package: bool, modules: dict[str, Path]) -> set[str]:
+    """The modules of ``modules`` that one import statement in module ``name`` names."""
+    if isinstance(node, ast.Import):
+        return {alias.name for alias in node.names}
+    assert isinstance(node, ast.ImportFrom)
+    if node.level:
+        base = name.split(".") if is_package else name.split(".")[:-1]
+        base = base[: len(base) - (node.level - 1)]
+        source = ".".join(base + ([node.module] if node.module else []))
+    else:
+        source = node.module or ""
+    # "from pkg import mod" names the module pkg.mod; "from mod import func" names mod
+    return {f"{source}.{a.name}" if f"{source}.{a.name}" in modules else source for a in node.names}
+
+
+def import_graph(package: str = PACKAGE) -> dict[str, set[str]]:
+    """``{module: the modules of package it imports}``, with the packages those imports start."""
+    modules = module_files(package)
+    graph: dict[str, set[str]] = {}
+    for name, path in modules.items():
+        tree = ast.parse(path.read_text(), filename=str(path))
+        is_package = path.name == "__init__.py"
+        targets: set[str] = set()
+        for node in ast.walk(tree):
+            if isinstance(node, (ast.Import, ast.ImportFrom)):
+                for target in _imported(node, name, is_package, modules):
+                    parts = target.split(".")
+                    for k in range(1, len(parts) + 1):  # the module and the packages above it
+                        prefix = ".".join(parts[:k])
+                        started = name == prefix or name.startswith(prefix + ".")
+                        if prefix in modules and not started:
+                            targets.add(prefix)
+        graph[name] = targets - {name}
+    return graph
+
+
+def find_cycle(graph: dict[str, set[str]]) -> list[str] | None:
+    """One import circle of ``graph`` as ``[a, b, ..., a]``, or ``None`` if it has none."""
+    WHITE, GREY, BLACK = 0, 1, 2
+    colour = dict.fromkeys(graph, WHITE)
+    stack: list[str] = []
+
+    def visit(node: str) -> list[str] | None:
+        colour[node] = GREY
+        stack.append(node)
+        for nxt in sorted(graph.get(node, ())):
+            if colour.get(nxt) == GREY:
+                return stack[stack.index(nxt):] + [nxt]
+            if colour.get(nxt) == WHITE:
+                found = visit(nxt)
+                if found:
+                    return found
+        stack.pop()
+        colour[node] = BLACK
+        return None
+
+    for start in sorted(graph):
+        if colour[start] == WHITE:
+            found = visit(start)
+            if found:
+                return found
+    return None
+
+
+def test_the_graph_sees_imports_of_every_form():
+    graph = import_graph()
+    assert "agents.baselines.observer" in graph["agents.baselines"]  # from .observer import ...
+    assert "agents.base" in graph["agents.baselines"]  # from ..base import ...
+    assert "agents.evaluation" in graph["agents.video"]  # from agents.evaluation import ...
+    assert find_cycle({"a": {"b"}, "b": {"c"}, "c": {"a"}}) == ["a", "b", "c", "a"]
+    assert find_cycle({"a": {"b"}, "b": set()}) is None
+
+
+def test_agents_has_no_import_circle():
+    cycle = find_cycle(import_graph())
+    assert cycle is None, "import circle in agents/: " + " -> ".join(cycle)
+
+
+def test_no_module_of_agents_is_over_600_lines():
+    long = {name: n for name, path in module_files().items() if (n := len(path.read_text().splitlines())) > MAX_LINES}
+    assert not long, f"modules of agents/ over {MAX_LINES} lines: {long}"
