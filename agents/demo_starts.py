@@ -15,7 +15,7 @@ starts from rest. The teacher's actions are never imitated.
 
 :func:`demo_states` computes the states; the envs draw from them at each reset (their
 ``start_states`` and ``start_fraction`` arguments: :class:`crane_env.env.SlewCraneEnv` and the
-native vector env alike); ``agents.rl.make_vec_env`` passes them for the ``demo_starts``
+native vector env alike); ``agents.rl.envs.make_vec_env`` passes them for the ``demo_starts``
 hyperparameter.
 """
 
@@ -27,6 +27,7 @@ from typing import Any
 import numpy as np
 
 from agents.options import check_teacher, mapping_option
+from agents.rl.config import EvalCase, env_kwargs_of, eval_cases
 
 #: The hyperparameter key (agents/hyperparams/*.yml) and its defaults.
 DEMO_KEY = "demo_starts"
@@ -66,7 +67,7 @@ def demo_states(
 ) -> np.ndarray:
     """The plant states ``(K, 9)`` (in the task frame) after each control step of the teacher's
     episode from the task's start, up to the step at which it becomes usable (SPEC §4, §8), on the
-    env's nominal plant; for the move, of the teacher's moves to each of :data:`agents.rl.EVAL_ANGLES`."""
+    env's nominal plant; for the move, of the teacher's moves to each of :data:`agents.rl.config.EVAL_ANGLES`."""
     return demo_library(env_id, env_kwargs, teacher, teacher_kwargs)[0]
 
 
@@ -85,7 +86,6 @@ def demo_library(
     import gymnasium as gym
 
     from agents.evaluation import env_task
-    from agents.rl import EvalCase, eval_cases, env_kwargs_of
 
     kwargs = {k: v for k, v in env_kwargs_of(env_id, env_kwargs).items()
               if k not in ("randomize", "param_ranges", "sensors", "informed")}  # fmt: skip

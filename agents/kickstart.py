@@ -33,6 +33,7 @@ from typing import Any
 import numpy as np
 
 from agents.options import check_teacher, mapping_option
+from agents.rl.config import env_kwargs_of, task_of
 
 #: The hyperparameter key (agents/hyperparams/*.yml) and its defaults.
 KICK_KEY = "kickstart"
@@ -109,7 +110,6 @@ def kickstart(model, venv, env_id: str, env_kwargs: dict[str, Any] | None, cfg: 
     from stable_baselines3.common.vec_env import VecNormalize
 
     from agents.baselines import make_baseline
-    from agents.rl import env_kwargs_of, task_of
     from crane_env.vector_env import SlewCraneVectorEnv
 
     pol = model.policy

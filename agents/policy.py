@@ -19,7 +19,9 @@ from typing import Any
 
 import numpy as np
 
-#: Suffix of the VecNormalize statistics saved beside a model (agents.rl saves them so).
+from agents.residual import ResidualBase, residual_config
+
+#: Suffix of the VecNormalize statistics saved beside a model (agents.rl.model.save_model saves them so).
 VECNORM_SUFFIX = "_vecnormalize.pkl"
 #: The policy shipped as package data (``agents/models/``), evaluated as ``policy`` by default.
 SHIPPED_MODEL = "ppo_SlewCrane-v0"
@@ -109,8 +111,6 @@ def residual_of(path: Path):
     """The base controller (:class:`agents.residual.ResidualBase`) of a residual policy, from the
     ``residual`` hyperparameter, ``env_id`` and ``env_kwargs`` of its sidecar / ``config.yml``;
     ``None`` for a plain policy."""
-    from agents.residual import ResidualBase, residual_config
-
     found = _training_config(path)
     res = None if found is None else residual_config(found[0].get("residual"))
     if res is None:

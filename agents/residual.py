@@ -51,6 +51,7 @@ from typing import Any
 import numpy as np
 
 from agents.options import check_teacher, mapping_option
+from agents.rl.config import env_kwargs_of, task_of
 
 #: The hyperparameter key and its defaults.
 RESIDUAL_KEY = "residual"
@@ -58,7 +59,7 @@ DEFAULTS: dict[str, Any] = {"base": "tracking", "base_kwargs": None, "scale": 0.
                             "bound": "clip"}
 #: How the composed action is kept within the drive's limit (:meth:`ResidualBase.compose`).
 BOUNDS = ("clip", "reflect")
-#: Hyperparameters a residual policy cannot take, and why (checked by :func:`agents.rl.resolve`).
+#: Hyperparameters a residual policy cannot take, and why (checked by :func:`agents.rl.trainer.resolve`).
 RESIDUAL_CONFLICTS = {
     "kickstart": "the residual starts as its base: there is nothing to imitate",
     "hold_load_init": "the base holds the load: the residual starts at zero",
@@ -116,7 +117,6 @@ class ResidualBase:
     def __init__(self, env_id: str, env_kwargs: dict[str, Any] | None = None, base: str = DEFAULTS["base"],
                  base_kwargs: dict[str, Any] | None = None, scale: float = DEFAULTS["scale"], warmup: int = DEFAULTS["warmup"],
                  zero_init: bool = DEFAULTS["zero_init"], bound: str = DEFAULTS["bound"]):  # fmt: skip
-        from agents.rl import env_kwargs_of, task_of
         from crane_env import DEFAULT_PARAMS
         from crane_env.task import obs_dim
 

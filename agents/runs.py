@@ -6,7 +6,7 @@ configuration (:func:`resumed_config`).
 * A new run refuses a folder that already holds a run (its ``config.yml``), so that it never
   reports another run's best model; ``overwrite=True`` clears that run's files first.
 * ``--resume RUN_DIR`` takes the algorithm, env, flags and hyperparameters from the run's
-  ``config.yml`` (what :func:`agents.rl.build` wrote), so the resume command needs nothing else.
+  ``config.yml`` (what :func:`agents.rl.trainer.build` wrote), so the resume command needs nothing else.
 """
 
 from __future__ import annotations
@@ -18,6 +18,8 @@ from pathlib import Path
 from typing import Any
 
 import yaml
+
+from agents.rl.config import TrainConfig
 
 LOCK_NAME = ".train.lock"
 CONFIG_NAME = "config.yml"
@@ -56,11 +58,9 @@ def read_run_config(run_dir: Path) -> dict[str, Any]:
     return cfg
 
 
-def resumed_config(resume: Path, **changes: Any):
-    """A :class:`~agents.rl.TrainConfig` that continues the run of ``resume`` (folder or checkpoint)
+def resumed_config(resume: Path, **changes: Any) -> TrainConfig:
+    """A :class:`~agents.rl.config.TrainConfig` that continues the run of ``resume`` (folder or checkpoint)
     with its own configuration; ``changes`` (e.g. a larger ``n_timesteps``) override it."""
-    from agents.rl import TrainConfig
-
     saved = read_run_config(run_dir_of(resume))
     fields = {k: saved[k] for k in CONFIG_FIELDS if saved.get(k) is not None}
     if "tensorboard" in fields:

@@ -13,6 +13,9 @@ import math
 from collections.abc import Mapping
 from typing import Any
 
+from agents.demo_starts import demo_config
+from agents.kickstart import kick_config
+
 #: ``key: (low, high, low_open, high_open)`` for numeric hyperparameters (``None``: unbounded).
 RANGES: dict[str, tuple[float | None, float | None, bool, bool]] = {
     "gamma": (0.0, 1.0, True, False),
@@ -91,9 +94,6 @@ def check_hyperparams(algo: str, algo_cls: type, hp: Mapping[str, Any], special:
     Raises:
         ValueError: naming the first bad key (unknown for the algorithm, wrong type, out of range).
     """
-    from agents.demo_starts import demo_config
-    from agents.kickstart import kick_config
-
     defaults = _constructor_defaults(algo_cls)
     out = dict(hp)
     for key, value in hp.items():

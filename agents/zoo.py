@@ -18,6 +18,10 @@ from typing import Any
 
 import yaml
 
+from agents.rl.algos import algorithms
+from agents.rl.config import HYPERPARAMS_DIR
+from agents.rl.model import _activation
+
 #: Keys of the project's files that the Zoo has no counterpart for; dropped, with what is lost.
 DROPPED = {
     "hold_load_init": "the fresh policy's mean action does not start at the torque that holds the load (SPEC §6)",
@@ -35,8 +39,6 @@ def policy_kwargs_code(policy_kwargs: dict[str, Any]) -> str:
     Raises:
         ValueError: for an unknown ``activation_fn`` name.
     """
-    from agents.rl import _activation
-
     def code(key: str | None, value: Any) -> str:
         if key == "activation_fn" and isinstance(value, str):
             return f"nn.{_activation(value).__name__}"
@@ -51,8 +53,6 @@ def zoo_hyperparams(algo: str) -> dict[str, dict[str, Any]]:
     """The Zoo's hyperparameters of ``algo`` for every env id of ``agents/hyperparams/<algo>.yml``
     but those with a key of :data:`OMITTED` (:func:`omitted_envs`): the same values, without the
     keys of :data:`DROPPED`, ``policy_kwargs`` as Zoo code."""
-    from agents.rl import HYPERPARAMS_DIR, algorithms
-
     if algo not in algorithms():
         raise ValueError(f"unknown algo {algo!r}; choose from {sorted(algorithms())}")
     table = yaml.safe_load((HYPERPARAMS_DIR / f"{algo}.yml").read_text())
@@ -70,8 +70,6 @@ def zoo_hyperparams(algo: str) -> dict[str, dict[str, Any]]:
 
 def omitted_envs(algo: str) -> dict[str, str]:
     """The env ids of ``agents/hyperparams/<algo>.yml`` left out of the Zoo's file, with why."""
-    from agents.rl import HYPERPARAMS_DIR
-
     table = yaml.safe_load((HYPERPARAMS_DIR / f"{algo}.yml").read_text())
     return {env_id: OMITTED[key] for env_id, hp in table.items() for key in OMITTED if hp.get(key)}
 
@@ -95,8 +93,6 @@ def zoo_yaml(algo: str) -> str:
 
 def write_zoo_configs(out_dir: Path = ZOO_DIR, algos: list[str] | None = None) -> list[Path]:
     """Write ``<out_dir>/<algo>.yml`` for ``algos`` (default: every trainable algorithm)."""
-    from agents.rl import algorithms
-
     out_dir.mkdir(parents=True, exist_ok=True)
     paths = []
     for algo in algos or sorted(algorithms()):

@@ -24,7 +24,8 @@ RESUME_FLAGS = ("resume", "n_timesteps", "out", "device", "progress_bar", "torch
 def build_parser() -> argparse.ArgumentParser:
     from agents.cli import integer, positive_float, positive_int, seed
     from agents.evaluation import env_ids
-    from agents.rl import VEC_ENV_KINDS, TrainConfig, algorithms
+    from agents.rl.algos import algorithms
+    from agents.rl.config import VEC_ENV_KINDS, TrainConfig
 
     d = TrainConfig()
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
@@ -99,7 +100,9 @@ def main(argv: list[str] | None = None) -> int:
 
 
 def _main(args: argparse.Namespace) -> int:
-    from agents.rl import TrainConfig, optimize, parse_overrides, train
+    from agents.rl.config import TrainConfig, parse_overrides
+    from agents.rl.trainer import train
+    from agents.rl.tune import optimize
     from agents.runs import resumed_config
 
     progress = sys.stdout.isatty() if args.progress_bar is None else args.progress_bar

@@ -1,0 +1,184 @@
+"""The callbacks of a run: periodic checkpoints, and the evaluation that keeps the best model by
+the yardsticks (SPEC §4) rather than by the reward; the best-model order itself.
+
+The SB3 classes are made by :func:`_callbacks` (SB3 is imported only when a run is built).
+"""
+
+from __future__ import annotations
+
+import csv
+import math
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from agents.rl.config import EVAL_NOISE_SEED
+from agents.rl.model import save_model
+from crane_env.metrics import SPEED_TOL, beats
+
+#: The issue's quality bar: a start-up within this factor of the LP limit (SPEC §4) is on target;
+#: the best-model selection counts the yardsticks beaten against the direct start only for those.
+TARGET_OVER_LP = 1.5
+#: The speed a model selected for a task with a speed limit may reach, over that limit (SPEC §8: 2 %).
+SPEED_BAR = 1.0 + SPEED_TOL
+
+
+def _callbacks():
+    from stable_baselines3.common.callbacks import BaseCallback, EvalCallback
+
+    class CheckpointSaver(BaseCallback):
+        """Every ``save_freq`` env steps save ``checkpoints/ckpt_<N>`` (model, statistics, replay buffer)."""
+
+        def __init__(self, folder: Path, save_freq: int):
+            super().__init__()
+            self.folder, self.save_freq, self._last = folder, int(save_freq), 0
+
+        def _on_training_start(self) -> None:
+            self._last = self.num_timesteps
+
+        def _on_step(self) -> bool:
+            if self.save_freq > 0 and self.num_timesteps - self._last >= self.save_freq:
+                self._last = self.num_timesteps
+                save_model(self.model, self.folder / f"ckpt_{self.num_timesteps}", replay_buffer=True)
+            return True
+
+    class YardstickEvalCallback(EvalCallback):
+        """EvalCallback that also measures the SPEC §4 yardsticks and keeps the best by them.
+
+        Every ``eval_freq`` env steps: SB3's evaluation of the mean episode reward (logged,
+        ``evaluations.npz``), then the deterministic policy's start-up over ``horizon`` s on
+        each evaluation plant, judged against that plant's direct start and LP limit. The best
+        model is the one with, in this order of precedence:
+
+        1. the most usable starts (``usable_fraction``);
+        2. the most starts within :data:`TARGET_OVER_LP` times the LP limit (``within_target``) and,
+           for a task with a speed limit (the move), never above it by more than the band's 2 %
+           (SPEC §8; a faster move that breaks the limit is not on target);
+        3. the most yardsticks beaten against the direct start, counted on those starts only
+           (``beats_direct``, mean over plants; a start outside the target counts 0, so a slow
+           but gentle start never outranks a fast one);
+        4. the smallest mean ``time_to_usable``; 5. the highest mean reward.
+
+        It is saved as ``best_model.zip`` with its statistics. A ``resumed`` run starts from the
+        best score in its folder's ``eval_yardsticks.csv``; a new run from none.
+        """
+
+        def __init__(self, eval_env, run_dir: Path, cases: list, horizon: float, trial=None, resumed: bool = False,
+                     env_id: str = "SlewCrane-v0", sensing: dict[str, Any] | None = None, residual=None, **kwargs):  # fmt: skip
+            super().__init__(eval_env, best_model_save_path=None, log_path=str(run_dir), **kwargs)
+            self.run_dir, self.cases, self.horizon, self.trial = run_dir, cases, horizon, trial
+            from agents.evaluation import env_task
+
+            self.task = env_task(env_id)
+            self.env_id = self.task.env_id  # (the plants of the cases are given: the nominal env's id)
+            self.sensing = dict(sensing or {})  # the training env's sensors and plant measurement (sensing_kwargs)
+            self.resumed = resumed
+            self.residual = residual  # (a residual policy's base: agents.residual.ResidualBase)
+            self.best_score: tuple = (-math.inf,)
+            self.best_summary: dict[str, Any] = {}
+            self._csv = run_dir / "eval_yardsticks.csv"
+            self.references: list[tuple[dict[str, Any], float]] = []
+
+        def _init_callback(self) -> None:
+            super()._init_callback()
+            from agents.baselines import lp_limit, make_baseline
+            from agents.evaluation import evaluate_controller
+
+            if self.resumed and (self.run_dir / "best_model.zip").exists():  # the best so far is the bar to beat
+                self.best_score = max(self.best_score, best_logged_score(self._csv))
+            # per case: the direct baseline's yardsticks and the time_to_usable target
+            self.references = [
+                (evaluate_controller(make_baseline("direct", c.plant, task=self.task, theta=c.theta), c.plant,
+                                     horizon=self.horizon, env_id=self.env_id, options=c.options)[1],
+                 TARGET_OVER_LP * lp_limit(c.plant, task=self.task, theta=c.theta)[0])
+                for c in self.cases
+            ]  # fmt: skip
+
+        def _on_step(self) -> bool:
+            eval_now = self.eval_freq > 0 and self.n_calls % self.eval_freq == 0
+            keep_going = super()._on_step()
+            if eval_now:
+                summary = self.yardstick_summary()
+                score = selection_score(summary)
+                for k, v in summary.items():
+                    self.logger.record(f"eval/{k}", v)
+                self._append_csv(summary)
+                if score > self.best_score:
+                    self.best_score, self.best_summary = score, summary
+                    save_model(self.model, self.run_dir / "best_model")
+                if self.trial is not None:
+                    import optuna
+
+                    self.trial.report(trial_objective(summary), step=self.num_timesteps)
+                    if self.trial.should_prune():
+                        raise optuna.TrialPruned()
+            return keep_going
+
+        def yardstick_summary(self) -> dict[str, float]:
+            from agents.evaluation import evaluate_controller
+            from agents.policy import SB3Policy
+
+            policy = SB3Policy(self.model, self.model.get_vec_normalize_env(), residual=self.residual)
+            ttu, reached, on_target, beaten, resid = [], [], [], [], []
+            for k, (c, (direct, target)) in enumerate(zip(self.cases, self.references)):
+                _, m = evaluate_controller(policy, c.plant, horizon=self.horizon, env_id=self.env_id, options=c.options,
+                                           seed=EVAL_NOISE_SEED + k, **self.sensing)  # fmt: skip
+                t = m["time_to_usable"]
+                reached.append(t is not None)
+                ttu.append(t if t is not None else self.horizon)
+                on_target.append(on_target_case(m, target, self.task, c.plant.omega_star))
+                beaten.append(sum(beats(m, direct, self.task).values()) if on_target[-1] else 0)
+                resid.append(max(m["residual_d_g"], m["residual_d_p"]))
+            return {
+                "timesteps": float(self.num_timesteps),
+                "usable_fraction": float(np.mean(reached)),
+                "within_target": float(np.mean(on_target)),
+                "beats_direct": float(np.mean(beaten)),
+                "time_to_usable": float(np.mean(ttu)),
+                "residual_offset": float(np.mean(resid)),
+                "mean_reward": float(self.last_mean_reward),
+            }
+
+        def _append_csv(self, row: dict[str, float]) -> None:
+            new = not self._csv.exists()
+            with self._csv.open("a", newline="") as fh:
+                w = csv.DictWriter(fh, fieldnames=list(row))
+                if new:
+                    w.writeheader()
+                w.writerow(row)
+
+    return CheckpointSaver, YardstickEvalCallback
+
+
+def on_target_case(yardsticks: dict[str, Any], target: float, task, omega: float) -> bool:
+    """Whether one evaluation case is on target for the best-model selection: usable within
+    ``target`` seconds and, for a task with a speed limit, never faster than :data:`SPEED_BAR` times it."""
+    t = yardsticks["time_to_usable"]
+    keeps = task.speed_limit is None or yardsticks["peak_speed"] <= SPEED_BAR * task.speed_limit * omega
+    return t is not None and t <= target and keeps
+
+
+def selection_score(summary: dict[str, float]) -> tuple[float, ...]:
+    """The best-model order of :class:`YardstickEvalCallback` (higher is better), from its summary."""
+    return (summary["usable_fraction"], summary["within_target"], summary["beats_direct"],
+            -summary["time_to_usable"], summary["mean_reward"])
+
+
+def best_logged_score(path: Path) -> tuple[float, ...]:
+    """The best :func:`selection_score` among the evaluations logged in ``eval_yardsticks.csv``
+    (``(-inf,)`` without any; rows of an older format, without the score's columns, are skipped)."""
+    best: tuple[float, ...] = (-math.inf,)
+    if path.exists():
+        with path.open(newline="") as fh:
+            for row in csv.DictReader(fh):
+                try:
+                    best = max(best, selection_score({k: float(v) for k, v in row.items()}))
+                except (KeyError, TypeError, ValueError):
+                    continue
+    return best
+
+
+def trial_objective(summary: dict[str, float]) -> float:
+    """Optuna's objective (to minimise): mean time_to_usable, a not-usable start counting as ``horizon``."""
+    return float(summary["time_to_usable"])

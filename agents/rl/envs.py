@@ -1,0 +1,44 @@
+"""The training envs of a run: :func:`make_vec_env`, an SB3 ``VecEnv`` of a SlewCrane env."""
+
+from __future__ import annotations
+
+from typing import Any
+
+from agents.demo_starts import demo_config, demo_library
+from agents.rl.config import VEC_ENV_KINDS, env_kwargs_of, task_of
+
+
+def make_vec_env(
+    env_id: str, n_envs: int, kind: str = "native", seed: int = 0, env_kwargs: dict | None = None, demo_starts: Any = None
+):
+    """An SB3 ``VecEnv`` of ``n_envs`` copies of ``env_id``, monitored (episode returns and lengths).
+
+    ``native`` is the numpy-batched :class:`crane_env.vector_env.SlewCraneSB3VecEnv`; ``dummy`` and
+    ``subproc`` wrap single ``gymnasium.make`` envs in SB3's DummyVecEnv / SubprocVecEnv.
+    ``demo_starts`` (``{teacher, fraction}``, see :mod:`agents.demo_starts`) starts that share of
+    the episodes part-way through the teacher's start-up (training envs only).
+    """
+    import crane_env  # noqa: F401  (registers the envs)
+    from stable_baselines3.common.env_util import make_vec_env as sb3_make_vec_env
+    from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv, VecMonitor
+
+    if kind not in VEC_ENV_KINDS:
+        raise ValueError(f"vec_env must be one of {VEC_ENV_KINDS}, got {kind!r}")
+    if int(n_envs) < 1:
+        raise ValueError(f"n_envs must be >= 1, got {n_envs!r}")
+    demo = demo_config(demo_starts)
+    if demo is not None:  # the envs' start_states (crane_env.env.SlewCraneEnv)
+        states, plants = demo_library(env_id, env_kwargs, demo["teacher"], demo["teacher_kwargs"], demo["plants"])
+        env_kwargs = {**(env_kwargs or {}), "start_states": states, "start_fraction": demo["fraction"]}
+        if plants is not None:
+            env_kwargs["start_plants"] = plants
+    kwargs = env_kwargs_of(env_id, env_kwargs)
+    if kind == "native":
+        from crane_env.vector_env import SlewCraneSB3VecEnv
+
+        kwargs["task"] = task_of(env_id, kwargs)
+        return VecMonitor(SlewCraneSB3VecEnv(int(n_envs), seed=seed, **kwargs))
+    cls = DummyVecEnv if kind == "dummy" else SubprocVecEnv
+    # "crane_env:<id>": gym.make imports crane_env (which registers the envs) in a subprocess worker too
+    qualified = env_id if ":" in env_id else f"crane_env:{env_id}"
+    return sb3_make_vec_env(qualified, n_envs=int(n_envs), seed=seed, vec_env_cls=cls, env_kwargs=env_kwargs)

@@ -1,0 +1,122 @@
+"""Hyperparameter tuning with Optuna: :func:`optimize` a study whose trials are runs of
+:func:`agents.rl.trainer.train`, over the search space of :mod:`agents.rl.algos`, on a local
+SQLite file or a shared database (:func:`open_storage`).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import os
+import socket
+import warnings
+from typing import Any
+
+from agents.cli import writable_dir
+from agents.rl.callbacks import trial_objective
+from agents.rl.config import TrainConfig, _merge, eval_cases, eval_horizon
+from agents.rl.trainer import resolve, train
+
+
+def sample_hyperparams(trial, algo: str) -> dict[str, Any]:
+    """Optuna search space (RL Zoo's style), as overrides of the YAML hyperparameters."""
+    hp: dict[str, Any] = {
+        "learning_rate": trial.suggest_float("learning_rate", 5e-5, 2e-3, log=True),
+        "gamma": trial.suggest_categorical("gamma", [0.99, 0.995, 0.998]),
+    }
+    width = trial.suggest_categorical("net_width", [64, 128, 256])
+    if algo in ("ppo", "a2c", "trpo"):
+        hp["n_steps"] = trial.suggest_categorical("n_steps", [64, 128, 256, 512])
+        hp["gae_lambda"] = trial.suggest_categorical("gae_lambda", [0.9, 0.95, 0.98])
+        hp["policy_kwargs"] = {
+            "net_arch": {"pi": [width, width], "vf": [width, width]},
+            "log_std_init": trial.suggest_float("log_std_init", -2.5, 0.0),
+        }
+        if algo in ("ppo", "trpo"):
+            hp["batch_size"] = trial.suggest_categorical("batch_size", [256, 512, 1024, 2048])
+        if algo == "ppo":
+            hp["clip_range"] = trial.suggest_categorical("clip_range", [0.1, 0.2, 0.3])
+            hp["n_epochs"] = trial.suggest_categorical("n_epochs", [5, 10, 20])
+            hp["ent_coef"] = trial.suggest_float("ent_coef", 1e-8, 1e-2, log=True)
+    else:
+        hp["batch_size"] = trial.suggest_categorical("batch_size", [128, 256, 512])
+        hp["tau"] = trial.suggest_categorical("tau", [0.005, 0.01, 0.02])
+        hp["policy_kwargs"] = {"net_arch": [width, width]}
+    return hp
+
+
+def open_storage(url: str, heartbeat: int = 60):
+    """Optuna's ``RDBStorage`` at ``url`` with a heartbeat: a trial whose process died (no beat for
+    ``2 * heartbeat`` s) is marked ``FAIL`` by the next worker that starts a trial, instead of
+    staying ``RUNNING`` for ever.
+
+    Raises:
+        ValueError: naming the URL, if it is malformed, its database driver is not installed or
+            the database cannot be reached.
+    """
+    import optuna
+
+    if isinstance(heartbeat, bool) or not isinstance(heartbeat, int) or heartbeat < 1:
+        raise ValueError(f"--heartbeat must be a whole number of seconds >= 1, got {heartbeat!r}")
+    try:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", optuna.exceptions.ExperimentalWarning)  # (heartbeat_interval)
+            return optuna.storages.RDBStorage(url, heartbeat_interval=heartbeat, grace_period=2 * heartbeat)
+    except ImportError as exc:
+        raise ValueError(f"--storage {url}: its database driver is not installed ({exc})") from None
+    except Exception as exc:  # noqa: BLE001 - SQLAlchemy: ArgumentError (malformed), OperationalError (unreachable)
+        reason = " ".join(str(getattr(exc, "orig", None) or exc).split())[:300]
+        raise ValueError(f"--storage {url}: cannot open the Optuna storage ({type(exc).__name__}: {reason})") from None
+
+
+def optimize(cfg: TrainConfig, n_trials: int, storage: str | None = None, study_name: str | None = None,
+             heartbeat: int = 60):
+    """An Optuna study minimising the mean ``time_to_usable`` of the best evaluated model per trial.
+
+    ``storage`` is any Optuna RDB storage URL: a local SQLite file by default, or a database URL
+    (e.g. ``postgresql://user@host/db``) shared by several machines running the same study name.
+    Each trial trains in ``<out>/trial_<N>``. A worker that dies mid-trial stops its heartbeat
+    (every ``heartbeat`` s): another worker marks that trial ``FAIL`` and the study goes on.
+
+    Raises:
+        ValueError: for a meaningless setting (no evaluations, no trials) or an unusable storage.
+    """
+    import optuna
+
+    if isinstance(n_trials, bool) or not isinstance(n_trials, int) or n_trials < 1:
+        raise ValueError(f"--n-trials must be >= 1, got {n_trials!r}")
+    if cfg.eval_freq <= 0:
+        raise ValueError("--optimize needs evaluations (--eval-freq > 0): a trial's score is its best evaluation")
+
+    resolve(cfg)
+    base = cfg.run_dir()
+    shared = open_storage(storage, heartbeat) if storage else None  # (checked before any folder is made)
+    writable_dir(base, "--out")
+    storage = shared or open_storage(f"sqlite:///{(base / 'optuna.db').resolve()}", heartbeat)
+    study = optuna.create_study(
+        study_name=study_name or f"{cfg.algo}_{cfg.env_id}",
+        storage=storage,
+        load_if_exists=True,
+        direction="minimize",
+        sampler=optuna.samplers.TPESampler(seed=cfg.seed),
+        pruner=optuna.pruners.MedianPruner(n_startup_trials=3, n_warmup_steps=0),
+    )
+
+    def objective(trial) -> float:
+        trial.set_user_attr("worker", f"{socket.gethostname()}:{os.getpid()}")  # which process ran it
+        tcfg = dataclasses.replace(
+            cfg,
+            out=base / f"trial_{trial.number}",
+            hyperparams=_merge(cfg.hyperparams, sample_hyperparams(trial, cfg.algo)),
+            final_evaluation=False,
+            progress_bar=False,
+            resume=None,
+            overwrite=True,  # trial numbers are the study's: a folder trial_<N> left there is a stale one
+        )
+        hp, _, n_envs = resolve(tcfg)
+        if "n_steps" in hp and hp.get("batch_size", 0) > hp["n_steps"] * n_envs:  # a minibatch fits one rollout
+            tcfg.hyperparams["batch_size"] = hp["n_steps"] * n_envs
+        summary = train(tcfg, trial=trial)
+        return trial_objective(summary["best_eval"]) if summary["best_eval"] else eval_horizon(cfg, eval_cases(cfg.env_id, 1, cfg.seed))
+
+    study.optimize(objective, n_trials=int(n_trials))
+    return study
