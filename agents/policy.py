@@ -20,13 +20,14 @@ from typing import Any
 import numpy as np
 
 from agents.residual import ResidualBase, residual_config
+from agents.rl.algos import ALGORITHM_TABLE
 
 #: Suffix of the VecNormalize statistics saved beside a model (agents.rl.model.save_model saves them so).
 VECNORM_SUFFIX = "_vecnormalize.pkl"
 #: The policy shipped as package data (``agents/models/``), evaluated as ``policy`` by default.
 SHIPPED_MODEL = "ppo_SlewCrane-v0"
-#: Algorithms tried, in order, when no sidecar names one.
-ALGO_ORDER = ("ppo", "sac", "td3", "tqc", "a2c", "trpo", "ddpg", "ars", "recurrentppo", "crossq")
+#: Algorithms tried, in order, when no sidecar names one (the table of agents.rl.algos, in its order).
+ALGO_ORDER = tuple(s.name for s in ALGORITHM_TABLE)
 
 
 def _algorithm_classes() -> dict[str, type]:

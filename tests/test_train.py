@@ -210,6 +210,39 @@ def test_optuna_study_runs_and_stores_trials(tmp_path):
     assert len(again.trials) == 2 and all(t.state.is_finished() for t in again.trials)
 
 
+def test_the_algorithm_table_gives_the_trainer_the_load_order_and_the_search_spaces():
+    from agents.policy import ALGO_ORDER
+    from agents.rl.algos import ALGORITHM_TABLE
+
+    assert ALGO_ORDER == tuple(s.name for s in ALGORITHM_TABLE)
+    assert ALGO_ORDER == ("ppo", "sac", "td3", "tqc", "a2c", "trpo", "ddpg", "ars", "recurrentppo", "crossq")
+    assert sorted(rl.algorithms()) == ["a2c", "ppo", "sac", "td3", "tqc", "trpo"]
+    assert all((rl.HYPERPARAMS_DIR / f"{algo}.yml").is_file() for algo in rl.algorithms())
+
+    class FirstChoice:  # an Optuna trial that takes the lowest value of every range
+        def __init__(self):
+            self.names: list[str] = []
+
+        def suggest_float(self, name, low, high, log=False):
+            self.names.append(name)
+            return low
+
+        def suggest_categorical(self, name, choices):
+            self.names.append(name)
+            return choices[0]
+
+    trial = FirstChoice()
+    hp = rl.sample_hyperparams(trial, "ppo")
+    assert trial.names == ["learning_rate", "gamma", "net_width", "n_steps", "gae_lambda", "log_std_init",
+                           "batch_size", "clip_range", "n_epochs", "ent_coef"]
+    assert hp["policy_kwargs"] == {"net_arch": {"pi": [64, 64], "vf": [64, 64]}, "log_std_init": -2.5}
+    trial = FirstChoice()
+    hp = rl.sample_hyperparams(trial, "sac")
+    assert trial.names == ["learning_rate", "gamma", "net_width", "batch_size", "tau"]
+    assert hp == {"learning_rate": 5e-5, "gamma": 0.99, "batch_size": 128, "tau": 0.005,
+                  "policy_kwargs": {"net_arch": [64, 64]}}
+
+
 def test_training_reward_keeps_the_anti_sway_optimum_and_punishes_swinging_at_speed():
     """The training weights (hyperparams env_kwargs) rank zero-residual starts first, like the
     env's default reward, but put swinging at speed (the direct start) below standing still."""

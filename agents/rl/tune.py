@@ -12,36 +12,39 @@ import warnings
 from typing import Any
 
 from agents.cli import writable_dir
+from agents.rl.algos import COMMON_SEARCH, NET_WIDTH, search_space
 from agents.rl.callbacks import trial_objective
 from agents.rl.config import TrainConfig, _merge, eval_cases, eval_horizon
 from agents.rl.trainer import resolve, train
 
 
 def sample_hyperparams(trial, algo: str) -> dict[str, Any]:
-    """Optuna search space (RL Zoo's style), as overrides of the YAML hyperparameters."""
-    hp: dict[str, Any] = {
-        "learning_rate": trial.suggest_float("learning_rate", 5e-5, 2e-3, log=True),
-        "gamma": trial.suggest_categorical("gamma", [0.99, 0.995, 0.998]),
-    }
-    width = trial.suggest_categorical("net_width", [64, 128, 256])
-    if algo in ("ppo", "a2c", "trpo"):
-        hp["n_steps"] = trial.suggest_categorical("n_steps", [64, 128, 256, 512])
-        hp["gae_lambda"] = trial.suggest_categorical("gae_lambda", [0.9, 0.95, 0.98])
-        hp["policy_kwargs"] = {
-            "net_arch": {"pi": [width, width], "vf": [width, width]},
-            "log_std_init": trial.suggest_float("log_std_init", -2.5, 0.0),
-        }
-        if algo in ("ppo", "trpo"):
-            hp["batch_size"] = trial.suggest_categorical("batch_size", [256, 512, 1024, 2048])
-        if algo == "ppo":
-            hp["clip_range"] = trial.suggest_categorical("clip_range", [0.1, 0.2, 0.3])
-            hp["n_epochs"] = trial.suggest_categorical("n_epochs", [5, 10, 20])
-            hp["ent_coef"] = trial.suggest_float("ent_coef", 1e-8, 1e-2, log=True)
-    else:
-        hp["batch_size"] = trial.suggest_categorical("batch_size", [128, 256, 512])
-        hp["tau"] = trial.suggest_categorical("tau", [0.005, 0.01, 0.02])
-        hp["policy_kwargs"] = {"net_arch": [width, width]}
+    """Optuna search space (RL Zoo's style), as overrides of the YAML hyperparameters.
+
+    Args:
+        trial: the Optuna trial that draws the values.
+        algo: the algorithm, whose search space (:func:`agents.rl.algos.search_space`) is drawn
+            after the common one (:data:`~agents.rl.algos.COMMON_SEARCH`, the network width).
+
+    Returns:
+        The drawn hyperparameters, nested by their dotted keys (``policy_kwargs.net_arch``).
+    """
+    hp: dict[str, Any] = {}
+    for key, draw in COMMON_SEARCH:
+        _put(hp, key, draw.draw(trial, 0))
+    width = NET_WIDTH.draw(trial, 0)
+    for key, draw in search_space(algo):
+        _put(hp, key, draw.draw(trial, width))
     return hp
+
+
+def _put(hp: dict[str, Any], key: str, value: Any) -> None:
+    """``hp[a][b] = value`` for the dotted ``key`` ``a.b``."""
+    *parents, leaf = key.split(".")
+    node = hp
+    for part in parents:
+        node = node.setdefault(part, {})
+    node[leaf] = value
 
 
 def open_storage(url: str, heartbeat: int = 60):
