@@ -67,7 +67,8 @@ def demo_states(
 ) -> np.ndarray:
     """The plant states ``(K, 9)`` (in the task frame) after each control step of the teacher's
     episode from the task's start, up to the step at which it becomes usable (SPEC §4, §8), on the
-    env's nominal plant; for the move, of the teacher's moves to each of :data:`agents.rl.config.EVAL_ANGLES`."""
+    env's nominal plant; for the move, of the teacher's moves to each of
+    :data:`agents.rl.config.EVAL_ANGLES`."""
     return demo_library(env_id, env_kwargs, teacher, teacher_kwargs)[0]
 
 

@@ -82,7 +82,8 @@ def residual_config(value: Any) -> dict[str, Any] | None:
         return None
     from agents.baselines import teachers
 
-    base = check_teacher(RESIDUAL_KEY, cfg["base"], teachers(), what="a baseline other than direct", field="base")
+    base = check_teacher(RESIDUAL_KEY, cfg["base"], teachers(), what="a baseline other than direct",
+                         field="base")  # fmt: skip
     if cfg["base_kwargs"] is not None and not isinstance(cfg["base_kwargs"], dict):
         raise ValueError(f"{RESIDUAL_KEY}.base_kwargs must be a mapping, got {cfg['base_kwargs']!r}")
     scale = cfg["scale"]

@@ -107,5 +107,6 @@ def test_agents_has_no_import_circle():
 
 
 def test_no_module_of_agents_is_over_600_lines():
-    long = {name: n for name, path in module_files().items() if (n := len(path.read_text().splitlines())) > MAX_LINES}
+    lines = {name: len(path.read_text().splitlines()) for name, path in module_files().items()}
+    long = {name: n for name, n in lines.items() if n > MAX_LINES}
     assert not long, f"modules of agents/ over {MAX_LINES} lines: {long}"

@@ -2,13 +2,13 @@
 
 Every list of baselines elsewhere is derived from :data:`CONTROLLER_TABLE`, in its order:
 
-=========================  ======================================================================
-:data:`BASELINES`          the default reports (``evaluate.py``, a run's final evaluation): ``report="default"``
-:data:`EXTRA_BASELINES`    built on request (``make_baseline``, ``--controllers``), not by default
+===========================  ====================================================================
+:data:`BASELINES`            the default reports (``evaluate.py``, a run's final evaluation)
+:data:`EXTRA_BASELINES`      built on request (``make_baseline``, ``--controllers``), not by default
 :data:`PER_PLANT_BASELINES`  the per-plant report's (``evaluate.py`` on a random or informed env)
-:func:`teachers`           the demonstration starts' teachers, the residual policies' bases
-                           (``teaches``) and the kick-start's DAgger teachers (``feedback`` too)
-=========================  ======================================================================
+:func:`teachers`             the demonstration starts' teachers, the residual policies' bases
+                             (``teaches``) and the kick-start's DAgger teachers (``feedback`` too)
+===========================  ====================================================================
 
 A new controller is one row here (and its class); nothing else lists it by hand.
 """
@@ -99,7 +99,9 @@ CONTROLLER_TABLE: tuple[ControllerSpec, ...] = (
 CONTROLLER_SPECS: dict[str, ControllerSpec] = {s.name: s for s in CONTROLLER_TABLE}
 
 #: Baseline names in reporting order, with their factories ``(design params, **kwargs) -> controller``.
-BASELINES: dict[str, Callable[..., Controller]] = {s.name: s.factory for s in CONTROLLER_TABLE if s.report == "default"}
+BASELINES: dict[str, Callable[..., Controller]] = {
+    s.name: s.factory for s in CONTROLLER_TABLE if s.report == "default"
+}
 #: Baselines that are built on request (``make_baseline``) but not part of the default reports.
 EXTRA_BASELINES: dict[str, Callable[..., Controller]] = {
     s.name: s.factory for s in CONTROLLER_TABLE if s.report != "default"
@@ -108,7 +110,9 @@ EXTRA_BASELINES: dict[str, Callable[..., Controller]] = {
 ALL_BASELINES: dict[str, Callable[..., Controller]] = {**BASELINES, **EXTRA_BASELINES}
 #: The baselines of a per-plant report, in reporting order (those the task supports): the
 #: default ones and the LP plan with LQR feedback (tracking, robust, adaptive).
-PER_PLANT_BASELINES: tuple[str, ...] = tuple(s.name for s in CONTROLLER_TABLE if s.report in ("default", "per_plant"))
+PER_PLANT_BASELINES: tuple[str, ...] = tuple(
+    s.name for s in CONTROLLER_TABLE if s.report in ("default", "per_plant")
+)
 
 
 def teachers(feedback: bool = False) -> tuple[str, ...]:
@@ -146,7 +150,9 @@ def supports(name: str, task: "Task | str | None" = None) -> bool:
     return make_task(task).name in CONTROLLER_SPECS[name].tasks
 
 
-def make_baselines(params: CraneParams | None = None, names: Iterable[str] | None = None, **kwargs) -> dict[str, Controller]:
+def make_baselines(
+    params: CraneParams | None = None, names: Iterable[str] | None = None, **kwargs
+) -> dict[str, Controller]:
     """The baselines ``names`` (by default every default one the task in ``kwargs`` supports),
     designed for ``params``, as ``{name: controller}``."""
     if names is None:

@@ -64,15 +64,17 @@ def _callbacks():
         best score in its folder's ``eval_yardsticks.csv``; a new run from none.
         """
 
-        def __init__(self, eval_env, run_dir: Path, cases: list, horizon: float, trial=None, resumed: bool = False,
-                     env_id: str = "SlewCrane-v0", sensing: dict[str, Any] | None = None, residual=None, **kwargs):  # fmt: skip
+        def __init__(self, eval_env, run_dir: Path, cases: list, horizon: float, trial=None,
+                     resumed: bool = False, env_id: str = "SlewCrane-v0",
+                     sensing: dict[str, Any] | None = None, residual=None, **kwargs):  # fmt: skip
             super().__init__(eval_env, best_model_save_path=None, log_path=str(run_dir), **kwargs)
             self.run_dir, self.cases, self.horizon, self.trial = run_dir, cases, horizon, trial
             from agents.evaluation import env_task
 
             self.task = env_task(env_id)
             self.env_id = self.task.env_id  # (the plants of the cases are given: the nominal env's id)
-            self.sensing = dict(sensing or {})  # the training env's sensors and plant measurement (sensing_kwargs)
+            # the training env's sensors and plant measurement (sensing_kwargs)
+            self.sensing = dict(sensing or {})
             self.resumed = resumed
             self.residual = residual  # (a residual policy's base: agents.residual.ResidualBase)
             self.best_score: tuple = (-math.inf,)
@@ -85,7 +87,8 @@ def _callbacks():
             from agents.baselines import lp_limit, make_baseline
             from agents.evaluation import evaluate_controller
 
-            if self.resumed and (self.run_dir / "best_model.zip").exists():  # the best so far is the bar to beat
+            # a resumed run's best so far is the bar to beat
+            if self.resumed and (self.run_dir / "best_model.zip").exists():
                 self.best_score = max(self.best_score, best_logged_score(self._csv))
             # per case: the direct baseline's yardsticks and the time_to_usable target
             self.references = [
@@ -122,8 +125,9 @@ def _callbacks():
             policy = SB3Policy(self.model, self.model.get_vec_normalize_env(), residual=self.residual)
             ttu, reached, on_target, beaten, resid = [], [], [], [], []
             for k, (c, (direct, target)) in enumerate(zip(self.cases, self.references)):
-                _, m = evaluate_controller(policy, c.plant, horizon=self.horizon, env_id=self.env_id, options=c.options,
-                                           seed=EVAL_NOISE_SEED + k, **self.sensing)  # fmt: skip
+                _, m = evaluate_controller(policy, c.plant, horizon=self.horizon, env_id=self.env_id,
+                                           options=c.options, seed=EVAL_NOISE_SEED + k,
+                                           **self.sensing)  # fmt: skip
                 t = m["time_to_usable"]
                 reached.append(t is not None)
                 ttu.append(t if t is not None else self.horizon)

@@ -192,7 +192,8 @@ def sensing_kwargs(env_id: str, env_kwargs: dict[str, Any] | None = None) -> dic
 
 
 def default_eval_episodes(env_id: str) -> int:
-    """Plants per evaluation when not given: 1 for a nominal env, :data:`RANDOM_EVAL_PLANTS` for a randomised one."""
+    """Plants per evaluation when not given: 1 for a nominal env, :data:`RANDOM_EVAL_PLANTS` for a
+    randomised one."""
     return RANDOM_EVAL_PLANTS if env_kwargs_of(env_id).get("randomize") else 1
 
 

@@ -9,7 +9,12 @@ from agents.rl.config import VEC_ENV_KINDS, env_kwargs_of, task_of
 
 
 def make_vec_env(
-    env_id: str, n_envs: int, kind: str = "native", seed: int = 0, env_kwargs: dict | None = None, demo_starts: Any = None
+    env_id: str,
+    n_envs: int,
+    kind: str = "native",
+    seed: int = 0,
+    env_kwargs: dict | None = None,
+    demo_starts: Any = None,
 ):
     """An SB3 ``VecEnv`` of ``n_envs`` copies of ``env_id``, monitored (episode returns and lengths).
 
@@ -28,7 +33,8 @@ def make_vec_env(
         raise ValueError(f"n_envs must be >= 1, got {n_envs!r}")
     demo = demo_config(demo_starts)
     if demo is not None:  # the envs' start_states (crane_env.env.SlewCraneEnv)
-        states, plants = demo_library(env_id, env_kwargs, demo["teacher"], demo["teacher_kwargs"], demo["plants"])
+        states, plants = demo_library(env_id, env_kwargs, demo["teacher"], demo["teacher_kwargs"],
+                                      demo["plants"])  # fmt: skip
         env_kwargs = {**(env_kwargs or {}), "start_states": states, "start_fraction": demo["fraction"]}
         if plants is not None:
             env_kwargs["start_plants"] = plants

@@ -41,7 +41,8 @@ def _algo_kwargs(algo: str, hp: dict[str, Any], n_actions: int) -> dict[str, Any
     if hp.get("noise_type"):
         from stable_baselines3.common.noise import NormalActionNoise, OrnsteinUhlenbeckActionNoise
 
-        cls = {"normal": NormalActionNoise, "ornstein-uhlenbeck": OrnsteinUhlenbeckActionNoise}[hp["noise_type"]]
+        noises = {"normal": NormalActionNoise, "ornstein-uhlenbeck": OrnsteinUhlenbeckActionNoise}
+        cls = noises[hp["noise_type"]]
         std = float(hp.get("noise_std", 0.1))
         kwargs["action_noise"] = cls(mean=np.zeros(n_actions), sigma=std * np.ones(n_actions))
     return kwargs
@@ -70,7 +71,8 @@ def init_hold_load(model, action: float) -> None:
             pol.action_net.bias.fill_(action)
         elif hasattr(pol, "actor") and hasattr(pol.actor, "mu"):
             mu = pol.actor.mu
-            last = mu if isinstance(mu, th.nn.Linear) else [m for m in mu.modules() if isinstance(m, th.nn.Linear)][-1]
+            linear = [m for m in mu.modules() if isinstance(m, th.nn.Linear)]
+            last = mu if isinstance(mu, th.nn.Linear) else linear[-1]
             last.bias.fill_(math.atanh(action))
             if hasattr(pol, "actor_target"):
                 pol.actor_target.load_state_dict(pol.actor.state_dict())
@@ -114,12 +116,14 @@ def _resumed_env(ckpt: Path, stats: Path | None, venv, normalize: bool):
 
     if stats is None:
         if normalize:
-            raise ValueError(f"--resume {ckpt}: its VecNormalize statistics ({ckpt.stem}{VECNORM_SUFFIX}) are missing, "
-                             "and this run normalises observations; resume from a checkpoint that has them")
+            raise ValueError(f"--resume {ckpt}: its VecNormalize statistics ({ckpt.stem}{VECNORM_SUFFIX}) "
+                             "are missing, and this run normalises observations; resume from a checkpoint "
+                             "that has them")
         return venv
     try:
         venv = VecNormalize.load(str(stats), venv)
     except Exception as exc:  # noqa: BLE001 - a corrupted or foreign pickle raises anything
-        raise ValueError(f"{stats}: cannot use these VecNormalize statistics ({type(exc).__name__}: {exc})") from None
+        reason = f"{type(exc).__name__}: {exc}"
+        raise ValueError(f"{stats}: cannot use these VecNormalize statistics ({reason})") from None
     venv.training = True
     return venv

@@ -55,8 +55,8 @@ from agents.validation import check_hyperparams
 
 def resolve(cfg: TrainConfig) -> tuple[dict[str, Any], int, int]:
     """Hyperparameters, total timesteps and number of envs of a configuration."""
-    hp = check_hyperparams(cfg.algo, algorithms()[cfg.algo], load_hyperparams(cfg.algo, cfg.env_id, cfg.hyperparams),
-                           SPECIAL_KEYS)
+    loaded = load_hyperparams(cfg.algo, cfg.env_id, cfg.hyperparams)
+    hp = check_hyperparams(cfg.algo, algorithms()[cfg.algo], loaded, SPECIAL_KEYS)
     n_timesteps = int(cfg.n_timesteps if cfg.n_timesteps is not None else hp["n_timesteps"])
     n_envs = int(cfg.n_envs if cfg.n_envs is not None else hp.get("n_envs", 1))
     frame_stack_of(hp)  # (special keys: checked here too, before any env or LP teacher is built)
@@ -88,7 +88,9 @@ def build(cfg: TrainConfig, trial=None):
     kick = kick_config(hp.get("kickstart"))
     n_stack = frame_stack_of(hp)
     if n_stack > 1 and kick is not None:
-        raise ValueError("frame_stack and kickstart cannot be combined (the imitation fits single observations)")
+        raise ValueError(
+            "frame_stack and kickstart cannot be combined (the imitation fits single observations)"
+        )
     if cfg.resume:
         ckpt = _checkpoint_of(cfg.resume)
         model, stats = load_model(ckpt, algo=cfg.algo, env=None, device=cfg.device)
@@ -98,13 +100,15 @@ def build(cfg: TrainConfig, trial=None):
         try:
             model.set_env(venv)
         except ValueError as exc:
-            raise ValueError(f"--resume {ckpt}: does not fit this run's env ({' '.join(str(exc).split())})") from None
+            reason = " ".join(str(exc).split())
+            raise ValueError(f"--resume {ckpt}: does not fit this run's env ({reason})") from None
         replay = Path(str(ckpt.with_suffix("")) + REPLAY_SUFFIX)
         if replay.exists() and hasattr(model, "load_replay_buffer"):
             try:
                 model.load_replay_buffer(replay)
             except Exception as exc:  # noqa: BLE001 - a corrupted pickle raises anything
-                raise ValueError(f"{replay}: cannot read the replay buffer ({type(exc).__name__}: {exc})") from None
+                reason = f"{type(exc).__name__}: {exc}"
+                raise ValueError(f"{replay}: cannot read the replay buffer ({reason})") from None
     else:
         if normalize:
             venv = VecNormalize(venv, gamma=float(hp.get("gamma", 0.99)), **normalize)
@@ -121,7 +125,7 @@ def build(cfg: TrainConfig, trial=None):
                 tensorboard_log=str(cfg.tensorboard) if cfg.tensorboard else None,
                 **_algo_kwargs(cfg.algo, hp, venv.action_space.shape[0]),
             )
-        except (TypeError, ValueError, AssertionError, RuntimeError) as exc:  # e.g. an unknown policy_kwargs key
+        except (TypeError, ValueError, AssertionError, RuntimeError) as exc:  # e.g. unknown policy_kwargs
             raise ValueError(f"{cfg.algo} rejects the hyperparameters: {type(exc).__name__}: {exc}") from None
         if hp.get("hold_load_init"):
             init_hold_load(model, hold_load_action(cfg.env_id, env_kwargs))
@@ -141,7 +145,8 @@ def build(cfg: TrainConfig, trial=None):
     if eval_base is not None:
         eval_env = residual_vec_env(eval_env, eval_base)
     if unwrap_vec_normalize(venv) is not None:  # (under the frame stack, if any)
-        eval_env = VecNormalize(eval_env, training=False, norm_reward=False, **{k: v for k, v in normalize.items() if k != "norm_reward"})
+        stats = {k: v for k, v in normalize.items() if k != "norm_reward"}
+        eval_env = VecNormalize(eval_env, training=False, norm_reward=False, **stats)
     if n_stack > 1:
         eval_env = VecFrameStack(eval_env, n_stack)
     eval_episodes = cfg.eval_episodes or default_eval_episodes(cfg.env_id)
@@ -157,7 +162,7 @@ def build(cfg: TrainConfig, trial=None):
             resumed=cfg.resume is not None,
             env_id=cfg.env_id,
             sensing=sensing_kwargs(cfg.env_id, env_kwargs),
-            residual=eval_base,  # (the same base as the eval env's: each evaluation restarts it at every episode)
+            residual=eval_base,  # (the eval env's base: each evaluation restarts it at every episode)
             eval_freq=max(1, cfg.eval_freq // n_envs) if cfg.eval_freq > 0 else 0,  # 0: never
             n_eval_episodes=eval_episodes,
             deterministic=True,
@@ -264,7 +269,9 @@ def final_evaluation(run_dir: Path, cfg: TrainConfig) -> dict[str, dict]:
     hp = load_hyperparams(cfg.algo, cfg.env_id, cfg.hyperparams)
     sensing = sensing_kwargs(cfg.env_id, hp.get("env_kwargs"))
     # the baselines know the sensors they see (the full-state ones filter non-ideal readings)
-    controllers = dict(make_baselines(case.plant, task=task, theta=case.theta, sensors=sensing.get("sensors")))
+    sensors = sensing.get("sensors")
+    controllers = dict(make_baselines(case.plant, task=task, theta=case.theta, sensors=sensors))
     controllers["policy"] = load_policy(run_dir / "best_model.zip")
-    return run_evaluation(controllers, case.plant, run_dir, horizon=eval_horizon(cfg, [case]), env_id=task.env_id,
-                          options=case.options, seed=EVAL_NOISE_SEED, **sensing)  # fmt: skip
+    return run_evaluation(controllers, case.plant, run_dir, horizon=eval_horizon(cfg, [case]),
+                          env_id=task.env_id, options=case.options, seed=EVAL_NOISE_SEED,
+                          **sensing)  # fmt: skip

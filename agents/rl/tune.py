@@ -66,9 +66,11 @@ def open_storage(url: str, heartbeat: int = 60):
             return optuna.storages.RDBStorage(url, heartbeat_interval=heartbeat, grace_period=2 * heartbeat)
     except ImportError as exc:
         raise ValueError(f"--storage {url}: its database driver is not installed ({exc})") from None
-    except Exception as exc:  # noqa: BLE001 - SQLAlchemy: ArgumentError (malformed), OperationalError (unreachable)
+    # (SQLAlchemy: ArgumentError for a malformed URL, OperationalError for an unreachable database)
+    except Exception as exc:  # noqa: BLE001
         reason = " ".join(str(getattr(exc, "orig", None) or exc).split())[:300]
-        raise ValueError(f"--storage {url}: cannot open the Optuna storage ({type(exc).__name__}: {reason})") from None
+        reason = f"{type(exc).__name__}: {reason}"
+        raise ValueError(f"--storage {url}: cannot open the Optuna storage ({reason})") from None
 
 
 def optimize(cfg: TrainConfig, n_trials: int, storage: str | None = None, study_name: str | None = None,
@@ -88,7 +90,9 @@ def optimize(cfg: TrainConfig, n_trials: int, storage: str | None = None, study_
     if isinstance(n_trials, bool) or not isinstance(n_trials, int) or n_trials < 1:
         raise ValueError(f"--n-trials must be >= 1, got {n_trials!r}")
     if cfg.eval_freq <= 0:
-        raise ValueError("--optimize needs evaluations (--eval-freq > 0): a trial's score is its best evaluation")
+        raise ValueError(
+            "--optimize needs evaluations (--eval-freq > 0): a trial's score is its best evaluation"
+        )
 
     resolve(cfg)
     base = cfg.run_dir()
@@ -116,10 +120,13 @@ def optimize(cfg: TrainConfig, n_trials: int, storage: str | None = None, study_
             overwrite=True,  # trial numbers are the study's: a folder trial_<N> left there is a stale one
         )
         hp, _, n_envs = resolve(tcfg)
-        if "n_steps" in hp and hp.get("batch_size", 0) > hp["n_steps"] * n_envs:  # a minibatch fits one rollout
+        # a minibatch fits in one rollout
+        if "n_steps" in hp and hp.get("batch_size", 0) > hp["n_steps"] * n_envs:
             tcfg.hyperparams["batch_size"] = hp["n_steps"] * n_envs
         summary = train(tcfg, trial=trial)
-        return trial_objective(summary["best_eval"]) if summary["best_eval"] else eval_horizon(cfg, eval_cases(cfg.env_id, 1, cfg.seed))
+        if summary["best_eval"]:
+            return trial_objective(summary["best_eval"])
+        return eval_horizon(cfg, eval_cases(cfg.env_id, 1, cfg.seed))
 
     study.optimize(objective, n_trials=int(n_trials))
     return study
