@@ -11,6 +11,9 @@ already started).
 from __future__ import annotations
 
 import ast
+import importlib
+import subprocess
+import sys
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -110,3 +113,30 @@ def test_no_module_of_agents_is_over_600_lines():
     lines = {name: len(path.read_text().splitlines()) for name, path in module_files().items()}
     long = {name: n for name, n in lines.items() if n > MAX_LINES}
     assert not long, f"modules of agents/ over {MAX_LINES} lines: {long}"
+
+
+def test_every_module_of_agents_imports_first_in_a_fresh_interpreter():
+    """What the graph stands for: each module imports on its own, before any other of ``agents``."""
+    script = (
+        "import importlib, sys\n"
+        "for name in sys.argv[1:]:\n"
+        "    for loaded in [m for m in sys.modules if m == 'agents' or m.startswith('agents.')]:\n"
+        "        del sys.modules[loaded]\n"
+        "    importlib.import_module(name)\n"
+    )
+    names = sorted(module_files())
+    proc = subprocess.run([sys.executable, "-c", script, *names], cwd=ROOT, capture_output=True, text=True,
+                          timeout=300)
+    assert proc.returncode == 0, proc.stderr[-3000:]
+
+
+def test_agents_rl_has_every_name_it_exports():
+    import agents.rl as rl
+
+    for name, module in rl._MODULE_OF.items():
+        assert getattr(rl, name) is getattr(importlib.import_module(f"agents.rl.{module}"), name), name
+    assert set(rl.__all__) <= set(dir(rl))
+    # what tests, bench scripts and docs use
+    for name in ("TrainConfig", "train", "build", "optimize", "make_vec_env", "algorithms", "load_hyperparams",
+                 "TARGET_OVER_LP", "on_target_case", "eval_plants", "selection_score", "gym", "_activation"):
+        assert hasattr(rl, name), name
