@@ -33,6 +33,7 @@ from typing import Any
 import numpy as np
 
 from agents.options import check_teacher, mapping_option
+from agents.rl.config import env_kwargs_of, task_of
 
 #: The hyperparameter key (agents/hyperparams/*.yml) and its defaults.
 KICK_KEY = "kickstart"
@@ -56,8 +57,10 @@ def kick_config(value: Any) -> dict[str, Any] | None:
     cfg = mapping_option(KICK_KEY, value, DEFAULTS)
     if cfg is None:
         return None
+    from agents.baselines import teachers
+
     what = "a feedback baseline (tracking, lqr, zv, zvd, ei)"
-    cfg["teacher"] = check_teacher(KICK_KEY, cfg["teacher"], excluded=("direct", "optimal", "ramp"), what=what)
+    cfg["teacher"] = check_teacher(KICK_KEY, cfg["teacher"], teachers(feedback=True), what=what)
     for name in ("iterations", "episodes", "epochs", "batch_size", "value_epochs"):
         v = cfg[name]
         if isinstance(v, bool) or not isinstance(v, int) or v < (0 if name in ("value_epochs",) else 1):
@@ -107,7 +110,6 @@ def kickstart(model, venv, env_id: str, env_kwargs: dict[str, Any] | None, cfg: 
     from stable_baselines3.common.vec_env import VecNormalize
 
     from agents.baselines import make_baseline
-    from agents.rl import env_kwargs_of, task_of
     from crane_env.vector_env import SlewCraneVectorEnv
 
     pol = model.policy

@@ -51,6 +51,7 @@ from typing import Any
 import numpy as np
 
 from agents.options import check_teacher, mapping_option
+from agents.rl.config import env_kwargs_of, task_of
 
 #: The hyperparameter key and its defaults.
 RESIDUAL_KEY = "residual"
@@ -58,7 +59,7 @@ DEFAULTS: dict[str, Any] = {"base": "tracking", "base_kwargs": None, "scale": 0.
                             "bound": "clip"}
 #: How the composed action is kept within the drive's limit (:meth:`ResidualBase.compose`).
 BOUNDS = ("clip", "reflect")
-#: Hyperparameters a residual policy cannot take, and why (checked by :func:`agents.rl.resolve`).
+#: Hyperparameters a residual policy cannot take, and why (checked by :func:`agents.rl.trainer.resolve`).
 RESIDUAL_CONFLICTS = {
     "kickstart": "the residual starts as its base: there is nothing to imitate",
     "hold_load_init": "the base holds the load: the residual starts at zero",
@@ -79,7 +80,10 @@ def residual_config(value: Any) -> dict[str, Any] | None:
     cfg = mapping_option(RESIDUAL_KEY, value, DEFAULTS)
     if cfg is None:
         return None
-    base = check_teacher(RESIDUAL_KEY, cfg["base"], excluded=("direct",), what="a baseline other than direct", field="base")
+    from agents.baselines import teachers
+
+    base = check_teacher(RESIDUAL_KEY, cfg["base"], teachers(), what="a baseline other than direct",
+                         field="base")  # fmt: skip
     if cfg["base_kwargs"] is not None and not isinstance(cfg["base_kwargs"], dict):
         raise ValueError(f"{RESIDUAL_KEY}.base_kwargs must be a mapping, got {cfg['base_kwargs']!r}")
     scale = cfg["scale"]
@@ -114,7 +118,6 @@ class ResidualBase:
     def __init__(self, env_id: str, env_kwargs: dict[str, Any] | None = None, base: str = DEFAULTS["base"],
                  base_kwargs: dict[str, Any] | None = None, scale: float = DEFAULTS["scale"], warmup: int = DEFAULTS["warmup"],
                  zero_init: bool = DEFAULTS["zero_init"], bound: str = DEFAULTS["bound"]):  # fmt: skip
-        from agents.rl import env_kwargs_of, task_of
         from crane_env import DEFAULT_PARAMS
         from crane_env.task import obs_dim
 
