@@ -24,20 +24,22 @@ from gymnasium import spaces
 from . import dynamics as dyn
 from . import metrics
 from .core.config import RENDER_MODES, EnvConfig
-from .core.episode import INITIAL_STATE, action_value, episode_setup, initial_state_value
+from .core.episode import INITIAL_STATE, Episodes, action_value, initial_state_value
 from .core.layout import O_M
 from .core.observation import observe, state_from_observation
 from .core.maps import TaskMaps
 from .core.reward import RewardConfig, reward_function
 from .core.step import step_info, sway_exceeded, tripped
 from .params import CraneParams
-from .sensors import SensorConfig, Sensors, measure_plant, plant_entries
+from .sensors import SensorConfig
 from .simulate import Rollout
 from .tasks import Task
 
 __all__ = ["EnvConfig", "RewardConfig", "SlewCraneEnv", "SlewCraneMoveEnv", "SlewCraneStopEnv", "state_from_observation"]
 
 _N = dyn.N_TORQUE  # 9 state entries; the step map's input is (x, M_cmd, 1)
+_ONE_ENV = np.zeros(1, np.intp)  # (the env's index among the episodes' one)
+_ONE_ENV.setflags(write=False)
 
 class SlewCraneEnv(gym.Env[np.ndarray, np.ndarray]):
     """Start a jib crane's slewing drive without setting its double-pendulum load swinging.
@@ -243,14 +245,11 @@ class SlewCraneEnv(gym.Env[np.ndarray, np.ndarray]):
         high = self.config.observation_high()
         self.observation_space = spaces.Box(-high, high, dtype=np.float32)
         cfg = self.config
-        n_rows, extra = cfg.sensor_rows()
-        self._sensors = None if cfg.sensors.ideal else Sensors(cfg.sensors, 1, cfg.dt, n_rows, extra)
-        self._ideal = self._sensors is None and not cfg.informed  # the observation is the state's
+        self._ep = Episodes(cfg, 1)  # the episode's plant, angle, start and sensing
+        self._ideal = self._ep.sensors is None and not cfg.informed  # the observation is the state's
         self._trip = self.task.trip_level()  # (the move's overspeed trip, if set)
-        self._noise: np.random.Generator | None = None  # the sensors' generator (EnvConfig.noise_generator)
         #: The plant as measured at the episode's start (``informed`` envs, SPEC §9), else ``None``.
         self.measured_params: CraneParams | None = None
-        self._plant_obs = np.zeros(0, np.float32)
         self._spec = cfg.observation_spec
         self._reward_cfg = self.config.reward_config
         self._reward = reward_function(self._reward_cfg, self.task)
@@ -307,23 +306,24 @@ class SlewCraneEnv(gym.Env[np.ndarray, np.ndarray]):
     def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None) -> tuple[np.ndarray, dict]:
         """Start an episode at rest (eq. 17); see the class docstring for ``options``."""
         super().reset(seed=seed)
-        self._seed = seed  # (the sensors' stream: EnvConfig.noise_generator)
-        cfg = self.config
         x0 = None
         if options is not None and isinstance(options, Mapping) and INITIAL_STATE in options:
             options = dict(options)
             x0 = initial_state_value(options.pop(INITIAL_STATE))
-        params, target, theta = episode_setup(
-            options, cfg.params, cfg.target_speed, cfg.param_ranges, self.np_random, self.task
-        )
-        self._begin(cfg.maps(params, target), theta)
+        ep, idx = self._ep, _ONE_ENV
+        ep.seed(seed)
+        maps = ep.plants(idx, options, self.np_random)
+        theta = float(ep.theta[0])
+        self._begin(maps[0], theta)
         if x0 is not None:  # a given absolute start (initial_state): the state and its outputs
             self._set_state(self._maps.rows(self.task.from_absolute(x0, theta)))
-        elif (drawn := cfg.draw_start(self.np_random)) is not None:  # a start state: in the task frame
-            x0, plant = drawn
-            if plant is not None:  # (a state of another plant's demonstration: the episode runs that plant)
-                self._begin(cfg.maps(plant, target), theta)
-            self._set_state(self._maps.rows(x0))
+        else:
+            for _, x, m in ep.start_states(maps, self.np_random):  # a start state: in the task frame
+                if m is not self._maps:  # (a state of another plant's demonstration: the episode runs that plant)
+                    self._begin(m, theta)
+                self._set_state(m.rows(x))
+        ep.sense(idx, [self._maps])
+        self.measured_params = ep.measured[0]
         f = self._y0.tolist()[_N:]
         obs = observe(f, self._spec) if self._ideal else self._sense(f, start=True)
         info = step_info(f, self._M_max, self.target_speed, self._final_speed, 0.0, False, False)
@@ -366,23 +366,14 @@ class SlewCraneEnv(gym.Env[np.ndarray, np.ndarray]):
         return obs, r, terminated, truncated, info
 
     def _sense(self, f: list[float], start: bool = False) -> np.ndarray:
-        """The observation of the true outputs ``f`` through the env's sensors and plant measurement
-        (:mod:`crane_env.sensors`; ``start``: the episode's first, which also measures the plant)."""
-        cfg = self.config
-        if start:
-            self._noise = cfg.noise_generator(self._seed, self._noise)
-            if cfg.informed:
-                self.measured_params = measure_plant(self.params, self._noise, cfg.sensors, design=cfg.params)
-                self._plant_obs = plant_entries(self.measured_params)
-        if self._sensors is not None:
-            R = np.array(f[: self._sensors.n_rows])[:, None]
-            if start:
-                self._sensors.set_plants(np.zeros(1, np.intp), [self.params], np.array([self.target_speed]))
-                f = self._sensors.reset(np.zeros(1, np.intp), R, self._noise)[:, 0].tolist()
-            else:
-                f = self._sensors.step(R, self._noise)[:, 0].tolist()
+        """The observation of the true outputs ``f`` through the env's sensors, with the measured plant's
+        entries when informed (:class:`~crane_env.core.episode.Episodes`; ``start``: the episode's first)."""
+        ep = self._ep
+        if ep.sensors is not None:
+            R = np.array(f[: ep.sensors.n_rows])[:, None]
+            f = ep.sensed(_ONE_ENV, R, start)[:, 0].tolist()
         obs = observe(f, self._spec)
-        return np.concatenate([obs, self._plant_obs]) if cfg.informed else obs
+        return np.concatenate([obs, ep.plant_obs[0]]) if self.config.informed else obs
 
     # ------------------------------------------------------------------ recording
     @property

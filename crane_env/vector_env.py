@@ -35,7 +35,7 @@ from gymnasium.vector.utils import batch_space
 from . import dynamics as dyn
 from . import metrics
 from .core.config import EnvConfig
-from .core.episode import episode_setup, real_array
+from .core.episode import Episodes, real_array
 from .core.layout import N_LINEAR, N_OSC, N_OUT, O_M, O_OSC, O_SPEED, OBS_DIM, n_outputs
 from .core.maps import TaskMaps
 from .core.observation import observe
@@ -43,7 +43,7 @@ from .core.ops import ROWS
 from .core.reward import RewardConfig, reward_function, reward_rows_read
 from .core.step import INFO_KEYS, step_info, sway_exceeded
 from .params import CraneParams
-from .sensors import PLANT_ENTRIES, SensorConfig, Sensors, measure_plant, plant_entries
+from .sensors import SensorConfig
 from .simulate import Rollout
 from .tasks import Task
 
@@ -199,25 +199,13 @@ class SlewCraneVectorEnv(VectorEnv):
         self,
         num_envs: int = 1,
         params: CraneParams | Sequence[CraneParams] | None = None,
-        dt: float = 0.05,
-        n_substeps: int = 10,
-        episode_seconds: float | None = None,
-        target_speed: float | None = None,
-        randomize: bool = False,
-        param_ranges: Mapping[str, tuple[float, float]] | None = None,
-        render_mode: str | None = None,
-        record_substeps: bool = False,
-        reward_config: RewardConfig | Mapping[str, float] | None = None,
-        start_states: np.ndarray | None = None,
-        start_fraction: float = 1.0,
+        *,
         max_episode_steps: int | None = None,
         autoreset_mode: AutoresetMode | str = AutoresetMode.NEXT_STEP,
         episode_yardsticks: bool = False,
-        task: Task | str | None = None,
-        sensors: SensorConfig | str | Mapping[str, Any] | None = None,
-        informed: bool = False,
-        start_plants: Sequence[CraneParams] | None = None,
-        **task_kwargs: Any,
+        render_mode: str | None = None,
+        record_substeps: bool = False,
+        **env_kwargs: Any,
     ) -> None:
         if isinstance(num_envs, bool) or not isinstance(num_envs, (int, np.integer)) or num_envs < 1:
             raise ValueError(f"num_envs must be a positive integer, got {num_envs!r}")
@@ -227,13 +215,9 @@ class SlewCraneVectorEnv(VectorEnv):
             bases = list(params) if isinstance(params, Sequence) else None
             if bases is None or len(bases) != n or not all(isinstance(b, CraneParams) for b in bases):
                 raise ValueError(f"params must be a CraneParams or a sequence of {n} CraneParams, got {params!r}")
-            if randomize:
+            if env_kwargs.get("randomize"):
                 raise ValueError("params as a sequence cannot be combined with randomize=True")
-        self.config = EnvConfig(
-            bases[0] if bases else params, dt, n_substeps, episode_seconds, target_speed, randomize, param_ranges,
-            None, False, reward_config, start_states, start_fraction, task, sensors, informed, start_plants,
-            task_kwargs,
-        )  # fmt: skip
+        self.config = EnvConfig.of(params=bases[0] if bases else params, **env_kwargs)
         self.task: Task = self.config.task
         self._final_speed = float(self.task.final_speed)
         self._trip = self.task.trip_level()  # (the move's overspeed trip, if set)
@@ -270,9 +254,9 @@ class SlewCraneVectorEnv(VectorEnv):
         self.single_observation_space = spaces.Box(-high, high, dtype=np.float32)
         self.observation_space = batch_space(self.single_observation_space, n)
 
-        self._bases = bases or [self.config.params] * n
-        # all envs may share one map (not with per-env plants: drawn, given, or those of start states)
-        self._shareable = bases is None and not self.config.randomize and self.config.start_plants is None
+        # the episodes' plants, angles, starts and sensing (all envs may share one map: not with per-env
+        # plants, drawn, given, or those of start states)
+        self._ep = Episodes(self.config, n, bases)
         self._shared = False
         self._maps: list[TaskMaps] = [None] * n  # type: ignore[list-item]
         self._M_max: np.ndarray = np.empty(n)  # per env, or one (0-d) value while the map is shared
@@ -295,7 +279,7 @@ class SlewCraneVectorEnv(VectorEnv):
         self._W[:, _BIAS] = 1.0
         self._cur = 0
         self._spec = self.config.observation_spec
-        self._theta = np.zeros(n)  # the episodes' target angles [rad] (the task frame's origins)
+        self._theta = self._ep.theta  # the episodes' target angles [rad] (the task frame's origins)
         self._finite_actions = np.empty(n, dtype=bool)  # (the actions' finite check)
         self._bind()
         self._steps = np.zeros(n)  # (float: the info's time is steps * dt)
@@ -310,13 +294,7 @@ class SlewCraneVectorEnv(VectorEnv):
         self._ring = np.zeros((self.max_episode_steps + 1, _S, n)) if self.episode_yardsticks else None
         if self._ring is not None:
             self._ring.fill(0.0)
-        cfg = self.config
-        n_rows, extra = cfg.sensor_rows()
-        self._sensors = None if cfg.sensors.ideal else Sensors(cfg.sensors, n, cfg.dt, n_rows, extra)
-        self._n_sensed = n_rows
-        self._noise: np.random.Generator | None = None  # the sensors' generator (EnvConfig.noise_generator)
-        self._measured: list[CraneParams | None] = [None] * n
-        self._plant_obs = np.zeros((n, len(PLANT_ENTRIES) if cfg.informed else 0), np.float32)
+        self._n_sensed = self.config.sensor_rows()[0]
         self._every = np.ones(n, dtype=bool)
         self._every.setflags(write=False)
         self._masks = dict(zip(_INFO_MASKS, [self._every] * len(_INFO_KEYS)))
@@ -345,74 +323,64 @@ class SlewCraneVectorEnv(VectorEnv):
 
     # ------------------------------------------------------------------ episodes
     def _setup(self, idx: np.ndarray, options: Mapping[str, Any] | None) -> np.ndarray:
-        """New episodes of envs ``idx``: their plants (:meth:`_setup_plants`), their start rows
-        (:meth:`_start_rows`, returned), then their sensing (the sensors' noise scales, the informed
-        envs' plant measurement)."""
-        self._setup_plants(idx, options)
-        y0 = np.array(self._start_rows(idx))
+        """New episodes of envs ``idx`` (:class:`~crane_env.core.episode.Episodes`): their plants
+        (:meth:`_setup_plants`), their start rows (returned: the task's start, or a drawn start state),
+        then their sensing."""
+        ep = self._ep
+        maps = ep.plants(idx, options, self.np_random)
+        self._setup_plants(idx, maps)
+        y0 = self._y0(idx)
+        drawn = ep.start_states(maps, self.np_random)
+        if drawn:
+            y0 = np.array(y0)
+            for j, x, m in drawn:
+                i = int(idx[j])
+                if m is not maps[j]:  # (a state of another plant's demonstration: the episode runs that plant)
+                    self._assign(i, m)
+                y0[j] = m.rows(x)[self._rows_kept]  # (start states are in the task frame)
+        y0 = np.array(y0)
         y0[:, 1 + O_OSC + _OSC_RANK : 1 + O_OSC + N_OSC] = 0.0  # (rows the step does not compute: see _OSC_RANK)
-        cfg = self.config
-        if self._sensors is None and not cfg.informed:
-            return y0
-        self._noise = cfg.noise_generator(None, self._noise)
-        params = [self._maps[i].params for i in idx.tolist()]
-        if self._sensors is not None:
-            self._sensors.set_plants(idx, params, np.array([self._maps[i].target_speed for i in idx.tolist()]))
-        if cfg.informed:
-            for i, p in zip(idx.tolist(), params):
-                self._measured[i] = measure_plant(p, self._noise, cfg.sensors, design=self._bases[i])
-                self._plant_obs[i] = plant_entries(self._measured[i])
+        ep.sense(idx, [self._maps[i] for i in idx.tolist()])
         return y0
 
     def _observe_start(self, idx: np.ndarray, R: np.ndarray, plant: bool = True) -> np.ndarray:
         """The first observations ``(len(idx), obs_dim)`` of envs ``idx`` from their true output rows ``R``
         ``(rows, len(idx))``: through the sensors (which start their episodes) and with the plant entries
         (unless not ``plant``: a step adds them to every env's)."""
-        if self._sensors is None:
-            obs = np.ascontiguousarray(observe(R, self._spec, ROWS))
-        else:
-            obs = np.ascontiguousarray(observe(self._sensors.reset(idx, R, self._noise), self._spec, ROWS))
+        obs = np.ascontiguousarray(observe(self._ep.sensed(idx, R[: self._n_sensed], start=True), self._spec, ROWS))
         if plant and self.config.informed:
-            obs = np.concatenate([obs, self._plant_obs[idx]], axis=1)
+            obs = np.concatenate([obs, self._ep.plant_obs[idx]], axis=1)
         return obs
 
-    def _setup_plants(self, idx: np.ndarray, options: Mapping[str, Any] | None) -> None:
-        """Parameters and maps of new episodes of envs ``idx`` (drawn with ``self.np_random`` if randomised).
+    def _setup_plants(self, idx: np.ndarray, maps: list[TaskMaps]) -> None:
+        """Envs ``idx`` run ``maps`` (one per env) from now on.
 
         While every env runs the same parameters, one shared map steps them all; when an
         autoreset would give some envs other parameters (after ``reset(options=...)``), the
         maps are stacked per env.
         """
-        cfg = self.config
-        if self._shareable:
-            p, w, theta = episode_setup(options, cfg.params, cfg.target_speed, None, self.np_random, self.task)
-            self._theta[idx[:1]] = theta
-            if len(idx) > 1 and self.task.target_position:  # each env its own target angle
-                self._theta[idx[1:]] = [self.task.episode_angle(options or {}, self.np_random) for _ in idx[1:]]
-            maps = cfg.maps(p, w)
-            if self._shared and maps is self._maps[0]:
+        if self._ep.shareable:
+            m = maps[0]
+            if self._shared and m is self._maps[0]:
                 return
             if len(idx) == self.num_envs:
-                self._share(maps)
+                self._share(m)
                 return
             if self._shared:  # from now on, per-env maps
                 self._shared, self._products = False, [(), ()]
                 self._G[:] = _step_map(self._maps[0])[0][self._map_rows]
                 self._M_max = np.full(self.num_envs, self._M_max)
                 self._w = np.full(self.num_envs, self._w)
-            G, P = _step_map(maps)
+            G, P = _step_map(m)
             for i in idx.tolist():
-                self._maps[i] = maps
+                self._maps[i] = m
                 self._G[i] = G[self._map_rows]
                 self._P[i] = P
-                self._M_max[i] = p.M_max
-                self._w[i] = maps.target_speed
+                self._M_max[i] = m.params.M_max
+                self._w[i] = m.target_speed
             return
-        for i in idx.tolist():
-            p, w, self._theta[i] = episode_setup(
-                options, self._bases[i], cfg.target_speed, cfg.param_ranges, self.np_random, self.task
-            )
-            self._assign(i, cfg.maps(p, w))
+        for i, m in zip(idx.tolist(), maps):
+            self._assign(i, m)
 
     def _assign(self, i: int, maps: TaskMaps) -> None:
         """Env ``i`` (with per-env maps) runs ``maps`` from now on."""
@@ -456,23 +424,6 @@ class SlewCraneVectorEnv(VectorEnv):
             return np.broadcast_to(self._maps[0].y0[rows], (len(idx), len(rows)))
         return np.stack([self._maps[i].y0[rows] for i in idx.tolist()])
 
-    def _start_rows(self, idx: np.ndarray) -> np.ndarray:
-        """:meth:`_y0`, with the envs that draw a start state (``start_states``) put there instead of at rest."""
-        y0 = self._y0(idx)
-        if self.config.start_states is None:
-            return y0
-        cfg, rng = self.config, self.np_random
-        for j, i in enumerate(idx.tolist()):
-            drawn = cfg.draw_start(rng)
-            if drawn is not None:
-                x, plant = drawn
-                if plant is not None:  # (a state of another plant's demonstration: the episode runs that plant)
-                    self._assign(i, cfg.maps(plant, self._maps[i].target_speed))
-                if not y0.flags.writeable:
-                    y0 = np.array(y0)
-                y0[j] = self._maps[i].rows(x)[self._rows_kept]  # (start states are in the task frame)
-        return y0
-
     def _write_reset(self, idx: np.ndarray, y0: np.ndarray) -> None:
         """Put envs ``idx`` at their initial state (rows ``y0``) at the ring's current time."""
         self._W[self._cur][_X:, idx] = y0.T  # (the reward's m_prev is the buffer's row O_M)
@@ -490,8 +441,8 @@ class SlewCraneVectorEnv(VectorEnv):
             raise ValueError(f"seed must be an int or None, got {seed!r}")
         super().reset(seed=seed)
         idx = np.arange(self.num_envs)
-        self._noise = self.config.noise_generator(seed, self._noise)
-        y0 = np.array(self._setup(idx, options))
+        self._ep.seed(seed)
+        y0 = self._setup(idx, options)
         self._t = 0
         self._write_reset(idx, y0)
         self._prev_done[:] = False
@@ -526,12 +477,11 @@ class SlewCraneVectorEnv(VectorEnv):
         R = W[_Y:]
         r = self._reward(R, W_in[_Y + O_M], ROWS)  # (resetting envs: set to 0 below)
         sway = sway_exceeded(R, ROWS)
-        obs = observe(R if self._sensors is None else self._sensors.step(R[: self._n_sensed], self._noise),
-                      self._spec, ROWS)  # fmt: skip
-        if resetting is not None and self._sensors is not None:  # their episodes start: their first measurement
+        obs = observe(self._ep.sensed(None, R[: self._n_sensed]), self._spec, ROWS)
+        if resetting is not None and self._ep.sensors is not None:  # their episodes start: their first measurement
             obs[resetting] = self._observe_start(resetting, R[:, resetting], plant=False)
         if self.config.informed:
-            obs = np.concatenate([obs, self._plant_obs], axis=1)
+            obs = np.concatenate([obs, self._ep.plant_obs], axis=1)
         if self._trip is not None:  # (the move's overspeed trip: an end, not the sway limit)
             tripped = np.greater(R[O_SPEED], self._trip)
         if _finite(self._state_chunks[c]):
@@ -689,7 +639,7 @@ class SlewCraneVectorEnv(VectorEnv):
     @property
     def measured_params(self) -> list[CraneParams | None]:
         """Every env's plant as measured at its episode's start (``informed``, SPEC §9), else ``None``s."""
-        return list(self._measured)
+        return list(self._ep.measured)
 
     @property
     def target_speeds(self) -> np.ndarray:

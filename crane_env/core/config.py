@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from typing import Any
@@ -106,6 +107,15 @@ class EnvConfig:
         if isinstance(f, bool) or not isinstance(f, (int, float)) or not 0.0 <= f <= 1.0:
             raise ValueError(f"start_fraction must be a number in [0, 1], got {f!r}")
         fix("start_fraction", float(f))
+
+    @classmethod
+    def of(cls, **kwargs: Any) -> EnvConfig:
+        """The config of an env's keyword arguments: its fields, and the task's arguments (the rest,
+        ``task_kwargs``: the move's ``target_angle``, ...; :func:`~crane_env.tasks.make_task` refuses
+        unknown ones, naming them)."""
+        names = {f.name for f in dataclasses.fields(cls)} - {"task_kwargs"}
+        known = {k: v for k, v in kwargs.items() if k in names}
+        return cls(**known, task_kwargs={k: v for k, v in kwargs.items() if k not in names})
 
     def draw_start(self, rng: np.random.Generator) -> tuple[np.ndarray, CraneParams | None] | None:
         """A state of ``start_states`` with probability ``start_fraction`` (drawn with ``rng``) and its

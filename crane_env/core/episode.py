@@ -214,3 +214,101 @@ def action_value(action: Any) -> float:
     return -1.0 if v < -1.0 else (1.0 if v > 1.0 else v)
 
 
+
+
+class Episodes:
+    """The current episodes of ``n`` envs: the one definition of an episode's start, which both shells
+    use (the single env with ``n = 1``, the vector env with its ``n``).
+
+    A start has three phases, in this order (the order of the draws from the env's generator):
+    :meth:`plants` (the parameters and the target angle of each episode), :meth:`start_states`
+    (the envs that start from a drawn state of ``start_states`` rather than the task's start, and
+    the plant of that state's demonstration), :meth:`sense` (the sensors' plants and the informed
+    envs' plant measurement, drawn with the sensors' own generator :attr:`noise`).
+
+    Attributes:
+        config: the :class:`~crane_env.core.config.EnvConfig` of the env.
+        bases: each env's base parameters (the config's, or a vector env's per-env list).
+        shareable: whether every env runs one plant (no draws, no per-env or demonstration plants):
+            one parameter set for all, an angle per env.
+        theta: each env's target angle [rad] (0 for the tasks without one).
+        measured: each env's measured plant (informed envs), else ``None``.
+        plant_obs: each env's measured-plant observation entries ``(n, 5)`` (``(n, 0)`` if blind).
+        sensors: the :class:`~crane_env.sensors.Sensors` of the ``n`` envs, ``None`` for ideal ones.
+        noise: the generator of the sensors' noise and the plant measurement.
+    """
+
+    def __init__(self, config: Any, n: int, bases: list[CraneParams] | None = None) -> None:
+        from ..sensors import PLANT_ENTRIES, Sensors
+
+        self.config = config
+        self.bases = bases or [config.params] * n
+        self.shareable = bases is None and not config.randomize and config.start_plants is None
+        self.theta = np.zeros(n)
+        self.measured: list[CraneParams | None] = [None] * n
+        self.plant_obs = np.zeros((n, len(PLANT_ENTRIES) if config.informed else 0), np.float32)
+        n_rows, extra = config.sensor_rows()
+        self.sensors = None if config.sensors.ideal else Sensors(config.sensors, n, config.dt, n_rows, extra)
+        self.noise: np.random.Generator | None = None
+
+    def seed(self, seed: int | None) -> None:
+        """The sensors' generator after ``reset(seed=seed)`` (:meth:`~crane_env.core.config.EnvConfig.noise_generator`)."""
+        self.noise = self.config.noise_generator(seed, self.noise)
+
+    def plants(self, idx: np.ndarray, options: Mapping[str, Any] | None, rng: np.random.Generator) -> list[Any]:
+        """The maps (:class:`~crane_env.core.maps.TaskMaps`) of new episodes of envs ``idx``, one per env,
+        and their target angles (written to :attr:`theta`), from ``options`` and draws with ``rng``
+        (:func:`episode_setup`)."""
+        cfg, task = self.config, self.config.task
+        if self.shareable:
+            p, w, theta = episode_setup(options, cfg.params, cfg.target_speed, None, rng, task)
+            self.theta[idx[:1]] = theta
+            if len(idx) > 1 and task.target_position:  # each env its own target angle
+                self.theta[idx[1:]] = [task.episode_angle(options or {}, rng) for _ in idx[1:]]
+            return [cfg.maps(p, w)] * len(idx)
+        maps = []
+        for i in idx.tolist():
+            p, w, self.theta[i] = episode_setup(options, self.bases[i], cfg.target_speed, cfg.param_ranges, rng, task)
+            maps.append(cfg.maps(p, w))
+        return maps
+
+    def start_states(self, maps: list[Any], rng: np.random.Generator) -> list[tuple[int, np.ndarray, Any]]:
+        """The new episodes (of :meth:`plants`' ``maps``) that start from a drawn state of ``start_states``:
+        ``(position in maps, the state in the task frame, the maps it runs: its demonstration's plant
+        or the episode's)``, drawn with ``rng`` (none without ``start_states``)."""
+        cfg = self.config
+        if cfg.start_states is None:
+            return []
+        drawn = []
+        for j, m in enumerate(maps):
+            start = cfg.draw_start(rng)
+            if start is not None:
+                x, plant = start
+                drawn.append((j, x, m if plant is None else cfg.maps(plant, m.target_speed)))
+        return drawn
+
+    def sense(self, idx: np.ndarray, maps: list[Any]) -> None:
+        """Start the sensing of new episodes of envs ``idx`` running ``maps``: the sensors' noise scales
+        (their plants) and, when informed, the measured plants (:func:`~crane_env.sensors.measure_plant`)."""
+        from ..sensors import measure_plant, plant_entries
+
+        cfg = self.config
+        if self.sensors is None and not cfg.informed:
+            return
+        self.noise = cfg.noise_generator(None, self.noise)
+        params = [m.params for m in maps]
+        if self.sensors is not None:
+            self.sensors.set_plants(idx, params, np.array([m.target_speed for m in maps]))
+        if cfg.informed:
+            for i, p in zip(idx.tolist(), params):
+                self.measured[i] = measure_plant(p, self.noise, cfg.sensors, design=self.bases[i])
+                self.plant_obs[i] = plant_entries(self.measured[i])
+
+    def sensed(self, idx: np.ndarray, R: np.ndarray, start: bool = False) -> np.ndarray:
+        """What the sensors of envs ``idx`` report of their true output rows ``R`` ``(rows, len(idx))``
+        (``start``: the first reading of an episode), or ``R`` itself for ideal sensors."""
+        if self.sensors is None:
+            return R
+        if start:
+            return self.sensors.reset(idx, R, self.noise)
+        return self.sensors.step(R, self.noise)

@@ -19,6 +19,7 @@ from ..simulate import TorqueDrivePlant, torque_drive_plant
 from ..tasks import START, Task
 from .layout import outputs
 
+
 @dataclass(frozen=True)
 class TaskMaps:
     """A control step and a task's outputs as one matrix, for given parameters (SPEC §3).
@@ -47,6 +48,18 @@ class TaskMaps:
     def rows(self, x: np.ndarray) -> np.ndarray:
         """``(x, outputs(x))`` ``(32,)`` of a plant state ``x`` ``(9,)``: the layout of ``y0`` and of ``G``'s product."""
         return _state_rows(x, self.H, self.h0)
+
+    # the plant interface (crane_env.core.plant.Plant), batched
+    def step(self, x: np.ndarray, u: np.ndarray) -> np.ndarray:
+        """The states ``(N, 9)`` one control period after ``x`` ``(N, 9)`` with ``M_cmd = u`` ``(N,)`` held
+        (RK4's affine map, ``G``'s first 9 rows)."""
+        x = np.asarray(x, dtype=np.float64)
+        G = self.G[: dyn.N_TORQUE]
+        return x @ G[:, : dyn.N_TORQUE].T + np.asarray(u, dtype=np.float64)[..., None] * G[:, -2] + G[:, -1]
+
+    def outputs(self, x: np.ndarray) -> np.ndarray:
+        """The task's outputs ``(N, n_outputs)`` of the states ``x`` ``(N, 9)`` (``H x + h0``)."""
+        return np.asarray(x, dtype=np.float64) @ self.H.T + self.h0
 
 
 def _state_rows(x: np.ndarray, H: np.ndarray, h0: np.ndarray) -> np.ndarray:
