@@ -1,27 +1,20 @@
-"""Numpy-batched vector versions of :class:`crane_env.env.SlewCraneEnv`.
+"""The native vector env: ``N`` SlewCrane episodes stepped together in numpy, a shell over :mod:`crane_env.core`.
 
 * :class:`SlewCraneVectorEnv`: a ``gymnasium.vector.VectorEnv`` (``gymnasium.make_vec("SlewCrane-v0",
   num_envs=N, vectorization_mode="vector_entry_point")``) with Gymnasium 1.x autoreset
   (``NEXT_STEP`` by default, ``SAME_STEP`` on request).
-* :class:`SlewCraneSB3VecEnv`: a Stable-Baselines3 ``VecEnv`` on the same core (same-step
-  autoreset, ``terminal_observation``, ``TimeLimit.truncated``), so SB3 trains on it directly.
-  It is created on first access, so that ``import crane_env`` does not import SB3 and torch.
+* ``SlewCraneSB3VecEnv`` (:mod:`crane_env.sb3_vec_env`): a Stable-Baselines3 ``VecEnv`` on it,
+  importable from here on first access (so that ``import crane_env`` does not import SB3 and torch).
 
-Both share the single env's definitions (:mod:`crane_env.task`): a step of ``N`` envs is one
-product ``G @ Z`` of a step map ``(24, 11)`` (:class:`~crane_env.task.TaskMaps`'s, in other
-coordinates, see :func:`_step_map`) with the inputs ``Z = (M_cmd, 1, s)`` ``(11, N)`` of all envs,
-with nominal parameters (one shared map), or a stacked ``(N, 24, 11)`` product with per-env
-parameters (``SlewCraneRandom-v0``, or a list of params). The state is kept in observation
-coordinates ``s = (beta, outputs 0-7)`` (an affine change of basis of the plant state ``x``:
-the outputs 0-7 determine everything but the absolute slew angle ``beta``), so that the
-product's rows are the state and the outputs at once. Everything is kept in rows (one
-contiguous row of ``N`` values per quantity, the layout of :func:`~crane_env.task.reward_rows`),
-in two buffers that a step reads and writes in turn: a step allocates only what it returns.
+The step's definitions (observation, reward, terminations, info) and an episode's start are the
+single env's (:mod:`crane_env.core`), evaluated on rows of ``N`` envs (:data:`~crane_env.core.ops.ROWS`).
+A step is one product of the step map in the coordinates of :mod:`crane_env.core.rows` with the
+inputs of all envs: with nominal parameters one shared map, with per-env parameters
+(``SlewCraneRandom-v0``, or a list of params) a stacked product.
 """
 
 from __future__ import annotations
 
-import math
 from collections.abc import Callable, Mapping, Sequence
 from functools import partial
 from typing import Any
@@ -32,139 +25,45 @@ from gymnasium import spaces
 from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 
-from . import dynamics as dyn
 from . import metrics
 from .core.config import EnvConfig
 from .core.episode import Episodes, real_array
-from .core.layout import N_LINEAR, N_OSC, N_OUT, O_M, O_OSC, O_SPEED, OBS_DIM, n_outputs
+from .core.layout import N_OSC, N_OUT, O_M, O_OSC, O_SPEED, OBS_DIM, n_outputs
 from .core.maps import TaskMaps
 from .core.observation import observe
 from .core.ops import ROWS
-from .core.reward import RewardConfig, reward_function, reward_rows_read
+from .core.reward import reward_function, reward_rows_read
+from .core.rows import (
+    _BIAS,
+    _BLAS_SINGLE_THREAD,
+    _N,
+    _OSC_RANK,
+    _S,
+    _U,
+    _X,
+    _Y,
+    _Z,
+    chunks,
+    finite,
+    map_rows,
+    row_blocks,
+    step_map,
+)
 from .core.step import INFO_KEYS, step_info, sway_exceeded
 from .params import CraneParams
-from .sensors import SensorConfig
 from .simulate import Rollout
 from .tasks import Task
 
-__all__ = ["SlewCraneMoveVectorEnv", "SlewCraneSB3VecEnv", "SlewCraneStopVectorEnv", "SlewCraneVectorEnv"]
+__all__ = ["SlewCraneMoveVectorEnv", "SlewCraneStopVectorEnv", "SlewCraneVectorEnv"]
 
-_N = dyn.N_TORQUE
 _INFO_KEYS = INFO_KEYS
 _INFO_MASKS = tuple("_" + k for k in INFO_KEYS)
-_BETA = dyn.Q.start + 1  # the slew angle's index in the plant state
-#: Rows of a step buffer: the command ``M_cmd / M_max``, 1, ``beta``, the outputs (23). The state
-#: ``s = (beta, outputs 0-7)`` is rows 2-10 (``_X`` to ``_X + _S``); rows 0-10 are the step's
-#: input ``z``; the map writes rows 2-25 (``beta``, outputs) of the other buffer.
-_U, _BIAS, _X, _Y = 0, 1, 2, 3
-_S = 1 + N_LINEAR  # the state's rows
-_Z = _X + _S  # the input's rows
-assert _S == _N  # (s is a change of basis of x)
-
-
-def _map_rows(n_out: int) -> list[int]:
-    """The rows of TaskMaps.G (and y0) that the step map keeps: beta (x_next's), the ``n_out`` outputs."""
-    return [_BETA, *range(_N, _N + n_out)]
 #: Attributes of the vector env that hold one value per env (SB3's get_attr indexes them).
 _PER_ENV = ("params", "target_speeds", "target_angles", "states")
-#: OpenBLAS (here) multiplies ``(m x 11) @ (11 x N)`` about 4 times slower per row above 20 rows,
-#: and uses threads above ``m N 11 > 4 * 65536`` (on a busy machine, 50 times slower): the shared
-#: product is done in blocks of at most 20 rows and column chunks below that threshold.
-_BLOCK_ROWS = 20
-_BLAS_SINGLE_THREAD = 4 * 65536
-#: OpenBLAS threads a dot product above 10^4 entries: the finite checks sum squares in chunks.
-_DOT_CHUNK = 10_000
 # 0-d constants (cheaper than python floats in a ufunc call)
 _ONE, _MINUS_ONE = np.array(1.0), np.array(-1.0)
-#: The oscillation coordinates ``v`` (8 rows of the outputs) span 6 dimensions only (``dq`` has
-#: ``beta - beta = 0``, the rates relative to the centre of momentum have a zero weighted sum):
-#: the step map computes their norm from 6 orthonormal combinations ``U^T v`` (one SVD per map);
-#: the buffer's two other oscillation rows are not computed (the reward sums the first 6).
-_OSC_RANK = 6
-_OSC = 1 + O_OSC  # the oscillation rows in a step map's rows (beta, outputs)
 #: Finished episodes' yardsticks are computed in chunks of this many envs (bounds the memory).
 _YARDSTICK_CHUNK = 256
-
-
-def _state_map(maps: TaskMaps) -> np.ndarray:
-    """``P`` ``(9, 10)``: the plant state ``x = P[:, :9] @ s + P[:, 9]`` of the vector env's state
-    ``s = (beta, outputs 0-7)`` (``s = S x + s0`` with ``S`` invertible: the observation's linear
-    entries determine the relative state, :func:`~crane_env.task.state_from_observation`)."""
-    S = np.zeros((_S, _N))
-    S[0, _BETA] = 1.0
-    S[1:] = maps.H[:N_LINEAR]
-    Sinv = np.linalg.inv(S)
-    shift = np.zeros(_N)
-    shift[dyn.Q] = 1.0  # a rotation of the whole crane: the outputs do not change
-    if not np.abs(Sinv[:, 0] - shift).max() <= 1e-9:
-        raise RuntimeError(f"the outputs 0-7 depend on the absolute slew angle ({Sinv[:, 0]})")
-    Sinv[:, 0] = shift
-    return np.column_stack([Sinv, -Sinv[:, 1:] @ maps.h0[:N_LINEAR]])
-
-
-def _step_map(maps: TaskMaps) -> tuple[np.ndarray, np.ndarray]:
-    """The step map ``G`` ``(24, 11)`` in the vector env's coordinates, and the state map ``P`` of
-    :func:`_state_map`.
-
-    ``G @ (M_cmd / M_max, 1, s) = (beta_next, outputs(x_next))``: ``maps.G``'s rows of ``beta`` and
-    the outputs, with ``x = P (s, 1)`` substituted, ``M_max`` folded into the command's column (the
-    buffer holds the clipped action); its 8 oscillation rows ``v`` replaced by ``U^T v`` (6 rows, the
-    same norm: ``U`` from the SVD of those rows) and 2 zero rows, which the step does not compute
-    (:data:`_OSC_RANK`). The column of ``beta`` is exactly ``(1, 0, ...)`` in the rows of ``beta``
-    and the shared outputs (the dynamics and those outputs do not depend on the absolute angle; a
-    task's extra outputs may: the move's distance to its target)."""
-    P = _state_map(maps)
-    rows = _map_rows(maps.H.shape[0])
-    A = maps.G[rows]  # columns (x, M_cmd, 1)
-    G = np.empty((len(rows), _Z))
-    G[:, _U] = A[:, _N] * maps.params.M_max
-    G[:, _BIAS] = A[:, _N + 1] + A[:, :_N] @ P[:, _N]
-    G[:, _X:] = A[:, :_N] @ P[:, :_N]
-    col = G[: 1 + N_OUT, _X]
-    if not (abs(col[0] - 1.0) <= 1e-9 and np.abs(col[1:]).max() <= 1e-9 * np.abs(G[1 : 1 + N_OUT, _X + 1 :]).max()):
-        raise RuntimeError(f"the step depends on the absolute slew angle ({col})")
-    col[:] = 0.0
-    col[0] = 1.0
-    U, sv, _ = np.linalg.svd(G[_OSC : _OSC + N_OSC])
-    if not sv[_OSC_RANK:].max() <= 1e-9 * sv[0]:  # (structural: 2 null directions for any parameters)
-        raise RuntimeError(f"the oscillation coordinates have rank > {_OSC_RANK} (singular values {sv})")
-    G[_OSC : _OSC + _OSC_RANK] = U[:, :_OSC_RANK].T @ G[_OSC : _OSC + N_OSC]  # same norm as v
-    G[_OSC + _OSC_RANK : _OSC + N_OSC] = 0.0
-    return G, P
-
-
-def _chunks(x: np.ndarray) -> list[np.ndarray]:
-    """A 1-d array as views of at most :data:`_DOT_CHUNK` entries."""
-    return [x[i : i + _DOT_CHUNK] for i in range(0, len(x), _DOT_CHUNK)]
-
-
-def _finite(chunks: list[np.ndarray]) -> bool:
-    """Whether the sum of the squares of ``chunks`` is finite: ``False`` if an entry is NaN or inf
-    (or the squares overflow, about 10^154: check the entries then)."""
-    total = 0.0
-    for x in chunks:
-        total += np.dot(x, x)
-    return math.isfinite(total)
-
-
-def _row_blocks(rows: list[int], max_gap: int = 3) -> list[tuple[int, int]]:
-    """The buffer rows ``rows`` as ``[a, b)`` ranges of at most ``_BLOCK_ROWS`` rows (gaps of up to
-    ``max_gap`` rows are computed rather than split, unless that needs one more block)."""
-    def blocks_of(a: int, b: int) -> int:
-        return -(-(b - a) // _BLOCK_ROWS)
-
-    runs: list[list[int]] = []
-    for i in sorted(set(rows)):
-        if runs and i - runs[-1][1] <= max_gap and blocks_of(runs[-1][0], i + 1) == blocks_of(*runs[-1]):
-            runs[-1][1] = i + 1
-        else:
-            runs.append([i, i + 1])
-    blocks = []
-    for a, b in runs:
-        k = -(-(b - a) // _BLOCK_ROWS)  # as few, as even blocks as possible
-        edges = [a + (b - a) * j // k for j in range(k + 1)]
-        blocks += list(zip(edges[:-1], edges[1:]))
-    return blocks
 
 
 class SlewCraneVectorEnv(VectorEnv):
@@ -222,7 +121,7 @@ class SlewCraneVectorEnv(VectorEnv):
         self._final_speed = float(self.task.final_speed)
         self._trip = self.task.trip_level()  # (the move's overspeed trip, if set)
         self._n_out = n_outputs(self.task)
-        self._rows_kept = _map_rows(self._n_out)
+        self._rows_kept = map_rows(self._n_out)
         if render_mode not in (None, "rgb_array"):
             raise ValueError(f"render_mode must be 'rgb_array' or None, got {render_mode!r}")
         if record_substeps:
@@ -267,7 +166,7 @@ class SlewCraneVectorEnv(VectorEnv):
         obs_rows = [*range(OBS_DIM), *range(N_OUT, N_OUT + len(self.task.extra_obs))]
         out_rows = sorted(set(obs_rows) | set(reward_rows_read(self._reward_cfg, self.task)))
         out_rows = [i for i in out_rows if not O_OSC + _OSC_RANK <= i < O_OSC + N_OSC]
-        self._blocks = _row_blocks(list(range(_X, _Z)) + [_Y + i for i in out_rows])
+        self._blocks = row_blocks(list(range(_X, _Z)) + [_Y + i for i in out_rows])
         self._products: list[tuple[Callable[[], Any], ...]] = [(), ()]  # bound products per buffer (_share)
         # per-env maps: the blocks' rows of every env's map, the inputs (envs on rows) and the products
         self._map_rows = np.concatenate([np.arange(a, b) for a, b in self._blocks]) - _X
@@ -303,7 +202,7 @@ class SlewCraneVectorEnv(VectorEnv):
     def _bind(self) -> None:
         """The calls bound to the buffers: per buffer c (the step's input), the reward's bound calls
         and the chunks of the state rows it writes (finite check); the shared products (:meth:`_share`)."""
-        self._state_chunks = [_chunks(self._W[1 - c][_X:_Z].ravel()) for c in (0, 1)]
+        self._state_chunks = [chunks(self._W[1 - c][_X:_Z].ravel()) for c in (0, 1)]
         self._reward = reward_function(self._reward_cfg, self.task)
         if getattr(self, "_shared", False):
             self._share(self._maps[0])
@@ -368,10 +267,10 @@ class SlewCraneVectorEnv(VectorEnv):
                 return
             if self._shared:  # from now on, per-env maps
                 self._shared, self._products = False, [(), ()]
-                self._G[:] = _step_map(self._maps[0])[0][self._map_rows]
+                self._G[:] = step_map(self._maps[0])[0][self._map_rows]
                 self._M_max = np.full(self.num_envs, self._M_max)
                 self._w = np.full(self.num_envs, self._w)
-            G, P = _step_map(m)
+            G, P = step_map(m)
             for i in idx.tolist():
                 self._maps[i] = m
                 self._G[i] = G[self._map_rows]
@@ -385,7 +284,7 @@ class SlewCraneVectorEnv(VectorEnv):
     def _assign(self, i: int, maps: TaskMaps) -> None:
         """Env ``i`` (with per-env maps) runs ``maps`` from now on."""
         self._maps[i] = maps
-        G, self._P[i] = _step_map(maps)
+        G, self._P[i] = step_map(maps)
         self._G[i] = G[self._map_rows]
         self._M_max[i] = maps.params.M_max
         self._w[i] = maps.target_speed
@@ -394,7 +293,7 @@ class SlewCraneVectorEnv(VectorEnv):
         """Step every env with one map: the products (block, input view, output view) per buffer."""
         self._shared, self._M_max, self._w = True, np.array(maps.params.M_max), np.array(maps.target_speed)
         self._maps = [maps] * self.num_envs
-        G, self._P[:] = _step_map(maps)
+        G, self._P[:] = step_map(maps)
         n = self.num_envs
         for c in (0, 1):
             W_in, W_out = self._W[c], self._W[1 - c]
@@ -484,7 +383,7 @@ class SlewCraneVectorEnv(VectorEnv):
             obs = np.concatenate([obs, self._ep.plant_obs], axis=1)
         if self._trip is not None:  # (the move's overspeed trip: an end, not the sway limit)
             tripped = np.greater(R[O_SPEED], self._trip)
-        if _finite(self._state_chunks[c]):
+        if finite(self._state_chunks[c]):
             non_finite = np.zeros(self.num_envs, dtype=bool)
             terminated = sway.copy()
         else:  # a blown-up state: the lowest reward, a zero observation
@@ -673,117 +572,11 @@ class SlewCraneVectorEnv(VectorEnv):
         )
 
 
-# ---------------------------------------------------------------------------- Stable-Baselines3
-def _yardstick_dict(table: Mapping[str, np.ndarray], i: int) -> dict[str, float]:
-    return metrics.to_info({name: v[i] for name, v in table.items() if not name.startswith("_")})
-
-
-def _make_sb3_class() -> type:
-    """Define :class:`SlewCraneSB3VecEnv` (imports Stable-Baselines3, hence on first use)."""
-    from stable_baselines3.common.vec_env.base_vec_env import VecEnv, VecEnvIndices
-
-    class SlewCraneSB3VecEnv(VecEnv):
-        """A Stable-Baselines3 ``VecEnv`` of ``num_envs`` SlewCrane envs, numpy-batched.
-
-        Same-step autoreset as SB3 expects: when an episode ends, the returned observation is
-        the next episode's first, and ``infos[i]`` holds the final step's info plus
-        ``terminal_observation``, ``TimeLimit.truncated`` and ``yardsticks`` (floats, ``nan`` where
-        not reached, as the single env's). Every step's ``infos[i]`` has the single env's physical quantities.
-
-        Args:
-            num_envs: number of envs.
-            seed: seed of the first ``reset`` (as ``VecEnv.seed``; the batch is seeded from it).
-            **kwargs: :class:`SlewCraneVectorEnv`'s arguments (``autoreset_mode`` excepted).
-
-        ``get_attr``/``env_method`` act on the batched core (:attr:`venv`) and return its
-        result once per requested index; ``set_attr`` sets it on the core for all envs.
-        """
-
-        def __init__(self, num_envs: int, seed: int | None = None, **kwargs: Any) -> None:
-            if "autoreset_mode" in kwargs:
-                raise ValueError("SlewCraneSB3VecEnv always uses same-step autoreset (SB3's convention)")
-            self.venv = SlewCraneVectorEnv(num_envs, autoreset_mode=AutoresetMode.SAME_STEP, **kwargs)
-            super().__init__(self.venv.num_envs, self.venv.single_observation_space, self.venv.single_action_space)
-            self.metadata = {**self.venv.metadata, "render_modes": ["rgb_array"] if self.venv.render_mode else []}
-            self._actions: np.ndarray | None = None
-            if seed is not None:
-                self.seed(seed)
-
-        def reset(self) -> np.ndarray:
-            """Reset all envs with the seeds/options set by ``seed()``/``set_options()``."""
-            opts = self._options
-            if any(o != opts[0] for o in opts):
-                raise ValueError("SlewCraneSB3VecEnv applies one options dict to all envs; got different ones")
-            obs, info = self.venv.reset(seed=self._seeds[0], options=opts[0] or None)
-            self.reset_infos = self._info_list(info)
-            self._reset_seeds()
-            self._reset_options()
-            return obs
-
-        def step_async(self, actions: np.ndarray) -> None:
-            self._actions = np.asarray(actions).reshape(self.num_envs, -1)
-
-        def step_wait(self):
-            obs, rewards, terminated, truncated, info = self.venv.step(self._actions)
-            dones = terminated | truncated
-            infos = self._info_list(info)
-            time_limit = (truncated & ~terminated).tolist()
-            for i, item in enumerate(infos):
-                item["TimeLimit.truncated"] = time_limit[i]
-            if dones.any():
-                final = info["final_info"]
-                for i in np.flatnonzero(dones).tolist():
-                    self.reset_infos[i] = infos[i]
-                    infos[i] = self._info_list(final, [i])[0]
-                    infos[i]["TimeLimit.truncated"] = time_limit[i]
-                    infos[i]["terminal_observation"] = info["final_obs"][i]
-                    if "yardsticks" in final:
-                        infos[i]["yardsticks"] = _yardstick_dict(final["yardsticks"], i)
-            return obs, rewards.astype(np.float32), dones, infos
-
-        @staticmethod
-        def _info_list(info: Mapping[str, Any], indices: list[int] | None = None) -> list[dict[str, Any]]:
-            """Gymnasium's dict of arrays as SB3's list of per-env dicts (of python scalars)."""
-            cols = [(info[k] if indices is None else info[k][indices]).tolist() for k in _INFO_KEYS]
-            return [dict(zip(_INFO_KEYS, vals)) for vals in zip(*cols)]
-
-        def close(self) -> None:
-            self.venv.close()
-
-        def get_images(self) -> list[np.ndarray]:
-            return list(self.venv.render() or [])
-
-        def _count(self, indices: VecEnvIndices) -> int:
-            return len(list(self._get_indices(indices)))
-
-        def get_attr(self, attr_name: str, indices: VecEnvIndices = None) -> list[Any]:
-            value = getattr(self.venv, attr_name)
-            if attr_name in _PER_ENV:  # per-env values: pick the requested envs
-                return [value[i] for i in self._get_indices(indices)]
-            return [value] * self._count(indices)
-
-        def set_attr(self, attr_name: str, value: Any, indices: VecEnvIndices = None) -> None:
-            if self._count(indices) != self.num_envs:
-                raise ValueError("SlewCraneSB3VecEnv.set_attr sets an attribute of all envs at once (indices=None)")
-            setattr(self.venv, attr_name, value)
-
-        def env_method(self, method_name: str, *method_args, indices: VecEnvIndices = None, **method_kwargs) -> list[Any]:
-            result = getattr(self.venv, method_name)(*method_args, **method_kwargs)
-            return [result] * self._count(indices)
-
-        def env_is_wrapped(self, wrapper_class: type, indices: VecEnvIndices = None) -> list[bool]:
-            return [False] * self._count(indices)
-
-    SlewCraneSB3VecEnv.__module__ = __name__
-    SlewCraneSB3VecEnv.__qualname__ = "SlewCraneSB3VecEnv"
-    return SlewCraneSB3VecEnv
-
-
 def __getattr__(name: str) -> Any:
-    if name == "SlewCraneSB3VecEnv":
-        cls = _make_sb3_class()
-        globals()[name] = cls
-        return cls
+    if name == "SlewCraneSB3VecEnv":  # (imports Stable-Baselines3 and torch: on first access)
+        from .sb3_vec_env import SlewCraneSB3VecEnv
+
+        return SlewCraneSB3VecEnv
     raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
 

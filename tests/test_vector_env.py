@@ -168,7 +168,8 @@ def test_other_reward_weights_batched_vector_and_single_env_agree(weights):
 def test_step_map_in_observation_coordinates():
     """The vector env's state ``s = (beta, outputs 0-7)``: its map gives the next ``beta`` and outputs
     (the oscillation rows rotated: the same norm), its state map gives ``x`` back."""
-    from crane_env.vector_env import _OSC_RANK, _step_map
+    from crane_env.core.rows import _OSC_RANK
+    from crane_env.core.rows import step_map as _step_map
 
     for p in (P, P.replace(m=3000.0, l=3.0, rho=15.0, c=0.8 * P.c)):
         maps = task.task_maps(p, p.omega_star, 0.05, 10)
