@@ -55,8 +55,7 @@ def env_task(env_id: str):
         raise ValueError(f"unknown env id {env_id!r}; choose from {', '.join(env_ids())}") from None
     if not str(spec.entry_point).startswith("crane_env."):
         raise ValueError(f"{env_id!r} is not a SlewCrane env; choose from {', '.join(env_ids())}")
-    cls = gym.envs.registration.load_env_creator(spec.entry_point)
-    return make_task(spec.kwargs.get("task") or getattr(cls, "default_task", "start"))
+    return make_task(spec.kwargs.get("task", "start"))
 
 
 def env_ids() -> list[str]:

@@ -27,6 +27,7 @@ from .core.config import RENDER_MODES, EnvConfig
 from .core.episode import INITIAL_STATE, Episodes, action_value, initial_state_value
 from .core.layout import O_M
 from .core.observation import observe, state_from_observation
+from .core.ops import SCALAR
 from .core.maps import TaskMaps
 from .core.reward import RewardConfig, reward_function
 from .core.step import step_info, sway_exceeded, tripped
@@ -350,10 +351,10 @@ class SlewCraneEnv(gym.Env[np.ndarray, np.ndarray]):
         m_prev, self._m = self._m, f[O_M]
         finite = math.isfinite(sum(yl))
         sway = sway_exceeded(f)
-        trip = tripped(f, self._trip)
+        trip = self._trip is not None and tripped(f, self._trip)
         if finite:
             r = self._reward(f, m_prev)
-            obs = observe(f, self._spec) if self._ideal else self._sense(f)
+            obs = SCALAR.observation(f, self._spec) if self._ideal else self._sense(f)
         else:  # the state blew up: a valid observation, the lowest reward
             r, obs = 0.0, np.zeros(self.observation_space.shape, np.float32)
         terminated = sway or trip or not finite

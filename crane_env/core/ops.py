@@ -33,7 +33,10 @@ class ScalarOps:
     @staticmethod
     def weighted_log1p(terms: list[tuple[float, Any]]) -> float:
         """``sum(w log(1 + x))`` over the ``(w, x)`` of ``terms`` (``x >= 0``)."""
-        return sum(w * math.log1p(x) for w, x in terms)
+        total = 0.0
+        for w, x in terms:
+            total += w * math.log1p(x)
+        return total
 
     @staticmethod
     def norm(block: list[float]) -> float:
@@ -102,8 +105,10 @@ class RowsOps:
             np.copyto(O[first : first + count], y[row : row + count], casting="unsafe")
         for a, b, zoom in spec.runs:
             block = O[a:b]
-            if zoom:
-                np.tanh(block, out=block)
+            if zoom:  # (tanh of the float64 rows, then rounded: as the one-env evaluation)
+                r0 = spec.rows[a]
+                src = y[r0 : r0 + b - a] if spec.rows[b - 1] - r0 == b - 1 - a else y[list(spec.rows[a:b])]
+                np.copyto(block, np.tanh(src), casting="unsafe")
             else:  # (full-size bounds: np.minimum is twice as fast without broadcasting)
                 hi, lo = self._full_bounds(spec, a, b, n)
                 np.minimum(block, hi, out=block)
@@ -120,5 +125,14 @@ class RowsOps:
         return self._bounds[key]
 
 
-SCALAR = ScalarOps()
-ROWS = RowsOps()
+def _bound(ops: Any) -> Any:
+    """``ops`` with its operations in its own ``__dict__`` (an attribute found there costs half a class's
+    static method: the step calls a dozen of them)."""
+    for name in dir(type(ops)):
+        if not name.startswith("_"):
+            setattr(ops, name, getattr(ops, name))
+    return ops
+
+
+SCALAR = _bound(ScalarOps())
+ROWS = _bound(RowsOps())

@@ -90,7 +90,6 @@ class Task:
         reward_defaults: the task's default reward weights (overrides of
             :class:`~crane_env.task.RewardConfig`'s defaults).
         env_id: the registered id of its env (``SlewCrane<Name>-v0``; ``<Name>Random`` draws the plant).
-        env_class: the name of its env class in :mod:`crane_env.env` and :mod:`crane_env.vector_env`.
     """
 
     name: ClassVar[str] = "task"
@@ -112,7 +111,6 @@ class Task:
         (the drive's overspeed protection trips), or ``None`` (no trip: the default of every task)."""
         return None
     env_id: ClassVar[str] = ""
-    env_class: ClassVar[str] = ""
 
     @classmethod
     def random_env_id(cls) -> str:

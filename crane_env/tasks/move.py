@@ -142,7 +142,6 @@ class MoveTask(Task):
 
     name: ClassVar[str] = "move"
     env_id: ClassVar[str] = "SlewCraneMove-v0"
-    env_class: ClassVar[str] = "SlewCraneMoveEnv"
     reported_only: ClassVar[tuple[str, ...]] = ()
     reward_defaults: ClassVar[dict[str, float]] = {
         "w_speed_log": 0.0, "w_speed_lin": 0.0, "w_position_log": 0.5, "w_position_lin": 1.0, "w_overspeed": 1.0,

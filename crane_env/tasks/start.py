@@ -26,7 +26,6 @@ class StartTask(Task):
 
     name: ClassVar[str] = "start"
     env_id: ClassVar[str] = "SlewCrane-v0"
-    env_class: ClassVar[str] = "SlewCraneEnv"
     reported_only: ClassVar[tuple[str, ...]] = ("t95",)
     final_speed: ClassVar[float] = 1.0
     report_units: ClassVar[dict[str, str]] = {"t95": "s"}

@@ -97,7 +97,6 @@ class StopTask(Task):
 
     name: ClassVar[str] = "stop"
     env_id: ClassVar[str] = "SlewCraneStop-v0"
-    env_class: ClassVar[str] = "SlewCraneStopEnv"
     reported_only: ClassVar[tuple[str, ...]] = ("energy", "stopping_angle")
     final_speed: ClassVar[float] = 0.0
     report_units: ClassVar[dict[str, str]] = {"stopping_angle": "rad"}
