@@ -1,13 +1,13 @@
 # Two commands do all the set-up on a fresh machine:
 #   make train   - create .venv if missing, install pinned deps, run `python train.py --algo ppo`
-#   make test    - the same set-up, then the test suite
+#   make test    - the same set-up, then the lint (make lint) and the test suite
 PYTHON ?= python3
 VENV   := .venv
 PY     := $(VENV)/bin/python
 STAMP  := $(VENV)/.installed
 ARGS   ?=
 
-.PHONY: install test train evaluate paper bench figures clean
+.PHONY: install lint test train evaluate paper bench figures clean
 
 $(STAMP): requirements.lock pyproject.toml
 	test -x $(PY) || $(PYTHON) -m venv $(VENV)
@@ -18,7 +18,12 @@ $(STAMP): requirements.lock pyproject.toml
 
 install: $(STAMP)
 
-test: $(STAMP)
+# ruff (pinned in requirements.lock): the lint rules and the formatting of pyproject.toml's [tool.ruff]
+lint: $(STAMP)
+	$(PY) -m ruff check .
+	$(PY) -m ruff format --check .
+
+test: $(STAMP) lint
 	MPLBACKEND=Agg $(PY) -m pytest -n 2 -q $(ARGS)
 
 train: $(STAMP)
