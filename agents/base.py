@@ -73,7 +73,9 @@ class Controller:
         self.sensors = make_sensors(sensors)
         self.task = make_task(task)
         if self.tasks is not None and self.task.name not in self.tasks:
-            raise ValueError(f"controller {self.name!r} supports the tasks {', '.join(self.tasks)}, not {self.task.name!r}")
+            raise ValueError(
+                f"controller {self.name!r} supports the tasks {', '.join(self.tasks)}, not {self.task.name!r}"
+            )
         self.theta = float(theta)
         if not np.isfinite(self.theta):
             raise ValueError(f"theta must be finite, got {theta!r}")
@@ -115,7 +117,9 @@ class Controller:
         from crane_env.task import obs_dim
 
         obs = observation[:, : obs_dim(self.task)]
-        return np.asarray(state_from_observation(obs, self.params, self.target_speed, self.task), dtype=np.float64)
+        return np.asarray(
+            state_from_observation(obs, self.params, self.target_speed, self.task), dtype=np.float64
+        )
 
     def predict(
         self,
@@ -147,11 +151,15 @@ class Controller:
         action = action.astype(np.float32).reshape(n, 1)
         parts = [mem[:, 0] + 1.0, np.asarray(memory, dtype=np.float64).reshape(n, -1)]
         if ob is not None:  # the command as the env applies it: the float32 action times M_max
-            parts.append(ob.advance(k, post, mem[:, split:], action[:, 0].astype(np.float64) * self.params.M_max))
+            parts.append(
+                ob.advance(k, post, mem[:, split:], action[:, 0].astype(np.float64) * self.params.M_max)
+            )
         new_state = np.column_stack(parts)
         return (action[0] if single else action), new_state
 
-    def batch(self, observation, state, episode_start, n_extra: int = 0) -> tuple[np.ndarray, bool, np.ndarray]:
+    def batch(
+        self, observation, state, episode_start, n_extra: int = 0
+    ) -> tuple[np.ndarray, bool, np.ndarray]:
         """:meth:`predict`'s arguments checked: the observations ``(n, obs_dim)`` (float64), whether one
         was given, and the recurrent state ``(n, 1 + n_memory + n_extra)`` (a copy; fresh where
         ``state`` is ``None`` or ``episode_start`` says so: zeros after :meth:`initial_memory`)."""
@@ -159,7 +167,9 @@ class Controller:
         single = obs.ndim == 1
         obs = obs[None] if single else obs
         if obs.ndim != 2:
-            raise ValueError(f"observation must have shape (obs_dim,) or (n, obs_dim), got {np.shape(observation)}")
+            raise ValueError(
+                f"observation must have shape (obs_dim,) or (n, obs_dim), got {np.shape(observation)}"
+            )
         n = obs.shape[0]
         fresh = np.column_stack([np.zeros(n), self.initial_memory(n), np.zeros((n, n_extra))])
         if state is None:
@@ -193,7 +203,9 @@ class ScheduleController(Controller):
 
     name = "schedule"
 
-    def __init__(self, commands: np.ndarray, params: CraneParams | None = None, hold: float | None = None, **kwargs):
+    def __init__(
+        self, commands: np.ndarray, params: CraneParams | None = None, hold: float | None = None, **kwargs
+    ):
         super().__init__(params, **kwargs)
         self.commands = np.asarray(commands, dtype=np.float64).reshape(-1)
         if not np.all(np.isfinite(self.commands)):

@@ -58,12 +58,22 @@ def demo_config(value: Any) -> dict[str, Any] | None:
     if isinstance(plants, bool) or not isinstance(plants, int) or not 0 <= plants <= 1000:
         raise ValueError(f"{DEMO_KEY}.plants must be an integer in [0, 1000], got {plants!r}")
     if plants and teacher == RANDOM:
-        raise ValueError(f"{DEMO_KEY}.plants needs a teacher (not {RANDOM!r}): the states of each plant's own start")
-    return {"teacher": teacher, "fraction": float(fraction), "teacher_kwargs": cfg["teacher_kwargs"], "plants": plants}
+        raise ValueError(
+            f"{DEMO_KEY}.plants needs a teacher (not {RANDOM!r}): the states of each plant's own start"
+        )
+    return {
+        "teacher": teacher,
+        "fraction": float(fraction),
+        "teacher_kwargs": cfg["teacher_kwargs"],
+        "plants": plants,
+    }
 
 
 def demo_states(
-    env_id: str, env_kwargs: dict[str, Any] | None, teacher: str = "optimal", teacher_kwargs: dict[str, Any] | None = None
+    env_id: str,
+    env_kwargs: dict[str, Any] | None,
+    teacher: str = "optimal",
+    teacher_kwargs: dict[str, Any] | None = None,
 ) -> np.ndarray:
     """The plant states ``(K, 9)`` (in the task frame) after each control step of the teacher's
     episode from the task's start, up to the step at which it becomes usable (SPEC §4, §8), on the
@@ -88,8 +98,11 @@ def demo_library(
 
     from agents.evaluation import env_task
 
-    kwargs = {k: v for k, v in env_kwargs_of(env_id, env_kwargs).items()
-              if k not in ("randomize", "param_ranges", "sensors", "informed")}  # fmt: skip
+    kwargs = {
+        k: v
+        for k, v in env_kwargs_of(env_id, env_kwargs).items()
+        if k not in ("randomize", "param_ranges", "sensors", "informed")
+    }
     nominal_id = env_task(env_id).env_id
     env = gym.make(nominal_id, **kwargs).unwrapped  # the teacher's episodes (true states: no sensors needed)
     if teacher == RANDOM:
@@ -97,8 +110,12 @@ def demo_library(
         return _random_states(env), None
     angles = [c.angle for c in eval_cases(nominal_id, 1, 0)]
     if not plants:
-        return np.asarray(_teacher_states(env, [EvalCase(env.config.params, a) for a in angles], teacher, teacher_kwargs)), None
-    drawer = gym.make(env_id, **{k: v for k, v in env_kwargs_of(env_id, env_kwargs).items() if k == "param_ranges"}).unwrapped
+        return np.asarray(
+            _teacher_states(env, [EvalCase(env.config.params, a) for a in angles], teacher, teacher_kwargs)
+        ), None
+    drawer = gym.make(
+        env_id, **{k: v for k, v in env_kwargs_of(env_id, env_kwargs).items() if k == "param_ranges"}
+    ).unwrapped
     states, owners = [], []
     for j in range(plants):
         drawer.reset(seed=DEMO_PLANT_SEED + j)
@@ -110,14 +127,18 @@ def demo_library(
     return np.asarray(states), owners
 
 
-def _teacher_states(env, cases: list, teacher: str, teacher_kwargs: dict[str, Any] | None) -> list[np.ndarray]:
+def _teacher_states(
+    env, cases: list, teacher: str, teacher_kwargs: dict[str, Any] | None
+) -> list[np.ndarray]:
     """The task-frame states of the teacher's episodes of ``cases`` (each on its plant) up to where each becomes usable."""
     from agents.baselines import make_baseline
 
     out = []
     for case in cases:
         obs, _ = env.reset(seed=0, options={**dataclasses.asdict(case.plant), **(case.options or {})})
-        controller = make_baseline(teacher, env.params, task=env.task, theta=case.theta, **(teacher_kwargs or {}))
+        controller = make_baseline(
+            teacher, env.params, task=env.task, theta=case.theta, **(teacher_kwargs or {})
+        )
         states, state, start = [], None, np.ones(1, dtype=bool)
         for _ in range(env.config.n_steps):
             action, state = controller.predict(obs, state, start, deterministic=True)
@@ -145,7 +166,11 @@ def _random_states(env, episodes: int = 64, seconds: float = 8.0, seed: int = 0)
             for _ in range(int(rng.integers(4, 21))):
                 _, _, terminated, _, info = env.step(a)
                 k += 1
-                if terminated or max(abs(info["d_g"]) / env.params.l1, abs(info["d_p"] - info["d_g"]) / env.params.l) > 0.25:
+                if (
+                    terminated
+                    or max(abs(info["d_g"]) / env.params.l1, abs(info["d_p"] - info["d_g"]) / env.params.l)
+                    > 0.25
+                ):
                     k = n
                     break
                 if k % 5 == 0 and -0.2 <= info["crane_speed"] / env.target_speed <= 1.3:  # near the task

@@ -116,7 +116,9 @@ def evaluate_controller(
             done = False
             while not done:
                 action, state = controller.predict(obs, state=state, episode_start=start, deterministic=True)
-                obs, _, terminated, truncated, _ = env.step(np.asarray(action, dtype=np.float32).reshape(env.action_space.shape))
+                obs, _, terminated, truncated, _ = env.step(
+                    np.asarray(action, dtype=np.float32).reshape(env.action_space.shape)
+                )
                 start = np.zeros((1,), dtype=bool)
                 done = terminated or truncated
             rollout = base.rollout()
@@ -150,7 +152,11 @@ def format_table(results: Mapping[str, Mapping[str, Any]], keys: Sequence[str] |
     """A markdown table, one row per controller, one column per yardstick (with units)."""
     units = _units()
     first = next(iter(results.values()), {})
-    keys = list(keys or [k for k in first if k in units] or [k for k in units if any(k in r for r in results.values())])
+    keys = list(
+        keys
+        or [k for k in first if k in units]
+        or [k for k in units if any(k in r for r in results.values())]
+    )
     extra = sorted({k for r in results.values() for k in r} - set(keys) - set(units))
     keys += extra
     head = ["controller"] + [f"{k} [{units[k]}]" if k in units else k for k in keys]
@@ -172,10 +178,16 @@ def _fmt(v: Any) -> str:
 
 
 #: Report titles per task.
-TITLES = {"start": "Start-up yardsticks (SPEC §4)", "stop": "Stop yardsticks (SPEC §8)", "move": "Move yardsticks (SPEC §8)"}
+TITLES = {
+    "start": "Start-up yardsticks (SPEC §4)",
+    "stop": "Stop yardsticks (SPEC §8)",
+    "move": "Move yardsticks (SPEC §8)",
+}
 
 
-def write_metrics(results: Mapping[str, Mapping[str, Any]], out_dir: Path, note: str = "", task: str = "start") -> None:
+def write_metrics(
+    results: Mapping[str, Mapping[str, Any]], out_dir: Path, note: str = "", task: str = "start"
+) -> None:
     """``metrics.json`` (``{controller: {metric: value}}``, SI units, null = undefined) and ``metrics.md``."""
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
@@ -267,14 +279,18 @@ def run_evaluation(
     for name, ctrl in controllers.items():
         runs = []
         for k in range(n_ep):
-            r, m = evaluate_controller(ctrl, params, horizon, env_id=env_id, seed=seed + k, options=options, **env_kwargs)
+            r, m = evaluate_controller(
+                ctrl, params, horizon, env_id=env_id, seed=seed + k, options=options, **env_kwargs
+            )
             runs.append(m)
             if k == 0:
                 rollouts[name] = r
         results[name] = runs[0] if n_ep == 1 else _mean_metrics(runs)
     if out_dir is not None:
         if n_ep > 1:
-            note = (note + " " if note else "") + f"Means over {n_ep} episodes of {env_id} (seeds {seed}..{seed + n_ep - 1})."
+            note = (
+                note + " " if note else ""
+            ) + f"Means over {n_ep} episodes of {env_id} (seeds {seed}..{seed + n_ep - 1})."
         write_metrics(results, Path(out_dir), note, env_task(env_id).name)
         if plots:
             plot_rollouts(rollouts, Path(out_dir))
@@ -329,8 +345,18 @@ def sweep(
         if progress is not None:
             progress(f"sweep: {param} x{factor:g}")
         for cname, ctrl in controllers.items():
-            _, m = evaluate_controller(ctrl, plant, horizon, env_id=env_id, seed=seed, options=options, **env_kwargs)
-            rows.append({"controller": cname, "param": param, "factor": factor, **{n: getattr(plant, n) for n in names}, **m})
+            _, m = evaluate_controller(
+                ctrl, plant, horizon, env_id=env_id, seed=seed, options=options, **env_kwargs
+            )
+            rows.append(
+                {
+                    "controller": cname,
+                    "param": param,
+                    "factor": factor,
+                    **{n: getattr(plant, n) for n in names},
+                    **m,
+                }
+            )
     if out_dir is not None:
         out_dir = Path(out_dir)
         out_dir.mkdir(parents=True, exist_ok=True)
@@ -358,20 +384,36 @@ def sweep_summary(rows: Sequence[Mapping[str, Any]]) -> dict[str, dict[str, floa
     return out
 
 
-def plot_sweep(rows: Sequence[Mapping[str, Any]], out_dir: Path, names: Sequence[str], horizon: float) -> list[Path]:
+def plot_sweep(
+    rows: Sequence[Mapping[str, Any]], out_dir: Path, names: Sequence[str], horizon: float
+) -> list[Path]:
     """``time_to_usable`` (not reached drawn at the horizon) and residual offset against each swept factor."""
     plt = _pyplot()
     controllers = list(dict.fromkeys(r["controller"] for r in rows))
     nominal = {r["controller"]: r for r in rows if r["param"] == "nominal"}
     paths = []
     for key, label, fname, log in (
-        ("time_to_usable", "time_to_usable [s] (not reached: at the horizon)", "sweep_time_to_usable.png", False),
-        ("residual_offset", "residual offset max(d_g, d_p) over the last 10 s [m]", "sweep_residual_sway.png", True),
+        (
+            "time_to_usable",
+            "time_to_usable [s] (not reached: at the horizon)",
+            "sweep_time_to_usable.png",
+            False,
+        ),
+        (
+            "residual_offset",
+            "residual offset max(d_g, d_p) over the last 10 s [m]",
+            "sweep_residual_sway.png",
+            True,
+        ),
     ):
         fig, axes = plt.subplots(1, len(names), figsize=(4.2 * len(names), 4), sharey=True)
         for ax, pname in zip(np.atleast_1d(axes), names):
             for c in controllers:
-                pts = sorted([(r["factor"], r) for r in rows if r["controller"] == c and r["param"] == pname] + [(1.0, nominal[c])], key=lambda x: x[0])
+                pts = sorted(
+                    [(r["factor"], r) for r in rows if r["controller"] == c and r["param"] == pname]
+                    + [(1.0, nominal[c])],
+                    key=lambda x: x[0],
+                )
                 xs = [f for f, _ in pts]
                 if key == "time_to_usable":
                     ys = [horizon if r[key] is None else r[key] for _, r in pts]

@@ -97,10 +97,16 @@ def _rollouts(envs, teacher, student, episodes: int, noise: float, rng: np.rando
         obs_all.append(np.stack(O, 1))
         lab_all.append(np.stack(A, 1))
         rew_all.append(np.stack(R, 1))
-    return np.concatenate(obs_all)[:episodes], np.concatenate(lab_all)[:episodes], np.concatenate(rew_all)[:episodes]
+    return (
+        np.concatenate(obs_all)[:episodes],
+        np.concatenate(lab_all)[:episodes],
+        np.concatenate(rew_all)[:episodes],
+    )
 
 
-def kickstart(model, venv, env_id: str, env_kwargs: dict[str, Any] | None, cfg: dict[str, Any], seed: int = 0) -> dict[str, Any]:
+def kickstart(
+    model, venv, env_id: str, env_kwargs: dict[str, Any] | None, cfg: dict[str, Any], seed: int = 0
+) -> dict[str, Any]:
     """Imitate ``cfg["teacher"]`` with ``model``'s policy (on-policy SB3 algorithms: PPO, A2C, TRPO).
 
     :param venv: the training env; its ``VecNormalize`` (if any) gets observation statistics.
@@ -130,7 +136,11 @@ def kickstart(model, venv, env_id: str, env_kwargs: dict[str, Any] | None, cfg: 
 
     def student(o: np.ndarray) -> np.ndarray:
         with th.no_grad():
-            return pol.get_distribution(th.as_tensor(normalise(o), device=device)).distribution.mean.cpu().numpy()
+            return (
+                pol.get_distribution(th.as_tensor(normalise(o), device=device))
+                .distribution.mean.cpu()
+                .numpy()
+            )
 
     actor = [*pol.mlp_extractor.policy_net.parameters(), *pol.action_net.parameters()]
     if not pol.share_features_extractor:
@@ -138,7 +148,9 @@ def kickstart(model, venv, env_id: str, env_kwargs: dict[str, Any] | None, cfg: 
     opt = th.optim.Adam(actor, lr=float(cfg["learning_rate"]))
     O_data, A_data, losses = [], [], []
     for it in range(int(cfg["iterations"])):
-        O, A, R = _rollouts(envs, teacher, None if it == 0 else student, int(cfg["episodes"]), float(cfg["noise"]), rng)
+        O, A, R = _rollouts(
+            envs, teacher, None if it == 0 else student, int(cfg["episodes"]), float(cfg["noise"]), rng
+        )
         O_data.append(O.reshape(-1, O.shape[-1]))
         A_data.append(A.reshape(-1, 1))
         if it == 0 and norm is not None and norm.norm_obs:
@@ -161,11 +173,20 @@ def kickstart(model, venv, env_id: str, env_kwargs: dict[str, Any] | None, cfg: 
     vopt = th.optim.Adam(value_params, lr=float(cfg["value_learning_rate"]))
     X = th.as_tensor(normalise(O.reshape(-1, O.shape[-1])), device=device)
     Y = th.as_tensor(G.reshape(-1, 1), dtype=th.float32, device=device)
-    v_loss = _fit(lambda x: pol.predict_values(x), X, Y, vopt, {**cfg, "epochs": cfg["value_epochs"]}, rng) if cfg["value_epochs"] else None
+    v_loss = (
+        _fit(lambda x: pol.predict_values(x), X, Y, vopt, {**cfg, "epochs": cfg["value_epochs"]}, rng)
+        if cfg["value_epochs"]
+        else None
+    )
     with th.no_grad():
         pol.log_std.fill_(float(cfg["log_std"]))
     envs.close()
-    return {"teacher": cfg["teacher"], "imitation_mse": losses, "value_mse": v_loss, "samples": int(sum(len(a) for a in A_data))}
+    return {
+        "teacher": cfg["teacher"],
+        "imitation_mse": losses,
+        "value_mse": v_loss,
+        "samples": int(sum(len(a) for a in A_data)),
+    }
 
 
 def _fit(predict, X, Y, opt, cfg: dict[str, Any], rng: np.random.Generator) -> float:

@@ -36,8 +36,14 @@ def mapping_option(key: str, value: Any, defaults: dict[str, Any]) -> dict[str, 
     return cfg
 
 
-def check_teacher(key: str, name: Any, allowed: Iterable[str], also: Iterable[str] = (),
-                  what: str = "a baseline", field: str = "teacher") -> str:  # fmt: skip
+def check_teacher(
+    key: str,
+    name: Any,
+    allowed: Iterable[str],
+    also: Iterable[str] = (),
+    what: str = "a baseline",
+    field: str = "teacher",
+) -> str:
     """``name`` if it is one of ``allowed`` (names of baselines: :func:`agents.baselines.teachers`)
     or of ``also``.
 

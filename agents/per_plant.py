@@ -67,7 +67,9 @@ def sensor_kwargs(sensors: str | Mapping[str, float] | None) -> dict[str, Any]:
     if sensors is None or (isinstance(sensors, str) and sensors == "ideal"):
         return {}
     if isinstance(sensors, str) and sensors not in SENSORS:
-        raise ValueError(f"sensors must be one of {', '.join(SENSORS)} or a mapping of noise figures, got {sensors!r}")
+        raise ValueError(
+            f"sensors must be one of {', '.join(SENSORS)} or a mapping of noise figures, got {sensors!r}"
+        )
     return {"sensors": sensors}
 
 
@@ -132,10 +134,16 @@ def draw_plants(
 
     task = env_task(env_id)
     if not is_per_plant(env_id):
-        raise ValueError(f"{env_id} does not draw its plant per episode; choose from {', '.join(per_plant_env_ids())}")
+        raise ValueError(
+            f"{env_id} does not draw its plant per episode; choose from {', '.join(per_plant_env_ids())}"
+        )
     if isinstance(n, bool) or not isinstance(n, (int, np.integer)) or n < 1:
         raise ValueError(f"n (plants) must be an integer >= 1, got {n!r}")
-    if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or not 0 <= seed <= SEED_MAX - (n - 1):
+    if (
+        isinstance(seed, bool)
+        or not isinstance(seed, (int, np.integer))
+        or not 0 <= seed <= SEED_MAX - (n - 1)
+    ):
         raise ValueError(f"seed must be an integer in [0, {SEED_MAX - (n - 1)}] for {n} plants, got {seed!r}")
     env = gym.make(env_id, **sensor_kwargs(sensors))
     plants = []
@@ -147,8 +155,18 @@ def draw_plants(
             h = task.horizon(p, w, theta) if horizon is None else float(horizon)
             if progress is not None and i % 10 == 0:
                 progress(f"plants: LP limit of plant {i + 1}/{n}")
-            plants.append(Plant(i, int(seed) + i, p, w, theta, getattr(base, "measured_params", None), h,
-                                plant_limit(p, w, task, theta)))  # fmt: skip
+            plants.append(
+                Plant(
+                    i,
+                    int(seed) + i,
+                    p,
+                    w,
+                    theta,
+                    getattr(base, "measured_params", None),
+                    h,
+                    plant_limit(p, w, task, theta),
+                )
+            )
     finally:
         env.close()
     return plants
@@ -259,17 +277,24 @@ def evaluate_plants(
     rows = names + list(policies)
     result.time_to_usable = {n: [] for n in rows}
     result.seconds = {n: 0.0 for n in rows}
-    designs: dict[tuple, Any] = {}  # (name, design params, w, theta) -> controller or its ValueError (blind designs are shared)
-    for k, plant in enumerate(plants):  # plant by plant: its designs share their caches (the move's ramp and lqr, an LP plan)
+    # (name, design params, w, theta) -> controller or its ValueError (blind designs are shared)
+    designs: dict[tuple, Any] = {}
+    for k, plant in enumerate(
+        plants
+    ):  # plant by plant: its designs share their caches (the move's ramp and lqr, an LP plan)
         for name in rows:
             t0 = time.perf_counter()
-            ctrl = policies[name] if name in policies else _design(name, plant, task, nominal, designs, sensors)
+            ctrl = (
+                policies[name] if name in policies else _design(name, plant, task, nominal, designs, sensors)
+            )
             if isinstance(ctrl, ValueError):  # no design for this plant: never usable on it
                 result.design_failures.setdefault(name, []).append(plant.index)
                 result.failure_reasons.setdefault(name, " ".join(str(ctrl).split()))
                 ttu = None
             else:
-                _, m = evaluate_controller(ctrl, None, plant.horizon, env_id=env_id, seed=plant.seed, options=opts, **env_kwargs)
+                _, m = evaluate_controller(
+                    ctrl, None, plant.horizon, env_id=env_id, seed=plant.seed, options=opts, **env_kwargs
+                )
                 ttu = m["time_to_usable"]
             result.time_to_usable[name].append(ttu)
             result.seconds[name] += time.perf_counter() - t0
@@ -284,8 +309,15 @@ def _design(name: str, plant: Plant, task, nominal: CraneParams, designs: dict, 
     key = (name, design_params(plant, nominal), plant.target_speed, plant.target_angle)
     if key not in designs:
         try:
-            designs[key] = make_baseline(name, key[1], target_speed=plant.target_speed, task=task, theta=plant.target_angle,
-                                         sensors=sensors, **design_kwargs(name, plant.measured is not None))  # fmt: skip
+            designs[key] = make_baseline(
+                name,
+                key[1],
+                target_speed=plant.target_speed,
+                task=task,
+                theta=plant.target_angle,
+                sensors=sensors,
+                **design_kwargs(name, plant.measured is not None),
+            )
         except ValueError as exc:
             designs[key] = exc
     return designs[key]
@@ -313,9 +345,13 @@ def per_plant_report(
     for name, policy in (policies or {}).items():
         check_policy(policy, env_id, name)
     t0 = time.perf_counter()
-    plants = draw_plants(env_id, n, seed, options=options, horizon=horizon, sensors=sensors, progress=progress)
+    plants = draw_plants(
+        env_id, n, seed, options=options, horizon=horizon, sensors=sensors, progress=progress
+    )
     t_plants = time.perf_counter() - t0
-    result = evaluate_plants(env_id, plants, baselines, policies, sensors=sensors, options=options, progress=progress)
+    result = evaluate_plants(
+        env_id, plants, baselines, policies, sensors=sensors, options=options, progress=progress
+    )
     result.seconds = {"plants": t_plants, **result.seconds}
     summary = summarise(result)
     if out_dir is not None:
@@ -330,9 +366,14 @@ def summarise(result: PerPlantResult) -> dict[str, dict[str, Any]]:
     out = {}
     for name in result.time_to_usable:
         r = result.ratios(name)
-        out[name] = {**ratio_summary(r), "n_usable": int(np.isfinite(r).sum()),
-                     "design_failures": len(result.design_failures.get(name, [])),
-                     "env_id": result.env_id, "seed": result.seed, "sensors": result.sensors}  # fmt: skip
+        out[name] = {
+            **ratio_summary(r),
+            "n_usable": int(np.isfinite(r).sum()),
+            "design_failures": len(result.design_failures.get(name, [])),
+            "env_id": result.env_id,
+            "seed": result.seed,
+            "sensors": result.sensors,
+        }
     return out
 
 
@@ -340,10 +381,12 @@ def _describe(result: PerPlantResult) -> str:
     seeds = f"{result.seed}..{result.seed + len(result.plants) - 1}"
     design = "the measured parameters of each plant" if result.informed else "the nominal parameters"
     lims = result.limits
-    return (f"{len(result.plants)} plants of {result.env_id} (reset seeds {seeds}), sensors: {result.sensors}; "
-            f"baselines designed from {design}. Each controller judged by time_to_usable / its plant's own LP limit "
-            f"(LP limits {lims.min():.2f}-{lims.max():.2f} s, median {np.median(lims):.2f} s); a plant where it never "
-            "becomes usable counts as infinitely slow (∞ here, null in metrics.json and listed under its \"infinite\" key).")  # fmt: skip
+    return (
+        f"{len(result.plants)} plants of {result.env_id} (reset seeds {seeds}), sensors: {result.sensors}; "
+        f"baselines designed from {design}. Each controller judged by time_to_usable / its plant's own LP limit "
+        f"(LP limits {lims.min():.2f}-{lims.max():.2f} s, median {np.median(lims):.2f} s); a plant where it never "
+        'becomes usable counts as infinitely slow (∞ here, null in metrics.json and listed under its "infinite" key).'
+    )
 
 
 def _fmt_ratio(v: float) -> str:
@@ -354,31 +397,46 @@ def _fmt_ratio(v: float) -> str:
 
 def format_ratio_table(summary: Mapping[str, Mapping[str, Any]]) -> str:
     """The markdown table of :func:`summarise`: one row per controller."""
-    lines = ["| controller | ratio median | ratio p90 | ratio IQM | usable fraction | usable plants |",
-             "|---|---:|---:|---:|---:|---:|"]  # fmt: skip
+    lines = [
+        "| controller | ratio median | ratio p90 | ratio IQM | usable fraction | usable plants |",
+        "|---|---:|---:|---:|---:|---:|",
+    ]
     for name, row in summary.items():
         fails = f" ({row['design_failures']} without a design)" if row.get("design_failures") else ""
-        lines.append(f"| {name} | {_fmt_ratio(row['ratio_median'])} | {_fmt_ratio(row['ratio_p90'])} "
-                     f"| {_fmt_ratio(row['ratio_iqm'])} | {row['usable_fraction']:.3f} "
-                     f"| {row['n_usable']}/{row['n_plants']}{fails} |")  # fmt: skip
+        lines.append(
+            f"| {name} | {_fmt_ratio(row['ratio_median'])} | {_fmt_ratio(row['ratio_p90'])} "
+            f"| {_fmt_ratio(row['ratio_iqm'])} | {row['usable_fraction']:.3f} "
+            f"| {row['n_usable']}/{row['n_plants']}{fails} |"
+        )
     return "\n".join(lines)
 
 
-def write_report(result: PerPlantResult, out_dir: str | Path, plots: bool = True) -> dict[str, dict[str, Any]]:
+def write_report(
+    result: PerPlantResult, out_dir: str | Path, plots: bool = True
+) -> dict[str, dict[str, Any]]:
     """``metrics.json`` (``{controller: summary}``, ``inf`` as ``null``), ``metrics.md``, ``plants.csv``
     and (``plots``) ``ratios.png`` in ``out_dir``; returns the summary."""
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     summary = summarise(result)
-    (out / "metrics.json").write_text(json.dumps({k: json_row(v) for k, v in summary.items()}, indent=2) + "\n")
+    (out / "metrics.json").write_text(
+        json.dumps({k: json_row(v) for k, v in summary.items()}, indent=2) + "\n"
+    )
     notes = [_describe(result)]
     for name, idx in result.design_failures.items():
-        notes.append(f"{name}: no design on {len(idx)} plant(s) (counted as never usable): {result.failure_reasons[name]}")
+        notes.append(
+            f"{name}: no design on {len(idx)} plant(s) (counted as never usable): {result.failure_reasons[name]}"
+        )
     timing = ", ".join(f"{k} {v:.1f} s" for k, v in result.seconds.items())
     if timing:
         notes.append(f"Wall time: {timing}.")
-    (out / "metrics.md").write_text("# Per-plant yardstick (SPEC §9)\n\n" + "\n\n".join(notes) + "\n\n"
-                                    + format_ratio_table(summary) + "\n")  # fmt: skip
+    (out / "metrics.md").write_text(
+        "# Per-plant yardstick (SPEC §9)\n\n"
+        + "\n\n".join(notes)
+        + "\n\n"
+        + format_ratio_table(summary)
+        + "\n"
+    )
     write_plants_csv(result, out / "plants.csv")
     if plots:
         plot_ratios(result, out / "ratios.png")
@@ -399,7 +457,12 @@ def write_plants_csv(result: PerPlantResult, path: Path) -> None:
         w = csv.writer(fh)
         w.writerow(head)
         for i, p in enumerate(result.plants):
-            row = [p.index, p.seed, *(getattr(p.params, k) for k in PLANT_FIELDS), math.degrees(p.target_angle)]
+            row = [
+                p.index,
+                p.seed,
+                *(getattr(p.params, k) for k in PLANT_FIELDS),
+                math.degrees(p.target_angle),
+            ]
             if informed:
                 row += [getattr(p.measured, k) if p.measured is not None else "" for k in PLANT_FIELDS]
             row += [p.horizon, p.limit]
@@ -426,7 +489,13 @@ def plot_ratios(result: PerPlantResult, path: Path) -> Path:
         fin = r[np.isfinite(r)]
         label = f"{name} ({fin.size}/{n} usable)"
         if fin.size:
-            ax.step(np.r_[fin[0], fin], np.r_[0.0, np.arange(1, fin.size + 1) / n], where="post", label=label, lw=1.3)
+            ax.step(
+                np.r_[fin[0], fin],
+                np.r_[0.0, np.arange(1, fin.size + 1) / n],
+                where="post",
+                label=label,
+                lw=1.3,
+            )
         else:
             ax.plot([], [], label=label)
     ax.axvline(1.0, color="k", lw=0.8, ls=":")

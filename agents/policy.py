@@ -56,7 +56,11 @@ def stats_path(path: Path) -> Path | None:
     """The VecNormalize statistics of model ``path``: ``X_vecnormalize.pkl``, else ``vecnormalize.pkl``,
     else RL Zoo's ``X/vecnormalize.pkl`` beside ``X.zip``, else ``None``."""
     path = Path(path)
-    cands = (path.with_name(path.stem + VECNORM_SUFFIX), path.with_name("vecnormalize.pkl"), path.parent / path.stem / "vecnormalize.pkl")
+    cands = (
+        path.with_name(path.stem + VECNORM_SUFFIX),
+        path.with_name("vecnormalize.pkl"),
+        path.parent / path.stem / "vecnormalize.pkl",
+    )
     for cand in cands:
         if cand.is_file():
             return cand
@@ -122,7 +126,9 @@ def residual_of(path: Path):
     return ResidualBase(str(env_id), hp.get("env_kwargs"), **res)
 
 
-def load_model(path: str | Path, algo: str | None = None, env=None, device: str = "cpu") -> tuple[Any, Path | None]:
+def load_model(
+    path: str | Path, algo: str | None = None, env=None, device: str = "cpu"
+) -> tuple[Any, Path | None]:
     """Load an SB3 model zip; returns ``(model, path of its VecNormalize statistics or None)``.
 
     :param algo: algorithm name (``ppo``, ``sac``...); default: from the sidecar, else each known one.
@@ -156,7 +162,9 @@ def load_vecnormalize(path: str | Path):
         with path.open("rb") as fh:
             vn = pickle.load(fh)
     except Exception as exc:  # noqa: BLE001
-        raise ValueError(f"{path}: cannot read VecNormalize statistics ({type(exc).__name__}: {exc})") from None
+        raise ValueError(
+            f"{path}: cannot read VecNormalize statistics ({type(exc).__name__}: {exc})"
+        ) from None
     if not isinstance(vn, VecNormalize):
         raise ValueError(f"{path}: not VecNormalize statistics (got {type(vn).__name__})")
     return vn
@@ -176,7 +184,9 @@ class SB3Policy:
         action appended and its action is added to the base's; ``None``: a plain policy.
     """
 
-    def __init__(self, model, vec_normalize=None, name: str = "policy", n_stack: int | None = None, residual=None):
+    def __init__(
+        self, model, vec_normalize=None, name: str = "policy", n_stack: int | None = None, residual=None
+    ):
         self.model = model
         self.vec_normalize = vec_normalize
         self.name = name
@@ -187,7 +197,9 @@ class SB3Policy:
             if n_stack is None and len(want) == len(have) == 1 and want[0] % have[0] == 0:
                 n_stack = want[0] // have[0]
             if want != (have[0] * (n_stack or 1),) + have[1:]:
-                raise ValueError(f"VecNormalize statistics have shape {have}, the model expects observations {want}")
+                raise ValueError(
+                    f"VecNormalize statistics have shape {have}, the model expects observations {want}"
+                )
         self.n_stack = int(n_stack or 1)
         self._stack: np.ndarray | None = None  # (n, n_stack * obs_dim), newest last (VecFrameStack's layout)
 
@@ -204,7 +216,9 @@ class SB3Policy:
             obs = self.vec_normalize.normalize_obs(obs)
         if self.n_stack > 1:
             obs = self._stacked(obs, episode_start)
-        action, state = self.model.predict(obs, state=state, episode_start=episode_start, deterministic=deterministic)
+        action, state = self.model.predict(
+            obs, state=state, episode_start=episode_start, deterministic=deterministic
+        )
         if base is None:
             return action, state
         executed = self.residual.compose(base, action)
@@ -237,8 +251,13 @@ class SB3Policy:
         return f"SB3Policy({type(self.model).__name__}, normalized={self.vec_normalize is not None})"
 
 
-def load_policy(path: str | Path, algo: str | None = None, device: str = "cpu", name: str = "policy",
-                raw_obs: bool = False) -> SB3Policy:
+def load_policy(
+    path: str | Path,
+    algo: str | None = None,
+    device: str = "cpu",
+    name: str = "policy",
+    raw_obs: bool = False,
+) -> SB3Policy:
     """Load ``X.zip`` saved by ``train.py`` with its VecNormalize statistics, as a controller.
 
     :param raw_obs: accept a model without statistics (raw observations), for one trained
@@ -250,8 +269,10 @@ def load_policy(path: str | Path, algo: str | None = None, device: str = "cpu", 
     model, stats = load_model(path, algo=algo, device=device)
     if stats is None and not raw_obs and trained_normalized(path) is not False:
         path = Path(path)
-        raise ValueError(f"{path}: no VecNormalize statistics ({path.stem}{VECNORM_SUFFIX}) beside it; a model trained "
-                         "with normalisation needs them (a model trained without: --raw-obs)")
+        raise ValueError(
+            f"{path}: no VecNormalize statistics ({path.stem}{VECNORM_SUFFIX}) beside it; a model trained "
+            "with normalisation needs them (a model trained without: --raw-obs)"
+        )
     vn = load_vecnormalize(stats) if stats is not None else None
     residual = residual_of(Path(path))
     try:

@@ -120,9 +120,17 @@ def bootstrap_ci(
     if x.size == 1 or np.all(x == x[0]):
         return {"value": value, "ci_low": value, "ci_high": value, "n": int(x.size)}
     with np.errstate(invalid="ignore"), warnings.catch_warnings():
-        warnings.simplefilter("ignore", RuntimeWarning)  # inf - inf in scipy's standard error of infinite resamples
-        res = bootstrap((x,), statistic, confidence_level=confidence, n_resamples=n_resamples, method="percentile",
-                        vectorized=True, rng=np.random.default_rng(seed))  # fmt: skip
+        # inf - inf in scipy's standard error of infinite resamples
+        warnings.simplefilter("ignore", RuntimeWarning)
+        res = bootstrap(
+            (x,),
+            statistic,
+            confidence_level=confidence,
+            n_resamples=n_resamples,
+            method="percentile",
+            vectorized=True,
+            rng=np.random.default_rng(seed),
+        )
     lo, hi = float(res.confidence_interval.low), float(res.confidence_interval.high)
     if not (math.isfinite(lo) and math.isfinite(hi)):  # infinite resamples: the percentiles taken inf-aware
         dist = res.bootstrap_distribution

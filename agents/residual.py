@@ -55,8 +55,14 @@ from agents.rl.config import env_kwargs_of, task_of
 
 #: The hyperparameter key and its defaults.
 RESIDUAL_KEY = "residual"
-DEFAULTS: dict[str, Any] = {"base": "tracking", "base_kwargs": None, "scale": 0.5, "warmup": 0, "zero_init": True,
-                            "bound": "clip"}
+DEFAULTS: dict[str, Any] = {
+    "base": "tracking",
+    "base_kwargs": None,
+    "scale": 0.5,
+    "warmup": 0,
+    "zero_init": True,
+    "bound": "clip",
+}
 #: How the composed action is kept within the drive's limit (:meth:`ResidualBase.compose`).
 BOUNDS = ("clip", "reflect")
 #: Hyperparameters a residual policy cannot take, and why (checked by :func:`agents.rl.trainer.resolve`).
@@ -82,23 +88,38 @@ def residual_config(value: Any) -> dict[str, Any] | None:
         return None
     from agents.baselines import teachers
 
-    base = check_teacher(RESIDUAL_KEY, cfg["base"], teachers(), what="a baseline other than direct",
-                         field="base")  # fmt: skip
+    base = check_teacher(
+        RESIDUAL_KEY, cfg["base"], teachers(), what="a baseline other than direct", field="base"
+    )
     if cfg["base_kwargs"] is not None and not isinstance(cfg["base_kwargs"], dict):
         raise ValueError(f"{RESIDUAL_KEY}.base_kwargs must be a mapping, got {cfg['base_kwargs']!r}")
     scale = cfg["scale"]
-    if isinstance(scale, bool) or not isinstance(scale, (int, float)) or not (math.isfinite(scale) and scale > 0):
+    if (
+        isinstance(scale, bool)
+        or not isinstance(scale, (int, float))
+        or not (math.isfinite(scale) and scale > 0)
+    ):
         raise ValueError(f"{RESIDUAL_KEY}.scale must be a positive finite number, got {scale!r}")
     warmup = cfg["warmup"]
-    if isinstance(warmup, bool) or not isinstance(warmup, (int, float)) or not (math.isfinite(warmup) and warmup >= 0) \
-            or warmup != int(warmup):  # fmt: skip
+    if (
+        isinstance(warmup, bool)
+        or not isinstance(warmup, (int, float))
+        or not (math.isfinite(warmup) and warmup >= 0)
+        or warmup != int(warmup)
+    ):
         raise ValueError(f"{RESIDUAL_KEY}.warmup must be a whole number of env steps >= 0, got {warmup!r}")
     if not isinstance(cfg["zero_init"], bool):
         raise ValueError(f"{RESIDUAL_KEY}.zero_init must be true or false, got {cfg['zero_init']!r}")
     if cfg["bound"] not in BOUNDS:
         raise ValueError(f"{RESIDUAL_KEY}.bound must be one of {list(BOUNDS)}, got {cfg['bound']!r}")
-    return {"base": base, "base_kwargs": dict(cfg["base_kwargs"] or {}), "scale": float(scale), "warmup": int(warmup),
-            "zero_init": cfg["zero_init"], "bound": cfg["bound"]}  # fmt: skip
+    return {
+        "base": base,
+        "base_kwargs": dict(cfg["base_kwargs"] or {}),
+        "scale": float(scale),
+        "warmup": int(warmup),
+        "zero_init": cfg["zero_init"],
+        "bound": cfg["bound"],
+    }
 
 
 class ResidualBase:
@@ -115,18 +136,39 @@ class ResidualBase:
 
     n_extra = 1  #: entries appended to the observation (the base's action)
 
-    def __init__(self, env_id: str, env_kwargs: dict[str, Any] | None = None, base: str = DEFAULTS["base"],
-                 base_kwargs: dict[str, Any] | None = None, scale: float = DEFAULTS["scale"], warmup: int = DEFAULTS["warmup"],
-                 zero_init: bool = DEFAULTS["zero_init"], bound: str = DEFAULTS["bound"]):  # fmt: skip
+    def __init__(
+        self,
+        env_id: str,
+        env_kwargs: dict[str, Any] | None = None,
+        base: str = DEFAULTS["base"],
+        base_kwargs: dict[str, Any] | None = None,
+        scale: float = DEFAULTS["scale"],
+        warmup: int = DEFAULTS["warmup"],
+        zero_init: bool = DEFAULTS["zero_init"],
+        bound: str = DEFAULTS["bound"],
+    ):
         from crane_env import DEFAULT_PARAMS
         from crane_env.task import obs_dim
 
-        cfg = residual_config({"base": base, "base_kwargs": base_kwargs, "scale": scale, "warmup": warmup, "zero_init": zero_init,
-                               "bound": bound})  # fmt: skip
+        cfg = residual_config(
+            {
+                "base": base,
+                "base_kwargs": base_kwargs,
+                "scale": scale,
+                "warmup": warmup,
+                "zero_init": zero_init,
+                "bound": bound,
+            }
+        )
         kwargs = env_kwargs_of(env_id, env_kwargs)
         self.env_id = env_id
         self.task = task_of(env_id, kwargs)
-        self.base, self.base_kwargs, self.scale, self.warmup = cfg["base"], cfg["base_kwargs"], cfg["scale"], cfg["warmup"]
+        self.base, self.base_kwargs, self.scale, self.warmup = (
+            cfg["base"],
+            cfg["base_kwargs"],
+            cfg["scale"],
+            cfg["warmup"],
+        )
         self.zero_init, self.bound = cfg["zero_init"], cfg["bound"]
         self.nominal = kwargs.get("params") or DEFAULT_PARAMS
         self.target_speed = kwargs.get("target_speed")
@@ -141,8 +183,14 @@ class ResidualBase:
 
     def config(self) -> dict[str, Any]:
         """The ``residual`` hyperparameter this base was built from."""
-        return {"base": self.base, "base_kwargs": dict(self.base_kwargs), "scale": self.scale, "warmup": self.warmup,
-                "zero_init": self.zero_init, "bound": self.bound}  # fmt: skip
+        return {
+            "base": self.base,
+            "base_kwargs": dict(self.base_kwargs),
+            "scale": self.scale,
+            "warmup": self.warmup,
+            "zero_init": self.zero_init,
+            "bound": self.bound,
+        }
 
     # ------------------------------------------------------------------ designs
     def design(self, observation: np.ndarray | None):
@@ -161,9 +209,15 @@ class ResidualBase:
                 p = plant_from_entries(entries, self.nominal)
             except ValueError:
                 self.design_failures += 1
-        extra = None if observation is None else np.asarray(observation, dtype=np.float64)[OBS_DIM : self.n_task_obs]
+        extra = (
+            None
+            if observation is None
+            else np.asarray(observation, dtype=np.float64)[OBS_DIM : self.n_task_obs]
+        )
 
-        def target(q) -> float:  # (at the episode's start: beta = 0, so the task frame's beta is -theta; rho: q's)
+        def target(
+            q,
+        ) -> float:  # (at the episode's start: beta = 0, so the task frame's beta is -theta; rho: q's)
             if not self.task.target_position:
                 return 0.0
             return math.pi / 2 if extra is None else float(-self.task.beta_from_extra(extra, q))
@@ -186,8 +240,16 @@ class ResidualBase:
         if key in self._designs:
             self._designs.move_to_end(key)
             return self._designs[key]
-        ctrl = make_baseline(self.base, p, target_speed=self.target_speed, task=self.task, sensors=self.sensors,
-                             theta=theta, **design_kwargs(self.base, measured), **self.base_kwargs)  # fmt: skip
+        ctrl = make_baseline(
+            self.base,
+            p,
+            target_speed=self.target_speed,
+            task=self.task,
+            sensors=self.sensors,
+            theta=theta,
+            **design_kwargs(self.base, measured),
+            **self.base_kwargs,
+        )
         self._designs[key] = ctrl
         if len(self._designs) > DESIGN_CACHE:
             self._designs.popitem(last=False)
@@ -204,7 +266,11 @@ class ResidualBase:
         single = obs.ndim == 1
         obs = obs[None] if single else obs
         n = obs.shape[0]
-        start = np.zeros(n, dtype=bool) if episode_start is None else np.asarray(episode_start, dtype=bool).reshape(n)
+        start = (
+            np.zeros(n, dtype=bool)
+            if episode_start is None
+            else np.asarray(episode_start, dtype=bool).reshape(n)
+        )
         if len(self._ctrl) != n:
             self._ctrl, self._state, start = [None] * n, None, np.ones(n, dtype=bool)
         ctrl = list(self._ctrl)
@@ -327,7 +393,9 @@ def critic_warmup(steps: int):
         def _actor(self):
             pol = self.model.policy
             params = [*pol.mlp_extractor.policy_net.parameters(), *pol.action_net.parameters()]
-            return params + ([pol.log_std] if isinstance(getattr(pol, "log_std", None), th.nn.Parameter) else [])
+            return params + (
+                [pol.log_std] if isinstance(getattr(pol, "log_std", None), th.nn.Parameter) else []
+            )
 
         def _on_training_start(self) -> None:
             self._set(self.model.num_timesteps >= steps)

@@ -24,12 +24,36 @@ from agents.rl.config import TrainConfig
 LOCK_NAME = ".train.lock"
 CONFIG_NAME = "config.yml"
 #: What a run leaves in its folder (removed by ``overwrite``): files, globs and folders.
-RUN_FILES = ("config.yml", "summary.yml", "kickstart.yml", "evaluations.npz", "eval_yardsticks.csv",
-             "metrics.json", "metrics.md", "model*.zip", "model*.pkl", "best_model*", "*.png")
+RUN_FILES = (
+    "config.yml",
+    "summary.yml",
+    "kickstart.yml",
+    "evaluations.npz",
+    "eval_yardsticks.csv",
+    "metrics.json",
+    "metrics.md",
+    "model*.zip",
+    "model*.pkl",
+    "best_model*",
+    "*.png",
+)
 RUN_DIRS = ("checkpoints",)
 #: config.yml keys that map onto TrainConfig fields of the same name.
-CONFIG_FIELDS = ("algo", "env_id", "seed", "n_timesteps", "n_envs", "vec_env", "device", "eval_freq",
-                 "eval_episodes", "eval_horizon", "save_freq", "torch_threads", "tensorboard")
+CONFIG_FIELDS = (
+    "algo",
+    "env_id",
+    "seed",
+    "n_timesteps",
+    "n_envs",
+    "vec_env",
+    "device",
+    "eval_freq",
+    "eval_episodes",
+    "eval_horizon",
+    "save_freq",
+    "torch_threads",
+    "tensorboard",
+)
 
 
 def run_dir_of(resume: Path) -> Path:
@@ -94,13 +118,17 @@ def own_run_dir(run_dir: Path, resume: bool = False, overwrite: bool = False) ->
     try:
         lock.acquire(timeout=0)
     except Timeout:
-        raise ValueError(f"{run_dir} is in use by another run (lock {run_dir / LOCK_NAME} is held); "
-                         "wait for it to finish or choose another --out") from None
+        raise ValueError(
+            f"{run_dir} is in use by another run (lock {run_dir / LOCK_NAME} is held); "
+            "wait for it to finish or choose another --out"
+        ) from None
     try:
         if not resume and (run_dir / CONFIG_NAME).exists():
             if not overwrite:
-                raise ValueError(f"{run_dir} already holds a run ({CONFIG_NAME}); continue it with "
-                                 f"--resume {run_dir}, choose another --out, or pass --overwrite to replace it")
+                raise ValueError(
+                    f"{run_dir} already holds a run ({CONFIG_NAME}); continue it with "
+                    f"--resume {run_dir}, choose another --out, or pass --overwrite to replace it"
+                )
             clear_run(run_dir)
         yield run_dir
     finally:

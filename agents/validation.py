@@ -40,8 +40,14 @@ RANGES: dict[str, tuple[float | None, float | None, bool, bool]] = {
     "n_timesteps": (1, None, False, False),
 }
 #: Constructor arguments that train.py sets from its flags (not hyperparameters).
-FROM_FLAGS = {"seed": "--seed", "device": "--device", "verbose": "-v", "tensorboard_log": "--tensorboard",
-              "env": "--env", "_init_setup_model": None}
+FROM_FLAGS = {
+    "seed": "--seed",
+    "device": "--device",
+    "verbose": "-v",
+    "tensorboard_log": "--tensorboard",
+    "env": "--env",
+    "_init_setup_model": None,
+}
 #: ``normalize``'s keys (VecNormalize's arguments; ``gamma`` comes from the hyperparameters).
 NORMALIZE_KEYS = ("norm_obs", "norm_reward", "clip_obs", "clip_reward", "epsilon", "norm_obs_keys")
 NOISE_TYPES = (None, "normal", "ornstein-uhlenbeck")
@@ -80,13 +86,16 @@ def _in_range(key: str, value: Any) -> None:
     if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
         raise ValueError(f"hyperparameter {key} must be a finite number, got {value!r}")
     bad = (lo is not None and (value <= lo if lo_open else value < lo)) or (
-        hi is not None and (value >= hi if hi_open else value > hi))
+        hi is not None and (value >= hi if hi_open else value > hi)
+    )
     if bad:
         interval = f"{'(' if lo_open else '['}{lo if lo is not None else '-inf'}, {hi if hi is not None else 'inf'}{')' if hi_open or hi is None else ']'}"
         raise ValueError(f"hyperparameter {key} must be in {interval}, got {value!r}")
 
 
-def check_hyperparams(algo: str, algo_cls: type, hp: Mapping[str, Any], special: tuple[str, ...]) -> dict[str, Any]:
+def check_hyperparams(
+    algo: str, algo_cls: type, hp: Mapping[str, Any], special: tuple[str, ...]
+) -> dict[str, Any]:
     """``hp`` checked for ``algo_cls`` (see the module docstring); returns it with integral floats as ints.
 
     ``special`` are the keys handled by :mod:`agents.rl` rather than the constructor.
@@ -99,7 +108,9 @@ def check_hyperparams(algo: str, algo_cls: type, hp: Mapping[str, Any], special:
     for key, value in hp.items():
         if key in FROM_FLAGS:
             flag = FROM_FLAGS[key]
-            raise ValueError(f"hyperparameter {key} is not a hyperparameter" + (f": set it with {flag}" if flag else ""))
+            raise ValueError(
+                f"hyperparameter {key} is not a hyperparameter" + (f": set it with {flag}" if flag else "")
+            )
         if key not in defaults and key not in special:
             known = sorted(set(defaults) - set(FROM_FLAGS) | set(special))
             raise ValueError(f"unknown hyperparameter {key!r} for {algo}; known: {', '.join(known)}")
@@ -111,7 +122,9 @@ def check_hyperparams(algo: str, algo_cls: type, hp: Mapping[str, Any], special:
         out[key] = value
     normalize = out.get("normalize")
     if normalize not in (None, False) and not isinstance(normalize, Mapping):
-        raise ValueError(f"hyperparameter normalize must be a mapping of {NORMALIZE_KEYS} or false, got {normalize!r}")
+        raise ValueError(
+            f"hyperparameter normalize must be a mapping of {NORMALIZE_KEYS} or false, got {normalize!r}"
+        )
     if isinstance(normalize, Mapping):
         unknown = sorted(set(normalize) - set(NORMALIZE_KEYS))
         if unknown:
@@ -122,7 +135,9 @@ def check_hyperparams(algo: str, algo_cls: type, hp: Mapping[str, Any], special:
         if out.get(key) is not None and not isinstance(out[key], Mapping):
             raise ValueError(f"hyperparameter {key} must be a mapping, got {out[key]!r}")
     if "hold_load_init" in out and not isinstance(out["hold_load_init"], bool):
-        raise ValueError(f"hyperparameter hold_load_init must be true or false, got {out['hold_load_init']!r}")
+        raise ValueError(
+            f"hyperparameter hold_load_init must be true or false, got {out['hold_load_init']!r}"
+        )
     demo_config(out.get("demo_starts"))
     kick_config(out.get("kickstart"))
     return out

@@ -26,8 +26,17 @@ LABEL_HEIGHT = 20
 
 def states_of(rollout: Rollout) -> np.ndarray:
     """The plant states ``(T, 9)`` of a single rollout (``alpha .. psi, alpha' .. psi', M``)."""
-    cols = [rollout.alpha, rollout.beta, rollout.phi, rollout.psi,
-            rollout.alpha_d, rollout.beta_d, rollout.phi_d, rollout.psi_d, rollout.M]  # fmt: skip
+    cols = [
+        rollout.alpha,
+        rollout.beta,
+        rollout.phi,
+        rollout.psi,
+        rollout.alpha_d,
+        rollout.beta_d,
+        rollout.phi_d,
+        rollout.psi_d,
+        rollout.M,
+    ]
     return np.stack([np.asarray(c, dtype=np.float64) for c in cols], axis=-1)
 
 
@@ -37,7 +46,9 @@ def sample_times(rollout: Rollout, seconds: float, fps: float) -> np.ndarray:
     return np.arange(int(np.floor(end * fps + 1e-9)) + 1) / fps
 
 
-def panel_frames(rollout: Rollout, params: CraneParams, target_speed: float, times: np.ndarray, label: str) -> list[Image.Image]:
+def panel_frames(
+    rollout: Rollout, params: CraneParams, target_speed: float, times: np.ndarray, label: str
+) -> list[Image.Image]:
     """One labelled panel per time in ``times`` (the rollout's nearest recorded state at or after it)."""
     x = states_of(rollout)
     idx = np.minimum(np.searchsorted(rollout.t, times - 1e-9), len(rollout.t) - 1)
@@ -69,7 +80,9 @@ def write_gif(frames: Sequence[Image.Image], path: Path, fps: float) -> Path:
     """An endlessly looping GIF at ``fps`` (Pillow; one shared 64-colour palette keeps it small)."""
     palette = frames[0].quantize(colors=64)
     images = [f.quantize(palette=palette, dither=Image.Dither.NONE) for f in frames]
-    images[0].save(path, save_all=True, append_images=images[1:], duration=round(1000 / fps), loop=0, optimize=True)
+    images[0].save(
+        path, save_all=True, append_images=images[1:], duration=round(1000 / fps), loop=0, optimize=True
+    )
     return path
 
 
@@ -80,7 +93,9 @@ def write_mp4(frames: Sequence[Image.Image], path: Path, fps: float) -> Path | N
         import imageio_ffmpeg  # noqa: F401
     except ImportError:
         return None
-    with imageio.get_writer(path, fps=fps, codec="libx264", macro_block_size=2, ffmpeg_log_level="error") as writer:
+    with imageio.get_writer(
+        path, fps=fps, codec="libx264", macro_block_size=2, ffmpeg_log_level="error"
+    ) as writer:
         for f in frames:
             writer.append_data(np.asarray(f))
     return path
@@ -117,7 +132,10 @@ def write_videos(
     target = params.omega_star if target_speed is None else float(target_speed)
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
-    panels = {name: panel_frames(r, params, target, sample_times(r, seconds, fps), name) for name, r in rollouts.items()}
+    panels = {
+        name: panel_frames(r, params, target, sample_times(r, seconds, fps), name)
+        for name, r in rollouts.items()
+    }
     paths: list[Path] = []
     for name in rollouts:
         seqs = [panels[name]] if reference in (None, name) else [panels[name], panels[reference]]
@@ -129,7 +147,9 @@ def write_videos(
     return paths
 
 
-def video_rollouts(controllers: Mapping[str, Any], params: CraneParams, horizon: float, **kwargs: Any) -> dict[str, Rollout]:
+def video_rollouts(
+    controllers: Mapping[str, Any], params: CraneParams, horizon: float, **kwargs: Any
+) -> dict[str, Rollout]:
     """The rollout of each controller (:func:`agents.evaluation.evaluate_controller`, same arguments)."""
     from agents.evaluation import evaluate_controller
 

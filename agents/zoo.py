@@ -39,6 +39,7 @@ def policy_kwargs_code(policy_kwargs: dict[str, Any]) -> str:
     Raises:
         ValueError: for an unknown ``activation_fn`` name.
     """
+
     def code(key: str | None, value: Any) -> str:
         if key == "activation_fn" and isinstance(value, str):
             return f"nn.{_activation(value).__name__}"
@@ -87,7 +88,9 @@ def zoo_yaml(algo: str) -> str:
     )
     omitted = omitted_envs(algo)
     if omitted:
-        header += "# Left out (train.py only):\n" + "".join(f"#   {env_id}: {why}\n" for env_id, why in omitted.items())
+        header += "# Left out (train.py only):\n" + "".join(
+            f"#   {env_id}: {why}\n" for env_id, why in omitted.items()
+        )
     return header + yaml.safe_dump(zoo_hyperparams(algo), sort_keys=False, default_flow_style=None, width=120)
 
 
@@ -103,8 +106,12 @@ def write_zoo_configs(out_dir: Path = ZOO_DIR, algos: list[str] | None = None) -
 
 
 def main(argv: list[str] | None = None) -> int:
-    ap = argparse.ArgumentParser(description="Write the RL Zoo configurations agents/hyperparams/zoo/<algo>.yml")
-    ap.add_argument("--out", type=Path, default=ZOO_DIR, help="output folder (default: agents/hyperparams/zoo)")
+    ap = argparse.ArgumentParser(
+        description="Write the RL Zoo configurations agents/hyperparams/zoo/<algo>.yml"
+    )
+    ap.add_argument(
+        "--out", type=Path, default=ZOO_DIR, help="output folder (default: agents/hyperparams/zoo)"
+    )
     args = ap.parse_args(argv)
     for path in write_zoo_configs(args.out):
         print(f"wrote {path}")

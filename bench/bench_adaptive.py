@@ -59,14 +59,32 @@ def sweep(env_id: str, n: int, seed: int, schedules, sensors: str = "realistic")
         t0 = time.perf_counter()
         ttu = []
         for plant in plants:
-            ctrl = AdaptiveTracking(design_params(plant), identify_at=times, target_speed=plant.target_speed, task=task,
-                                    sensors=sensors, **design_kwargs("adaptive", plant.measured is not None))  # fmt: skip
-            _, m = evaluate_controller(ctrl, None, plant.horizon, env_id=env_id, seed=plant.seed, **sensor_kwargs(sensors))
+            ctrl = AdaptiveTracking(
+                design_params(plant),
+                identify_at=times,
+                target_speed=plant.target_speed,
+                task=task,
+                sensors=sensors,
+                **design_kwargs("adaptive", plant.measured is not None),
+            )
+            _, m = evaluate_controller(
+                ctrl, None, plant.horizon, env_id=env_id, seed=plant.seed, **sensor_kwargs(sensors)
+            )
             ttu.append(m["time_to_usable"])
         ratios = np.array([np.inf if t is None else t for t in ttu]) / np.array([p.limit for p in plants])
-        rows.append({"identify_at": list(times), **ratio_summary(ratios), "max": float(ratios.max()),
-                     "seconds_per_plant": (time.perf_counter() - t0) / n})  # fmt: skip
-        print(f"{times}: median {rows[-1]['ratio_median']:.3f}, p90 {rows[-1]['ratio_p90']:.3f}", file=sys.stderr, flush=True)
+        rows.append(
+            {
+                "identify_at": list(times),
+                **ratio_summary(ratios),
+                "max": float(ratios.max()),
+                "seconds_per_plant": (time.perf_counter() - t0) / n,
+            }
+        )
+        print(
+            f"{times}: median {rows[-1]['ratio_median']:.3f}, p90 {rows[-1]['ratio_p90']:.3f}",
+            file=sys.stderr,
+            flush=True,
+        )
     return rows
 
 
@@ -75,7 +93,9 @@ def main(argv=None) -> int:
     ap.add_argument("--env", default="SlewCraneRandom-v0")
     ap.add_argument("--plants", type=int, default=40)
     ap.add_argument("--seed", type=int, default=2000000)
-    ap.add_argument("--schedules", type=int, nargs="*", default=None, help="indices into SCHEDULES (default: all)")
+    ap.add_argument(
+        "--schedules", type=int, nargs="*", default=None, help="indices into SCHEDULES (default: all)"
+    )
     ap.add_argument("--out", type=Path, default=OUT)
     args = ap.parse_args(argv)
     chosen = SCHEDULES if args.schedules is None else [SCHEDULES[i] for i in args.schedules]
@@ -83,10 +103,17 @@ def main(argv=None) -> int:
     print(f"\n## adaptive on {args.plants} plants of {args.env} (seeds {args.seed} on), realistic sensors")
     print("| identify_at [s] | median | p90 | max | usable | s/plant |\n|---|---:|---:|---:|---:|---:|")
     for r in rows:
-        print(f"| {', '.join(f'{t:g}' for t in r['identify_at'])} | {r['ratio_median']:.3f} | {r['ratio_p90']:.3f} | "
-              f"{r['max']:.3f} | {r['usable_fraction']:.2f} | {r['seconds_per_plant']:.2f} |")
+        print(
+            f"| {', '.join(f'{t:g}' for t in r['identify_at'])} | {r['ratio_median']:.3f} | {r['ratio_p90']:.3f} | "
+            f"{r['max']:.3f} | {r['usable_fraction']:.2f} | {r['seconds_per_plant']:.2f} |"
+        )
     data = json.loads(args.out.read_text()) if args.out.exists() else {}
-    data[args.env] = {"plants": args.plants, "seed": args.seed, "sensors": "realistic", "rows": [json_row(r) for r in rows]}
+    data[args.env] = {
+        "plants": args.plants,
+        "seed": args.seed,
+        "sensors": "realistic",
+        "rows": [json_row(r) for r in rows],
+    }
     args.out.write_text(json.dumps(data, indent=2) + "\n")
     return 0
 

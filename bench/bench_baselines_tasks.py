@@ -46,7 +46,9 @@ def measure(task: str, deg: float | None) -> dict:
 
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--angles", type=float, nargs="+", default=[30.0, 90.0, 180.0], help="move targets [degrees]")
+    ap.add_argument(
+        "--angles", type=float, nargs="+", default=[30.0, 90.0, 180.0], help="move targets [degrees]"
+    )
     ap.add_argument("--out", type=Path, default=Path(__file__).with_name("results_baselines_tasks.json"))
     args = ap.parse_args(argv)
     if any(not (0.0 < a <= 360.0) for a in args.angles):
@@ -55,14 +57,18 @@ def main(argv: list[str] | None = None) -> int:
     for a in args.angles:
         results[f"move_{a:g}"] = measure("move", a)
     fmt = lambda v, f: "-" if v is None else format(v, f)  # noqa: E731
-    print("| case | controller | time_to_usable [s] | LP limit [s] | ratio | residual sway [cm] | peak speed [omega*] |")
+    print(
+        "| case | controller | time_to_usable [s] | LP limit [s] | ratio | residual sway [cm] | peak speed [omega*] |"
+    )
     print("|---|---|---:|---:|---:|---:|---:|")
     for case, r in results.items():
         for name, c in r["controllers"].items():
             ttu = c["time_to_usable"]
-            print(f"| {case} | {name} | {fmt(ttu, '.2f')} | {r['lp_limit_s']:.2f} | "
-                  f"{fmt(None if ttu is None else ttu / r['lp_limit_s'], '.2f')} | {100 * c['residual_sway_m']:.2f} | "
-                  f"{fmt(c['peak_speed_over_omega'], '.4f')} |")  # fmt: skip
+            print(
+                f"| {case} | {name} | {fmt(ttu, '.2f')} | {r['lp_limit_s']:.2f} | "
+                f"{fmt(None if ttu is None else ttu / r['lp_limit_s'], '.2f')} | {100 * c['residual_sway_m']:.2f} | "
+                f"{fmt(c['peak_speed_over_omega'], '.4f')} |"
+            )
     args.out.write_text(json.dumps(results, indent=2) + "\n")
     return 0
 

@@ -49,7 +49,13 @@ print(single, vector)
 
 
 def measure(src: Path) -> tuple[float, float]:
-    out = subprocess.run([sys.executable, "-c", PROBE, str(src)], capture_output=True, text=True, check=True, cwd=tempfile.gettempdir())
+    out = subprocess.run(
+        [sys.executable, "-c", PROBE, str(src)],
+        capture_output=True,
+        text=True,
+        check=True,
+        cwd=tempfile.gettempdir(),
+    )
     single, vector = (float(x) for x in out.stdout.split())
     return single, vector
 
@@ -62,7 +68,11 @@ def main(argv: list[str] | None = None) -> int:
     args = ap.parse_args(argv)
     with tempfile.TemporaryDirectory() as tmp:
         base = Path(tmp) / "base"
-        subprocess.run(["git", "-C", str(ROOT), "worktree", "add", "--detach", str(base), args.base], check=True, capture_output=True)
+        subprocess.run(
+            ["git", "-C", str(ROOT), "worktree", "add", "--detach", str(base), args.base],
+            check=True,
+            capture_output=True,
+        )
         try:
             runs: dict[str, list[tuple[float, float]]] = {"base": [], "this": []}
             for _ in range(args.rounds):
@@ -74,7 +84,9 @@ def main(argv: list[str] | None = None) -> int:
     print(f"{'':10} {'single env [steps/s]':>22} {'vector env x1024 [env-steps/s]':>32}")
     for k, (s, v) in best.items():
         print(f"{k:10} {s:22,.0f} {v:32,.0f}")
-    print(f"this / base: single {best['this'][0] / best['base'][0]:.3f}, vector {best['this'][1] / best['base'][1]:.3f}")
+    print(
+        f"this / base: single {best['this'][0] / best['base'][0]:.3f}, vector {best['this'][1] / best['base'][1]:.3f}"
+    )
     args.out.write_text(json.dumps({"base": args.base, "rounds": runs, "best": best}, indent=2))
     return 0
 

@@ -68,7 +68,9 @@ def best_rate(step, batch: int, steps: int, repeats: int) -> float:
     return best
 
 
-def vector_rates(env_ids: tuple[str, ...], num_envs: int, steps: int, repeats: int, burst: int) -> dict[str, float]:
+def vector_rates(
+    env_ids: tuple[str, ...], num_envs: int, steps: int, repeats: int, burst: int
+) -> dict[str, float]:
     """Env-steps/s of the native vector envs ``env_ids`` (autoresets included), measured in turns:
     bursts of ``burst`` steps of each env in a row, ``repeats * steps / burst`` rounds; the best
     burst of each env counts (so that the envs compared see the same load)."""

@@ -53,7 +53,8 @@ def main(argv: list[str] | None = None) -> int:
     table_s = time.perf_counter() - t0
 
     def peak_and_tv(u: np.ndarray, theta: float) -> tuple[float, float]:  # (the plan's states: its reference)
-        peak = Reference.simulate(P, u, w, CONTROL_DT, move, theta).x[:, 5].max()  # (then rest, at the target)
+        # (then rest, at the target)
+        peak = Reference.simulate(P, u, w, CONTROL_DT, move, theta).x[:, 5].max()
         tv = np.abs(np.diff(np.r_[P.M0, u, P.M0])).sum() / P.M_max
         return float(peak / w), float(tv)
 
@@ -61,28 +62,51 @@ def main(argv: list[str] | None = None) -> int:
     for deg in args.angles:
         theta = math.radians(deg)
         t = time.perf_counter()
-        new = lp_plan(P, task=move, theta=math.radians(deg + 0.37), limits=limits)  # (a target not seen before)
+        # (a target not seen before)
+        new = lp_plan(P, task=move, theta=math.radians(deg + 0.37), limits=limits)
         design_s = time.perf_counter() - t
         plan = lp_plan(P, task=move, theta=theta, limits=limits)
         t = time.perf_counter()
         lp = lp_plan(P, task=move, theta=theta)
         lp_s = time.perf_counter() - t
         peak, tv = peak_and_tv(plan.commands, theta)
-        rows.append({"angle_deg": deg, "plan_s": plan.seconds, "lp_limit_s": lp.seconds, "over_lp": plan.seconds / lp.seconds,
-                     "terminal_error": plan.terminal_error, "peak_speed_over_omega": peak, "total_variation": tv,
-                     "lp_total_variation": peak_and_tv(lp.commands, theta)[1], "design_new_target_s": design_s,
-                     "new_target_plan_s": new.seconds, "lp_plan_s_wall": lp_s})  # fmt: skip
-    out = {"free_ends_s": args.free_ends, "table_fill_s": table_s, "table_lengths": [k_lo - 1, k_hi],
-           "load_average_1min": load, "rows": rows}  # fmt: skip
-    print(f"free_ends {args.free_ends} s: table of plan lengths {k_lo - 1}-{k_hi} filled in {table_s:.1f} s "
-          f"(load average {load:.2f})")  # fmt: skip
-    print("| angle [deg] | plan [s] | LP limit [s] | / LP | terminal error | peak / omega* | total variation (LP's) "
-          "| new target's design [s] | plain LP [s wall] |")
+        rows.append(
+            {
+                "angle_deg": deg,
+                "plan_s": plan.seconds,
+                "lp_limit_s": lp.seconds,
+                "over_lp": plan.seconds / lp.seconds,
+                "terminal_error": plan.terminal_error,
+                "peak_speed_over_omega": peak,
+                "total_variation": tv,
+                "lp_total_variation": peak_and_tv(lp.commands, theta)[1],
+                "design_new_target_s": design_s,
+                "new_target_plan_s": new.seconds,
+                "lp_plan_s_wall": lp_s,
+            }
+        )
+    out = {
+        "free_ends_s": args.free_ends,
+        "table_fill_s": table_s,
+        "table_lengths": [k_lo - 1, k_hi],
+        "load_average_1min": load,
+        "rows": rows,
+    }
+    print(
+        f"free_ends {args.free_ends} s: table of plan lengths {k_lo - 1}-{k_hi} filled in {table_s:.1f} s "
+        f"(load average {load:.2f})"
+    )
+    print(
+        "| angle [deg] | plan [s] | LP limit [s] | / LP | terminal error | peak / omega* | total variation (LP's) "
+        "| new target's design [s] | plain LP [s wall] |"
+    )
     print("|---|---|---|---|---|---|---|---|---|")
     for r in rows:
-        print(f"| {r['angle_deg']:g} | {r['plan_s']:.2f} | {r['lp_limit_s']:.2f} | {r['over_lp']:.3f} | {r['terminal_error']:.1e} "
-              f"| {r['peak_speed_over_omega']:.4f} | {r['total_variation']:.1f} ({r['lp_total_variation']:.1f}) "
-              f"| {r['design_new_target_s']:.3f} | {r['lp_plan_s_wall']:.1f} |")  # fmt: skip
+        print(
+            f"| {r['angle_deg']:g} | {r['plan_s']:.2f} | {r['lp_limit_s']:.2f} | {r['over_lp']:.3f} | {r['terminal_error']:.1e} "
+            f"| {r['peak_speed_over_omega']:.4f} | {r['total_variation']:.1f} ({r['lp_total_variation']:.1f}) "
+            f"| {r['design_new_target_s']:.3f} | {r['lp_plan_s_wall']:.1f} |"
+        )
     args.out.write_text(json.dumps(out, indent=2) + "\n")
     return 0
 

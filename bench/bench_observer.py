@@ -49,8 +49,12 @@ from crane_env.tasks import make_task
 
 CONTROLLERS = ("lqr", "tracking")
 #: variant -> (sensors, observer, process noise)
-VARIANTS = {"ideal": ("ideal", None, None), "raw": ("realistic", False, None), "observer": ("realistic", None, None),
-            "observer-swing": ("realistic", None, {"swing": 0.3})}  # fmt: skip
+VARIANTS = {
+    "ideal": ("ideal", None, None),
+    "raw": ("realistic", False, None),
+    "observer": ("realistic", None, None),
+    "observer-swing": ("realistic", None, {"swing": 0.3}),
+}
 #: The process-noise grid of ``--sweep`` and its plants.
 SWEEP_TORQUE = (0.002, 0.01)  # (the default: 0.002, 0.01)
 SWEEP_RATE = (0.01, 0.03, 0.1)
@@ -76,21 +80,43 @@ def draw_plants(task: str, seeds) -> list[dict]:
         blind.reset(seed=int(s))
         assert blind.unwrapped.params == plant, "the random and the informed env must draw the same plant"
         blind.close()
-        out.append({"seed": int(s), "plant": plant, "measured": measured, "limit": lp_limit(plant, task=task)[0]})
+        out.append(
+            {"seed": int(s), "plant": plant, "measured": measured, "limit": lp_limit(plant, task=task)[0]}
+        )
     return out
 
 
-def run(name: str, design, task: str, case: str, seed: int, sensors: str, observer, limit: float,
-        process_noise=None) -> dict:  # fmt: skip
+def run(
+    name: str,
+    design,
+    task: str,
+    case: str,
+    seed: int,
+    sensors: str,
+    observer,
+    limit: float,
+    process_noise=None,
+) -> dict:
     """One episode's figures."""
     t = make_task(task)
-    c = make_baseline(name, design, task=task, sensors=sensors, observer=observer, process_noise=process_noise)
+    c = make_baseline(
+        name, design, task=task, sensors=sensors, observer=observer, process_noise=process_noise
+    )
     env_id = env_ids(task)[case]
-    _, m = evaluate_controller(c, None, t.horizon(DEFAULT_PARAMS, DEFAULT_PARAMS.omega_star, 0.0), env_id=env_id,
-                               seed=seed, sensors=sensors)  # fmt: skip
+    _, m = evaluate_controller(
+        c,
+        None,
+        t.horizon(DEFAULT_PARAMS, DEFAULT_PARAMS.omega_star, 0.0),
+        env_id=env_id,
+        seed=seed,
+        sensors=sensors,
+    )
     ttu = m["time_to_usable"]
-    return {"time_to_usable": ttu, "ratio": None if ttu is None else ttu / limit,
-            "torque_rate_integral": m["torque_rate_integral"]}  # fmt: skip
+    return {
+        "time_to_usable": ttu,
+        "ratio": None if ttu is None else ttu / limit,
+        "torque_rate_integral": m["torque_rate_integral"],
+    }
 
 
 def summary(runs: list[dict]) -> dict:
@@ -98,24 +124,49 @@ def summary(runs: list[dict]) -> dict:
     r = np.array([np.inf if x["ratio"] is None else x["ratio"] for x in runs])
 
     def pct(q: float) -> float | None:
-        v = float(np.percentile(r, q, method="inverted_cdf"))  # (nearest rank: an infinite one stays infinite)
+        # (nearest rank: an infinite one stays infinite)
+        v = float(np.percentile(r, q, method="inverted_cdf"))
         return round(v, 3) if np.isfinite(v) else None
 
-    return {"usable_fraction": round(float(np.mean(np.isfinite(r))), 3), "median_ratio": pct(50), "p90_ratio": pct(90),
-            "median_torque_rate_integral": float(np.median([x["torque_rate_integral"] for x in runs]))}  # fmt: skip
+    return {
+        "usable_fraction": round(float(np.mean(np.isfinite(r))), 3),
+        "median_ratio": pct(50),
+        "p90_ratio": pct(90),
+        "median_torque_rate_integral": float(np.median([x["torque_rate_integral"] for x in runs])),
+    }
 
 
 def measure(task: str, plants: list[dict], variants=VARIANTS) -> dict:
     """Every controller, variant and case of ``task``: per-plant runs and their summaries."""
     nominal_limit = lp_limit(DEFAULT_PARAMS, task=task)[0]
-    out: dict = {"nominal_lp_limit_s": nominal_limit, "plants": [
-        {"seed": p["seed"], "lp_limit_s": p["limit"], **{k: getattr(p["plant"], k) for k in ("m", "m1", "l", "l1", "rho", "c")}}
-        for p in plants], "results": {}}  # fmt: skip
+    out: dict = {
+        "nominal_lp_limit_s": nominal_limit,
+        "plants": [
+            {
+                "seed": p["seed"],
+                "lp_limit_s": p["limit"],
+                **{k: getattr(p["plant"], k) for k in ("m", "m1", "l", "l1", "rho", "c")},
+            }
+            for p in plants
+        ],
+        "results": {},
+    }
     for name, (variant, spec) in itertools.product(CONTROLLERS, variants.items()):
         res = {"nominal": run(name, None, task, "nominal", 0, *spec[:2], nominal_limit, spec[2])}
         for case in ("blind", "informed"):
-            runs = [run(name, None if case == "blind" else p["measured"], task, case, p["seed"], *spec[:2], p["limit"],
-                        spec[2]) for p in plants]  # fmt: skip
+            runs = [
+                run(
+                    name,
+                    None if case == "blind" else p["measured"],
+                    task,
+                    case,
+                    p["seed"],
+                    *spec[:2],
+                    p["limit"],
+                    spec[2],
+                )
+                for p in plants
+            ]
             res[case] = {"summary": summary(runs), "runs": runs}
         out["results"][f"{name}/{variant}"] = res
     return out
@@ -123,10 +174,13 @@ def measure(task: str, plants: list[dict], variants=VARIANTS) -> dict:
 
 def table(task: str, r: dict) -> str:
     fmt = lambda v, f: "-" if v is None else format(v, f)  # noqa: E731
-    lines = [f"### {task} (nominal LP limit {r['nominal_lp_limit_s']:.2f} s; {len(r['plants'])} plants)", "",
-             "| controller | nominal ttu [s] | nominal TRI [MN m] | blind usable | blind median / p90 ratio | "
-             "blind TRI [MN m] | informed usable | informed median / p90 ratio | informed TRI [MN m] |",
-             "|---|---:|---:|---:|---:|---:|---:|---:|---:|"]  # fmt: skip
+    lines = [
+        f"### {task} (nominal LP limit {r['nominal_lp_limit_s']:.2f} s; {len(r['plants'])} plants)",
+        "",
+        "| controller | nominal ttu [s] | nominal TRI [MN m] | blind usable | blind median / p90 ratio | "
+        "blind TRI [MN m] | informed usable | informed median / p90 ratio | informed TRI [MN m] |",
+        "|---|---:|---:|---:|---:|---:|---:|---:|---:|",
+    ]
     for key, res in r["results"].items():
         n, b, i = res["nominal"], res["blind"]["summary"], res["informed"]["summary"]
         lines.append(
@@ -144,13 +198,25 @@ def sweep() -> list[dict]:
     rows = []
     for tq, rate in itertools.product(SWEEP_TORQUE, SWEEP_RATE):
         r = measure("start", plants, {"observer": ("realistic", None, {"torque": tq, "rate": rate})})
-        rows.append({"process_noise": {"torque": tq, "rate": rate}, **{
-            k: {"nominal": v["nominal"], "blind": v["blind"]["summary"], "informed": v["informed"]["summary"]}
-            for k, v in r["results"].items()}})  # fmt: skip
+        rows.append(
+            {
+                "process_noise": {"torque": tq, "rate": rate},
+                **{
+                    k: {
+                        "nominal": v["nominal"],
+                        "blind": v["blind"]["summary"],
+                        "informed": v["informed"]["summary"],
+                    }
+                    for k, v in r["results"].items()
+                },
+            }
+        )
     return rows
 
 
-def lqg_radius(K: np.ndarray, plant, F: np.ndarray, B: np.ndarray, LC: np.ndarray, dt: float = CONTROL_DT) -> float:
+def lqg_radius(
+    K: np.ndarray, plant, F: np.ndarray, B: np.ndarray, LC: np.ndarray, dt: float = CONTROL_DT
+) -> float:
     """The spectral radius of the linearised LQR start-up loop on ``plant`` with one period of delay:
     the estimate ``s_k = F post + B u_(k-1)``, ``post = (I - LC) s_(k-1) + LC z_(k-1)`` (the filter's
     update on the delayed reading of the true ``z``; ``LC = I``: the delayed state read exactly),
@@ -191,12 +257,17 @@ def linear() -> dict:
         M[:8, :8], M[:8, 8] = mp.F - np.outer(mp.g, K[:8]), -mp.g * K[8]
         M[8, 8], M[8, Z_BETA_D] = 1.0, CONTROL_DT
         full.append(float(np.max(np.abs(np.linalg.eigvals(M)))))
-    rows = {"full state": full, "delayed state, predicted": [lqg_radius(K, p, m.F, m.g, np.eye(8)) for p in plants]}
+    rows = {
+        "full state": full,
+        "delayed state, predicted": [lqg_radius(K, p, m.F, m.g, np.eye(8)) for p in plants],
+    }
     for swing in LINEAR_SWING:
         ob = make_baseline("lqr", sensors="realistic", process_noise={"swing": swing}).observer
         rows[f"kalman filter, swing={swing:g}"] = [lqg_radius(K, p, ob.A, ob.B, ob.L @ ob.C) for p in plants]
-    return {k: {"unstable": int(np.sum(np.array(v) > 1.0)), "of": len(v), "worst_radius": round(max(v), 5)}
-            for k, v in rows.items()}  # fmt: skip
+    return {
+        k: {"unstable": int(np.sum(np.array(v) > 1.0)), "of": len(v), "worst_radius": round(max(v), 5)}
+        for k, v in rows.items()
+    }
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -219,19 +290,25 @@ def main(argv: list[str] | None = None) -> int:
         print(table(task, results[task]) + "\n", flush=True)
     if args.sweep:
         results["sweep"] = sweep()
-        print("| process noise (torque, rate) | controller | nominal ttu [s] | nominal TRI [MN m] | blind usable | "
-              "blind median ratio | informed usable | informed median ratio |")  # fmt: skip
+        print(
+            "| process noise (torque, rate) | controller | nominal ttu [s] | nominal TRI [MN m] | blind usable | "
+            "blind median ratio | informed usable | informed median ratio |"
+        )
         print("|---|---|---:|---:|---:|---:|---:|---:|")
         for row in results["sweep"]:
             pn = row["process_noise"]
             for key in (k for k in row if k != "process_noise"):
                 v = row[key]
-                print(f"| {pn['torque']}, {pn['rate']} | {key} | {v['nominal']['time_to_usable']} | "
-                      f"{v['nominal']['torque_rate_integral'] / 1e6:.2f} | {v['blind']['usable_fraction']:.2f} | "
-                      f"{v['blind']['median_ratio']} | {v['informed']['usable_fraction']:.2f} | {v['informed']['median_ratio']} |")
+                print(
+                    f"| {pn['torque']}, {pn['rate']} | {key} | {v['nominal']['time_to_usable']} | "
+                    f"{v['nominal']['torque_rate_integral'] / 1e6:.2f} | {v['blind']['usable_fraction']:.2f} | "
+                    f"{v['blind']['median_ratio']} | {v['informed']['usable_fraction']:.2f} | {v['informed']['median_ratio']} |"
+                )
     if args.linear:
         results["linear"] = linear()
-        print("\n| blind LQR start-up, linearised | unstable plants | worst spectral radius |\n|---|---:|---:|")
+        print(
+            "\n| blind LQR start-up, linearised | unstable plants | worst spectral radius |\n|---|---:|---:|"
+        )
         for k, v in results["linear"].items():
             print(f"| {k} | {v['unstable']} of {v['of']} | {v['worst_radius']} |")
     results["wall_s"] = round(time.perf_counter() - t0, 1)

@@ -85,9 +85,7 @@ def run(seconds: float) -> dict:
         t_sim = wall_time(lambda: simulate_direct_start(p, 30.0, 1e-3))
         t_paper = wall_time(lambda: reproduce_paper(tmp), repeats=2)
     return {
-        "rates": [
-            {"what": w, "batch": b, "calls_per_s": c, "state_steps_per_s": s} for w, b, c, s in rows
-        ],
+        "rates": [{"what": w, "batch": b, "calls_per_s": c, "state_steps_per_s": s} for w, b, c, s in rows],
         "direct_start_30s": {"simulate_s": t_sim, "reproduce_paper_s": t_paper, "rk4_steps": 30000},
         "notes": {
             "rk4_substep": f"rk4_step(torque_drive_rhs) with h = {h} s, one call = one substep of the whole batch",
@@ -114,7 +112,9 @@ def main(argv: list[str] | None = None) -> int:
     for r in res["rates"]:
         print(f"{r['what']:<22}{r['batch']:>6}{r['calls_per_s']:>14,.0f}{r['state_steps_per_s']:>16,.0f}")
     d = res["direct_start_30s"]
-    print(f"direct start 30 s @ 1 ms: simulate {d['simulate_s']:.2f} s, reproduce_paper {d['reproduce_paper_s']:.2f} s")
+    print(
+        f"direct start 30 s @ 1 ms: simulate {d['simulate_s']:.2f} s, reproduce_paper {d['reproduce_paper_s']:.2f} s"
+    )
     args.out.write_text(json.dumps(res, indent=2) + "\n")
     print(f"wrote {args.out}")
     return 0

@@ -43,7 +43,12 @@ from bench_train import ensure_run, run_timing  # noqa: E402  (bench/ is the scr
 
 #: The issue's bars (realistic sensors, held-out plants, per training seed): informed and blind.
 BARS = {
-    "informed": {"usable_fraction": 1.0, "ratio_median": 1.2, "ratio_p90": 1.5, "beats_on": ("ratio_median", "ratio_p90")},
+    "informed": {
+        "usable_fraction": 1.0,
+        "ratio_median": 1.2,
+        "ratio_p90": 1.5,
+        "beats_on": ("ratio_median", "ratio_p90"),
+    },
     "blind": {"usable_fraction": 0.99, "ratio_median": 1.6, "ratio_p90": None, "beats_on": ("ratio_median",)},
 }
 #: On the nominal plant with ideal sensors: at most this ratio to the LP limit.
@@ -105,19 +110,30 @@ def bench_env(env_id: str, runs: dict[int, Path], args) -> dict:
     nominal = draw_plants(env_id, 1, args.plant_seed, options=nominal_options(task))
     nom = evaluate_plants(env_id, nominal, [], policies, options=nominal_options(task))
     keep = ("ratio_median", "ratio_p90", "ratio_iqm", "usable_fraction", "n_usable", "design_failures")
-    baselines = {n: {k: v for k, v in s.items() if k in keep} for n, s in summary.items() if n not in policies}
+    baselines = {
+        n: {k: v for k, v in s.items() if k in keep} for n, s in summary.items() if n not in policies
+    }
     seeds = []
     for k, run in runs.items():
         name = f"seed {k}"
         row = {f: summary[name][f] for f in keep[:-1]}
         row["nominal_ratio"] = float(nom.ratios(name)[0])
-        seeds.append({"seed": k, "run": str(run), **run_timing(run), **row, **judge(row, baselines, informed)})
+        seeds.append(
+            {"seed": k, "run": str(run), **run_timing(run), **row, **judge(row, baselines, informed)}
+        )
     over = {f: bootstrap_ci([s[f] for s in seeds]) for f in FIGURES} if seeds else {}
     return {
-        "env_id": env_id, "informed": informed, "plants": args.plants, "plant_seed": args.plant_seed,
-        "sensors": args.sensors, "nominal_lp_limit_s": nominal[0].limit,
-        "evaluation_seconds": held.seconds, "baselines": baselines, "seeds": seeds, "over_seeds": over,
-    }  # fmt: skip
+        "env_id": env_id,
+        "informed": informed,
+        "plants": args.plants,
+        "plant_seed": args.plant_seed,
+        "sensors": args.sensors,
+        "nominal_lp_limit_s": nominal[0].limit,
+        "evaluation_seconds": held.seconds,
+        "baselines": baselines,
+        "seeds": seeds,
+        "over_seeds": over,
+    }
 
 
 def _fmt(v, spec=".2f") -> str:
@@ -125,19 +141,29 @@ def _fmt(v, spec=".2f") -> str:
 
 
 def print_env(res: dict) -> None:
-    print(f"\n## {res['env_id']}: {res['plants']} held-out plants (seed {res['plant_seed']}), sensors {res['sensors']}\n")
-    print("| row | ratio median | ratio p90 | ratio IQM | usable | nominal ratio | train wall [s] | steps/s | meets the bars |")
+    print(
+        f"\n## {res['env_id']}: {res['plants']} held-out plants (seed {res['plant_seed']}), sensors {res['sensors']}\n"
+    )
+    print(
+        "| row | ratio median | ratio p90 | ratio IQM | usable | nominal ratio | train wall [s] | steps/s | meets the bars |"
+    )
     print("|---|---:|---:|---:|---:|---:|---:|---:|---|")
     for s in res["seeds"]:
         failed = [k for k, ok in s["checks"].items() if not ok]
-        print(f"| seed {s['seed']} | {_fmt(s['ratio_median'])} | {_fmt(s['ratio_p90'])} | {_fmt(s['ratio_iqm'])} "
-              f"| {s['usable_fraction']:.2f} | {_fmt(s['nominal_ratio'])} | {_fmt(s['wall_time_s'], '.0f')} "
-              f"| {_fmt(s['steps_per_s'], '.0f')} | {'yes' if s['meets_bars'] else 'no: ' + ', '.join(failed)} |")  # fmt: skip
+        print(
+            f"| seed {s['seed']} | {_fmt(s['ratio_median'])} | {_fmt(s['ratio_p90'])} | {_fmt(s['ratio_iqm'])} "
+            f"| {s['usable_fraction']:.2f} | {_fmt(s['nominal_ratio'])} | {_fmt(s['wall_time_s'], '.0f')} "
+            f"| {_fmt(s['steps_per_s'], '.0f')} | {'yes' if s['meets_bars'] else 'no: ' + ', '.join(failed)} |"
+        )
     for f, ci in res["over_seeds"].items():
-        print(f"| IQM over seeds: {f} | {_fmt(ci['value'])} [{_fmt(ci['ci_low'])}, {_fmt(ci['ci_high'])}] | | | | | | | |")
+        print(
+            f"| IQM over seeds: {f} | {_fmt(ci['value'])} [{_fmt(ci['ci_low'])}, {_fmt(ci['ci_high'])}] | | | | | | | |"
+        )
     for name, b in res["baselines"].items():
-        print(f"| {name} | {_fmt(b['ratio_median'])} | {_fmt(b['ratio_p90'])} | {_fmt(b['ratio_iqm'])} "
-              f"| {b['usable_fraction']:.2f} | | | | |")  # fmt: skip
+        print(
+            f"| {name} | {_fmt(b['ratio_median'])} | {_fmt(b['ratio_p90'])} | {_fmt(b['ratio_iqm'])} "
+            f"| {b['usable_fraction']:.2f} | | | | |"
+        )
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -145,14 +171,30 @@ def main(argv: list[str] | None = None) -> int:
     from agents.per_plant import SENSORS, per_plant_env_ids
 
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--envs", nargs="+", default=["SlewCraneRandom-v0", "SlewCraneInformed-v0"], choices=per_plant_env_ids())
+    ap.add_argument(
+        "--envs",
+        nargs="+",
+        default=["SlewCraneRandom-v0", "SlewCraneInformed-v0"],
+        choices=per_plant_env_ids(),
+    )
     ap.add_argument("--seeds", type=seed, nargs="+", default=[0, 1, 2], help="training seeds")
-    ap.add_argument("--no-train", action="store_true", help="only evaluate the run folders that have a best model")
-    ap.add_argument("--train-args", default="", help="extra flags for train.py, e.g. \"-n 2000000\"")
+    ap.add_argument(
+        "--no-train", action="store_true", help="only evaluate the run folders that have a best model"
+    )
+    ap.add_argument("--train-args", default="", help='extra flags for train.py, e.g. "-n 2000000"')
     ap.add_argument("--plants", type=positive_int, default=100, help="held-out plants (default 100)")
-    ap.add_argument("--plant-seed", type=seed, default=HELD_OUT_SEED,
-                    help=f"reset seed of the first held-out plant (default {HELD_OUT_SEED})")
-    ap.add_argument("--sensors", default="realistic", choices=SENSORS, help="the held-out plants' sensors (default realistic)")
+    ap.add_argument(
+        "--plant-seed",
+        type=seed,
+        default=HELD_OUT_SEED,
+        help=f"reset seed of the first held-out plant (default {HELD_OUT_SEED})",
+    )
+    ap.add_argument(
+        "--sensors",
+        default="realistic",
+        choices=SENSORS,
+        help="the held-out plants' sensors (default realistic)",
+    )
     ap.add_argument("--runs", type=Path, default=ROOT / "runs")
     ap.add_argument("--out", type=Path, default=ROOT / "bench" / "results_robust.json")
     args = ap.parse_args(argv)
@@ -165,7 +207,9 @@ def main(argv: list[str] | None = None) -> int:
             runs = {}
             for k in args.seeds:
                 run = args.runs / f"robust_{env_id}_{k}"
-                if ensure_run("ppo", env_id, k, run, "best_model.zip", args.no_train, shlex.split(args.train_args)):
+                if ensure_run(
+                    "ppo", env_id, k, run, "best_model.zip", args.no_train, shlex.split(args.train_args)
+                ):
                     runs[k] = run
             if not runs:
                 continue
@@ -173,7 +217,9 @@ def main(argv: list[str] | None = None) -> int:
             print_env(res)
             results.append(res)
         if not results:
-            raise ValueError(f"no run with a best model in {args.runs} to evaluate (drop --no-train to train them)")
+            raise ValueError(
+                f"no run with a best model in {args.runs} to evaluate (drop --no-train to train them)"
+            )
         args.out.write_text(json.dumps(json_row({"results": results}), indent=2) + "\n")
         print(f"\nwrote {args.out}")
         return 0

@@ -73,19 +73,29 @@ def main(argv: list[str] | None = None) -> int:
         mid = 0.5 * (lo + hi)
         plan = lp_plan(p, limits=PlanLimits(**base, touch=when, floor=mid))
         lo, hi = (mid, hi) if plan.seconds <= target else (lo, mid)
-    rows[f"touch, highest floor within {TARGET_OVER_LP}x"] = judge(p, PlanLimits(**base, touch=when, floor=lo), direct, when)
+    rows[f"touch, highest floor within {TARGET_OVER_LP}x"] = judge(
+        p, PlanLimits(**base, touch=when, floor=lo), direct, when
+    )
 
-    print(f"LP limit {limit:.2f} s, target {TARGET_OVER_LP}x = {target:.2f} s; direct start t95 {direct['t95']:.2f} s; "
-          f"speed limits at {when:.2f} s")
-    print("| plan | floor | time_to_usable [s] | / LP limit | t95 [s] | lowest speed after [omega*] | loses to direct on |")
+    print(
+        f"LP limit {limit:.2f} s, target {TARGET_OVER_LP}x = {target:.2f} s; direct start t95 {direct['t95']:.2f} s; "
+        f"speed limits at {when:.2f} s"
+    )
+    print(
+        "| plan | floor | time_to_usable [s] | / LP limit | t95 [s] | lowest speed after [omega*] | loses to direct on |"
+    )
     print("|---|---|---|---|---|---|---|")
     for name, r in rows.items():
         ttu = r["time_to_usable"]
         floor = format(r["limits"]["floor"], ".3f") if "floor" in r["limits"] else "-"
-        print(f"| {name} | {floor} "
-              f"| {ttu:.2f} | {ttu / limit:.2f} | {r['t95']:.2f} | {r['min_speed_after']:.2f} "
-              f"| {', '.join(r['loses_to_direct_on']) or '-'} |")
-    args.out.write_text(json.dumps({"lp_limit_s": limit, "target_s": target, "direct": direct, "plans": rows}, indent=2))
+        print(
+            f"| {name} | {floor} "
+            f"| {ttu:.2f} | {ttu / limit:.2f} | {r['t95']:.2f} | {r['min_speed_after']:.2f} "
+            f"| {', '.join(r['loses_to_direct_on']) or '-'} |"
+        )
+    args.out.write_text(
+        json.dumps({"lp_limit_s": limit, "target_s": target, "direct": direct, "plans": rows}, indent=2)
+    )
     return 0
 
 

@@ -38,8 +38,15 @@ from bench_train import ensure_run, run_timing  # noqa: E402  (bench/ is the scr
 #: The bars of the issue: (angle [deg] or None, time_to_usable / LP limit at most).
 BARS = {"SlewCraneStop-v0": [(None, 1.3)], "SlewCraneMove-v0": [(30.0, 1.15), (90.0, 1.1), (180.0, 1.15)]}
 #: The yardsticks the stop must beat the direct stop on.
-STOP_BEATS = ("residual_d_g", "residual_d_p", "residual_nu1", "residual_nu", "peak_elastic_torque",
-              "peak_drive_torque", "torque_rate_integral")  # fmt: skip
+STOP_BEATS = (
+    "residual_d_g",
+    "residual_d_p",
+    "residual_nu1",
+    "residual_nu",
+    "peak_elastic_torque",
+    "peak_drive_torque",
+    "torque_rate_integral",
+)
 MAX_PEAK_SPEED = 1.02  # x omega*
 MAX_RESIDUAL = 0.05  # m
 
@@ -67,13 +74,26 @@ def judge(env_id: str, model: Path) -> list[dict]:
         ratio = None if ttu is None else ttu / limit
         b = beats(pol, direct, task)
         residual = max(pol["residual_d_g"], pol["residual_d_p"])
-        row = {"angle_deg": deg, "lp_limit_s": limit, "policy": pol, "direct": direct, "optimal": optimal,
-               "time_to_usable_over_lp": ratio, "bar": bar, "within_bar": ratio is not None and ratio <= bar,
-               "beats_direct": b, "direct_usable": direct["time_to_usable"] is not None,
-               "optimal_residual": max(optimal["residual_d_g"], optimal["residual_d_p"])}  # fmt: skip
+        row = {
+            "angle_deg": deg,
+            "lp_limit_s": limit,
+            "policy": pol,
+            "direct": direct,
+            "optimal": optimal,
+            "time_to_usable_over_lp": ratio,
+            "bar": bar,
+            "within_bar": ratio is not None and ratio <= bar,
+            "beats_direct": b,
+            "direct_usable": direct["time_to_usable"] is not None,
+            "optimal_residual": max(optimal["residual_d_g"], optimal["residual_d_p"]),
+        }
         if task.target_position:
             row["peak_speed_over_omega"] = pol["peak_speed"] / P.omega_star
-            row["meets_bars"] = row["within_bar"] and row["peak_speed_over_omega"] <= MAX_PEAK_SPEED and residual < MAX_RESIDUAL
+            row["meets_bars"] = (
+                row["within_bar"]
+                and row["peak_speed_over_omega"] <= MAX_PEAK_SPEED
+                and residual < MAX_RESIDUAL
+            )
         else:
             row["meets_bars"] = row["within_bar"] and all(b[k] for k in STOP_BEATS)
         rows.append(row)
@@ -100,30 +120,52 @@ def main(argv: list[str] | None = None) -> int:
             results[env_id] = [{"model": str(args.model), "rows": judge(env_id, args.model)}]
             continue
         if not args.no_train:
-            subprocess.run([sys.executable, str(ROOT / "bench" / "bench_train.py"), "--env", env_id, "--seeds",
-                            *map(str, args.seeds), "--runs", str(args.runs)], check=True, cwd=ROOT)  # fmt: skip
+            subprocess.run(
+                [
+                    sys.executable,
+                    str(ROOT / "bench" / "bench_train.py"),
+                    "--env",
+                    env_id,
+                    "--seeds",
+                    *map(str, args.seeds),
+                    "--runs",
+                    str(args.runs),
+                ],
+                check=True,
+                cwd=ROOT,
+            )
         results[env_id] = []
         for seed in args.seeds:
             run = args.runs / f"ppo_{env_id}_{seed}"
             if not ensure_run("ppo", env_id, seed, run, "summary.yml", no_train=True):  # (trained above)
                 continue
-            results[env_id].append({"seed": seed, "run": str(run), **run_timing(run),
-                                    "rows": judge(env_id, run / "best_model.zip")})  # fmt: skip
+            results[env_id].append(
+                {
+                    "seed": seed,
+                    "run": str(run),
+                    **run_timing(run),
+                    "rows": judge(env_id, run / "best_model.zip"),
+                }
+            )
 
     for env_id, runs in results.items():
         print(f"\n## {env_id}\n")
-        print("| seed | command wall [s] | steps/s | angle [deg] | time_to_usable [s] | LP limit [s] | / LP | bar "
-              "| peak speed / omega* | residual [m] | loses to direct on | direct usable | meets the bars |")
+        print(
+            "| seed | command wall [s] | steps/s | angle [deg] | time_to_usable [s] | LP limit [s] | / LP | bar "
+            "| peak speed / omega* | residual [m] | loses to direct on | direct usable | meets the bars |"
+        )
         print("|---|---|---|---|---|---|---|---|---|---|---|---|---|")
         for r in runs:
             for row in r["rows"]:
                 p = row["policy"]
                 lost = [k for k, ok in row["beats_direct"].items() if not ok]
-                print(f"| {r.get('seed', '-')} | {_fmt(r.get('command_wall_s'), '.0f')} | {_fmt(r.get('steps_per_s'), '.0f')} "
-                      f"| {_fmt(row['angle_deg'], '.0f')} | {_fmt(p['time_to_usable'])} | {row['lp_limit_s']:.2f} "
-                      f"| {_fmt(row['time_to_usable_over_lp'])} | {row['bar']} | {_fmt(row.get('peak_speed_over_omega'), '.3f')} "
-                      f"| {max(p['residual_d_g'], p['residual_d_p']):.3f} | {', '.join(lost) or '-'} "
-                      f"| {'yes' if row['direct_usable'] else 'no'} | {'yes' if row['meets_bars'] else 'no'} |")  # fmt: skip
+                print(
+                    f"| {r.get('seed', '-')} | {_fmt(r.get('command_wall_s'), '.0f')} | {_fmt(r.get('steps_per_s'), '.0f')} "
+                    f"| {_fmt(row['angle_deg'], '.0f')} | {_fmt(p['time_to_usable'])} | {row['lp_limit_s']:.2f} "
+                    f"| {_fmt(row['time_to_usable_over_lp'])} | {row['bar']} | {_fmt(row.get('peak_speed_over_omega'), '.3f')} "
+                    f"| {max(p['residual_d_g'], p['residual_d_p']):.3f} | {', '.join(lost) or '-'} "
+                    f"| {'yes' if row['direct_usable'] else 'no'} | {'yes' if row['meets_bars'] else 'no'} |"
+                )
     if not any(results.values()):
         print(f"bench_tasks.py: no finished run to judge; {args.out} left as it is", file=sys.stderr)
         return 2

@@ -35,15 +35,38 @@ def train_run(algo: str, env_id: str, seed: int, run: Path, extra: list[str] | t
     """``python train.py --algo A --seed S --env ENV --out RUN`` (and ``extra`` flags), timed as a
     whole (training and the final evaluation); the time is kept in the run's ``bench_command.json``."""
     t0 = time.perf_counter()
-    subprocess.run([sys.executable, str(ROOT / "train.py"), "--algo", algo, "--seed", str(seed), "--env", env_id,
-                    "--out", str(run), "--no-progress-bar", *extra], check=True, cwd=ROOT)  # fmt: skip
+    subprocess.run(
+        [
+            sys.executable,
+            str(ROOT / "train.py"),
+            "--algo",
+            algo,
+            "--seed",
+            str(seed),
+            "--env",
+            env_id,
+            "--out",
+            str(run),
+            "--no-progress-bar",
+            *extra,
+        ],
+        check=True,
+        cwd=ROOT,
+    )
     wall = time.perf_counter() - t0
     (run / "bench_command.json").write_text(json.dumps({"command_wall_s": wall}))
     return wall
 
 
-def ensure_run(algo: str, env_id: str, seed: int, run: Path, done: str, no_train: bool,
-               extra: list[str] | tuple[str, ...] = ()) -> bool:  # fmt: skip
+def ensure_run(
+    algo: str,
+    env_id: str,
+    seed: int,
+    run: Path,
+    done: str,
+    no_train: bool,
+    extra: list[str] | tuple[str, ...] = (),
+) -> bool:
     """Whether ``run`` holds a finished run (its file ``done``), trained first with :func:`train_run`
     unless ``no_train`` (then a missing run is reported on stderr and ``False`` returned)."""
     if (run / done).exists():
@@ -98,8 +121,13 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--env", default="SlewCrane-v0", help="env id (default SlewCrane-v0)")
     ap.add_argument("--no-train", action="store_true", help="only summarise existing run folders")
     ap.add_argument("--runs", type=Path, default=ROOT / "runs")
-    ap.add_argument("--out", type=Path, default=None, help="results file (default bench/results_train.json; "
-                    "bench/results_train_<env>.json for another env)")
+    ap.add_argument(
+        "--out",
+        type=Path,
+        default=None,
+        help="results file (default bench/results_train.json; "
+        "bench/results_train_<env>.json for another env)",
+    )
     args = ap.parse_args(argv)
 
     import math
@@ -112,7 +140,8 @@ def main(argv: list[str] | None = None) -> int:
     if args.out is None:
         name = "results_train.json" if args.env == "SlewCrane-v0" else f"results_train_{args.env}.json"
         args.out = ROOT / "bench" / name
-    theta = math.radians(90.0) if task.target_position else 0.0  # (train.py's final evaluation: the move at 90 degrees)
+    # (train.py's final evaluation: the move at 90 degrees)
+    theta = math.radians(90.0) if task.target_position else 0.0
     limit, _ = lp_limit(CraneParams(), task=task, theta=theta)
     rows = []
     for algo in args.algos:
@@ -123,20 +152,27 @@ def main(argv: list[str] | None = None) -> int:
             rows.append({"algo": algo, "seed": seed, **summarise(run, limit, task)})
 
     if not rows:  # (not an empty table over the results of another day)
-        print(f"bench_train.py: no finished run of {args.env} in {args.runs} (drop --no-train to train); "
-              f"{args.out} left as it is", file=sys.stderr)
+        print(
+            f"bench_train.py: no finished run of {args.env} in {args.runs} (drop --no-train to train); "
+            f"{args.out} left as it is",
+            file=sys.stderr,
+        )
         return 2
     print(f"{args.env}: LP limit (SPEC §4, §8): {limit:.2f} s")
-    print("| algo | seed | command wall [s] | training wall [s] | steps/s | time_to_usable [s] | / LP limit "
-          "| t95 [s] | dynamic factor | peak M [kN m] | residual d_p [m] | beats direct on every yardstick |")
+    print(
+        "| algo | seed | command wall [s] | training wall [s] | steps/s | time_to_usable [s] | / LP limit "
+        "| t95 [s] | dynamic factor | peak M [kN m] | residual d_p [m] | beats direct on every yardstick |"
+    )
     print("|---|---|---|---|---|---|---|---|---|---|---|---|")
     for r in rows:
         p = r["policy"]
         lost = [k for k, ok in r["beats_direct"].items() if not ok]
-        print(f"| {r['algo']} | {r['seed']} | {_fmt(r['command_wall_s'], '.0f')} | {r['wall_time_s']:.0f} "
-              f"| {r['steps_per_s']:.0f} | {_fmt(p['time_to_usable'])} | {_fmt(r['time_to_usable_over_lp'])} "
-              f"| {_fmt(p.get('t95'))} | {p['dynamic_factor']:.2f} | {p['peak_drive_torque'] / 1e3:.0f} "
-              f"| {p['residual_d_p']:.3f} | {'yes' if not lost else 'no: ' + ', '.join(lost)} |")
+        print(
+            f"| {r['algo']} | {r['seed']} | {_fmt(r['command_wall_s'], '.0f')} | {r['wall_time_s']:.0f} "
+            f"| {r['steps_per_s']:.0f} | {_fmt(p['time_to_usable'])} | {_fmt(r['time_to_usable_over_lp'])} "
+            f"| {_fmt(p.get('t95'))} | {p['dynamic_factor']:.2f} | {p['peak_drive_torque'] / 1e3:.0f} "
+            f"| {p['residual_d_p']:.3f} | {'yes' if not lost else 'no: ' + ', '.join(lost)} |"
+        )
     args.out.write_text(json.dumps({"env": args.env, "lp_limit_s": limit, "runs": rows}, indent=2))
     return 0
 

@@ -32,7 +32,12 @@ def test_a_replan_from_the_tasks_own_start_is_the_plan(task):
 def test_a_replan_from_a_moving_state_ends_in_the_steady_motion():
     """Half a second into the nominal plan, on another plant: the new plan ends there at rest."""
     x0 = simulate_commands(PLANT, lp_plan(P).commands[:10])
-    state = np.array([getattr(x0, n)[-1] for n in ("alpha", "beta", "phi", "psi", "alpha_d", "beta_d", "phi_d", "psi_d", "M")])
+    state = np.array(
+        [
+            getattr(x0, n)[-1]
+            for n in ("alpha", "beta", "phi", "psi", "alpha_d", "beta_d", "phi_d", "psi_d", "M")
+        ]
+    )
     plan = replan(PLANT, state)
     end = simulate_commands(PLANT, np.r_[plan.commands, np.full(200, PLANT.M0)], x0=state)
     tail = end.t >= plan.seconds
@@ -82,7 +87,9 @@ def test_blind_adaptive_is_usable_near_the_plants_limit(sensors):
     ctrl = make_baseline("adaptive", P, sensors=sensors)
     _, m = evaluate_controller(ctrl, PLANT, 20.0, sensors=sensors, seed=3)
     assert m["time_to_usable"] is not None and m["time_to_usable"] <= 1.3 * limit
-    _, r = evaluate_controller(make_baseline("robust", P, sensors=sensors), PLANT, 20.0, sensors=sensors, seed=3)
+    _, r = evaluate_controller(
+        make_baseline("robust", P, sensors=sensors), PLANT, 20.0, sensors=sensors, seed=3
+    )
     assert r["time_to_usable"] is None or r["time_to_usable"] > 1.5 * m["time_to_usable"]
 
 

@@ -147,7 +147,11 @@ def test_touching_95_percent_first_is_fast_only_if_the_speed_may_fall_far_again(
     for plan, floor in ((touch, None), (held, 0.5)):
         r = simulate_commands(P, np.r_[plan.commands, np.full(400 - plan.steps, P.M0)])
         assert metrics.t95(r.t, r.beta_d, W) <= 2.45 + 1e-9
-        steps = np.isclose(np.mod(r.t + 1e-9, 0.05), 0.0, atol=1e-6) & (r.t >= 2.45 - 1e-9) & (r.t <= plan.seconds)
+        steps = (
+            np.isclose(np.mod(r.t + 1e-9, 0.05), 0.0, atol=1e-6)
+            & (r.t >= 2.45 - 1e-9)
+            & (r.t <= plan.seconds)
+        )
         lowest = r.beta_d[steps].min() / W
         assert lowest < 0.5 if floor is None else lowest >= floor * (1 - 1e-9)
 
@@ -164,25 +168,39 @@ def test_stiffness_robust_plan_ends_near_rest_on_every_stiffness_of_the_spread()
         q = P.replace(c=P.c * c_factor)
         r = simulate_commands(q, np.r_[plan.commands, np.full(400 - plan.steps, P.M0)])
         k = np.searchsorted(r.t, plan.seconds - 1e-9)
-        return max(abs(r.d_g[k]) / metrics.OFFSET_TOL, abs(r.d_p[k]) / metrics.OFFSET_TOL,
-                   abs(r.beta_d[k] / W - 1.0) / metrics.SPEED_TOL)  # fmt: skip
+        return max(
+            abs(r.d_g[k]) / metrics.OFFSET_TOL,
+            abs(r.d_p[k]) / metrics.OFFSET_TOL,
+            abs(r.beta_d[k] / W - 1.0) / metrics.SPEED_TOL,
+        )
 
     for f in (0.8, 0.9, 1.1, 1.2):
         assert end_error(robust, f) <= 1.0 + 1e-6, f
     assert max(end_error(plain, f) for f in (0.8, 1.2)) > 1.0
     ctrl = make_baseline("robust", P)
-    assert ctrl.limits.stiffness == 0.2 and ctrl.limits.stiffness_band == 1.0 and ctrl.plan.steps == robust.steps
+    assert (
+        ctrl.limits.stiffness == 0.2 and ctrl.limits.stiffness_band == 1.0 and ctrl.plan.steps == robust.steps
+    )
     assert make_baseline("robust", P, limits={"stiffness_band": 0.5}).limits.stiffness_band == 0.5
 
 
 @pytest.mark.parametrize(
     "limits, match",
-    [({"stiffness": 1.0}, "stiffness"), ({"stiffness_band": 0.0}, "stiffness_band"),
-     ({"command": 1.5}, "command"), ({"command": 0.0}, "command"), ({"offset": -1.0}, "offset"),
-     ({"elastic": float("nan")}, "elastic"), ({"swing": 1.0}, "unknown"), ("tight", "limits"),
-     ({"floor": 0.5}, "floor"), ({"touch": 2.0, "floor": 1.5}, "floor"), ({"free_ends": 0.0}, "free_ends"),
-     ({"free_ends": True}, "free_ends")],
-)  # fmt: skip
+    [
+        ({"stiffness": 1.0}, "stiffness"),
+        ({"stiffness_band": 0.0}, "stiffness_band"),
+        ({"command": 1.5}, "command"),
+        ({"command": 0.0}, "command"),
+        ({"offset": -1.0}, "offset"),
+        ({"elastic": float("nan")}, "elastic"),
+        ({"swing": 1.0}, "unknown"),
+        ("tight", "limits"),
+        ({"floor": 0.5}, "floor"),
+        ({"touch": 2.0, "floor": 1.5}, "floor"),
+        ({"free_ends": 0.0}, "free_ends"),
+        ({"free_ends": True}, "free_ends"),
+    ],
+)
 def test_bad_plan_limits_raise(limits, match):
     with pytest.raises(ValueError, match=match):
         OptimalPlan(P, limits=limits)
@@ -341,7 +359,9 @@ def test_relative_model_is_the_plant_in_relative_coordinates():
     x = dyn.initial_state(P) + rng.normal(0, 1e-3, 9)
     x[8] = 5e4
     plant = torque_drive_plant(P)
-    np.testing.assert_allclose(relative_state(plant.step(x, 1e5)), m.F @ relative_state(x) + m.g * 1e5 + m.h, rtol=1e-10, atol=1e-12)
+    np.testing.assert_allclose(
+        relative_state(plant.step(x, 1e5)), m.F @ relative_state(x) + m.g * 1e5 + m.h, rtol=1e-10, atol=1e-12
+    )
     np.testing.assert_allclose(m.F @ m.target + m.g * P.M0 + m.h, m.target, atol=1e-12)  # steady motion
 
 

@@ -51,7 +51,9 @@ def test_every_baseline_ends_at_rest_at_its_target_or_says_it_does_not(task, deg
     for name, (r, m) in runs.items():
         tail = metrics.tail_mask(r.t)
         speed_ok = np.abs(r.beta_d[tail]) <= metrics.SPEED_TOL * W
-        positions = [r.d_g, r.d_p] if task == "stop" else [P.rho * (q - theta) for q in (r.beta, r.phi, r.psi)]
+        positions = (
+            [r.d_g, r.d_p] if task == "stop" else [P.rho * (q - theta) for q in (r.beta, r.phi, r.psi)]
+        )
         in_band = speed_ok & np.all([np.abs(d[tail]) <= metrics.OFFSET_TOL for d in positions], axis=0)
         if name in NOT_USABLE[task, deg]:
             assert m["time_to_usable"] is None and not in_band.all(), name
@@ -121,7 +123,11 @@ def test_the_ramp_move_brings_a_rigid_crane_to_rest_at_theta(deg):
 def test_the_shaped_trapezoid_has_the_area_theta_and_stays_below_omega(kind, deg):
     theta = math.radians(deg)
     c = ShapedSpeedController(kind, P, task="move", theta=theta)
-    assert c.w_ref.max() <= W * (1 + 1e-12) and c.w_ref[0] == 0.0 and c.w_ref[-1] == pytest.approx(0.0, abs=1e-12)
+    assert (
+        c.w_ref.max() <= W * (1 + 1e-12)
+        and c.w_ref[0] == 0.0
+        and c.w_ref[-1] == pytest.approx(0.0, abs=1e-12)
+    )
     # the lowered peak covers the same area (shaping keeps it)
     assert np.sum(c.w_ref) * CONTROL_DT == pytest.approx(theta, rel=1e-4)
     assert c.peak <= W and c.reference(np.array([c.w_ref.size + 3]))[0][0] == 0.0
@@ -160,12 +166,13 @@ def test_lqr_and_tracking_correct_a_heavier_payload_where_the_open_loop_plans_do
     heavy = P.replace(m=1.2 * P.m)
     for task, deg in (("stop", None), ("move", 30.0)):
         for name in ("optimal", "tracking", "lqr"):
-            _, m = run(make_baseline(name, P, task=task, theta=0.0 if deg is None else theta), task, deg, heavy)
+            _, m = run(
+                make_baseline(name, P, task=task, theta=0.0 if deg is None else theta), task, deg, heavy
+            )
             if name == "optimal":
                 assert m["time_to_usable"] is None, (task, name)
             else:
                 assert m["time_to_usable"] is not None, (task, name)
-
 
 
 def test_the_governor_brakes_what_the_reference_would_not_and_leaves_the_reference_alone():
@@ -177,7 +184,10 @@ def test_the_governor_brakes_what_the_reference_would_not_and_leaves_the_referen
     assert on[0] == pytest.approx(ref.u[k[0]], rel=1e-9)  # no deviation: the plan's own command
     behind = ref.x[k].copy()
     behind[:, :4] -= 0.05  # the whole crane 0.05 rad behind the plan, at its speed: the feedback speeds up
-    free, governed = track_law(c.K, ref, k, behind, P, P.M_max, None), track_law(c.K, ref, k, behind, P, P.M_max, W)
+    free, governed = (
+        track_law(c.K, ref, k, behind, P, P.M_max, None),
+        track_law(c.K, ref, k, behind, P, P.M_max, W),
+    )
     _, gain = ref.governor
     assert free[0] > ref.u[k[0]] and governed[0] < free[0]
     assert governed[0] == pytest.approx(ref.u[k[0]] + (W - ref.ahead[k[0]]) / gain, rel=1e-9)  # at the limit

@@ -71,16 +71,23 @@ def test_envs_start_the_given_share_of_episodes_from_the_start_states():
     o_s, _ = single.reset(seed=0)
     np.testing.assert_allclose(o_v[0], o_s, rtol=0, atol=1e-6)
     for a in (0.5, -0.3, 0.9):
-        out_v, out_s = one.step(np.array([[a]], dtype=np.float32)), single.step(np.array([a], dtype=np.float32))
+        out_v, out_s = (
+            one.step(np.array([[a]], dtype=np.float32)),
+            single.step(np.array([a], dtype=np.float32)),
+        )
         assert out_v[1][0] == pytest.approx(out_s[1], abs=1e-12)
         np.testing.assert_allclose(out_v[0][0], out_s[0], rtol=0, atol=1e-6)
 
 
 @pytest.mark.parametrize(
     "kwargs, match",
-    [({"start_states": np.zeros((3, 8))}, "start_states"), ({"start_states": [[np.nan] * 9]}, "finite"),
-     ({"start_states": np.zeros((0, 9))}, "K >= 1"), ({"start_states": np.zeros((1, 9)), "start_fraction": 2.0}, "start_fraction")],
-)  # fmt: skip
+    [
+        ({"start_states": np.zeros((3, 8))}, "start_states"),
+        ({"start_states": [[np.nan] * 9]}, "finite"),
+        ({"start_states": np.zeros((0, 9))}, "K >= 1"),
+        ({"start_states": np.zeros((1, 9)), "start_fraction": 2.0}, "start_fraction"),
+    ],
+)
 def test_bad_start_states_raise(kwargs, match):
     with pytest.raises(ValueError, match=match):
         SlewCraneEnv(**kwargs)
@@ -107,7 +114,12 @@ def test_bad_demo_config_raises(value, match):
 def test_demo_config_defaults_and_off():
     assert demo_config(None) is None and demo_config(False) is None
     assert demo_config(True) == {"teacher": "optimal", "fraction": 0.5, "teacher_kwargs": {}, "plants": 0}
-    assert demo_config({"teacher": "lqr", "fraction": 1}) == {"teacher": "lqr", "fraction": 1.0, "teacher_kwargs": {}, "plants": 0}
+    assert demo_config({"teacher": "lqr", "fraction": 1}) == {
+        "teacher": "lqr",
+        "fraction": 1.0,
+        "teacher_kwargs": {},
+        "plants": 0,
+    }
     for bad in (-1, 1.5, True, "3"):
         with pytest.raises(ValueError, match="plants"):
             demo_config({"plants": bad})

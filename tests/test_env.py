@@ -86,8 +86,16 @@ def test_start_state_and_holding_the_load_keeps_the_crane_at_rest():
     expected[[0, 1, 8]] = -1.0  # standing: -100 % speed, saturated zoom
     expected[2] = expected[3] = HOLD  # M = Mc = M0
     np.testing.assert_allclose(obs, expected, atol=1e-7)
-    assert info == {"d_g": 0.0, "d_p": 0.0, "M": P.M0, "Mc": P.M0, "crane_speed": 0.0, "time": 0.0,
-                    "sway_limit": False, "non_finite": False}  # fmt: skip
+    assert info == {
+        "d_g": 0.0,
+        "d_p": 0.0,
+        "M": P.M0,
+        "Mc": P.M0,
+        "crane_speed": 0.0,
+        "time": 0.0,
+        "sway_limit": False,
+        "non_finite": False,
+    }
     rewards, _ = run(env, [HOLD] * 100)
     np.testing.assert_allclose(env.state, x0, atol=1e-12)  # M0 holds the pre-strained transmission
     cfg = task.RewardConfig()
@@ -358,7 +366,12 @@ def test_bad_reset_options_raise(options, match):
 
 @pytest.mark.parametrize(
     "ranges, match",
-    [({"mass": (1, 2)}, "unknown"), ({"m": (3.0, 1.0)}, "low <= high"), ({"m": 5.0}, "low, high"), ({"m": (1, np.inf)}, "finite")],
+    [
+        ({"mass": (1, 2)}, "unknown"),
+        ({"m": (3.0, 1.0)}, "low <= high"),
+        ({"m": 5.0}, "low, high"),
+        ({"m": (1, np.inf)}, "finite"),
+    ],
 )
 def test_bad_param_ranges_raise(ranges, match):
     with pytest.raises(ValueError, match=match):
@@ -391,7 +404,16 @@ def test_bad_constructor_arguments_raise(kwargs, match):
 # --------------------------------------------------------------------------- actions
 @pytest.mark.parametrize(
     "action",
-    [np.array([np.nan], np.float32), np.array([np.inf]), np.array([0.1, 0.2]), np.array(0.1), np.zeros((1, 1)), 0.3, "a", None],
+    [
+        np.array([np.nan], np.float32),
+        np.array([np.inf]),
+        np.array([0.1, 0.2]),
+        np.array(0.1),
+        np.zeros((1, 1)),
+        0.3,
+        "a",
+        None,
+    ],
 )
 def test_bad_actions_raise(action):
     env = SlewCraneEnv()
@@ -437,9 +459,13 @@ def zero_residual_plan(p, K: int, dt: float = 0.05) -> np.ndarray | None:
     d0[0] = p.M0 / p.M_max
     res = linprog(
         np.r_[np.zeros(K), np.ones(K)],
-        A_ub=np.block([[D, -np.eye(K)], [-D, -np.eye(K)]]), b_ub=np.r_[d0, -d0],
-        A_eq=A_eq / row[:, None], b_eq=b_eq / row, bounds=[(-1, 1)] * K + [(0, None)] * K, method="highs",
-    )  # fmt: skip
+        A_ub=np.block([[D, -np.eye(K)], [-D, -np.eye(K)]]),
+        b_ub=np.r_[d0, -d0],
+        A_eq=A_eq / row[:, None],
+        b_eq=b_eq / row,
+        bounds=[(-1, 1)] * K + [(0, None)] * K,
+        method="highs",
+    )
     return res.x[:K] if res.status == 0 else None
 
 
@@ -456,7 +482,11 @@ def test_reward_ranks_starts_like_the_yardsticks():
     direct_cmds = direct.M[::50][:400] / P.M_max  # the direct start's torque, resampled every 50 ms
     chatter = np.where(np.arange(400) % 2, 1.0, -1.0) * 0.5 + HOLD
     (R_fast, y_fast), (R_slow, y_slow) = episode(fast), episode(slow)
-    (R_direct, y_direct), (R_hold, y_hold), (R_chatter, _) = episode(direct_cmds), episode([]), episode(chatter)
+    (R_direct, y_direct), (R_hold, y_hold), (R_chatter, _) = (
+        episode(direct_cmds),
+        episode([]),
+        episode(chatter),
+    )
     assert y_fast["time_to_usable"] < y_slow["time_to_usable"] <= 8.0  # the yardsticks' ranking
     assert math.isnan(y_direct["time_to_usable"]) and y_direct["residual_d_p"] > 0.5
     assert math.isnan(y_hold["t95"])

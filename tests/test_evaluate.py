@@ -57,7 +57,9 @@ def test_random_env_episodes_draw_plants_and_average(tmp_path):
     _, m1 = evaluate_controller(c, None, 20.0, env_id="SlewCraneRandom-v0", seed=1)
     assert m0 != m1
     res = run_evaluation({"lqr": c}, None, None, 20.0, env_id="SlewCraneRandom-v0", episodes=2, seed=0)
-    assert res["lqr"]["peak_drive_torque"] == pytest.approx((m0["peak_drive_torque"] + m1["peak_drive_torque"]) / 2)
+    assert res["lqr"]["peak_drive_torque"] == pytest.approx(
+        (m0["peak_drive_torque"] + m1["peak_drive_torque"]) / 2
+    )
     assert 0.0 <= res["lqr"]["usable_fraction"] <= 1.0
 
 
@@ -65,7 +67,10 @@ def test_sweep_keeps_the_nominal_designs_while_the_plant_changes(tmp_path):
     ctrls = {"lqr": LQRController(), "optimal": OptimalPlan()}
     rows = sweep(ctrls, tmp_path, P, horizon=20.0, names=("m",), factors=(1.2,))
     assert [(r["controller"], r["param"], r["factor"]) for r in rows] == [
-        ("lqr", "nominal", 1.0), ("optimal", "nominal", 1.0), ("lqr", "m", 1.2), ("optimal", "m", 1.2)
+        ("lqr", "nominal", 1.0),
+        ("optimal", "nominal", 1.0),
+        ("lqr", "m", 1.2),
+        ("optimal", "m", 1.2),
     ]
     heavy = {r["controller"]: r for r in rows if r["param"] == "m"}
     assert heavy["lqr"]["m"] == pytest.approx(2400.0)
@@ -74,14 +79,18 @@ def test_sweep_keeps_the_nominal_designs_while_the_plant_changes(tmp_path):
     assert heavy["lqr"]["time_to_usable"] is not None  # feedback copes
     lines = (tmp_path / "sweep.csv").read_text().splitlines()
     assert len(lines) == 5 and lines[0].startswith("controller,param,factor,m,")
-    assert (tmp_path / "sweep_time_to_usable.png").is_file() and (tmp_path / "sweep_residual_sway.png").is_file()
+    assert (tmp_path / "sweep_time_to_usable.png").is_file() and (
+        tmp_path / "sweep_residual_sway.png"
+    ).is_file()
     summary = sweep_summary(rows)
     assert summary["lqr"]["usable_fraction"] == 1.0 and summary["optimal"]["usable_fraction"] == 0.5
     assert "| optimal |" in format_table(summary)
 
 
 def test_cli_writes_the_report(tmp_path, capsys):
-    rc = evaluate.main(["--controllers", "optimal,zv", "--horizon", "20", "--out", str(tmp_path), "--no-model", "--no-plots"])
+    rc = evaluate.main(
+        ["--controllers", "optimal,zv", "--horizon", "20", "--out", str(tmp_path), "--no-model", "--no-plots"]
+    )
     assert rc == 0
     data = json.loads((tmp_path / "metrics.json").read_text())
     assert list(data) == ["optimal", "zv"]
@@ -90,21 +99,64 @@ def test_cli_writes_the_report(tmp_path, capsys):
 
 
 def test_cli_evaluates_the_baselines_built_on_request(tmp_path):
-    rc = evaluate.main(["--controllers", "robust,adaptive", "--horizon", "20", "--out", str(tmp_path), "--no-model", "--no-plots"])
+    rc = evaluate.main(
+        [
+            "--controllers",
+            "robust,adaptive",
+            "--horizon",
+            "20",
+            "--out",
+            str(tmp_path),
+            "--no-model",
+            "--no-plots",
+        ]
+    )
     assert rc == 0
     data = json.loads((tmp_path / "metrics.json").read_text())
     assert list(data) == ["robust", "adaptive"] and all(r["time_to_usable"] < 4.2 for r in data.values())
 
 
 def test_cli_plant_overrides_and_errors(tmp_path, capsys):
-    rc = evaluate.main(["--controllers", "optimal", "--horizon", "20", "--param", "l=6", "--out", str(tmp_path), "--no-model", "--no-plots"])
+    rc = evaluate.main(
+        [
+            "--controllers",
+            "optimal",
+            "--horizon",
+            "20",
+            "--param",
+            "l=6",
+            "--out",
+            str(tmp_path),
+            "--no-model",
+            "--no-plots",
+        ]
+    )
     assert rc == 0
-    assert json.loads((tmp_path / "metrics.json").read_text())["optimal"]["time_to_usable"] is None  # designed for l = 5
-    rc = evaluate.main(["--controllers", "optimal", "--horizon", "20", "--param", "l=6", "--redesign", "--out", str(tmp_path), "--no-model", "--no-plots"])
+    # designed for l = 5
+    assert json.loads((tmp_path / "metrics.json").read_text())["optimal"]["time_to_usable"] is None
+    rc = evaluate.main(
+        [
+            "--controllers",
+            "optimal",
+            "--horizon",
+            "20",
+            "--param",
+            "l=6",
+            "--redesign",
+            "--out",
+            str(tmp_path),
+            "--no-model",
+            "--no-plots",
+        ]
+    )
     assert rc == 0
     assert json.loads((tmp_path / "metrics.json").read_text())["optimal"]["time_to_usable"] is not None
-    for bad, msg in ((["--param", "mass=3"], "mass"), (["--param", "m"], "NAME=VALUE"), (["--controllers", "pid"], "pid"),
-                     (["--param", "l=-1"], "l must be positive")):
+    for bad, msg in (
+        (["--param", "mass=3"], "mass"),
+        (["--param", "m"], "NAME=VALUE"),
+        (["--controllers", "pid"], "pid"),
+        (["--param", "l=-1"], "l must be positive"),
+    ):
         assert evaluate.main(bad + ["--out", str(tmp_path), "--no-model"]) == 2
         assert msg in capsys.readouterr().err
 

@@ -78,7 +78,7 @@ def find_cycle(graph: dict[str, set[str]]) -> list[str] | None:
         stack.append(node)
         for nxt in sorted(graph.get(node, ())):
             if colour.get(nxt) == GREY:
-                return stack[stack.index(nxt):] + [nxt]
+                return stack[stack.index(nxt) :] + [nxt]
             if colour.get(nxt) == WHITE:
                 found = visit(nxt)
                 if found:
@@ -125,8 +125,9 @@ def test_every_module_of_agents_imports_first_in_a_fresh_interpreter():
         "    importlib.import_module(name)\n"
     )
     names = sorted(module_files())
-    proc = subprocess.run([sys.executable, "-c", script, *names], cwd=ROOT, capture_output=True, text=True,
-                          timeout=300)
+    proc = subprocess.run(
+        [sys.executable, "-c", script, *names], cwd=ROOT, capture_output=True, text=True, timeout=300
+    )
     assert proc.returncode == 0, proc.stderr[-3000:]
 
 
@@ -137,6 +138,19 @@ def test_agents_rl_has_every_name_it_exports():
         assert getattr(rl, name) is getattr(importlib.import_module(f"agents.rl.{module}"), name), name
     assert set(rl.__all__) <= set(dir(rl))
     # what tests, bench scripts and docs use
-    for name in ("TrainConfig", "train", "build", "optimize", "make_vec_env", "algorithms", "load_hyperparams",
-                 "TARGET_OVER_LP", "on_target_case", "eval_plants", "selection_score", "gym", "_activation"):
+    for name in (
+        "TrainConfig",
+        "train",
+        "build",
+        "optimize",
+        "make_vec_env",
+        "algorithms",
+        "load_hyperparams",
+        "TARGET_OVER_LP",
+        "on_target_case",
+        "eval_plants",
+        "selection_score",
+        "gym",
+        "_activation",
+    ):
         assert hasattr(rl, name), name

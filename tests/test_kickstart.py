@@ -41,13 +41,29 @@ def test_kickstarted_policy_imitates_the_teacher(tmp_path):
     from agents.evaluation import evaluate_controller
     from agents.policy import load_policy
 
-    kick = {"iterations": 3, "episodes": 16, "epochs": 20, "value_epochs": 5,
-            "teacher_kwargs": {"limits": {"command": 0.96, "offset": 1.2, "elastic": 2.0e5}}}  # fmt: skip
+    kick = {
+        "iterations": 3,
+        "episodes": 16,
+        "epochs": 20,
+        "value_epochs": 5,
+        "teacher_kwargs": {"limits": {"command": 0.96, "offset": 1.2, "elastic": 2.0e5}},
+    }
     cfg = rl.TrainConfig(
-        algo="ppo", n_timesteps=64, n_envs=2, eval_freq=0, save_freq=0, out=tmp_path / "run",
-        hyperparams={"n_steps": 32, "batch_size": 64, "n_epochs": 1, "learning_rate": 1e-9, "kickstart": kick},
+        algo="ppo",
+        n_timesteps=64,
+        n_envs=2,
+        eval_freq=0,
+        save_freq=0,
+        out=tmp_path / "run",
+        hyperparams={
+            "n_steps": 32,
+            "batch_size": 64,
+            "n_epochs": 1,
+            "learning_rate": 1e-9,
+            "kickstart": kick,
+        },
         final_evaluation=False,
-    )  # fmt: skip
+    )
     rl.train(cfg)
     report = (tmp_path / "run" / "kickstart.yml").read_text()
     assert "imitation_mse" in report and "value_mse" in report

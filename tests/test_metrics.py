@@ -20,8 +20,14 @@ def signals(**over):
     beta_d = np.clip(T / 10.0, 0.0, 1.0) * W
     d = np.where(T < 12.0, 0.2 * (1.0 - T / 12.0), 0.0)
     base = dict(
-        beta_d=beta_d, d_g=d, d_p=d, nu1=d / 10.0, nu=d / 5.0,
-        Mc=np.full_like(T, M0), M=np.full_like(T, M0), alpha_d=beta_d,
+        beta_d=beta_d,
+        d_g=d,
+        d_p=d,
+        nu1=d / 10.0,
+        nu=d / 5.0,
+        Mc=np.full_like(T, M0),
+        M=np.full_like(T, M0),
+        alpha_d=beta_d,
     )
     base.update(over)
     return base

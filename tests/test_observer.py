@@ -54,12 +54,21 @@ def test_measurement_model_is_the_observation_of_the_state():
         ob = KalmanObserver(P, W, 0.05, t, REALISTIC)
         x = dyn.initial_state(P) + rng.normal(0, 1e-3, (5, 9)) * np.r_[[1.0] * 8, 1e6]
         y = observation(outputs(x, P, W, t), t).astype(np.float64)
-        np.testing.assert_allclose(ob.coordinates(x) @ ob.C.T + ob.y0, y[:, ob.obs_index], rtol=1e-6, atol=1e-6)
-        np.testing.assert_allclose(ob.plant_state(ob.coordinates(x))[:, 0 if ob.position else 4:],
-                                   (x if ob.position else x[:, 4:]), rtol=1e-12, atol=1e-12)  # fmt: skip
+        np.testing.assert_allclose(
+            ob.coordinates(x) @ ob.C.T + ob.y0, y[:, ob.obs_index], rtol=1e-6, atol=1e-6
+        )
+        np.testing.assert_allclose(
+            ob.plant_state(ob.coordinates(x))[:, 0 if ob.position else 4 :],
+            (x if ob.position else x[:, 4:]),
+            rtol=1e-12,
+            atol=1e-12,
+        )
     # the readings' noise, in observation units: SPEC §9's figures
-    np.testing.assert_allclose(measurement_noise(REALISTIC, P, W), [0.002 * P.omega_star / W] * 2 + [0.01] * 2
-                               + [0.01 / P.l1 / 0.1, 0.01 / P.l / 0.1], rtol=1e-3)  # fmt: skip
+    np.testing.assert_allclose(
+        measurement_noise(REALISTIC, P, W),
+        [0.002 * P.omega_star / W] * 2 + [0.01] * 2 + [0.01 / P.l1 / 0.1, 0.01 / P.l / 0.1],
+        rtol=1e-3,
+    )
 
 
 def test_estimate_converges_to_the_true_state_under_realistic_sensors():
@@ -108,9 +117,12 @@ def test_lqr_start_with_realistic_sensors_and_the_observer_is_usable_and_smooth(
     """On the nominal plant: usable within 0.2 s of the ideal sensors' time, with a torque-rate
     integral within 3x of theirs (the raw noisy state: > 20x)."""
     _, ideal = evaluate_controller(make_baseline("lqr"), P, 40.0, seed=0)
-    _, lqg = evaluate_controller(make_baseline("lqr", sensors="realistic"), P, 40.0, seed=0, sensors="realistic")
-    _, raw = evaluate_controller(make_baseline("lqr", sensors="realistic", observer=False), P, 40.0, seed=0,
-                                 sensors="realistic")  # fmt: skip
+    _, lqg = evaluate_controller(
+        make_baseline("lqr", sensors="realistic"), P, 40.0, seed=0, sensors="realistic"
+    )
+    _, raw = evaluate_controller(
+        make_baseline("lqr", sensors="realistic", observer=False), P, 40.0, seed=0, sensors="realistic"
+    )
     assert lqg["time_to_usable"] is not None and abs(lqg["time_to_usable"] - ideal["time_to_usable"]) < 0.2
     assert lqg["torque_rate_integral"] < 3.0 * ideal["torque_rate_integral"]
     assert raw["torque_rate_integral"] > 20.0 * ideal["torque_rate_integral"]
@@ -119,8 +131,14 @@ def test_lqr_start_with_realistic_sensors_and_the_observer_is_usable_and_smooth(
 def test_stop_and_a_longer_delay_are_estimated_too():
     """The stop with realistic sensors, and the start-up with three periods of delay, are usable
     with the observer (the filter predicts the delayed estimate forward with its last commands)."""
-    _, stop = evaluate_controller(make_baseline("lqr", task="stop", sensors="realistic"), P, 40.0,
-                                  env_id="SlewCraneStop-v0", seed=0, sensors="realistic")  # fmt: skip
+    _, stop = evaluate_controller(
+        make_baseline("lqr", task="stop", sensors="realistic"),
+        P,
+        40.0,
+        env_id="SlewCraneStop-v0",
+        seed=0,
+        sensors="realistic",
+    )
     assert stop["time_to_usable"] is not None and stop["time_to_usable"] < 4.5
     late = {"delay": 3}
     c = make_baseline("lqr", sensors=late)

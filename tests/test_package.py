@@ -20,11 +20,17 @@ import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
 #: What a copy of the checkout to build from leaves out (build products and local state).
-_NOT_SOURCE = shutil.ignore_patterns(".venv", ".git", "runs", "out", "build", "*.egg-info", "__pycache__", ".pytest_cache")
+_NOT_SOURCE = shutil.ignore_patterns(
+    ".venv", ".git", "runs", "out", "build", "*.egg-info", "__pycache__", ".pytest_cache"
+)
 
 
-def _run(cmd: list[str], cwd: Path, env: dict[str, str] | None = None, timeout: float = 120) -> subprocess.CompletedProcess:
-    proc = subprocess.run([str(c) for c in cmd], cwd=cwd, env=env, capture_output=True, text=True, timeout=timeout)
+def _run(
+    cmd: list[str], cwd: Path, env: dict[str, str] | None = None, timeout: float = 120
+) -> subprocess.CompletedProcess:
+    proc = subprocess.run(
+        [str(c) for c in cmd], cwd=cwd, env=env, capture_output=True, text=True, timeout=timeout
+    )
     assert proc.returncode == 0, f"{cmd}\nstdout:\n{proc.stdout[-3000:]}\nstderr:\n{proc.stderr[-3000:]}"
     return proc
 
@@ -33,7 +39,10 @@ def build_wheel(dest: Path) -> Path:
     """Build the project's wheel (no dependencies, no build isolation) from a copy of the checkout."""
     src = dest / "src"
     shutil.copytree(ROOT, src, ignore=_NOT_SOURCE)
-    _run([sys.executable, "-m", "pip", "wheel", "--no-deps", "--no-build-isolation", "-q", "-w", dest, src], dest)
+    _run(
+        [sys.executable, "-m", "pip", "wheel", "--no-deps", "--no-build-isolation", "-q", "-w", dest, src],
+        dest,
+    )
     (wheel,) = dest.glob("slewcrane-*.whl")
     return wheel
 
@@ -43,15 +52,21 @@ def fresh_venv(path: Path) -> Path:
     subprocess.run([sys.executable, "-m", "venv", "--without-pip", str(path)], check=True)
     deps = path / "deps"
     deps.mkdir()
-    sites = [Path(p) for p in sys.path if Path(p).name in ("site-packages", "dist-packages") and Path(p).is_dir()]
-    for site in sites or [Path(sysconfig.get_paths()["purelib"])]:  # in sys.path order: the first of a name wins
+    sites = [
+        Path(p) for p in sys.path if Path(p).name in ("site-packages", "dist-packages") and Path(p).is_dir()
+    ]
+    for site in sites or [
+        Path(sysconfig.get_paths()["purelib"])
+    ]:  # in sys.path order: the first of a name wins
         for entry in site.iterdir():
             if entry.name.startswith(("slewcrane", "__editable__", "_virtualenv")) or entry.suffix == ".pth":
                 continue  # the project's editable install (and path hooks) must not leak in
             if not (deps / entry.name).exists():
                 (deps / entry.name).symlink_to(entry)
     python = path / "bin" / "python"
-    purelib = _run([python, "-c", "import sysconfig; print(sysconfig.get_paths()['purelib'])"], path).stdout.strip()
+    purelib = _run(
+        [python, "-c", "import sysconfig; print(sysconfig.get_paths()['purelib'])"], path
+    ).stdout.strip()
     Path(purelib, "_deps.pth").write_text(str(deps) + "\n")
     return python
 
@@ -67,19 +82,55 @@ def test_wheel_installs_and_runs_outside_the_checkout(tmp_path):
     env = {k: v for k, v in os.environ.items() if k not in ("PYTHONPATH", "VIRTUAL_ENV")}
     env.update(MPLBACKEND="Agg", PATH=f"{bindir}{os.pathsep}{env.get('PATH', '')}")
 
-    code = ("import gymnasium as gym, crane_env, agents.baselines, agents.cli; gym.make('SlewCrane-v0').reset(seed=0); "
-            "from agents.policy import shipped_model; print(crane_env.__file__); print(shipped_model())")
+    code = (
+        "import gymnasium as gym, crane_env, agents.baselines, agents.cli; gym.make('SlewCrane-v0').reset(seed=0); "
+        "from agents.policy import shipped_model; print(crane_env.__file__); print(shipped_model())"
+    )
     out = _run([python, "-c", code], work, env).stdout.split()
     installed = tmp_path / "venv"
     assert all(Path(p).is_relative_to(installed) for p in out), out  # the wheel's files, not the checkout's
 
-    _run([bindir / "slewcrane-train", "--algo", "ppo", "-n", "2048", "--n-envs", "2", "--eval-freq", "0",
-          "--save-freq", "0", "--no-final-eval", "--no-progress-bar", "--out", work / "run",
-          "--hyperparams", "n_steps:256", "batch_size:256", "n_epochs:1"], work, env)
+    _run(
+        [
+            bindir / "slewcrane-train",
+            "--algo",
+            "ppo",
+            "-n",
+            "2048",
+            "--n-envs",
+            "2",
+            "--eval-freq",
+            "0",
+            "--save-freq",
+            "0",
+            "--no-final-eval",
+            "--no-progress-bar",
+            "--out",
+            work / "run",
+            "--hyperparams",
+            "n_steps:256",
+            "batch_size:256",
+            "n_epochs:1",
+        ],
+        work,
+        env,
+    )
     assert (work / "run" / "model.zip").is_file()
 
-    _run([bindir / "slewcrane-evaluate", "--controllers", "direct,optimal", "--horizon", "20", "--no-plots",
-          "--out", work / "eval"], work, env)
+    _run(
+        [
+            bindir / "slewcrane-evaluate",
+            "--controllers",
+            "direct,optimal",
+            "--horizon",
+            "20",
+            "--no-plots",
+            "--out",
+            work / "eval",
+        ],
+        work,
+        env,
+    )
     metrics = json.loads((work / "eval" / "metrics.json").read_text())
     assert set(metrics) == {"direct", "optimal", "policy"}  # the shipped model, found as package data
     assert metrics["policy"]["time_to_usable"] is not None

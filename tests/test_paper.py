@@ -20,18 +20,35 @@ ROOT = Path(__file__).resolve().parents[1]
 P = CraneParams()
 #: The issue's rows and their SI units.
 EXPECTED_UNITS = {
-    "motor_speed": "rad/s", "motor_accel": "rad/s^2", "crane_speed": "rad/s", "crane_accel": "rad/s^2",
-    "gripper_speed": "rad/s", "gripper_accel": "rad/s^2", "payload_speed": "rad/s", "payload_accel": "rad/s^2",
-    "gripper_sway": "rad", "payload_sway": "rad", "drive_torque": "N m", "elastic_torque": "N m", "power": "W",
+    "motor_speed": "rad/s",
+    "motor_accel": "rad/s^2",
+    "crane_speed": "rad/s",
+    "crane_accel": "rad/s^2",
+    "gripper_speed": "rad/s",
+    "gripper_accel": "rad/s^2",
+    "payload_speed": "rad/s",
+    "payload_accel": "rad/s^2",
+    "gripper_sway": "rad",
+    "payload_sway": "rad",
+    "drive_torque": "N m",
+    "elastic_torque": "N m",
+    "power": "W",
 }
 #: The peaks measured at the defaults (docs/physics.md quotes them): (peak, time_s).
 MEASURED = {
-    "motor_speed": (0.101065, 7.552), "motor_accel": (0.337914, 1.365),
-    "crane_speed": (0.110907, 5.471), "crane_accel": (0.119712, 0.714),
-    "gripper_speed": (0.172125, 4.805), "gripper_accel": (0.145064, 2.693),
-    "payload_speed": (0.166365, 5.242), "payload_accel": (0.0766999, 3.438),
-    "gripper_sway": (0.168777, 2.782), "payload_sway": (0.195464, 3.438),
-    "drive_torque": (183120.1, 2.305), "elastic_torque": (223649.6, 0.737), "power": (13814.46, 2.227),
+    "motor_speed": (0.101065, 7.552),
+    "motor_accel": (0.337914, 1.365),
+    "crane_speed": (0.110907, 5.471),
+    "crane_accel": (0.119712, 0.714),
+    "gripper_speed": (0.172125, 4.805),
+    "gripper_accel": (0.145064, 2.693),
+    "payload_speed": (0.166365, 5.242),
+    "payload_accel": (0.0766999, 3.438),
+    "gripper_sway": (0.168777, 2.782),
+    "payload_sway": (0.195464, 3.438),
+    "drive_torque": (183120.1, 2.305),
+    "elastic_torque": (223649.6, 0.737),
+    "power": (13814.46, 2.227),
 }
 
 

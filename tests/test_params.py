@@ -18,9 +18,26 @@ FIELDS = [f.name for f in dataclasses.fields(CraneParams)]
 def test_defaults_are_the_paper_and_calibrated_values():
     """SPEC §2's table, and SPEC §3's drive constants."""
     expected = {
-        "m": 2000.0, "m1": 500.0, "J0": 557740.0, "J": 1551700.0, "l": 5.0, "l1": 10.0, "rho": 25.0,
-        "g": 9.81, "M0": 25750.0, "b": 0.0, "b1": 0.0, "b2": 0.0, "u": 1083.6, "omega0": 0.0966,
-        "omega_n": 0.0892, "c": 1.0e7, "Mk": 1.9e5, "sk": 0.29, "Omega": 2 * math.pi * 50, "tau_M": 0.02,
+        "m": 2000.0,
+        "m1": 500.0,
+        "J0": 557740.0,
+        "J": 1551700.0,
+        "l": 5.0,
+        "l1": 10.0,
+        "rho": 25.0,
+        "g": 9.81,
+        "M0": 25750.0,
+        "b": 0.0,
+        "b1": 0.0,
+        "b2": 0.0,
+        "u": 1083.6,
+        "omega0": 0.0966,
+        "omega_n": 0.0892,
+        "c": 1.0e7,
+        "Mk": 1.9e5,
+        "sk": 0.29,
+        "Omega": 2 * math.pi * 50,
+        "tau_M": 0.02,
         "M_max": 1.9e5,
     }
     assert P.as_dict() == pytest.approx(expected)

@@ -16,7 +16,14 @@ import pytest
 import evaluate
 from agents.baselines import LQRController, lp_plan
 from agents.evaluation import evaluate_controller
-from agents.per_plant import PLANT_FIELDS, design_params, draw_plants, evaluate_plants, per_plant_env_ids, plant_limit
+from agents.per_plant import (
+    PLANT_FIELDS,
+    design_params,
+    draw_plants,
+    evaluate_plants,
+    per_plant_env_ids,
+    plant_limit,
+)
 from agents.reporting import bootstrap_ci, iqm, json_row, percentile, ratio_summary
 from crane_env import DEFAULT_PARAMS as P
 
@@ -72,7 +79,13 @@ def test_bootstrap_ci_brackets_the_iqm_and_tolerates_infinite_seeds():
 
 def test_json_rows_write_infinity_as_null_with_a_note():
     row = json_row({"ratio_median": 1.5, "ratio_p90": INF, "usable_fraction": 0.5, "n_plants": np.int64(4)})
-    assert row == {"ratio_median": 1.5, "ratio_p90": None, "usable_fraction": 0.5, "n_plants": 4, "infinite": ["ratio_p90"]}
+    assert row == {
+        "ratio_median": 1.5,
+        "ratio_p90": None,
+        "usable_fraction": 0.5,
+        "n_plants": 4,
+        "infinite": ["ratio_p90"],
+    }
     json.dumps(row, allow_nan=False)
 
 
@@ -135,36 +148,72 @@ def test_every_controller_sees_the_same_plant_and_the_same_noise():
     res = evaluate_plants("SlewCraneRandom-v0", plants, ["lqr"], again, sensors="realistic")
     # the lqr row (designed for nominal) and the same design as a "policy" row: equal on each plant
     assert res.time_to_usable["lqr"] == res.time_to_usable["again"]
-    _, m = evaluate_controller(LQRController(), None, 40.0, env_id="SlewCraneRandom-v0", seed=11)  # ideal sensors
+    # ideal sensors
+    _, m = evaluate_controller(LQRController(), None, 40.0, env_id="SlewCraneRandom-v0", seed=11)
     assert res.time_to_usable["lqr"][0] != m["time_to_usable"]  # the noise and the delay are felt
-    assert res.ratios("lqr").tolist() == [t / p.limit if t is not None else INF
-                                          for t, p in zip(res.time_to_usable["lqr"], plants)]  # fmt: skip
+    assert res.ratios("lqr").tolist() == [
+        t / p.limit if t is not None else INF for t, p in zip(res.time_to_usable["lqr"], plants)
+    ]
 
 
 def test_baselines_read_an_informed_observation():
     """On the nominal plant with ideal sensors, the informed env's observation carries the same
     state: a nominal design does exactly what it does on SlewCrane-v0."""
     _, ref = evaluate_controller(LQRController(), P, 20.0)
-    _, got = evaluate_controller(LQRController(), None, 20.0, env_id="SlewCraneInformed-v0", seed=0, options=NOMINAL)
+    _, got = evaluate_controller(
+        LQRController(), None, 20.0, env_id="SlewCraneInformed-v0", seed=0, options=NOMINAL
+    )
     assert got == ref
 
 
 def test_per_plant_env_ids_are_every_tasks_random_and_informed_env():
     ids = per_plant_env_ids()
-    assert {"SlewCraneRandom-v0", "SlewCraneInformed-v0", "SlewCraneStopRandom-v0", "SlewCraneMoveInformed-v0"} <= set(ids)
+    assert {
+        "SlewCraneRandom-v0",
+        "SlewCraneInformed-v0",
+        "SlewCraneStopRandom-v0",
+        "SlewCraneMoveInformed-v0",
+    } <= set(ids)
     assert "SlewCrane-v0" not in ids
 
 
 # --------------------------------------------------------------------------- the command line
 def test_cli_writes_the_per_plant_report(tmp_path, capsys):
-    rc = evaluate.main(["--env", "SlewCraneRandom-v0", "--episodes", "2", "--seed", "5", "--controllers", "lqr,optimal",
-                        "--no-model", "--out", str(tmp_path)])  # fmt: skip
+    rc = evaluate.main(
+        [
+            "--env",
+            "SlewCraneRandom-v0",
+            "--episodes",
+            "2",
+            "--seed",
+            "5",
+            "--controllers",
+            "lqr,optimal",
+            "--no-model",
+            "--out",
+            str(tmp_path),
+        ]
+    )
     assert rc == 0
     data = json.loads((tmp_path / "metrics.json").read_text())
     assert list(data) == ["lqr", "optimal"]
     for row in data.values():
-        assert {"ratio_median", "ratio_p90", "ratio_iqm", "usable_fraction", "n_plants", "env_id", "seed", "sensors"} <= set(row)
-        assert row["n_plants"] == 2 and row["env_id"] == "SlewCraneRandom-v0" and row["seed"] == 5 and row["sensors"] == "ideal"
+        assert {
+            "ratio_median",
+            "ratio_p90",
+            "ratio_iqm",
+            "usable_fraction",
+            "n_plants",
+            "env_id",
+            "seed",
+            "sensors",
+        } <= set(row)
+        assert (
+            row["n_plants"] == 2
+            and row["env_id"] == "SlewCraneRandom-v0"
+            and row["seed"] == 5
+            and row["sensors"] == "ideal"
+        )
     assert data["lqr"]["usable_fraction"] == 1.0 and data["lqr"]["ratio_median"] > 1.0
     # the nominal LP plan, open loop on other plants: never usable, reported as null with a note
     assert data["optimal"]["usable_fraction"] == 0.0 and data["optimal"]["ratio_median"] is None
@@ -172,7 +221,9 @@ def test_cli_writes_the_per_plant_report(tmp_path, capsys):
     with (tmp_path / "plants.csv").open() as fh:
         rows = list(csv.DictReader(fh))
     assert [r["seed"] for r in rows] == ["5", "6"] and rows[0]["optimal_ratio"] == "inf"
-    assert float(rows[0]["lqr_ratio"]) == pytest.approx(float(rows[0]["lqr_time_to_usable"]) / float(rows[0]["lp_limit_s"]))
+    assert float(rows[0]["lqr_ratio"]) == pytest.approx(
+        float(rows[0]["lqr_time_to_usable"]) / float(rows[0]["lp_limit_s"])
+    )
     assert (tmp_path / "ratios.png").stat().st_size > 1000
     assert "| lqr |" in (tmp_path / "metrics.md").read_text() and "| optimal | ∞ |" in capsys.readouterr().out
 
@@ -185,14 +236,20 @@ def test_cli_sensors_reach_a_nominal_env(tmp_path):
     assert real["torque_rate_integral"] > ideal["torque_rate_integral"]  # the noise reaches the command
 
 
-@pytest.mark.parametrize("bad, msg", [
-    (["--sweep"], "--sweep not for the per-plant report"),
-    (["--param", "m=3000"], "--param not for"),
-    (["--target-angle", "30"], "--target-angle is for the move"),
-    (["--controllers", "pid"], "unknown pid"),
-    (["--seed", "4294967295"], "seed must be an integer"),
-    (["--model", "agents/models/ppo_SlewCrane-v0.zip", "--env", "SlewCraneInformed-v0"], "the policy observes (11,)"),
-])  # fmt: skip
+@pytest.mark.parametrize(
+    "bad, msg",
+    [
+        (["--sweep"], "--sweep not for the per-plant report"),
+        (["--param", "m=3000"], "--param not for"),
+        (["--target-angle", "30"], "--target-angle is for the move"),
+        (["--controllers", "pid"], "unknown pid"),
+        (["--seed", "4294967295"], "seed must be an integer"),
+        (
+            ["--model", "agents/models/ppo_SlewCrane-v0.zip", "--env", "SlewCraneInformed-v0"],
+            "the policy observes (11,)",
+        ),
+    ],
+)
 def test_cli_refuses_bad_per_plant_input(tmp_path, capsys, bad, msg):
     args = ["--env", "SlewCraneRandom-v0", "--episodes", "2", "--out", str(tmp_path)]
     assert evaluate.main(args + ([] if "--model" in bad else ["--no-model"]) + bad) == 2
@@ -213,6 +270,10 @@ def test_check_policy_counts_a_frame_stack():
 
     check_policy(fake(11, 1), "SlewCraneRandom-v0")
     check_policy(fake(64, 4), "SlewCraneInformed-v0")  # 4 x (11 + 5)
-    for n, k, env_id in ((44, 1, "SlewCraneRandom-v0"), (11, 1, "SlewCraneInformed-v0"), (48, 4, "SlewCraneInformed-v0")):
+    for n, k, env_id in (
+        (44, 1, "SlewCraneRandom-v0"),
+        (11, 1, "SlewCraneInformed-v0"),
+        (48, 4, "SlewCraneInformed-v0"),
+    ):
         with pytest.raises(ValueError, match="observes"):
             check_policy(fake(n, k), env_id)

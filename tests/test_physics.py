@@ -29,7 +29,9 @@ def _assert_close(actual: np.ndarray, desired: np.ndarray, rel: float, axis=0) -
     """``|actual - desired| <= rel * (peak of |desired| per channel)``, channels on the last axis."""
     tol = rel * np.abs(desired).max(axis=axis)
     err = np.abs(actual - desired)
-    assert np.all(err <= tol), f"max error {np.max(err / np.where(tol > 0, tol, 1.0)) * rel:.3g} (relative to peak) > {rel}"
+    assert np.all(err <= tol), (
+        f"max error {np.max(err / np.where(tol > 0, tol, 1.0)) * rel:.3g} (relative to peak) > {rel}"
+    )
 
 
 def _perturbed_state(rng: np.random.Generator, batch: tuple[int, ...] = ()) -> np.ndarray:
@@ -47,8 +49,13 @@ def dop853_direct_start():
     x0 = dyn.initial_state(P, "direct")
     scale = np.array([1.0] * 4 + [0.1] * 4 + [1e5, 1e5])  # rad, rad/s, N m
     sol = solve_ivp(
-        lambda t, y: dyn.direct_start_rhs(y, P), (0.0, T_REF), x0, method="DOP853",
-        rtol=1e-10, atol=1e-12 * scale, dense_output=True,
+        lambda t, y: dyn.direct_start_rhs(y, P),
+        (0.0, T_REF),
+        x0,
+        method="DOP853",
+        rtol=1e-10,
+        atol=1e-12 * scale,
+        dense_output=True,
     )
     assert sol.success, sol.message
     return sol
@@ -208,7 +215,9 @@ def test_batched_commands_equal_one_by_one():
                 if name == "t":
                     continue
                 ref = getattr(batched, name)[:, i, j]
-                np.testing.assert_allclose(series, ref, rtol=1e-12, atol=1e-12 * np.abs(ref).max(), err_msg=name)
+                np.testing.assert_allclose(
+                    series, ref, rtol=1e-12, atol=1e-12 * np.abs(ref).max(), err_msg=name
+                )
 
 
 def test_batched_direct_start_equals_one_by_one():

@@ -41,7 +41,9 @@ def _as_server_user(cmd: list[str]) -> list[str]:
 def postgres_url():
     if not (PG_BIN / "initdb").is_file() or not (PG_BIN / "pg_ctl").is_file():
         pytest.skip(f"PostgreSQL server binaries not found in {PG_BIN} (set PG_BIN)")
-    pytest.importorskip("psycopg", reason="the PostgreSQL driver (psycopg, requirements.lock) is not installed")
+    pytest.importorskip(
+        "psycopg", reason="the PostgreSQL driver (psycopg, requirements.lock) is not installed"
+    )
     if os.geteuid() == 0 and shutil.which("runuser") is None:
         pytest.skip("running as root without runuser: cannot start PostgreSQL as an unprivileged user")
     base = Path(tempfile.mkdtemp(prefix="slewcrane-pg-"))
@@ -53,28 +55,91 @@ def postgres_url():
         os.chown(base, nobody.pw_uid, nobody.pw_gid)
     port = _free_port()
     try:
-        subprocess.run(_as_server_user([str(PG_BIN / "initdb"), "-D", str(data), "-U", "postgres", "--auth=trust",
-                                        "-E", "UTF8", "--locale=C", "--no-sync"]),
-                       check=True, capture_output=True, timeout=60)
+        subprocess.run(
+            _as_server_user(
+                [
+                    str(PG_BIN / "initdb"),
+                    "-D",
+                    str(data),
+                    "-U",
+                    "postgres",
+                    "--auth=trust",
+                    "-E",
+                    "UTF8",
+                    "--locale=C",
+                    "--no-sync",
+                ]
+            ),
+            check=True,
+            capture_output=True,
+            timeout=60,
+        )
         opts = f"-p {port} -k {base} -c listen_addresses=127.0.0.1 -c fsync=off -c max_connections=50"
-        subprocess.run(_as_server_user([str(PG_BIN / "pg_ctl"), "-D", str(data), "-l", str(log), "-o", opts,
-                                        "-w", "-t", "30", "start"]), check=True, capture_output=True, timeout=60)
+        subprocess.run(
+            _as_server_user(
+                [
+                    str(PG_BIN / "pg_ctl"),
+                    "-D",
+                    str(data),
+                    "-l",
+                    str(log),
+                    "-o",
+                    opts,
+                    "-w",
+                    "-t",
+                    "30",
+                    "start",
+                ]
+            ),
+            check=True,
+            capture_output=True,
+            timeout=60,
+        )
     except subprocess.CalledProcessError as exc:
         shutil.rmtree(base, ignore_errors=True)
         raise RuntimeError(f"could not start PostgreSQL: {exc.stderr.decode()[-800:]}") from None
     try:
         yield f"postgresql://postgres@127.0.0.1:{port}/postgres"
     finally:
-        subprocess.run(_as_server_user([str(PG_BIN / "pg_ctl"), "-D", str(data), "-m", "immediate", "stop"]),
-                       capture_output=True, timeout=60)
+        subprocess.run(
+            _as_server_user([str(PG_BIN / "pg_ctl"), "-D", str(data), "-m", "immediate", "stop"]),
+            capture_output=True,
+            timeout=60,
+        )
         shutil.rmtree(base, ignore_errors=True)
 
 
 def _worker(url: str, out: Path, n_trials: int, log: Path) -> subprocess.Popen:
-    cmd = [sys.executable, str(ROOT / "train.py"), "--algo", "ppo", "--optimize", "--storage", url,
-           "--study-name", "shared", "--n-trials", str(n_trials), "--heartbeat", str(HEARTBEAT),
-           "--out", str(out), "-n", "1024", "--n-envs", "2", "--eval-freq", "512", "--eval-horizon", "10",
-           "--save-freq", "0", "--no-progress-bar", "--torch-threads", "1"]
+    cmd = [
+        sys.executable,
+        str(ROOT / "train.py"),
+        "--algo",
+        "ppo",
+        "--optimize",
+        "--storage",
+        url,
+        "--study-name",
+        "shared",
+        "--n-trials",
+        str(n_trials),
+        "--heartbeat",
+        str(HEARTBEAT),
+        "--out",
+        str(out),
+        "-n",
+        "1024",
+        "--n-envs",
+        "2",
+        "--eval-freq",
+        "512",
+        "--eval-horizon",
+        "10",
+        "--save-freq",
+        "0",
+        "--no-progress-bar",
+        "--torch-threads",
+        "1",
+    ]
     return subprocess.Popen(cmd, cwd=ROOT, stdout=log.open("w"), stderr=subprocess.STDOUT)
 
 
@@ -97,8 +162,11 @@ def test_a_killed_worker_loses_no_trial_and_its_trial_is_marked_failed(postgres_
             study = optuna.load_study(study_name="shared", storage=poll)
         except KeyError:  # not created yet
             return []
-        return [t for t in study.get_trials(deepcopy=False, states=(RUNNING,))
-                if t.user_attrs.get("worker", "").endswith(tag)]
+        return [
+            t
+            for t in study.get_trials(deepcopy=False, states=(RUNNING,))
+            if t.user_attrs.get("worker", "").endswith(tag)
+        ]
 
     def wait_for(tag: str, log: str) -> None:
         deadline = time.time() + 45
@@ -125,18 +193,24 @@ def test_a_killed_worker_loses_no_trial_and_its_trial_is_marked_failed(postgres_
                 proc.wait()
         poll.engine.dispose()
     victim_tag = tags["victim"]
-    storage = optuna.storages.RDBStorage(postgres_url, heartbeat_interval=HEARTBEAT, grace_period=2 * HEARTBEAT)
+    storage = optuna.storages.RDBStorage(
+        postgres_url, heartbeat_interval=HEARTBEAT, grace_period=2 * HEARTBEAT
+    )
     study = optuna.load_study(study_name="shared", storage=storage)
-    later = [t for t in study.trials if t.datetime_start is not None
-             and t.datetime_start.timestamp() > killed_at + 2 * HEARTBEAT + 0.5]
+    later = [
+        t
+        for t in study.trials
+        if t.datetime_start is not None and t.datetime_start.timestamp() > killed_at + 2 * HEARTBEAT + 0.5
+    ]
     if later:  # a trial started after the grace period: its worker marked the dead one FAIL
         assert study.trials[killed].state == optuna.trial.TrialState.FAIL
     optuna.storages.fail_stale_trials(study)  # (what the next worker's next trial would do)
     states = {t.number: t.state for t in study.trials}
     assert states[killed] == optuna.trial.TrialState.FAIL, states
     finished = {n: s for n, s in states.items() if n != killed}
-    assert finished and all(s in (optuna.trial.TrialState.COMPLETE, optuna.trial.TrialState.PRUNED)
-                            for s in finished.values()), states
+    assert finished and all(
+        s in (optuna.trial.TrialState.COMPLETE, optuna.trial.TrialState.PRUNED) for s in finished.values()
+    ), states
     survivor_trials = [t for t in study.trials if not t.user_attrs.get("worker", "").endswith(victim_tag)]
     assert len(survivor_trials) == 3  # the study went on with the survivor's trials, all kept
     assert any(t.number > killed for t in survivor_trials)  # ... after the kill

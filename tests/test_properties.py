@@ -57,13 +57,20 @@ def _step_ok(env, obs_space, action, vector: bool):
 #: Every task (crane_env.tasks): the properties hold for each.
 TASK = st.sampled_from(["start", "stop", "move"])
 #: Every sensing (crane_env.sensors): ideal or realistic sensors, blind or informed.
-SENSING = st.fixed_dictionaries({"sensors": st.sampled_from(["ideal", "realistic"]), "informed": st.booleans()})
+SENSING = st.fixed_dictionaries(
+    {"sensors": st.sampled_from(["ideal", "realistic"]), "informed": st.booleans()}
+)
 
 
 # --------------------------------------------------------------------------- parameters
 @FAST
-@given(params=valid_params(), seed=st.integers(0, 2**32 - 1), task=TASK, sensing=SENSING,
-       actions=st.lists(st.floats(-3.0, 3.0), min_size=1, max_size=8))
+@given(
+    params=valid_params(),
+    seed=st.integers(0, 2**32 - 1),
+    task=TASK,
+    sensing=SENSING,
+    actions=st.lists(st.floats(-3.0, 3.0), min_size=1, max_size=8),
+)
 def test_valid_plants_step_to_finite_observations_in_the_space(params, seed, task, sensing, actions):
     env = SlewCraneEnv(params=params, task=task, **sensing)
     obs, _ = env.reset(seed=seed)
@@ -87,7 +94,9 @@ def test_invalid_plant_parameters_raise_a_value_error_naming_the_field(name, val
 
 
 @FAST
-@given(name=st.sampled_from(sorted(DEFAULT_PARAM_RANGES)), lo=st.floats(-10.0, 50.0), width=st.floats(0.0, 50.0))
+@given(
+    name=st.sampled_from(sorted(DEFAULT_PARAM_RANGES)), lo=st.floats(-10.0, 50.0), width=st.floats(0.0, 50.0)
+)
 def test_param_ranges_are_refused_up_front_or_every_draw_is_valid(name, lo, width):
     nominal = getattr(DEFAULT_PARAMS, name)
     ranges = {name: (lo * nominal / 10.0, (lo + width) * nominal / 10.0)}
@@ -101,14 +110,23 @@ def test_param_ranges_are_refused_up_front_or_every_draw_is_valid(name, lo, widt
     for seed in range(3):  # a draw never fails (constructor checked the ranges)
         try:
             env.reset(seed=seed)
-        except ValueError as exc:  # left to the draw: RK4 stability, a model that is not finite (extreme values)
+        except (
+            ValueError
+        ) as exc:  # left to the draw: RK4 stability, a model that is not finite (extreme values)
             assert "n_substeps" in str(exc) or "no finite model" in str(exc)
 
 
 # --------------------------------------------------------------------------- actions
-ACTION_DTYPES = st.one_of(hnp.floating_dtypes(), hnp.integer_dtypes(), hnp.unsigned_integer_dtypes(),
-                          hnp.boolean_dtypes(), hnp.complex_number_dtypes(), st.just(np.dtype(object)),
-                          st.just(np.dtype("U4")), st.just(np.dtype("datetime64[s]")))
+ACTION_DTYPES = st.one_of(
+    hnp.floating_dtypes(),
+    hnp.integer_dtypes(),
+    hnp.unsigned_integer_dtypes(),
+    hnp.boolean_dtypes(),
+    hnp.complex_number_dtypes(),
+    st.just(np.dtype(object)),
+    st.just(np.dtype("U4")),
+    st.just(np.dtype("datetime64[s]")),
+)
 
 
 @st.composite
@@ -155,7 +173,8 @@ def test_vector_env_actions_of_any_dtype_and_shape(action):
 # --------------------------------------------------------------------------- reset options, seeds, copies
 OPTION = st.one_of(
     st.tuples(st.sampled_from(["m", "l", "rho", "c"]), st.floats(0.7, 1.4)).map(
-        lambda kv: (kv[0], getattr(DEFAULT_PARAMS, kv[0]) * kv[1])),
+        lambda kv: (kv[0], getattr(DEFAULT_PARAMS, kv[0]) * kv[1])
+    ),
     st.tuples(st.just("target_speed"), st.floats(0.05, 0.095)),
     st.tuples(st.sampled_from(["m", "target_speed"]), BAD_VALUES),
     st.tuples(st.sampled_from(["bogus", "seed"]), st.just(1.0)),
@@ -164,7 +183,12 @@ OPTION = st.one_of(
 
 
 @FAST
-@given(options=st.lists(OPTION, max_size=3).map(dict), seed=st.integers(0, 2**32 - 1), vector=st.booleans(), task=TASK)
+@given(
+    options=st.lists(OPTION, max_size=3).map(dict),
+    seed=st.integers(0, 2**32 - 1),
+    vector=st.booleans(),
+    task=TASK,
+)
 def test_reset_options_either_apply_or_raise_a_value_error_naming_them(options, seed, vector, task):
     env = SlewCraneVectorEnv(N_VEC, task=task) if vector else SlewCraneEnv(task=task)
     try:
@@ -178,8 +202,14 @@ def test_reset_options_either_apply_or_raise_a_value_error_naming_them(options, 
 
 
 @FAST
-@given(seed=st.integers(0, 2**32 - 1), vector=st.booleans(), task=TASK, sensing=SENSING,
-       actions=st.lists(st.floats(-1.0, 1.0), min_size=1, max_size=10), n_copy=st.integers(0, 5))
+@given(
+    seed=st.integers(0, 2**32 - 1),
+    vector=st.booleans(),
+    task=TASK,
+    sensing=SENSING,
+    actions=st.lists(st.floats(-1.0, 1.0), min_size=1, max_size=10),
+    n_copy=st.integers(0, 5),
+)
 def test_same_seed_same_trajectory_and_copies_continue_exactly(seed, vector, task, sensing, actions, n_copy):
     def make():
         if vector:

@@ -36,8 +36,9 @@ def _copies(env):
 
 
 # --------------------------------------------------------------------------- copies of the envs
-@pytest.mark.parametrize("kwargs", [{}, {"randomize": True}, {"episode_yardsticks": True},
-                                    {"autoreset_mode": "SameStep"}])
+@pytest.mark.parametrize(
+    "kwargs", [{}, {"randomize": True}, {"episode_yardsticks": True}, {"autoreset_mode": "SameStep"}]
+)
 def test_vector_env_copy_and_pickle_continue_exactly_as_the_original(kwargs):
     env = SlewCraneVectorEnv(3, **kwargs)
     env.reset(seed=4)
@@ -97,12 +98,24 @@ def raw_model(tmp_path_factory):
     from stable_baselines3 import PPO
 
     folder = tmp_path_factory.mktemp("raw")
-    PPO("MlpPolicy", gym.make("SlewCrane-v0"), n_steps=32, batch_size=32, seed=0, device="cpu").save(folder / "m.zip")
+    PPO("MlpPolicy", gym.make("SlewCrane-v0"), n_steps=32, batch_size=32, seed=0, device="cpu").save(
+        folder / "m.zip"
+    )
     return folder / "m.zip"
 
 
 def test_evaluate_refuses_a_model_without_its_statistics(raw_model, tmp_path, capsys):
-    args = ["--model", str(raw_model), "--controllers", "direct", "--horizon", "2", "--no-plots", "--out", str(tmp_path)]
+    args = [
+        "--model",
+        str(raw_model),
+        "--controllers",
+        "direct",
+        "--horizon",
+        "2",
+        "--no-plots",
+        "--out",
+        str(tmp_path),
+    ]
     assert evaluate.main(args) == 2
     err = capsys.readouterr().err
     assert "m_vecnormalize.pkl" in err and "--raw-obs" in err and len(err.strip().splitlines()) == 1
@@ -113,8 +126,25 @@ def test_evaluate_refuses_a_model_without_its_statistics(raw_model, tmp_path, ca
 
 # --------------------------------------------------------------------------- train.py: runs and resume
 def _tiny_run(out: Path, *extra: str) -> list[str]:
-    return ["--algo", "ppo", "-n", "128", "--n-envs", "2", "--eval-freq", "0", "--save-freq", "64",
-            "--no-final-eval", "--no-progress-bar", "--out", str(out), *extra, "--hyperparams", *PPO_SMOKE]
+    return [
+        "--algo",
+        "ppo",
+        "-n",
+        "128",
+        "--n-envs",
+        "2",
+        "--eval-freq",
+        "0",
+        "--save-freq",
+        "64",
+        "--no-final-eval",
+        "--no-progress-bar",
+        "--out",
+        str(out),
+        *extra,
+        "--hyperparams",
+        *PPO_SMOKE,
+    ]
 
 
 @pytest.fixture(scope="module")
@@ -132,7 +162,9 @@ def test_resume_takes_the_runs_own_configuration(finished_run, tmp_path):
     before = yaml.safe_load((run / "config.yml").read_text())
     assert train.main(["--resume", str(run), "-n", "256", "--no-progress-bar", "--no-final-eval"]) == 0
     after = yaml.safe_load((run / "config.yml").read_text())
-    assert after["hyperparams"] == before["hyperparams"] and after["n_envs"] == 2 and after["n_timesteps"] == 256
+    assert (
+        after["hyperparams"] == before["hyperparams"] and after["n_envs"] == 2 and after["n_timesteps"] == 256
+    )
     assert yaml.safe_load((run / "summary.yml").read_text())["timesteps"] == 256
 
 
@@ -174,7 +206,9 @@ def test_resume_refuses_missing_corrupted_or_mismatched_checkpoints(finished_run
     assert "config.yml" in capsys.readouterr().err
 
 
-def test_ctrl_c_prints_a_resume_command_that_needs_only_the_run_folder(finished_run, tmp_path, monkeypatch, capsys):
+def test_ctrl_c_prints_a_resume_command_that_needs_only_the_run_folder(
+    finished_run, tmp_path, monkeypatch, capsys
+):
     calls = []
 
     def interrupted_learn(self, *args, **kwargs):
@@ -215,15 +249,18 @@ def test_one_run_owns_its_folder(finished_run, tmp_path, capsys):
 
 
 # --------------------------------------------------------------------------- validation
-@pytest.mark.parametrize("bad, msg", [
-    (["gamma:2"], "gamma must be in (0.0, 1.0]"),
-    (["gama:0.9"], "unknown hyperparameter 'gama'"),
-    (["n_steps:abc"], "n_steps must be an integer"),
-    (["learning_rate:-1"], "learning_rate must be in"),
-    (["seed:3"], "set it with --seed"),
-    (["normalize:yes please"], "normalize must be a mapping"),
-    (["policy_kwargs.bogus:1"], "rejects the hyperparameters"),
-])
+@pytest.mark.parametrize(
+    "bad, msg",
+    [
+        (["gamma:2"], "gamma must be in (0.0, 1.0]"),
+        (["gama:0.9"], "unknown hyperparameter 'gama'"),
+        (["n_steps:abc"], "n_steps must be an integer"),
+        (["learning_rate:-1"], "learning_rate must be in"),
+        (["seed:3"], "set it with --seed"),
+        (["normalize:yes please"], "normalize must be a mapping"),
+        (["policy_kwargs.bogus:1"], "rejects the hyperparameters"),
+    ],
+)
 def test_bad_hyperparameters_are_one_line_errors_and_leave_no_folder(bad, msg, tmp_path, capsys):
     out = tmp_path / "run"
     assert train.main(["--algo", "ppo", "-n", "64", "--out", str(out), "--hyperparams", *bad]) == 2
@@ -232,41 +269,50 @@ def test_bad_hyperparameters_are_one_line_errors_and_leave_no_folder(bad, msg, t
     assert not out.exists()
 
 
-@pytest.mark.parametrize("argv, msg", [
-    (["--optimize", "--eval-freq", "0"], "--optimize needs evaluations"),
-    (["--seed", "1e400"], "--seed: must be a finite number"),
-    (["--seed", "-1"], "--seed: must be in [0"),
-    (["--eval-horizon", "inf"], "--eval-horizon: must be a finite number"),
-    (["--eval-horizon", "nan"], "--eval-horizon: must be a finite number"),
-    (["-n", "1.5"], "must be an integer"),
-    (["--n-envs", "0"], "must be >= 1"),
-    (["--env", "CartPole-v1"], "invalid choice"),
-])
+@pytest.mark.parametrize(
+    "argv, msg",
+    [
+        (["--optimize", "--eval-freq", "0"], "--optimize needs evaluations"),
+        (["--seed", "1e400"], "--seed: must be a finite number"),
+        (["--seed", "-1"], "--seed: must be in [0"),
+        (["--eval-horizon", "inf"], "--eval-horizon: must be a finite number"),
+        (["--eval-horizon", "nan"], "--eval-horizon: must be a finite number"),
+        (["-n", "1.5"], "must be an integer"),
+        (["--n-envs", "0"], "must be >= 1"),
+        (["--env", "CartPole-v1"], "invalid choice"),
+    ],
+)
 def test_train_cli_rejects_meaningless_settings(argv, msg, capsys):
     with pytest.raises(SystemExit) as exit_:
         train.main(["--algo", "ppo", *argv])
     assert exit_.value.code == 2 and msg in capsys.readouterr().err
 
 
-@pytest.mark.parametrize("argv, msg", [
-    (["--controllers", ""], "names no controller"),
-    (["--controllers", " , "], "names no controller"),
-    (["--sweep", "--sweep-factors", "1,inf"], "--sweep-factors: must be a finite number"),
-    (["--sweep", "--sweep-factors", "0"], "--sweep-factors: must be positive"),
-])
+@pytest.mark.parametrize(
+    "argv, msg",
+    [
+        (["--controllers", ""], "names no controller"),
+        (["--controllers", " , "], "names no controller"),
+        (["--sweep", "--sweep-factors", "1,inf"], "--sweep-factors: must be a finite number"),
+        (["--sweep", "--sweep-factors", "0"], "--sweep-factors: must be positive"),
+    ],
+)
 def test_evaluate_cli_rejects_meaningless_settings(argv, msg, tmp_path, capsys):
     assert evaluate.main([*argv, "--no-model", "--out", str(tmp_path)]) == 2
     assert msg in capsys.readouterr().err
 
 
-@pytest.mark.parametrize("argv, msg", [
-    (["--horizon", "inf"], "--horizon: must be a finite number"),
-    (["--horizon", "1e400"], "--horizon: must be a finite number"),
-    (["--horizon", "-3"], "--horizon: must be positive"),
-    (["--episodes", "0"], "--episodes: must be >= 1"),
-    (["--seed", "1e400"], "--seed: must be a finite number"),
-    (["--env", "CartPole-v1"], "invalid choice"),
-])
+@pytest.mark.parametrize(
+    "argv, msg",
+    [
+        (["--horizon", "inf"], "--horizon: must be a finite number"),
+        (["--horizon", "1e400"], "--horizon: must be a finite number"),
+        (["--horizon", "-3"], "--horizon: must be positive"),
+        (["--episodes", "0"], "--episodes: must be >= 1"),
+        (["--seed", "1e400"], "--seed: must be a finite number"),
+        (["--env", "CartPole-v1"], "invalid choice"),
+    ],
+)
 def test_evaluate_argparse_rejects_bad_numbers_and_envs(argv, msg, capsys):
     with pytest.raises(SystemExit) as exit_:
         evaluate.main([*argv, "--no-model"])
@@ -284,11 +330,14 @@ def test_unwritable_folders_are_refused_before_the_work(tmp_path, capsys):
     assert "--tensorboard" in capsys.readouterr().err and not (tmp_path / "run").exists()
 
 
-@pytest.mark.parametrize("url, msg", [
-    ("not a url", "cannot open the Optuna storage"),
-    ("mysql://user@127.0.0.1:1/db", "driver is not installed"),
-    ("postgresql://user@127.0.0.1:1/db", "cannot open the Optuna storage"),
-])
+@pytest.mark.parametrize(
+    "url, msg",
+    [
+        ("not a url", "cannot open the Optuna storage"),
+        ("mysql://user@127.0.0.1:1/db", "driver is not installed"),
+        ("postgresql://user@127.0.0.1:1/db", "cannot open the Optuna storage"),
+    ],
+)
 def test_bad_optuna_storages_are_one_line_errors(url, msg, tmp_path, capsys):
     argv = ["--algo", "ppo", "--optimize", "--storage", url, "--out", str(tmp_path / "tune"), "-n", "64"]
     assert train.main(argv) == 2
@@ -318,14 +367,19 @@ def test_render_of_a_non_finite_state_is_a_frame_not_an_error():
             assert frame.shape == (FRAME_SIZE[1], FRAME_SIZE[0], 3) and frame.dtype == np.uint8
 
 
-@pytest.mark.parametrize("ranges, msg", [
-    ({"M0": (1e3, 2e5)}, "M0 (200000.0) must be below Mk"),
-    ({"M_max": (2e4, 3e5)}, "must be below M_max (20000.0)"),
-    ({"m": (-1.0, 5.0)}, "CraneParams.m must be positive"),
-])
+@pytest.mark.parametrize(
+    "ranges, msg",
+    [
+        ({"M0": (1e3, 2e5)}, "M0 (200000.0) must be below Mk"),
+        ({"M_max": (2e4, 3e5)}, "must be below M_max (20000.0)"),
+        ({"m": (-1.0, 5.0)}, "CraneParams.m must be positive"),
+    ],
+)
 def test_param_ranges_that_can_draw_an_invalid_plant_are_refused_up_front(ranges, msg):
-    for make in (lambda: SlewCraneEnv(randomize=True, param_ranges=ranges),
-                 lambda: SlewCraneVectorEnv(2, randomize=True, param_ranges=ranges)):
+    for make in (
+        lambda: SlewCraneEnv(randomize=True, param_ranges=ranges),
+        lambda: SlewCraneVectorEnv(2, randomize=True, param_ranges=ranges),
+    ):
         with pytest.raises(ValueError, match="param_ranges can draw an invalid plant") as exc:
             make()
         assert msg in str(exc.value)
@@ -340,8 +394,15 @@ def test_plants_too_extreme_for_a_finite_model_are_value_errors():
             SlewCraneEnv(params=DEFAULT_PARAMS.replace(**extreme))
 
 
-@pytest.mark.parametrize("action", [np.array([0.5 + 1j]), np.array(["0.5"]), np.array([0.5], dtype=object),
-                                    np.array(["2020-01-01"], dtype="datetime64[D]")])
+@pytest.mark.parametrize(
+    "action",
+    [
+        np.array([0.5 + 1j]),
+        np.array(["0.5"]),
+        np.array([0.5], dtype=object),
+        np.array(["2020-01-01"], dtype="datetime64[D]"),
+    ],
+)
 def test_actions_that_are_not_real_numbers_are_refused_not_cast(action):
     env, venv = SlewCraneEnv(), SlewCraneVectorEnv(1)
     env.reset()

@@ -39,12 +39,25 @@ def test_plant_entries_read_back_within_float32():
 
 def test_residual_config_defaults_and_errors():
     assert residual_config(None) is None and residual_config(False) is None
-    assert residual_config(True) == {"base": "tracking", "base_kwargs": {}, "scale": 0.5, "warmup": 0, "zero_init": True,
-                                     "bound": "clip"}
+    assert residual_config(True) == {
+        "base": "tracking",
+        "base_kwargs": {},
+        "scale": 0.5,
+        "warmup": 0,
+        "zero_init": True,
+        "bound": "clip",
+    }
     assert residual_config({"base": "lqr", "scale": 1})["base"] == "lqr"
-    assert residual_config({"base_kwargs": {"limits": {"command": 0.95}}}) == {  # (the default base, its arguments given)
-        "base": "tracking", "base_kwargs": {"limits": {"command": 0.95}}, "scale": 0.5, "warmup": 0, "zero_init": True,
-        "bound": "clip"}
+    assert residual_config(
+        {"base_kwargs": {"limits": {"command": 0.95}}}
+    ) == {  # (the default base, its arguments given)
+        "base": "tracking",
+        "base_kwargs": {"limits": {"command": 0.95}},
+        "scale": 0.5,
+        "warmup": 0,
+        "zero_init": True,
+        "bound": "clip",
+    }
     with pytest.raises(ValueError, match="residual.base_kwargs must be a mapping"):
         residual_config({"base_kwargs": 3})
     with pytest.raises(ValueError, match="residual.base must be"):
@@ -70,10 +83,15 @@ def test_compose_clips_or_reflects_at_the_drives_limit():
     np.testing.assert_allclose(reflect, [0.8, 0.8, -0.7, 0.4, 0.8], atol=1e-6)
 
 
-@pytest.mark.parametrize("env_id,sensors,name", [("SlewCraneInformed-v0", "realistic", "tracking"),
-                                                ("SlewCraneRandom-v0", "ideal", "tracking"),
-                                                ("SlewCraneInformed-v0", "realistic", "adaptive"),
-                                                ("SlewCraneRandom-v0", "realistic", "adaptive")])  # fmt: skip
+@pytest.mark.parametrize(
+    "env_id,sensors,name",
+    [
+        ("SlewCraneInformed-v0", "realistic", "tracking"),
+        ("SlewCraneRandom-v0", "ideal", "tracking"),
+        ("SlewCraneInformed-v0", "realistic", "adaptive"),
+        ("SlewCraneRandom-v0", "realistic", "adaptive"),
+    ],
+)
 def test_zero_residual_is_its_base_on_every_plant(env_id, sensors, name):
     """A residual policy whose network says zero drives each plant exactly as the base designed as
     the per-plant report designs it (the measured plant of an informed env, nominal when blind;
@@ -116,7 +134,9 @@ def test_a_moves_base_is_designed_for_the_target_of_the_first_observation():
     assert env.unwrapped.yardsticks()["time_to_usable"] is not None
 
 
-def test_a_measured_plant_the_base_cannot_be_designed_for_falls_back_to_the_nominal_one_for_the_same_target(monkeypatch):
+def test_a_measured_plant_the_base_cannot_be_designed_for_falls_back_to_the_nominal_one_for_the_same_target(
+    monkeypatch,
+):
     """An informed move whose measured plant cannot be designed for is driven by the nominal
     plant's design for the episode's own target (not the nominal design's default target), counted."""
     import math
@@ -141,9 +161,12 @@ def test_a_measured_plant_the_base_cannot_be_designed_for_falls_back_to_the_nomi
 
     to_go = float(obs[OBS_DIM]) * REMAINING_SCALE  # (the remaining arc length at rest, rho theta [m])
     assert ctrl.params == base.nominal and ctrl.theta == pytest.approx(to_go / base.nominal.rho, rel=1e-6)
-    assert ctrl.theta != pytest.approx(math.pi / 2, abs=0.1)  # (the episode's target on the nominal outreach, not 90)
+    # (the episode's target on the nominal outreach, not 90)
+    assert ctrl.theta != pytest.approx(math.pi / 2, abs=0.1)
     assert base.design_failures == 1
-    monkeypatch.setattr(base, "_designed", lambda p, theta, measured: (_ for _ in ()).throw(ValueError("never")))
+    monkeypatch.setattr(
+        base, "_designed", lambda p, theta, measured: (_ for _ in ()).throw(ValueError("never"))
+    )
     with pytest.raises(ValueError, match="residual: the base 'tracking' cannot be designed"):
         base.design(obs)
 
@@ -154,7 +177,9 @@ def test_residual_vec_env_appends_the_base_action_and_adds_the_residual():
     from agents.baselines import make_baseline
     from crane_env.vector_env import SlewCraneSB3VecEnv
 
-    venv = residual_vec_env(VecMonitor(SlewCraneSB3VecEnv(3, seed=1, episode_seconds=1.0)), ResidualBase("SlewCrane-v0"))
+    venv = residual_vec_env(
+        VecMonitor(SlewCraneSB3VecEnv(3, seed=1, episode_seconds=1.0)), ResidualBase("SlewCrane-v0")
+    )
     ref = make_baseline("tracking")
     assert venv.observation_space.shape == (12,)
     obs = venv.reset()
@@ -187,15 +212,34 @@ def test_residual_policy_trains_saves_and_loads(tmp_path):
     from agents.policy import load_policy
     from agents.rl import TrainConfig, train
 
-    cfg = TrainConfig(env_id="SlewCraneInformed-v0", n_timesteps=256, n_envs=2, eval_freq=0, out=tmp_path / "run",
-                      hyperparams={"n_steps": 128, "batch_size": 64, "n_epochs": 1, "frame_stack": 4, "hold_load_init": False,
-                                   "demo_starts": None, "residual": {"base": "robust", "warmup": 128}},
-                      final_evaluation=False)  # fmt: skip
+    cfg = TrainConfig(
+        env_id="SlewCraneInformed-v0",
+        n_timesteps=256,
+        n_envs=2,
+        eval_freq=0,
+        out=tmp_path / "run",
+        hyperparams={
+            "n_steps": 128,
+            "batch_size": 64,
+            "n_epochs": 1,
+            "frame_stack": 4,
+            "hold_load_init": False,
+            "demo_starts": None,
+            "residual": {"base": "robust", "warmup": 128},
+        },
+        final_evaluation=False,
+    )
     train(cfg)
     policy = load_policy(tmp_path / "run" / "model.zip")
     assert policy.residual is not None and policy.residual.informed and policy.n_stack == 4
-    assert policy.residual.config() == {"base": "robust", "base_kwargs": {}, "scale": 0.5, "warmup": 128, "zero_init": True,
-                                       "bound": "clip"}
+    assert policy.residual.config() == {
+        "base": "robust",
+        "base_kwargs": {},
+        "scale": 0.5,
+        "warmup": 128,
+        "zero_init": True,
+        "bound": "clip",
+    }
     assert policy.model.observation_space.shape == (4 * 17,)
     check_policy(policy, "SlewCraneInformed-v0")
     import gymnasium as gym
@@ -213,15 +257,31 @@ def test_critic_warmup_freezes_the_actor_only(tmp_path):
 
     from agents.rl import TrainConfig, build
 
-    cfg = TrainConfig(env_id="SlewCrane-v0", n_timesteps=256, n_envs=2, eval_freq=0, out=tmp_path / "run",
-                      hyperparams={"n_steps": 64, "batch_size": 64, "n_epochs": 2, "hold_load_init": False,
-                                   "demo_starts": None, "residual": {"warmup": 10_000}})
+    cfg = TrainConfig(
+        env_id="SlewCrane-v0",
+        n_timesteps=256,
+        n_envs=2,
+        eval_freq=0,
+        out=tmp_path / "run",
+        hyperparams={
+            "n_steps": 64,
+            "batch_size": 64,
+            "n_epochs": 2,
+            "hold_load_init": False,
+            "demo_starts": None,
+            "residual": {"warmup": 10_000},
+        },
+    )
     model, callbacks, _, _ = build(cfg)
     pol = model.policy
-    actor = lambda: [p.detach().clone() for p in (*pol.mlp_extractor.policy_net.parameters(), *pol.action_net.parameters(), pol.log_std)]  # noqa: E731
+    actor = lambda: [
+        p.detach().clone()
+        for p in (*pol.mlp_extractor.policy_net.parameters(), *pol.action_net.parameters(), pol.log_std)
+    ]  # noqa: E731
     critic = lambda: [p.detach().clone() for p in pol.mlp_extractor.value_net.parameters()]  # noqa: E731
     a0, c0 = actor(), critic()
-    assert not pol.action_net.weight.any() and not pol.action_net.bias.any()  # (zero_init: it starts as its base)
+    # (zero_init: it starts as its base)
+    assert not pol.action_net.weight.any() and not pol.action_net.bias.any()
     model.learn(256, callback=callbacks)
     assert all(th.equal(x, y) for x, y in zip(a0, actor()))
     assert not all(th.equal(x, y) for x, y in zip(c0, critic()))

@@ -55,8 +55,10 @@ def test_ideal_sensors_reproduce_the_observation_exactly(env_id):
 def test_delay_lags_every_reading_by_whole_control_periods(delay):
     acts = _actions(40, 1)
     ideal = _episode(gym.make("SlewCraneMove-v0", target_angle=30), acts, seed=2)
-    late = _episode(gym.make("SlewCraneMove-v0", target_angle=30, sensors={"kind": "ideal", "delay": delay}), acts, seed=2)
-    assert np.array_equal(late[:delay + 1], np.repeat(ideal[:1], delay + 1, axis=0))  # the start, repeated
+    late = _episode(
+        gym.make("SlewCraneMove-v0", target_angle=30, sensors={"kind": "ideal", "delay": delay}), acts, seed=2
+    )
+    assert np.array_equal(late[: delay + 1], np.repeat(ideal[:1], delay + 1, axis=0))  # the start, repeated
     assert np.array_equal(late[delay:], ideal[:-delay])
 
 
@@ -74,12 +76,16 @@ def test_realistic_noise_has_the_documented_statistics():
     atanh = np.arctanh(np.clip(obs[:, 9:11], -0.999999, 0.999999))  # the offsets' zooms before their tanh
     s_angle1, s_angle = REALISTIC.rope_noise / p.l1, REALISTIC.rope_noise / p.l
     expected = {
-        0: REALISTIC.speed_noise, 1: REALISTIC.speed_noise,  # beta'/w, alpha'/w at w = omega*
-        2: REALISTIC.torque_noise, 3: REALISTIC.torque_noise,
-        4: s_angle1 / NU_SCALE, 5: s_angle / NU_SCALE,
+        # beta'/w, alpha'/w at w = omega*
+        0: REALISTIC.speed_noise,
+        1: REALISTIC.speed_noise,
+        2: REALISTIC.torque_noise,
+        3: REALISTIC.torque_noise,
+        4: s_angle1 / NU_SCALE,
+        5: s_angle / NU_SCALE,
         6: rate_noise_gain(REALISTIC, 0.05) * s_angle1 / NU_RATE_SCALE,
         7: rate_noise_gain(REALISTIC, 0.05) * s_angle / NU_RATE_SCALE,
-    }  # fmt: skip
+    }
     for i, sigma in expected.items():
         assert abs(err[:, i].mean()) < 4 * sigma / np.sqrt(n), i
         assert err[:, i].std() == pytest.approx(sigma, rel=0.05), i
@@ -128,7 +134,7 @@ def test_informed_entries_lie_within_the_stated_errors():
             assert abs(r) <= e, (key, r)
             seen.append((key, r))
         assert meas.c == DEFAULT_PARAMS.c  # the stiffness is not measured: the design value
-        np.testing.assert_array_equal(obs[-len(PLANT_ENTRIES):], plant_entries(meas))
+        np.testing.assert_array_equal(obs[-len(PLANT_ENTRIES) :], plant_entries(meas))
         decoded = [(v + 1.0) * (hi - lo) / 2 + lo for v, (_, _, lo, hi) in zip(obs[-5:], PLANT_ENTRIES)]
         np.testing.assert_allclose(decoded, [getattr(meas, k) for _, k, _, _ in PLANT_ENTRIES], rtol=1e-5)
     for key, e in errors.items():  # the errors use their bounds (uniform), not a fraction of them
@@ -178,14 +184,21 @@ def test_informed_must_be_a_bool():
 
 def test_realistic_is_spec_section_9():
     assert dataclasses.asdict(REALISTIC) == {
-        "rope_noise": 0.01, "speed_noise": 0.002, "torque_noise": 0.01, "delay": 1, "rate_filter": 0.1,
-        "length_error": 0.01, "mass_error": 0.05,
-    }  # fmt: skip
+        "rope_noise": 0.01,
+        "speed_noise": 0.002,
+        "torque_noise": 0.01,
+        "delay": 1,
+        "rate_filter": 0.1,
+        "length_error": 0.01,
+        "mass_error": 0.05,
+    }
     assert rate_noise_gain(REALISTIC, 0.05) == pytest.approx(8.78, abs=0.01)
     assert not REALISTIC.ideal and SensorConfig().ideal
 
 
-@pytest.mark.parametrize("env_id", ["SlewCraneInformed-v0", "SlewCraneStopInformed-v0", "SlewCraneMoveInformed-v0"])
+@pytest.mark.parametrize(
+    "env_id", ["SlewCraneInformed-v0", "SlewCraneStopInformed-v0", "SlewCraneMoveInformed-v0"]
+)
 @pytest.mark.parametrize("sensors", ["ideal", "realistic"])
 def test_informed_and_realistic_envs_pass_both_checkers(env_id, sensors):
     import warnings

@@ -57,8 +57,15 @@ def test_cards_describe_each_env():
     import crane_env.tasks.stop
 
     for doc in (SlewCraneEnv.__doc__, crane_env.tasks.stop.__doc__, crane_env.tasks.move.__doc__):
-        for section in ("## Description", "## Action Space", "## Observation Space", "## Rewards",
-                        "## Starting State", "## Episode End", "## Arguments"):  # fmt: skip
+        for section in (
+            "## Description",
+            "## Action Space",
+            "## Observation Space",
+            "## Rewards",
+            "## Starting State",
+            "## Episode End",
+            "## Arguments",
+        ):
             assert section in doc
 
 
@@ -69,7 +76,8 @@ def test_stop_starts_in_steady_slewing_and_holding_m0_keeps_it():
     x = env.state
     np.testing.assert_allclose(x[4:8], W)
     assert x[0] - x[1] == pytest.approx(P.M0 / P.c) and x[8] == P.M0
-    assert obs[0] == pytest.approx(1.0) and info["crane_speed"] == pytest.approx(W)  # speed error from rest: 1
+    # speed error from rest: 1
+    assert obs[0] == pytest.approx(1.0) and info["crane_speed"] == pytest.approx(W)
     for _ in range(40):
         obs, *_ = env.step(np.array([P.M0 / P.M_max]))
     np.testing.assert_allclose(env.state[4:8], W, rtol=1e-9)  # an equilibrium of eq. 16 under M0
@@ -82,7 +90,8 @@ def test_move_observes_what_is_left_to_go_in_the_task_frame():
     assert env.target_angle == pytest.approx(math.pi / 2)
     assert obs.shape == (13,) and obs in env.observation_space
     assert obs[11] == pytest.approx(P.rho * math.pi / 2 / 10.0, rel=1e-6) and obs[12] == pytest.approx(1.0)
-    np.testing.assert_allclose(env.state, crane_env.dynamics.initial_state(P, "torque"), atol=1e-12)  # absolute
+    # absolute
+    np.testing.assert_allclose(env.state, crane_env.dynamics.initial_state(P, "torque"), atol=1e-12)
     x = state_from_observation(obs, P, W, env.task)
     np.testing.assert_allclose(x, env.frame_state, atol=1e-5)  # beta from the target, rebuilt
     obs, _ = env.reset(options={"target_angle": 30})
@@ -103,7 +112,9 @@ def test_observation_reward_and_yardsticks_follow_the_batched_definitions(make):
         obs, r, *_ = env.step(rng.uniform(-1, 1, 1).astype(np.float32))
         y = task.outputs(env.frame_state, P, W, t)
         np.testing.assert_allclose(obs, task.observation(y, t), atol=1e-6)
-        assert r == pytest.approx(float(task.reward_from_outputs(y, m_prev, env.config.reward_config, t)), abs=1e-9)
+        assert r == pytest.approx(
+            float(task.reward_from_outputs(y, m_prev, env.config.reward_config, t)), abs=1e-9
+        )
         assert r == pytest.approx(task.reward(list(y), m_prev, env.config.reward_config, t), abs=1e-9)
 
 
@@ -118,7 +129,9 @@ def test_move_reward_pulls_to_the_target_and_charges_the_overspeed():
     fast[4:8] = 1.1 * W
     slow = x_near.copy()
     slow[4:8] = 0.9 * W
-    r_fast, r_slow = (task.reward_from_outputs(task.outputs(x, P, W, t), P.M0 / P.M_max, cfg, t) for x in (fast, slow))
+    r_fast, r_slow = (
+        task.reward_from_outputs(task.outputs(x, P, W, t), P.M0 / P.M_max, cfg, t) for x in (fast, slow)
+    )
     assert r_slow > r_fast  # 10 % over the limit costs 5 band units
     with pytest.raises(ValueError, match="w_position_log needs a task with a target position"):
         SlewCraneEnv(reward_config={"w_position_log": 1.0})
@@ -127,7 +140,10 @@ def test_move_reward_pulls_to_the_target_and_charges_the_overspeed():
 # --------------------------------------------------------------------------- vector == single
 @pytest.mark.parametrize(
     "vec_cls, single, kwargs",
-    [(SlewCraneStopVectorEnv, SlewCraneStopEnv, {}), (SlewCraneMoveVectorEnv, SlewCraneMoveEnv, {"target_angle": 20})],
+    [
+        (SlewCraneStopVectorEnv, SlewCraneStopEnv, {}),
+        (SlewCraneMoveVectorEnv, SlewCraneMoveEnv, {"target_angle": 20}),
+    ],
 )
 def test_vector_env_equals_single_envs_step_for_step(vec_cls, single, kwargs):
     n = 3
@@ -169,11 +185,18 @@ def test_move_vector_env_draws_each_envs_target():
 # --------------------------------------------------------------------------- bad input
 @pytest.mark.parametrize(
     "kwargs, match",
-    [({"target_angle": 0}, "target_angle"), ({"target_angle": -30}, "target_angle"), ({"target_angle": 400}, "target_angle"),
-     ({"target_angle": float("nan")}, "target_angle"), ({"target_angle": "ninety"}, "target_angle"),
-     ({"target_angle": True}, "target_angle"), ({"target_angle_range": (90, 30)}, "low <= high"),
-     ({"target_angle_range": (0, 30)}, "target_angle_range"), ({"target_angle_range": 30}, "target_angle_range")],
-)  # fmt: skip
+    [
+        ({"target_angle": 0}, "target_angle"),
+        ({"target_angle": -30}, "target_angle"),
+        ({"target_angle": 400}, "target_angle"),
+        ({"target_angle": float("nan")}, "target_angle"),
+        ({"target_angle": "ninety"}, "target_angle"),
+        ({"target_angle": True}, "target_angle"),
+        ({"target_angle_range": (90, 30)}, "low <= high"),
+        ({"target_angle_range": (0, 30)}, "target_angle_range"),
+        ({"target_angle_range": 30}, "target_angle_range"),
+    ],
+)
 def test_bad_target_angles_raise(kwargs, match):
     with pytest.raises(ValueError, match=match):
         SlewCraneMoveEnv(**kwargs)
@@ -181,7 +204,9 @@ def test_bad_target_angles_raise(kwargs, match):
         SlewCraneMoveVectorEnv(2, **kwargs)
 
 
-@pytest.mark.parametrize("options", [{"target_angle": -1}, {"target_angle": float("inf")}, {"target_angle": [90]}])
+@pytest.mark.parametrize(
+    "options", [{"target_angle": -1}, {"target_angle": float("inf")}, {"target_angle": [90]}]
+)
 def test_bad_target_angle_options_raise(options):
     with pytest.raises(ValueError, match="target_angle"):
         SlewCraneMoveEnv().reset(options=options)
@@ -197,14 +222,26 @@ def test_target_angle_is_an_option_of_the_move_only():
 
 
 # --------------------------------------------------------------------------- the LP limit, the direct baselines
-@pytest.mark.parametrize("name, deg, free_ends", [("stop", None, None), ("move", 30.0, None), ("move", 60.0, None),
-                                             ("move", 100.0, 6.0), ("move", 101.3, 6.0)])  # fmt: skip
+@pytest.mark.parametrize(
+    "name, deg, free_ends",
+    [
+        ("stop", None, None),
+        ("move", 30.0, None),
+        ("move", 60.0, None),
+        ("move", 100.0, 6.0),
+        ("move", 101.3, 6.0),
+    ],
+)
 def test_lp_plans_end_at_the_terminal_state_with_zero_residual_and_keep_the_speed_limit(name, deg, free_ends):
     theta = 0.0 if deg is None else math.radians(deg)
     plan = lp_plan(P, task=name, theta=theta, limits=PlanLimits(free_ends=free_ends))
     assert plan.terminal_error < 1e-6
-    env = gym.make(make_task(name).env_id, **({} if deg is None else {"target_angle": deg}),
-                   episode_seconds=plan.seconds + 12.0, max_episode_steps=round((plan.seconds + 12.0) / 0.05))  # fmt: skip
+    env = gym.make(
+        make_task(name).env_id,
+        **({} if deg is None else {"target_angle": deg}),
+        episode_seconds=plan.seconds + 12.0,
+        max_episode_steps=round((plan.seconds + 12.0) / 0.05),
+    )
     env.reset(seed=0)
     for u in plan.commands:
         env.step(np.array([u / P.M_max]))
@@ -232,10 +269,13 @@ def test_a_move_plan_with_free_ends_holds_the_cruise_and_is_the_fewest_periods_o
     from crane_env import CONTROL_DT, N_SUBSTEPS
 
     limits = PlanLimits(free_ends=6.0)
-    assert lp_plan(P, task="move", theta=math.radians(30), limits=limits).steps == lp_steps(P, task="move", theta=math.radians(30))
+    assert lp_plan(P, task="move", theta=math.radians(30), limits=limits).steps == lp_steps(
+        P, task="move", theta=math.radians(30)
+    )
     theta = math.radians(100.0)
     plan = lp_plan(P, task="move", theta=theta, limits=limits)
-    np.testing.assert_array_equal(plan.commands[120:-121], P.M0)  # (the shorter plan of the mixture frees one more)
+    # (the shorter plan of the mixture frees one more)
+    np.testing.assert_array_equal(plan.commands[120:-121], P.M0)
     far = lambda K: _farthest(P, W, CONTROL_DT, N_SUBSTEPS, limits, make_task("move"), K)[0]  # noqa: E731
     assert far(plan.steps - 1) < theta <= far(plan.steps) + 1e-12
     assert plan.steps >= lp_steps(P, task="move", theta=theta)  # (no plan is shorter than the LP limit)
@@ -287,8 +327,10 @@ def test_direct_baselines_leave_the_load_swinging_and_the_plan_does_not(name, de
     t = make_task(name)
     options = None if deg is None else {"target_angle": deg}
     horizon = t.horizon(P, W, theta)
-    out = {n: evaluate_controller(c, P, horizon, env_id=t.env_id, options=options)[1]
-           for n, c in make_baselines(P, ["direct", "optimal"], task=t, theta=theta).items()}  # fmt: skip
+    out = {
+        n: evaluate_controller(c, P, horizon, env_id=t.env_id, options=options)[1]
+        for n, c in make_baselines(P, ["direct", "optimal"], task=t, theta=theta).items()
+    }
     assert out["direct"]["time_to_usable"] is None and out["direct"]["residual_d_p"] > 1.0  # metres of swing
     assert out["optimal"]["time_to_usable"] is not None and out["optimal"]["residual_d_p"] < 1e-6
     assert "t95" not in out["direct"] and ("stopping_angle" in out["direct"]) == (name == "stop")

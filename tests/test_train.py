@@ -28,9 +28,27 @@ SMOKE = {
     "ppo": {"n_steps": 64, "batch_size": 128, "n_epochs": 2},
     "a2c": {"n_steps": 8},
     "trpo": {"n_steps": 64, "batch_size": 128},
-    "sac": {"learning_starts": 256, "buffer_size": 4096, "gradient_steps": 1, "train_freq": 16, "batch_size": 64},
-    "td3": {"learning_starts": 256, "buffer_size": 4096, "gradient_steps": 1, "train_freq": 16, "batch_size": 64},
-    "tqc": {"learning_starts": 256, "buffer_size": 4096, "gradient_steps": 1, "train_freq": 16, "batch_size": 64},
+    "sac": {
+        "learning_starts": 256,
+        "buffer_size": 4096,
+        "gradient_steps": 1,
+        "train_freq": 16,
+        "batch_size": 64,
+    },
+    "td3": {
+        "learning_starts": 256,
+        "buffer_size": 4096,
+        "gradient_steps": 1,
+        "train_freq": 16,
+        "batch_size": 64,
+    },
+    "tqc": {
+        "learning_starts": 256,
+        "buffer_size": 4096,
+        "gradient_steps": 1,
+        "train_freq": 16,
+        "batch_size": 64,
+    },
 }
 
 
@@ -57,8 +75,15 @@ def test_every_algorithm_has_hyperparameters_for_both_envs():
 
 
 def test_overrides_parse_numbers_lists_and_nested_keys():
-    got = rl.parse_overrides(["learning_rate:3e-4", "n_steps:128", "policy_kwargs.net_arch:[32, 32]", "use_sde:true"])
-    assert got == {"learning_rate": 3e-4, "n_steps": 128, "policy_kwargs": {"net_arch": [32, 32]}, "use_sde": True}
+    got = rl.parse_overrides(
+        ["learning_rate:3e-4", "n_steps:128", "policy_kwargs.net_arch:[32, 32]", "use_sde:true"]
+    )
+    assert got == {
+        "learning_rate": 3e-4,
+        "n_steps": 128,
+        "policy_kwargs": {"net_arch": [32, 32]},
+        "use_sde": True,
+    }
     hp = rl.load_hyperparams("ppo", "SlewCrane-v0", got)
     assert hp["policy_kwargs"]["net_arch"] == [32, 32] and hp["policy_kwargs"]["activation_fn"] == "tanh"
     with pytest.raises(ValueError, match="key:value"):
@@ -74,8 +99,16 @@ def test_smoke_training_saves_a_model_that_evaluate_loads(algo, tmp_path):
     summary = rl.train(smoke_config(algo, tmp_path / algo))
     run = Path(summary["run_dir"])
     assert summary["timesteps"] >= 2048 and not summary["interrupted"]
-    for name in ("model.zip", "model_vecnormalize.pkl", "best_model.zip", "best_model_vecnormalize.pkl",
-                 "config.yml", "evaluations.npz", "eval_yardsticks.csv", "summary.yml"):
+    for name in (
+        "model.zip",
+        "model_vecnormalize.pkl",
+        "best_model.zip",
+        "best_model_vecnormalize.pkl",
+        "config.yml",
+        "evaluations.npz",
+        "eval_yardsticks.csv",
+        "summary.yml",
+    ):
         assert (run / name).is_file(), name
     assert sorted(p.name for p in (run / "checkpoints").glob("*.zip")) == ["ckpt_1024.zip", "ckpt_2048.zip"]
     header = (run / "eval_yardsticks.csv").read_text().splitlines()[0].split(",")
@@ -84,8 +117,22 @@ def test_smoke_training_saves_a_model_that_evaluate_loads(algo, tmp_path):
     assert cfg["algo"] == algo and cfg["n_timesteps"] == 2048 and cfg["hyperparams"]["n_envs"] >= 1
     # evaluate.py takes the model as the `policy` controller
     out = tmp_path / "eval"
-    assert evaluate.main(["--model", str(run / "best_model.zip"), "--controllers", "lqr",
-                          "--horizon", "20", "--no-plots", "--out", str(out)]) == 0
+    assert (
+        evaluate.main(
+            [
+                "--model",
+                str(run / "best_model.zip"),
+                "--controllers",
+                "lqr",
+                "--horizon",
+                "20",
+                "--no-plots",
+                "--out",
+                str(out),
+            ]
+        )
+        == 0
+    )
     metrics = json.loads((out / "metrics.json").read_text())
     assert set(metrics) == {"lqr", "policy"}
     assert np.isfinite(metrics["policy"]["peak_drive_torque"])
@@ -93,8 +140,13 @@ def test_smoke_training_saves_a_model_that_evaluate_loads(algo, tmp_path):
 
 def test_best_model_order_puts_fast_starts_first_then_yardsticks_beaten():
     def summary(ttu, within, beaten, usable=1.0, reward=0.0):
-        return {"usable_fraction": usable, "within_target": within, "beats_direct": beaten,
-                "time_to_usable": ttu, "mean_reward": reward}
+        return {
+            "usable_fraction": usable,
+            "within_target": within,
+            "beats_direct": beaten,
+            "time_to_usable": ttu,
+            "mean_reward": reward,
+        }
 
     fast_kick = summary(4.6, 1.0, 10)  # within 1.5x the LP limit, but kicks the drive torque
     fast_clean = summary(5.1, 1.0, 11)
@@ -125,7 +177,9 @@ def test_a_resumed_run_keeps_its_best_score_from_the_log(tmp_path):
     log.write_text(f"{keys}\n1000,1,0,0,7.5,0.01,10\n2000,1,1,11,5.1,0.001,20\n3000,0,0,0,40,0.8,30\n")
     assert rl.best_logged_score(log) == (1.0, 1.0, 11.0, -5.1, 20.0)
     old = tmp_path / "old.csv"  # the format before within_target / beats_direct: no score to restore
-    old.write_text("timesteps,usable_fraction,time_to_usable,residual_offset,mean_reward\n1000,1,4.6,0.001,300\n")
+    old.write_text(
+        "timesteps,usable_fraction,time_to_usable,residual_offset,mean_reward\n1000,1,4.6,0.001,300\n"
+    )
     assert rl.best_logged_score(old) == (-float("inf"),)
 
 
@@ -161,9 +215,27 @@ def test_same_seed_same_result(tmp_path):
 
 def test_ctrl_c_saves_a_checkpoint_and_exits_cleanly(tmp_path):
     out = tmp_path / "run"
-    cmd = [sys.executable, str(ROOT / "train.py"), "--algo", "ppo", "-n", "100000000", "--n-envs", "4",
-           "--eval-freq", "0", "--save-freq", "0", "--no-progress-bar", "--out", str(out),
-           "--hyperparams", "n_steps:64", "batch_size:128", "n_epochs:1"]
+    cmd = [
+        sys.executable,
+        str(ROOT / "train.py"),
+        "--algo",
+        "ppo",
+        "-n",
+        "100000000",
+        "--n-envs",
+        "4",
+        "--eval-freq",
+        "0",
+        "--save-freq",
+        "0",
+        "--no-progress-bar",
+        "--out",
+        str(out),
+        "--hyperparams",
+        "n_steps:64",
+        "batch_size:128",
+        "n_epochs:1",
+    ]
     proc = subprocess.Popen(cmd, cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     deadline = time.time() + 120
     while not (out / "config.yml").exists() and time.time() < deadline:  # training has started
@@ -176,8 +248,17 @@ def test_ctrl_c_saves_a_checkpoint_and_exits_cleanly(tmp_path):
     ckpts = list((out / "checkpoints").glob("ckpt_*.zip"))
     assert len(ckpts) == 1 and (out / "checkpoints" / (ckpts[0].stem + "_vecnormalize.pkl")).is_file()
     steps = int(ckpts[0].stem.split("_")[1])
-    resumed = rl.train(smoke_config("ppo", out, n=steps + 256, resume=out, eval_freq=0, save_freq=0,
-                                    hyperparams={"n_steps": 64, "batch_size": 128, "n_epochs": 1}))
+    resumed = rl.train(
+        smoke_config(
+            "ppo",
+            out,
+            n=steps + 256,
+            resume=out,
+            eval_freq=0,
+            save_freq=0,
+            hyperparams={"n_steps": 64, "batch_size": 128, "n_epochs": 1},
+        )
+    )
     assert resumed["timesteps"] >= steps + 256
 
 
@@ -233,14 +314,29 @@ def test_the_algorithm_table_gives_the_trainer_the_load_order_and_the_search_spa
 
     trial = FirstChoice()
     hp = rl.sample_hyperparams(trial, "ppo")
-    assert trial.names == ["learning_rate", "gamma", "net_width", "n_steps", "gae_lambda", "log_std_init",
-                           "batch_size", "clip_range", "n_epochs", "ent_coef"]
+    assert trial.names == [
+        "learning_rate",
+        "gamma",
+        "net_width",
+        "n_steps",
+        "gae_lambda",
+        "log_std_init",
+        "batch_size",
+        "clip_range",
+        "n_epochs",
+        "ent_coef",
+    ]
     assert hp["policy_kwargs"] == {"net_arch": {"pi": [64, 64], "vf": [64, 64]}, "log_std_init": -2.5}
     trial = FirstChoice()
     hp = rl.sample_hyperparams(trial, "sac")
     assert trial.names == ["learning_rate", "gamma", "net_width", "batch_size", "tau"]
-    assert hp == {"learning_rate": 5e-5, "gamma": 0.99, "batch_size": 128, "tau": 0.005,
-                  "policy_kwargs": {"net_arch": [64, 64]}}
+    assert hp == {
+        "learning_rate": 5e-5,
+        "gamma": 0.99,
+        "batch_size": 128,
+        "tau": 0.005,
+        "policy_kwargs": {"net_arch": [64, 64]},
+    }
 
 
 def test_training_reward_keeps_the_anti_sway_optimum_and_punishes_swinging_at_speed():
@@ -252,7 +348,12 @@ def test_training_reward_keeps_the_anti_sway_optimum_and_punishes_swinging_at_sp
 
     weights = rl.load_hyperparams("ppo", "SlewCrane-v0")["env_kwargs"]["reward_config"]
     direct = crane_env.simulate_direct_start(P, 20.0, 1e-3).M[::50][:400] / P.M_max
-    starts = {"fast": zero_residual_plan(P, 80), "slow": zero_residual_plan(P, 160), "direct": direct, "hold": []}
+    starts = {
+        "fast": zero_residual_plan(P, 80),
+        "slow": zero_residual_plan(P, 160),
+        "direct": direct,
+        "hold": [],
+    }
     R = {}
     for name, actions in starts.items():
         env = SlewCraneEnv(reward_config=weights)
@@ -282,8 +383,14 @@ def test_frame_stack_trains_and_evaluates_the_last_k_observations(tmp_path):
     from agents.policy import load_policy
     from agents.rl import TrainConfig, build, frame_stack_of
 
-    cfg = TrainConfig(env_id="SlewCrane-v0", n_timesteps=512, n_envs=2, eval_freq=0, out=tmp_path / "run",
-                      hyperparams={"frame_stack": 3, "n_steps": 128, "batch_size": 64, "demo_starts": None})
+    cfg = TrainConfig(
+        env_id="SlewCrane-v0",
+        n_timesteps=512,
+        n_envs=2,
+        eval_freq=0,
+        out=tmp_path / "run",
+        hyperparams={"frame_stack": 3, "n_steps": 128, "batch_size": 64, "demo_starts": None},
+    )
     model, _, _, run_dir = build(cfg)
     assert isinstance(model.get_env(), VecFrameStack) and model.observation_space.shape == (33,)
     model.learn(256)
@@ -304,11 +411,31 @@ def test_ctrl_c_is_caught_even_when_inherited_as_ignored(tmp_path):
     """A training started with SIGINT ignored (the background of a non-interactive shell, a test
     runner's worker) still stops at Ctrl-C with its checkpoint."""
     out = tmp_path / "run"
-    cmd = [sys.executable, str(ROOT / "train.py"), "--algo", "ppo", "-n", "100000000", "--n-envs", "2",
-           "--eval-freq", "0", "--save-freq", "0", "--no-progress-bar", "--out", str(out),
-           "--hyperparams", "n_steps:64", "batch_size:64", "n_epochs:1"]
+    cmd = [
+        sys.executable,
+        str(ROOT / "train.py"),
+        "--algo",
+        "ppo",
+        "-n",
+        "100000000",
+        "--n-envs",
+        "2",
+        "--eval-freq",
+        "0",
+        "--save-freq",
+        "0",
+        "--no-progress-bar",
+        "--out",
+        str(out),
+        "--hyperparams",
+        "n_steps:64",
+        "batch_size:64",
+        "n_epochs:1",
+    ]
     ignore = lambda: signal.signal(signal.SIGINT, signal.SIG_IGN)  # noqa: E731 (in the child, before exec)
-    proc = subprocess.Popen(cmd, cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, preexec_fn=ignore)
+    proc = subprocess.Popen(
+        cmd, cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, preexec_fn=ignore
+    )
     deadline = time.time() + 120
     while not (out / "config.yml").exists() and time.time() < deadline:
         time.sleep(0.2)

@@ -120,7 +120,9 @@ def test_episode_yardsticks_of_early_and_late_terminations():
         pump = 1.0 if np.sin(w * 0.05 * k) > 0 else -1.0
         _, _, term, trunc, info = vec.step(np.array([[pump], [0.3]], np.float32))
         for i in np.flatnonzero(term | trunc):
-            ended.setdefault(i, (k, bool(term[i]), {m: info["yardsticks"][m][i] for m in metrics.METRIC_UNITS}))
+            ended.setdefault(
+                i, (k, bool(term[i]), {m: info["yardsticks"][m][i] for m in metrics.METRIC_UNITS})
+            )
     assert ended[0][1] and ended[0][0] < 159  # env 0 hits the sway limit, env 1 runs to the end
     assert not ended[1][1] and ended[1][0] == 159
     single = SlewCraneEnv(params=p, episode_seconds=8.0)
@@ -135,13 +137,21 @@ def test_episode_yardsticks_of_early_and_late_terminations():
 
 @pytest.mark.parametrize(
     "weights",
-    [{"w_offset": 0.3, "w_elastic": 0.1, "bonus_speed": 0.25, "bonus_still": 0.25},  # three log terms, z_c, bonuses
-     {"w_speed_log": 0.3, "w_oscillation": 0.6, "w_offset": 0.3, "w_oscillation_lin": 0.0},  # one log of powers
-     {"w_speed_log": 0.0, "w_oscillation": 0.0, "w_torque_rate": 0.0, "bonus_usable": 0.0},  # no log term
-     {"w_oscillation": 1.5, "w_elastic": 0.2, "bonus_speed": 0.5, "bonus_usable": 0.0},  # a cube, z_c's block
-     {"w_oscillation": 2.0, "w_speed_lin": 0.0, "w_oscillation_lin": 0.0, "bonus_still": 0.3},  # a 4th power
-     {"w_torque_reserve": 1.0, "torque_reserve": 0.9, "bonus_usable": 3.0, "cost_cap": 2.0}],  # the torque reserve
-)  # fmt: skip
+    [
+        # three log terms, z_c, bonuses
+        {"w_offset": 0.3, "w_elastic": 0.1, "bonus_speed": 0.25, "bonus_still": 0.25},
+        # one log of powers
+        {"w_speed_log": 0.3, "w_oscillation": 0.6, "w_offset": 0.3, "w_oscillation_lin": 0.0},
+        # no log term
+        {"w_speed_log": 0.0, "w_oscillation": 0.0, "w_torque_rate": 0.0, "bonus_usable": 0.0},
+        # a cube, z_c's block
+        {"w_oscillation": 1.5, "w_elastic": 0.2, "bonus_speed": 0.5, "bonus_usable": 0.0},
+        # a 4th power
+        {"w_oscillation": 2.0, "w_speed_lin": 0.0, "w_oscillation_lin": 0.0, "bonus_still": 0.3},
+        # the torque reserve
+        {"w_torque_reserve": 1.0, "torque_reserve": 0.9, "bonus_usable": 3.0, "cost_cap": 2.0},
+    ],
+)
 def test_other_reward_weights_batched_vector_and_single_env_agree(weights):
     cfg = task.RewardConfig(**weights)
     rng = np.random.default_rng(4)
@@ -220,9 +230,14 @@ def test_reset_options_apply_to_all_envs_and_autoresets_restore_the_configuratio
 
 @pytest.mark.parametrize(
     "actions, match",
-    [(np.zeros((3,)), "shape"), (np.zeros((2, 1)), "shape"), (np.array([[0.0], [np.nan], [0.0]]), "finite"),
-     (np.array([[0.0], [np.inf], [0.0]], np.float32), "finite"), ("x", "actions")],
-)  # fmt: skip
+    [
+        (np.zeros((3,)), "shape"),
+        (np.zeros((2, 1)), "shape"),
+        (np.array([[0.0], [np.nan], [0.0]]), "finite"),
+        (np.array([[0.0], [np.inf], [0.0]], np.float32), "finite"),
+        ("x", "actions"),
+    ],
+)
 def test_bad_actions_raise(actions, match):
     vec = SlewCraneVectorEnv(3)
     vec.reset()
@@ -232,10 +247,16 @@ def test_bad_actions_raise(actions, match):
 
 @pytest.mark.parametrize(
     "kwargs, match",
-    [({"num_envs": 0}, "num_envs"), ({"params": [P]}, "params"), ({"render_mode": "human"}, "render_mode"),
-     ({"record_substeps": True}, "record_substeps"), ({"autoreset_mode": "Disabled"}, "autoreset_mode"),
-     ({"max_episode_steps": 0}, "max_episode_steps"), ({"dt": -1.0}, "dt")],
-)  # fmt: skip
+    [
+        ({"num_envs": 0}, "num_envs"),
+        ({"params": [P]}, "params"),
+        ({"render_mode": "human"}, "render_mode"),
+        ({"record_substeps": True}, "record_substeps"),
+        ({"autoreset_mode": "Disabled"}, "autoreset_mode"),
+        ({"max_episode_steps": 0}, "max_episode_steps"),
+        ({"dt": -1.0}, "dt"),
+    ],
+)
 def test_bad_constructor_arguments_raise(kwargs, match):
     kwargs = {"num_envs": 2, **kwargs}
     with pytest.raises(ValueError, match=match):
@@ -244,12 +265,18 @@ def test_bad_constructor_arguments_raise(kwargs, match):
 
 def test_inconsistent_episode_length_warns():
     with pytest.warns(UserWarning, match="max_episode_steps"):
-        envs = gym.make_vec("SlewCrane-v0", num_envs=2, vectorization_mode="vector_entry_point", episode_seconds=40)
+        envs = gym.make_vec(
+            "SlewCrane-v0", num_envs=2, vectorization_mode="vector_entry_point", episode_seconds=40
+        )
     assert envs.unwrapped.max_episode_steps == 400
     with warnings.catch_warnings():
         warnings.simplefilter("error")
         envs = gym.make_vec(
-            "SlewCrane-v0", num_envs=2, vectorization_mode="vector_entry_point", episode_seconds=40, max_episode_steps=800
+            "SlewCrane-v0",
+            num_envs=2,
+            vectorization_mode="vector_entry_point",
+            episode_seconds=40,
+            max_episode_steps=800,
         )
     assert envs.unwrapped.max_episode_steps == 800
 
@@ -258,7 +285,11 @@ def test_gymnasium_vector_wrappers_and_render():
     from gymnasium.wrappers.vector import DictInfoToList, RecordEpisodeStatistics
 
     base = gym.make_vec(
-        "SlewCrane-v0", num_envs=2, vectorization_mode="vector_entry_point", episode_seconds=0.5, max_episode_steps=10
+        "SlewCrane-v0",
+        num_envs=2,
+        vectorization_mode="vector_entry_point",
+        episode_seconds=0.5,
+        max_episode_steps=10,
     )
     envs = DictInfoToList(RecordEpisodeStatistics(base))
     envs.reset(seed=0)

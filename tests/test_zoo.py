@@ -32,13 +32,23 @@ def test_zoo_file_has_only_what_the_zoo_reads():
     table = yaml.safe_load((zoo.ZOO_DIR / "ppo.yml").read_text())
     project = set(yaml.safe_load((rl.HYPERPARAMS_DIR / "ppo.yml").read_text()))
     assert set(table) == project - set(zoo.omitted_envs("ppo"))  # every env id the Zoo can train
-    assert set(zoo.omitted_envs("ppo")) == {"SlewCraneRandom-v0", "SlewCraneInformed-v0", "SlewCraneStopInformed-v0",
-                                            "SlewCraneStop-v0", "SlewCraneMove-v0", "SlewCraneMoveRandom-v0"}  # (residual policies)
+    assert set(zoo.omitted_envs("ppo")) == {
+        "SlewCraneRandom-v0",
+        "SlewCraneInformed-v0",
+        "SlewCraneStopInformed-v0",
+        "SlewCraneStop-v0",
+        "SlewCraneMove-v0",
+        "SlewCraneMoveRandom-v0",
+    }  # (residual policies)
     assert {"SlewCrane-v0", "SlewCraneStopRandom-v0"} <= set(table)
     for hp in table.values():
         assert not set(hp) & set(zoo.DROPPED)
         pk = eval(hp["policy_kwargs"], {"nn": nn})  # what rl_zoo3's ExperimentManager does
-        assert pk == {"net_arch": {"pi": [64, 64], "vf": [64, 64]}, "activation_fn": nn.Tanh, "log_std_init": -1.0}
+        assert pk == {
+            "net_arch": {"pi": [64, 64], "vf": [64, 64]},
+            "activation_fn": nn.Tanh,
+            "log_std_init": -1.0,
+        }
         assert hp["learning_rate"] == 3e-4 and hp["normalize"] == {"norm_obs": True, "norm_reward": False}
     with pytest.raises(ValueError, match="activation_fn"):
         zoo.policy_kwargs_code({"activation_fn": "sigmoid"})
@@ -46,10 +56,34 @@ def test_zoo_file_has_only_what_the_zoo_reads():
 
 @pytest.mark.slow
 def test_rl_zoo_trains_on_the_shipped_file(tmp_path):
-    pytest.importorskip("rl_zoo3", reason="rl-zoo3 not installed (not in requirements.lock: it would move the pillow and python-dateutil pins)")
-    cmd = [sys.executable, "-m", "rl_zoo3.train", "--algo", "ppo", "--env", "SlewCrane-v0", "--gym-packages", "crane_env",
-           "-conf", str(zoo.ZOO_DIR / "ppo.yml"), "-n", "512", "--eval-freq", "-1", "-f", str(tmp_path / "logs"),
-           "--hyperparams", "n_envs:2", "n_steps:128", "batch_size:128", "n_epochs:1"]
+    pytest.importorskip(
+        "rl_zoo3",
+        reason="rl-zoo3 not installed (not in requirements.lock: it would move the pillow and python-dateutil pins)",
+    )
+    cmd = [
+        sys.executable,
+        "-m",
+        "rl_zoo3.train",
+        "--algo",
+        "ppo",
+        "--env",
+        "SlewCrane-v0",
+        "--gym-packages",
+        "crane_env",
+        "-conf",
+        str(zoo.ZOO_DIR / "ppo.yml"),
+        "-n",
+        "512",
+        "--eval-freq",
+        "-1",
+        "-f",
+        str(tmp_path / "logs"),
+        "--hyperparams",
+        "n_envs:2",
+        "n_steps:128",
+        "batch_size:128",
+        "n_epochs:1",
+    ]
     env = {**os.environ, "MPLBACKEND": "Agg"}
     proc = subprocess.run(cmd, cwd=tmp_path, capture_output=True, text=True, timeout=300, env=env)
     assert proc.returncode == 0, proc.stderr[-3000:]

@@ -73,8 +73,15 @@ N_READINGS = 6
 CACHE_SIZE = 256
 
 
-def predicted_readings(p: CraneParams, commands: np.ndarray, target_speed: float, task, delay: int, theta: float = 0.0,
-                       dt: float = CONTROL_DT) -> np.ndarray:  # fmt: skip
+def predicted_readings(
+    p: CraneParams,
+    commands: np.ndarray,
+    target_speed: float,
+    task,
+    delay: int,
+    theta: float = 0.0,
+    dt: float = CONTROL_DT,
+) -> np.ndarray:
     """The readings ``(len(commands) + 1, 6)`` (observation entries 0-5) of an episode on the plant
     ``p`` under ``commands`` [N m] from ``task``'s start, each measuring the state ``delay`` periods
     before it (the first ones the start's), without noise."""
@@ -108,9 +115,19 @@ def measured_box(measured: CraneParams, sensors: SensorConfig) -> dict[str, tupl
     return box
 
 
-def fit_plant(readings: np.ndarray, commands: np.ndarray, guess: CraneParams, sigma: np.ndarray, target_speed: float,
-              task, delay: int, theta: float = 0.0, dt: float = CONTROL_DT,
-              box: dict[str, tuple[float, float]] | None = None, full_output: bool = False):  # fmt: skip
+def fit_plant(
+    readings: np.ndarray,
+    commands: np.ndarray,
+    guess: CraneParams,
+    sigma: np.ndarray,
+    target_speed: float,
+    task,
+    delay: int,
+    theta: float = 0.0,
+    dt: float = CONTROL_DT,
+    box: dict[str, tuple[float, float]] | None = None,
+    full_output: bool = False,
+):
     """The plant ``guess`` with :data:`IDENTIFIED` fitted to ``readings`` ``(K+1, 6)`` of the
     ``commands`` ``(K,)``: output-error least squares (:func:`predicted_readings`), residuals in
     units of ``sigma`` ``(6,)``, bounded to ``box`` (``None``: SPEC §9's spread, :func:`spread_box`),
@@ -124,7 +141,9 @@ def fit_plant(readings: np.ndarray, commands: np.ndarray, guess: CraneParams, si
 
     def residuals(q: np.ndarray) -> np.ndarray:
         p = guess.replace(**dict(zip(IDENTIFIED, (q * scale).tolist())))
-        return ((predicted_readings(p, commands, target_speed, task, delay, theta, dt) - readings) / sigma).ravel()
+        return (
+            (predicted_readings(p, commands, target_speed, task, delay, theta, dt) - readings) / sigma
+        ).ravel()
 
     res = least_squares(residuals, start, bounds=(lo, hi))
     p = guess.replace(**dict(zip(IDENTIFIED, (res.x * scale).tolist())))
@@ -134,7 +153,9 @@ def fit_plant(readings: np.ndarray, commands: np.ndarray, guess: CraneParams, si
 class _Design:
     """A re-plan: the fitted plant, its plan from ``x0`` at step ``k0`` as a reference, its LQR gain, its filter."""
 
-    def __init__(self, ctrl: "AdaptiveTracking", p: CraneParams, x0: np.ndarray, delay: int, guess: float = 0.0):
+    def __init__(
+        self, ctrl: "AdaptiveTracking", p: CraneParams, x0: np.ndarray, delay: int, guess: float = 0.0
+    ):
         task, w = ctrl.task, ctrl.target_speed
         self.params = p
         plan = replan(p, x0, w, ctrl.dt, task=task, theta=ctrl.theta, guess=guess)
@@ -169,7 +190,9 @@ class AdaptiveTracking(Controller):
         self.box = measured_box(self.params, self.sensors) if self.measured else spread_box()
         if identify_at is None:
             identify_at = IDENTIFY_AT_MEASURED if self.measured else IDENTIFY_AT
-        bad = ValueError(f"identify_at must be increasing times [s] of at least one control period, got {identify_at!r}")
+        bad = ValueError(
+            f"identify_at must be increasing times [s] of at least one control period, got {identify_at!r}"
+        )
         try:
             times = [float(t) for t in identify_at] if not isinstance(identify_at, str) else []
         except (TypeError, ValueError):
@@ -182,22 +205,43 @@ class AdaptiveTracking(Controller):
         self.identify_at = tuple(times)
         self.steps = tuple(steps)
         w, task = self.target_speed, self.task
-        self.opening = RobustTracking(self.params, target_speed=w, dt=self.dt, task=task, theta=self.theta,
-                                      sensors=self.sensors)  # fmt: skip
+        self.opening = RobustTracking(
+            self.params, target_speed=w, dt=self.dt, task=task, theta=self.theta, sensors=self.sensors
+        )
         # the fit's weights: the sensors' noise (ideal sensors: the realistic figures, as weights only)
         weights = make_sensors("realistic") if self.sensors.ideal else self.sensors
         self.sigma = reading_sigmas(weights, self.params, w)
         self.n_history = self.steps[-1] + 1
-        self._opening_size = 1 + self.opening.n_memory + (0 if self.opening.observer is None else self.opening.observer.n_memory)
-        ob = self.opening.observer  # (the design plant's filter for these sensors: its sizes are the largest kept)
+        self._opening_size = (
+            1
+            + self.opening.n_memory
+            + (0 if self.opening.observer is None else self.opening.observer.n_memory)
+        )
+        # (the design plant's filter for these sensors: its sizes are the largest kept)
+        ob = self.opening.observer
         n_filter, n_post = (0, 0) if ob is None else (ob.n_memory, ob.n_state)
         # memory: the opening's state | readings (n_history, 6) | commands (n_history) | fit (6) | x0 (9) | k0 |
         # the filter's memory before its last estimate | that estimate's posterior | the last command [N m]
         # (the filter advances by it at the next step: :meth:`with_command` may replace it first)
         # | the readings' delay the first fit found [control periods]
-        sizes = [self._opening_size, self.n_history * N_READINGS, self.n_history, len(IDENTIFIED), 9, 1, n_filter, n_post, 1, 1]
-        self._slices = dict(zip(("opening", "readings", "commands", "fit", "x0", "k0", "filter", "post", "last", "delay"),
-                                (slice(a, b) for a, b in zip(np.cumsum([0] + sizes[:-1]), np.cumsum(sizes)))))  # fmt: skip
+        sizes = [
+            self._opening_size,
+            self.n_history * N_READINGS,
+            self.n_history,
+            len(IDENTIFIED),
+            9,
+            1,
+            n_filter,
+            n_post,
+            1,
+            1,
+        ]
+        self._slices = dict(
+            zip(
+                ("opening", "readings", "commands", "fit", "x0", "k0", "filter", "post", "last", "delay"),
+                (slice(a, b) for a, b in zip(np.cumsum([0] + sizes[:-1]), np.cumsum(sizes))),
+            )
+        )
         self.n_memory = int(sum(sizes))
         self._designs: OrderedDict[bytes, _Design] = OrderedDict()
 
@@ -232,12 +276,30 @@ class AdaptiveTracking(Controller):
         if first:
             left = self.opening.plan.steps - k
         else:
-            left = int(mem[s["k0"]][0]) + self._design(mem[s["fit"]], mem[s["x0"]], int(mem[s["delay"]][0])).reference.steps - k
+            left = (
+                int(mem[s["k0"]][0])
+                + self._design(mem[s["fit"]], mem[s["x0"]], int(mem[s["delay"]][0])).reference.steps
+                - k
+            )
         # the readings' delay: the first fit tries every one up to the sensors' (a controller built for
         # late readings that gets them at once, e.g. ideal sensors, fits that) and keeps the best
         delays = range(self.sensors.delay + 1) if first else [int(mem[s["delay"]][0])]
-        fits = [fit_plant(readings, commands, guess, self.sigma, self.target_speed, self.task, d, self.theta, self.dt,
-                          self.box, full_output=True) for d in delays]  # fmt: skip
+        fits = [
+            fit_plant(
+                readings,
+                commands,
+                guess,
+                self.sigma,
+                self.target_speed,
+                self.task,
+                d,
+                self.theta,
+                self.dt,
+                self.box,
+                full_output=True,
+            )
+            for d in delays
+        ]
         best = int(np.argmin([cost for _, cost in fits]))
         p, delay = fits[best][0], list(delays)[best]
         ob = self.observer_of(p, delay)
@@ -255,7 +317,8 @@ class AdaptiveTracking(Controller):
                     f = ob.advance(np.array([j]), post, f, commands[j : j + 1])
             x = xj[0]
             mem[s["filter"]] = 0.0
-            mem[s["filter"]][: f.shape[1]], mem[s["post"]] = f[0], post[0]  # (a shorter delay: fewer commands kept)
+            # (a shorter delay: fewer commands kept)
+            mem[s["filter"]][: f.shape[1]], mem[s["post"]] = f[0], post[0]
         fit = np.array([getattr(p, n) for n in IDENTIFIED])
         mem[s["fit"]], mem[s["x0"]], mem[s["k0"]], mem[s["delay"]] = fit, x, k, delay
         self._design(fit, x, delay, max(left, 0) * self.dt)
@@ -289,7 +352,9 @@ class AdaptiveTracking(Controller):
                 else:
                     f = m[s["filter"]][: d.observer.n_memory]  # (a view: the delay found may be shorter)
                     if k > k0:  # the filter forward by the last command as executed
-                        f[:] = d.observer.advance(np.array([k - 1]), m[s["post"]][None], f[None], m[s["last"]])[0]
+                        f[:] = d.observer.advance(
+                            np.array([k - 1]), m[s["post"]][None], f[None], m[s["last"]]
+                        )[0]
                     x, post = d.observer.estimate(np.array([k]), obs[i][None], f[None], d.start)
                     m[s["post"]] = post[0]
                 u = track_law(d.K, d.reference, np.array([k - k0]), x, p, p.M_max, None)
@@ -315,8 +380,12 @@ class AdaptiveTracking(Controller):
         return state
 
     def describe(self) -> dict[str, Any]:
-        return {**super().describe(), "identify_at": list(self.identify_at), "measured": self.measured,
-                "opening": self.opening.describe()}
+        return {
+            **super().describe(),
+            "identify_at": list(self.identify_at),
+            "measured": self.measured,
+            "opening": self.opening.describe(),
+        }
 
 
 class _With:

@@ -146,7 +146,9 @@ def direct_move_commands(p: CraneParams, w: float, theta: float, dt: float = CON
             u = _solve_partials(p, template, [a + 1 + n_c, len(template) - 1], r0, [(0, theta), (1, 0.0)], dt)
             if u is not None:
                 return u
-    raise ValueError(f"no direct move schedule found for theta={theta!r} rad (too short a move for full torque)")
+    raise ValueError(
+        f"no direct move schedule found for theta={theta!r} rad (too short a move for full torque)"
+    )
 
 
 class DirectStop(ScheduleController):
@@ -176,7 +178,9 @@ class DirectMove(ScheduleController):
 
         p = DEFAULT_PARAMS if params is None else params
         w = kwargs.get("target_speed") or p.omega_star
-        super().__init__(direct_move_commands(p, w, kwargs.get("theta", 0.0), kwargs.get("dt", CONTROL_DT)), p, **kwargs)
+        super().__init__(
+            direct_move_commands(p, w, kwargs.get("theta", 0.0), kwargs.get("dt", CONTROL_DT)), p, **kwargs
+        )
 
 
 def make_direct(params: CraneParams | None = None, **kwargs) -> Controller:

@@ -67,7 +67,9 @@ INTEGRATION_ZONE = 5 * SPEED_TOL
 #: The tuning scores a design on the design plant changed by these factors, one parameter at a time:
 #: ``M0`` -+20 % (the unknown resisting torque the integral action exists for) and -+10 % on the
 #: payload, the ropes and the outreach (a margin: one design must serve more than one lift).
-TUNING_VARIATIONS = (("M0", 0.8), ("M0", 1.2)) + tuple((n, f) for n in ("m", "l", "l1", "rho") for f in (0.9, 1.1))
+TUNING_VARIATIONS = (("M0", 0.8), ("M0", 1.2)) + tuple(
+    (n, f) for n in ("m", "l", "l1", "rho") for f in (0.9, 1.1)
+)
 #: log10 of the weights in :data:`WEIGHT_NAMES` order, from ``tune_lqr(CraneParams(), seed=0)`` (the start-up).
 DEFAULT_LOG_WEIGHTS = (0.88, 1.27, 0.95, -0.42, -0.32, 0.72, 0.54, 1.84, -1.12, 1.66)
 #: The stop's, from ``tune_lqr(CraneParams(), seed=0, task="stop")`` (78-108 s on this 2-core machine under
@@ -101,9 +103,12 @@ def _scaled_system(p: CraneParams, omega: float | None, dt: float, position: boo
 
 
 def lqr_gain(
-    p: CraneParams, omega: float | None = None, log_weights=DEFAULT_LOG_WEIGHTS, dt: float = CONTROL_DT,
+    p: CraneParams,
+    omega: float | None = None,
+    log_weights=DEFAULT_LOG_WEIGHTS,
+    dt: float = CONTROL_DT,
     position: bool = False,
-) -> np.ndarray:  # fmt: skip
+) -> np.ndarray:
     """The discrete LQR gain ``K`` ``(9,)`` in physical units: ``M_cmd - M0 = -K @ (z - z*, xi)``
     (with ``position``: the ninth state is the slew angle from the target, the move's).
 
@@ -111,7 +116,9 @@ def lqr_gain(
     """
     w = np.asarray(log_weights, dtype=np.float64)
     if w.shape != (10,) or not np.all(np.isfinite(w)):
-        raise ValueError(f"log_weights must be 10 finite numbers ({', '.join(WEIGHT_NAMES)}), got {log_weights!r}")
+        raise ValueError(
+            f"log_weights must be 10 finite numbers ({', '.join(WEIGHT_NAMES)}), got {log_weights!r}"
+        )
     As, Bs, S = _scaled_system(p, omega, dt, position)
     Q, r = np.diag(10.0 ** w[:9]), 10.0 ** w[9]
     P = solve_discrete_are(As, Bs[:, None], Q, np.array([[r]]))
@@ -145,7 +152,9 @@ class Reference:
         return self.u.size
 
     @classmethod
-    def simulate(cls, p: CraneParams, commands: np.ndarray, omega: float, dt: float, task: Task, theta: float = 0.0):
+    def simulate(
+        cls, p: CraneParams, commands: np.ndarray, omega: float, dt: float, task: Task, theta: float = 0.0
+    ):
         """The reference of ``commands`` from ``task``'s start on the design plant ``p``."""
         plant = torque_drive_plant(p, dt)
         u = np.asarray(commands, dtype=np.float64)
@@ -164,7 +173,13 @@ class Reference:
 
 
 def track_law(
-    K: np.ndarray, ref: Reference, k: np.ndarray, x: np.ndarray, p: CraneParams, bound: float, limit: float | None
+    K: np.ndarray,
+    ref: Reference,
+    k: np.ndarray,
+    x: np.ndarray,
+    p: CraneParams,
+    bound: float,
+    limit: float | None,
 ) -> np.ndarray:
     """Feedback around a :class:`Reference`: ``u_ref - K (z - z_ref[, beta - beta_ref])``, ``K`` ``(8,)``
     (no position) or ``(9,)`` / ``(n, 9)`` (with the angle from the target), clipped to ``bound`` [N m].
@@ -223,15 +238,23 @@ class LQRController(Controller):
     tasks = ("start", "stop", "move")
     n_memory = 1
 
-    def __init__(self, params: CraneParams | None = None, log_weights=None, observer: bool | None = None,
-                 process_noise=None, **kwargs):  # fmt: skip
+    def __init__(
+        self,
+        params: CraneParams | None = None,
+        log_weights=None,
+        observer: bool | None = None,
+        process_noise=None,
+        **kwargs,
+    ):
         super().__init__(params, **kwargs)
         self.observer = observer_for(self, observer, process_noise)
         log_weights = _weights(log_weights, self.task)
         if isinstance(log_weights, str):
             if log_weights != "tune":
                 raise ValueError(f"log_weights must be 10 numbers or 'tune', got {log_weights!r}")
-            log_weights = tune_lqr(self.params, self.target_speed, dt=self.dt, task=self.task.name, theta=self.theta)
+            log_weights = tune_lqr(
+                self.params, self.target_speed, dt=self.dt, task=self.task.name, theta=self.theta
+            )
         self.log_weights = tuple(float(v) for v in log_weights)
         p, w = self.params, self.target_speed
         self.moving = self.task.target_position
@@ -250,8 +273,12 @@ class LQRController(Controller):
         return lqr_law(self.K, err, memory[:, 0], p, self.dt, INTEGRATION_ZONE * self.target_speed)
 
     def describe(self):
-        out = {"name": self.name, "task": self.task.name, "log_weights": self.log_weights,
-               "target_speed": self.target_speed}  # fmt: skip
+        out = {
+            "name": self.name,
+            "task": self.task.name,
+            "log_weights": self.log_weights,
+            "target_speed": self.target_speed,
+        }
         return out if self.observer is None else {**out, "observer": self.observer.describe()}
 
 
@@ -280,7 +307,9 @@ def tuning_plants(p: CraneParams) -> list[CraneParams]:
 NOT_USABLE_COST = 1.0e3
 
 
-def _scores(p: CraneParams, omega: float, dt: float, candidates: np.ndarray, task: Task, theta: float) -> np.ndarray:
+def _scores(
+    p: CraneParams, omega: float, dt: float, candidates: np.ndarray, task: Task, theta: float
+) -> np.ndarray:
     """The min-max tuning score of each candidate (one gain, designed for ``p``) over :func:`tuning_plants`:
     ``NOT_USABLE_COST`` per plant where it is not usable plus its worst ``time_to_usable`` elsewhere
     (a plant that no candidate makes usable still leaves a ranking; a long move's ``time_to_usable``
@@ -298,11 +327,16 @@ def _scores(p: CraneParams, omega: float, dt: float, candidates: np.ndarray, tas
         def law(k, x, mem):
             return lqr_law(K, relative_state(x) - target, mem[:, 0], p, dt, zone)
 
-    runs = np.array([
-        score(batch_closed_loop(plant, law, len(candidates), 1, dt=dt, omega=omega, task=task, theta=theta),
-              horizon=np.inf, converge=True)
-        for plant in tuning_plants(p)
-    ])  # fmt: skip
+    runs = np.array(
+        [
+            score(
+                batch_closed_loop(plant, law, len(candidates), 1, dt=dt, omega=omega, task=task, theta=theta),
+                horizon=np.inf,
+                converge=True,
+            )
+            for plant in tuning_plants(p)
+        ]
+    )
     bad = ~np.isfinite(runs)
     worst = np.max(np.where(bad, 0.0, runs), axis=0)
     return NOT_USABLE_COST * bad.sum(axis=0) + worst

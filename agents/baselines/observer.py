@@ -89,10 +89,26 @@ from crane_env.tasks import Task
 
 from ..options import mapping_option
 
-from .linear import Z_ALPHA_D, Z_BETA_D, Z_PHI_D, Z_PSI_D, full_state, full_transform, relative_model, relative_state
+from .linear import (
+    Z_ALPHA_D,
+    Z_BETA_D,
+    Z_PHI_D,
+    Z_PSI_D,
+    full_state,
+    full_transform,
+    relative_model,
+    relative_state,
+)
 
-__all__ = ["DEFAULT_PROCESS_NOISE", "FLOAT32_NOISE", "KalmanObserver", "ProcessNoise", "measured_entries",
-           "measurement_noise", "observer_for"]  # fmt: skip
+__all__ = [
+    "DEFAULT_PROCESS_NOISE",
+    "FLOAT32_NOISE",
+    "KalmanObserver",
+    "ProcessNoise",
+    "measured_entries",
+    "measurement_noise",
+    "observer_for",
+]
 
 #: Standard deviation of every measurement's float32 rounding, in observation units (keeps ``R`` > 0
 #: for the exact readings).
@@ -134,7 +150,9 @@ class ProcessNoise:
         if isinstance(value, ProcessNoise):
             return value
         if not isinstance(value, dict):
-            raise ValueError(f"process_noise must be a ProcessNoise, a dict of its fields or None, got {value!r}")
+            raise ValueError(
+                f"process_noise must be a ProcessNoise, a dict of its fields or None, got {value!r}"
+            )
         return cls(**mapping_option("process_noise", value, dataclasses.asdict(DEFAULT_PROCESS_NOISE)))
 
 
@@ -142,8 +160,9 @@ class ProcessNoise:
 DEFAULT_PROCESS_NOISE = ProcessNoise()
 
 
-def measurement_noise(config: SensorConfig, p: CraneParams, target_speed: float, n_extra: int = 0,
-                      rates: bool = False) -> np.ndarray:  # fmt: skip
+def measurement_noise(
+    config: SensorConfig, p: CraneParams, target_speed: float, n_extra: int = 0, rates: bool = False
+) -> np.ndarray:
     """Standard deviations of the measured observation entries (:func:`measured_entries` order)
     [observation units] under the sensors ``config`` on the plant ``p`` (SPEC §9; the float32 floor
     :data:`FLOAT32_NOISE` added)."""
@@ -203,9 +222,22 @@ class KalmanObserver:
         n_memory: memory entries per env (the estimate, then the last ``delay`` commands).
     """
 
-    def __init__(self, params: CraneParams, target_speed: float, dt: float, task: Task, sensors: SensorConfig,
-                 process_noise: "ProcessNoise | dict | None" = None) -> None:  # fmt: skip
-        self.params, self.target_speed, self.dt, self.task, self.sensors = params, target_speed, dt, task, sensors
+    def __init__(
+        self,
+        params: CraneParams,
+        target_speed: float,
+        dt: float,
+        task: Task,
+        sensors: SensorConfig,
+        process_noise: "ProcessNoise | dict | None" = None,
+    ) -> None:
+        self.params, self.target_speed, self.dt, self.task, self.sensors = (
+            params,
+            target_speed,
+            dt,
+            task,
+            sensors,
+        )
         self.process_noise = ProcessNoise.coerce(process_noise)
         self.delay = sensors.delay
         self.position = task.target_position
@@ -229,7 +261,9 @@ class KalmanObserver:
         if self.position:
             self.C = np.column_stack([Cb, Cz])
         else:
-            assert np.allclose(Cb, 0.0, atol=1e-9 * np.abs(Cz).max()), "the readings must not depend on the absolute angle"
+            assert np.allclose(Cb, 0.0, atol=1e-9 * np.abs(Cz).max()), (
+                "the readings must not depend on the absolute angle"
+            )
             self.C = Cz
         self.y0 = maps.h0[rows]
         self.sigma = measurement_noise(sensors, p, target_speed, len(rows) - (8 if rates else 6), rates)
@@ -295,10 +329,11 @@ class KalmanObserver:
 
     def describe(self) -> dict:
         """The design choices (for reports)."""
-        return {"delay": self.delay, "process_noise": dataclasses.asdict(self.process_noise),
-                "measured": [int(i) for i in self.obs_index]}  # fmt: skip
-
-
+        return {
+            "delay": self.delay,
+            "process_noise": dataclasses.asdict(self.process_noise),
+            "measured": [int(i) for i in self.obs_index],
+        }
 
 
 def observer_for(controller, use: bool | None = None, process_noise: "ProcessNoise | dict | None" = None):

@@ -109,17 +109,34 @@ class PlanLimits:
     free_ends: float | None = None
 
     def __post_init__(self) -> None:
-        if isinstance(self.command, bool) or not (isinstance(self.command, (int, float)) and 0.0 < self.command <= 1.0):
+        if isinstance(self.command, bool) or not (
+            isinstance(self.command, (int, float)) and 0.0 < self.command <= 1.0
+        ):
             raise ValueError(f"PlanLimits.command must be in (0, 1], got {self.command!r}")
-        for name in ("offset", "elastic", "reach", "touch", "floor", "duration", "stiffness", "stiffness_band",
-                     "free_ends"):
+        for name in (
+            "offset",
+            "elastic",
+            "reach",
+            "touch",
+            "floor",
+            "duration",
+            "stiffness",
+            "stiffness_band",
+            "free_ends",
+        ):
             v = getattr(self, name)
-            if v is not None and (isinstance(v, bool) or not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0)):
+            if v is not None and (
+                isinstance(v, bool) or not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0)
+            ):
                 raise ValueError(f"PlanLimits.{name} must be a positive number or None, got {v!r}")
         if self.stiffness is not None and self.stiffness >= 1.0:
-            raise ValueError(f"PlanLimits.stiffness must be a relative spread in (0, 1), got {self.stiffness!r}")
+            raise ValueError(
+                f"PlanLimits.stiffness must be a relative spread in (0, 1), got {self.stiffness!r}"
+            )
         if self.floor is not None and (self.touch is None or self.floor > 1.0):
-            raise ValueError(f"PlanLimits.floor must be in (0, 1] and needs touch, got floor={self.floor!r}, touch={self.touch!r}")
+            raise ValueError(
+                f"PlanLimits.floor must be in (0, 1] and needs touch, got floor={self.floor!r}, touch={self.touch!r}"
+            )
 
     @classmethod
     def coerce(cls, value: "PlanLimits | dict | None") -> "PlanLimits":
@@ -159,7 +176,9 @@ class LPPlan:
     terminal_error: float
 
 
-def _responses(p: CraneParams, omega: float, K: int, dt: float, n_sub: int, task: Task = START, theta: float = 0.0):
+def _responses(
+    p: CraneParams, omega: float, K: int, dt: float, n_sub: int, task: Task = START, theta: float = 0.0
+):
     """The relative states ``z_k = Z[k] u + c[k]``, ``k = 0..K``, from the task's start, for commands
     ``u`` in units of ``M_max``: ``Z`` ``(K+1, 8, K)``, ``c`` ``(K+1, 8)``."""
     m = relative_model(p, omega, dt, n_sub)
@@ -175,7 +194,14 @@ def _responses(p: CraneParams, omega: float, K: int, dt: float, n_sub: int, task
 
 
 def _limit_rows(
-    p: CraneParams, omega: float, K: int, dt: float, n_sub: int, limits: PlanLimits, task: Task = START, theta: float = 0.0
+    p: CraneParams,
+    omega: float,
+    K: int,
+    dt: float,
+    n_sub: int,
+    limits: PlanLimits,
+    task: Task = START,
+    theta: float = 0.0,
 ):
     """``(A_ub, b_ub)`` of the state limits at steps ``1..K`` (empty without limits), rows scaled to 1;
     with the task's speed limit (the move's ``beta' <= omega``)."""
@@ -225,7 +251,9 @@ def _limit_rows(
     return np.concatenate(A), np.concatenate(b)
 
 
-def _terminal_system(p: CraneParams, omega: float, K: int, dt: float, n_sub: int, task: Task = START, theta: float = 0.0):
+def _terminal_system(
+    p: CraneParams, omega: float, K: int, dt: float, n_sub: int, task: Task = START, theta: float = 0.0
+):
     """``(A_eq, b_eq)`` of the task's terminal state in tolerance units, for commands in units of
     ``M_max``: ``z_K = z*`` (the steady motion at the task's final speed) and, for a task with a
     target angle, ``beta_K = 0`` in the task frame (SPEC §8)."""
@@ -250,9 +278,16 @@ def _terminal_system(p: CraneParams, omega: float, K: int, dt: float, n_sub: int
 
 
 def _solve(
-    p: CraneParams, omega: float, K: int, dt: float, n_sub: int, smooth: bool, limits: PlanLimits = None,
-    task: Task = START, theta: float = 0.0,
-):  # fmt: skip
+    p: CraneParams,
+    omega: float,
+    K: int,
+    dt: float,
+    n_sub: int,
+    smooth: bool,
+    limits: PlanLimits = None,
+    task: Task = START,
+    theta: float = 0.0,
+):
     limits = NO_LIMITS if limits is None else limits
     A, b, L, l, D, d, held = _system(p, omega, K, dt, n_sub, limits, task, theta)
     if smooth:  # the least total variation
@@ -289,7 +324,16 @@ def _with_held(x: np.ndarray, held: np.ndarray, p: CraneParams) -> np.ndarray:
     return u
 
 
-def _system(p: CraneParams, omega: float, K: int, dt: float, n_sub: int, limits: PlanLimits | None, task: Task, theta: float):
+def _system(
+    p: CraneParams,
+    omega: float,
+    K: int,
+    dt: float,
+    n_sub: int,
+    limits: PlanLimits | None,
+    task: Task,
+    theta: float,
+):
     """The LP of a plan of ``K`` periods in its free commands (units of ``M_max``): the terminal
     equalities ``A u = b``, the limits ``L u <= l``, the total variation's differences ``D u - d``
     (``u_(-1) = u_K = M0/M_max``) and the mask ``held`` ``(K,)`` of the commands held at ``M0``
@@ -325,7 +369,12 @@ REACH_SMOOTHING = 0.05
 def _by_reach(limits: PlanLimits, task: Task) -> bool:
     """Whether a plan of ``task`` under ``limits`` comes from :func:`_farthest`'s table (a task with
     a target angle, :attr:`PlanLimits.free_ends`, no limit that depends on the target)."""
-    return task.target_position and limits.free_ends is not None and limits.stiffness is None and limits.duration is None
+    return (
+        task.target_position
+        and limits.free_ends is not None
+        and limits.stiffness is None
+        and limits.duration is None
+    )
 
 
 @lru_cache(maxsize=4096)
@@ -347,7 +396,9 @@ def _farthest(p: CraneParams, omega: float, dt: float, n_sub: int, limits: PlanL
     return float((A[0] @ x - b[0]) * metrics.OFFSET_TOL / p.rho), _with_held(x, held, p)
 
 
-def _reach_steps(p: CraneParams, omega: float, dt: float, n_sub: int, limits: PlanLimits, task: Task, theta: float) -> int:
+def _reach_steps(
+    p: CraneParams, omega: float, dt: float, n_sub: int, limits: PlanLimits, task: Task, theta: float
+) -> int:
     """The fewest periods whose farthest plan (:func:`_farthest`) reaches ``theta``: from the rigid
     crane's time, grown geometrically and bisected, then stepped down while a shorter one reaches
     (the farthest targets are cached per length: a new target mostly costs no LP)."""
@@ -361,28 +412,38 @@ def _reach_steps(p: CraneParams, omega: float, dt: float, n_sub: int, limits: Pl
     while hi - lo > 1:  # lo does not reach (or is the guess), hi does
         mid = (lo + hi) // 2
         lo, hi = (lo, mid) if reach(mid) else (mid, hi)
-    while hi > 1 and reach(hi - 1):  # (the swinging load may run ahead of the crane: the rigid time is a guess)
+    while hi > 1 and reach(
+        hi - 1
+    ):  # (the swinging load may run ahead of the crane: the rigid time is a guess)
         hi -= 1
     return hi
 
 
-def _reach_plan(p: CraneParams, omega: float, dt: float, n_sub: int, limits: PlanLimits, task: Task, theta: float) -> "LPPlan":
+def _reach_plan(
+    p: CraneParams, omega: float, dt: float, n_sub: int, limits: PlanLimits, task: Task, theta: float
+) -> "LPPlan":
     """The plan to ``theta`` of :func:`_reach_steps` periods: the mixture of that length's farthest
     plan and the one period shorter's (then ``M0`` at rest: a plan of ``K`` periods too), which
     reach either side of ``theta``: zero residual at ``theta``, every limit kept."""
     K = _reach_steps(p, omega, dt, n_sub, limits, task, theta)
     far, u_far = _farthest(p, omega, dt, n_sub, limits, task, K)
     near, u_near = _farthest(p, omega, dt, n_sub, limits, task, K - 1) if K > 1 else (-math.inf, None)
-    if u_near is None:  # (no plan one period shorter to mix with: the LP at K; else near < theta, by _reach_steps)
+    if (
+        u_near is None
+    ):  # (no plan one period shorter to mix with: the LP at K; else near < theta, by _reach_steps)
         res = _solve(p, omega, K, dt, n_sub, False, limits, task, theta)
         if res.status != 0:
-            raise ValueError(f"no zero-residual plan of {K * dt:.2f} s to {math.degrees(theta):.2f} degrees under {limits}")
+            raise ValueError(
+                f"no zero-residual plan of {K * dt:.2f} s to {math.degrees(theta):.2f} degrees under {limits}"
+            )
         u = res.x
     else:
         lam = min(1.0, (theta - near) / (far - near))
         u = lam * u_far + (1.0 - lam) * np.r_[u_near, p.M0 / p.M_max]
     A, b = _terminal_system(p, omega, K, dt, n_sub, task, theta)
-    return LPPlan(commands=u * p.M_max, seconds=K * dt, steps=K, terminal_error=float(np.abs(A @ u - b).max()))
+    return LPPlan(
+        commands=u * p.M_max, seconds=K * dt, steps=K, terminal_error=float(np.abs(A @ u - b).max())
+    )
 
 
 def _plan_key(p: CraneParams, omega, dt, n_sub, limits, task, theta) -> tuple:
@@ -433,7 +494,9 @@ def lp_steps(
 
 
 @lru_cache(maxsize=256)
-def _lp_steps(p: CraneParams, omega: float, dt: float, n_sub: int, limits: PlanLimits, task: Task, theta: float) -> int:
+def _lp_steps(
+    p: CraneParams, omega: float, dt: float, n_sub: int, limits: PlanLimits, task: Task, theta: float
+) -> int:
     if _by_reach(limits, task):
         return _reach_steps(p, omega, dt, n_sub, limits, task, theta)
     feasible = lambda K: _solve(p, omega, K, dt, n_sub, False, limits, task, theta).status == 0  # noqa: E731
@@ -444,7 +507,9 @@ def _lp_steps(p: CraneParams, omega: float, dt: float, n_sub: int, limits: PlanL
     if limits.duration is not None:  # a given length: feasible or not
         K = max(1, math.ceil(limits.duration / dt - 1e-9))
         if not feasible(K):
-            raise ValueError(f"no zero-residual plan of {limits.duration} s under {limits} for these parameters")
+            raise ValueError(
+                f"no zero-residual plan of {limits.duration} s under {limits} for these parameters"
+            )
         return K
     # grow the gap above the rigid bound geometrically (a long move's bound is close: doubling K
     # itself would solve LPs of twice the plan's size), then bisect
@@ -468,7 +533,9 @@ def _lp_steps(p: CraneParams, omega: float, dt: float, n_sub: int, limits: PlanL
 
 
 @lru_cache(maxsize=128)
-def _lp_plan(p: CraneParams, omega: float, dt: float, n_sub: int, limits: PlanLimits, task: Task, theta: float) -> LPPlan:
+def _lp_plan(
+    p: CraneParams, omega: float, dt: float, n_sub: int, limits: PlanLimits, task: Task, theta: float
+) -> LPPlan:
     if _by_reach(limits, task):
         return _reach_plan(p, omega, dt, n_sub, limits, task, theta)
     hi = _lp_steps(p, omega, dt, n_sub, limits, task, theta)
@@ -477,7 +544,9 @@ def _lp_plan(p: CraneParams, omega: float, dt: float, n_sub: int, limits: PlanLi
         res = _solve(p, omega, hi, dt, n_sub, False, limits, task, theta)
     u = np.clip(res.x, -limits.command, limits.command) * p.M_max
     A, b = _terminal_system(p, omega, hi, dt, n_sub, task, theta)
-    return LPPlan(commands=u, seconds=hi * dt, steps=hi, terminal_error=float(np.abs(A @ (u / p.M_max) - b).max()))
+    return LPPlan(
+        commands=u, seconds=hi * dt, steps=hi, terminal_error=float(np.abs(A @ (u / p.M_max) - b).max())
+    )
 
 
 @lru_cache(maxsize=None)
@@ -516,9 +585,16 @@ def from_state(task: "Task | str | None", x0: np.ndarray, guess: float = 0.0) ->
 
 
 def replan(
-    p: CraneParams, x0: np.ndarray, omega: float | None = None, dt: float = CONTROL_DT, n_sub: int = N_SUBSTEPS,
-    limits: PlanLimits = None, task: "Task | str | None" = None, theta: float = 0.0, guess: float = 0.0,
-) -> LPPlan:  # fmt: skip
+    p: CraneParams,
+    x0: np.ndarray,
+    omega: float | None = None,
+    dt: float = CONTROL_DT,
+    n_sub: int = N_SUBSTEPS,
+    limits: PlanLimits = None,
+    task: "Task | str | None" = None,
+    theta: float = 0.0,
+    guess: float = 0.0,
+) -> LPPlan:
     """The time-optimal zero-residual plan of ``task`` on ``p`` from the plant state ``x0`` (task
     frame) instead of the task's start: the same LP and bisection (:func:`lp_plan`), the terminal
     state the task's; ``guess`` [s] a length to start the bisection from (the same plan, fewer LPs
@@ -536,7 +612,11 @@ def replan(
 
 
 def lp_limit(
-    p: CraneParams, omega: float | None = None, dt: float = CONTROL_DT, task: "Task | str | None" = None, theta: float = 0.0
+    p: CraneParams,
+    omega: float | None = None,
+    dt: float = CONTROL_DT,
+    task: "Task | str | None" = None,
+    theta: float = 0.0,
 ) -> tuple[float, np.ndarray]:
     """The LP limit of ``task`` (the start-up by default): the shortest zero-residual plan [s] and
     its commands ``(K,)`` [N m] (cached)."""
@@ -549,18 +629,31 @@ class OptimalPlan(ScheduleController):
 
     name = "optimal"
 
-    def __init__(self, params: CraneParams | None = None, limits: "PlanLimits | dict | None" = None, **kwargs):
+    def __init__(
+        self, params: CraneParams | None = None, limits: "PlanLimits | dict | None" = None, **kwargs
+    ):
         from crane_env import DEFAULT_PARAMS
 
         p = DEFAULT_PARAMS if params is None else params
         self.limits = PlanLimits.coerce(limits)
-        self.plan = lp_plan(p, kwargs.get("target_speed"), kwargs.get("dt", CONTROL_DT), limits=self.limits,
-                            task=kwargs.get("task"), theta=kwargs.get("theta", 0.0))  # fmt: skip
+        self.plan = lp_plan(
+            p,
+            kwargs.get("target_speed"),
+            kwargs.get("dt", CONTROL_DT),
+            limits=self.limits,
+            task=kwargs.get("task"),
+            theta=kwargs.get("theta", 0.0),
+        )
         super().__init__(self.plan.commands, p, **kwargs)
 
     def describe(self):
-        out = {"name": self.name, "task": self.task.name, "lp_limit_s": self.plan.seconds, "steps": self.plan.steps,
-               "target_speed": self.target_speed}  # fmt: skip
+        out = {
+            "name": self.name,
+            "task": self.task.name,
+            "lp_limit_s": self.plan.seconds,
+            "steps": self.plan.steps,
+            "target_speed": self.target_speed,
+        }
         if self.limits != NO_LIMITS:
             out["limits"] = dataclasses.asdict(self.limits)
         return out

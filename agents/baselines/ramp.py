@@ -57,7 +57,9 @@ def _check_edge(duration: float, edge: float, dt: float) -> None:
         raise ValueError(f"ramp duration must be at least one control period, got {duration!r}")
 
 
-def s_curve_shape(duration: float, edge: float, steps: int, dt: float = CONTROL_DT, start: float = 0.0) -> np.ndarray:
+def s_curve_shape(
+    duration: float, edge: float, steps: int, dt: float = CONTROL_DT, start: float = 0.0
+) -> np.ndarray:
     """The S-curve's unit shape ``s(t - start)`` averaged over each of ``steps`` control periods ``(steps,)``:
     ``s`` rises over ``edge * duration`` as ``(1 - cos)/2``, holds at 1 and falls symmetrically
     (zero outside ``[0, duration]``; ``start`` may be a fraction of a period)."""
@@ -73,7 +75,9 @@ def _torque_room(p: CraneParams, speed_change: float) -> float:
     return p.M_max - p.M0 if speed_change > 0 else p.M_max + p.M0
 
 
-def scaled_excess(p: CraneParams, shape: np.ndarray, speed_change: float, dt: float = CONTROL_DT) -> np.ndarray:
+def scaled_excess(
+    p: CraneParams, shape: np.ndarray, speed_change: float, dt: float = CONTROL_DT
+) -> np.ndarray:
     """The excess torque ``shape * A`` [N m] whose sum over the periods is exactly ``J_tot speed_change / dt``.
 
     Raises:
@@ -81,7 +85,9 @@ def scaled_excess(p: CraneParams, shape: np.ndarray, speed_change: float, dt: fl
     """
     excess = shape * (total_inertia(p) * speed_change / dt / shape.sum())
     if np.abs(excess).max() > _torque_room(p, speed_change) + 1e-6:
-        raise ValueError(f"ramp duration {shape.size * dt:g} s is too short for the torque limit M_max={p.M_max}")
+        raise ValueError(
+            f"ramp duration {shape.size * dt:g} s is too short for the torque limit M_max={p.M_max}"
+        )
     return excess
 
 
@@ -141,7 +147,11 @@ def ramp_commands(
 
 @lru_cache(maxsize=64)
 def tune_ramp(
-    p: CraneParams, omega: float | None = None, dt: float = CONTROL_DT, task: str = "start", theta: float = 0.0
+    p: CraneParams,
+    omega: float | None = None,
+    dt: float = CONTROL_DT,
+    task: str = "start",
+    theta: float = 0.0,
 ) -> tuple[float, float, float]:
     """Scan duration and edge fraction on the design plant ``p`` for the best ``time_to_usable`` of
     ``task`` (``"start"``, ``"stop"``, or ``"move"`` by ``theta`` [rad]: both S-curves alike, a design
@@ -218,13 +228,16 @@ def move_commands(
         start, v = Ta, omega * theta / back_to_back
     else:
         start, v = Ta + (theta - back_to_back) / omega, omega
-        for _ in range(MAX_NEWTON):  # d travel / d start = omega (exactly for a rigid crane in continuous time)
+        for _ in range(
+            MAX_NEWTON
+        ):  # d travel / d start = omega (exactly for a rigid crane in continuous time)
             miss = theta - _rigid_travel(commands(start, omega), J, dt)
             if abs(miss) <= TRAVEL_TOL:
                 break
             start += miss / omega
         else:
-            raise ValueError(f"the ramp move's braking start did not converge for theta={theta!r}")  # (not seen)
+            # (not seen)
+            raise ValueError(f"the ramp move's braking start did not converge for theta={theta!r}")
     excess = commands(start, v)
     last = int(np.flatnonzero(np.abs(excess) > 0)[-1]) + 1
     return p.M0 + excess[:last], float(start), float(v)
@@ -245,7 +258,13 @@ class Ramp(ScheduleController):
     name = "ramp"
     tasks = ("start", "stop", "move")
 
-    def __init__(self, params: CraneParams | None = None, duration: float | None = None, edge: float | None = None, **kwargs):
+    def __init__(
+        self,
+        params: CraneParams | None = None,
+        duration: float | None = None,
+        edge: float | None = None,
+        **kwargs,
+    ):
         from crane_env import DEFAULT_PARAMS
 
         p = DEFAULT_PARAMS if params is None else params
@@ -261,8 +280,13 @@ class Ramp(ScheduleController):
         super().__init__(ramp_commands(p, self.ramp_duration, self.edge, omega, dt, task, theta), p, **kwargs)
 
     def describe(self):
-        return {"name": self.name, "task": self.task.name, "duration": self.ramp_duration, "edge": self.edge,
-                "target_speed": self.target_speed}  # fmt: skip
+        return {
+            "name": self.name,
+            "task": self.task.name,
+            "duration": self.ramp_duration,
+            "edge": self.edge,
+            "target_speed": self.target_speed,
+        }
 
 
 #: The start-up's name of :class:`Ramp` (kept for existing callers).

@@ -123,7 +123,10 @@ def ei_shaper(wn: float, zeta: float = 0.0, vtol: float = EI_VTOL) -> Shaper:
 
     def hump(delta: float) -> float:
         a1, a2, t2, t3 = zeros_at(delta, guess0)
-        return residual_vibration((np.array([a1, a2, 1 - a1 - a2]), np.array([0.0, t2, t3])), wn, zeta)[()] - vtol
+        return (
+            residual_vibration((np.array([a1, a2, 1 - a1 - a2]), np.array([0.0, t2, t3])), wn, zeta)[()]
+            - vtol
+        )
 
     delta = brentq(hump, 0.02, 0.3, xtol=1e-12)
     a1, a2, t2, t3 = zeros_at(delta, guess0)
@@ -263,7 +266,9 @@ class ShapedSpeedController(Controller):
         if task.speed_limit is not None:  # the move: lower the peak until the crane keeps the limit
             limit = task.speed_limit * w
             for _ in range(PEAK_ITERATIONS):
-                run = batch_closed_loop(p, self.torque, 1, 1, dt=self.dt, omega=w, task=task, theta=self.theta)
+                run = batch_closed_loop(
+                    p, self.torque, 1, 1, dt=self.dt, omega=w, task=task, theta=self.theta
+                )
                 peak = float(run["peak_speed"][0])
                 if peak <= limit * (1.0 + PEAK_TOL):
                     break
@@ -275,7 +280,9 @@ class ShapedSpeedController(Controller):
         task = self.task
         start = float(task.initial_state(self.params, self.target_speed, self.theta)[5])
         target = peak if task.target_position else self.final_ref
-        self.ramps = speed_ramps(start, target, self.accel, self.brake, self.theta if task.target_position else None)
+        self.ramps = speed_ramps(
+            start, target, self.accel, self.brake, self.theta if task.target_position else None
+        )
         # the reference per control period: speed at the period's start, mean acceleration over it
         ramp_end = self.shaper[1][-1] + max(t0 + abs(h) / a for t0, h, a in self.ramps)
         n = int(math.ceil(ramp_end / self.dt)) + 1

@@ -43,8 +43,15 @@ class TrackingPlan(Controller):
     name = "tracking"
     tasks = ("start", "stop", "move")
 
-    def __init__(self, params: CraneParams | None = None, limits=None, log_weights=None, observer: bool | None = None,
-                 process_noise=None, **kwargs):  # fmt: skip
+    def __init__(
+        self,
+        params: CraneParams | None = None,
+        limits=None,
+        log_weights=None,
+        observer: bool | None = None,
+        process_noise=None,
+        **kwargs,
+    ):
         super().__init__(params, **kwargs)
         self.observer = observer_for(self, observer, process_noise)
         p, w, task = self.params, self.target_speed, self.task
@@ -61,8 +68,13 @@ class TrackingPlan(Controller):
         return track_law(self.K, self.reference, k, x, self.params, bound, limit), memory
 
     def describe(self):
-        out = {"name": self.name, "task": self.task.name, "plan_s": self.plan.seconds,
-               "limits": dataclasses.asdict(self.limits), "target_speed": self.target_speed}  # fmt: skip
+        out = {
+            "name": self.name,
+            "task": self.task.name,
+            "plan_s": self.plan.seconds,
+            "limits": dataclasses.asdict(self.limits),
+            "target_speed": self.target_speed,
+        }
         return out if self.observer is None else {**out, "observer": self.observer.describe()}
 
 

@@ -43,33 +43,107 @@ def build_parser() -> argparse.ArgumentParser:
     from agents.evaluation import env_ids
 
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--paper", action="store_true", help="reproduce the paper's direct-on-line start (figures + paper_peaks.csv)")
+    ap.add_argument(
+        "--paper",
+        action="store_true",
+        help="reproduce the paper's direct-on-line start (figures + paper_peaks.csv)",
+    )
     ap.add_argument("--out", type=Path, default=Path("out"), help="output directory (default: out)")
-    ap.add_argument("--controllers", default=None, help=f"comma-separated baselines (default: every one the task has: {','.join(CONTROLLERS)})")
-    ap.add_argument("--model", type=Path, default=None, help="an SB3 zip from train.py, evaluated as 'policy' (default: the shipped agents/models/ppo_<env>.zip); "
-                    "its X_vecnormalize.pkl must be beside it unless its run's config.yml says normalize off")
-    ap.add_argument("--raw-obs", action="store_true", help="evaluate --model on raw observations when it has no VecNormalize statistics "
-                    "(only for a model trained without normalisation)")
+    ap.add_argument(
+        "--controllers",
+        default=None,
+        help=f"comma-separated baselines (default: every one the task has: {','.join(CONTROLLERS)})",
+    )
+    ap.add_argument(
+        "--model",
+        type=Path,
+        default=None,
+        help="an SB3 zip from train.py, evaluated as 'policy' (default: the shipped agents/models/ppo_<env>.zip); "
+        "its X_vecnormalize.pkl must be beside it unless its run's config.yml says normalize off",
+    )
+    ap.add_argument(
+        "--raw-obs",
+        action="store_true",
+        help="evaluate --model on raw observations when it has no VecNormalize statistics "
+        "(only for a model trained without normalisation)",
+    )
     ap.add_argument("--no-model", action="store_true", help="do not evaluate the default shipped policy")
-    ap.add_argument("--env", default="SlewCrane-v0", choices=env_ids(), help="SlewCrane-v0 (start-up), SlewCraneStop-v0, SlewCraneMove-v0, "
-                    "or their ...Random-v0 / ...Informed-v0 versions (plant drawn per episode: the per-plant report)")
-    ap.add_argument("--sensors", default="ideal", choices=SENSORS, help="the env's sensors (SPEC §9; default ideal: no noise, no delay)")
-    ap.add_argument("--target-angle", type=finite_float, nargs="+", default=None, metavar="DEG",
-                    help=f"the move's target angle(s) [degrees] (default {DEFAULT_ANGLE:g}); several give one report each")
-    ap.add_argument("--episodes", type=positive_int, default=1, help="a random or informed env: the number of held-out plants "
-                    "of the per-plant report (reset seeds --seed, --seed+1, ...); a nominal env: one episode is run")
-    ap.add_argument("--seed", type=seed, default=0, help="reset seed of the first episode / plant (also the sensor noise's)")
-    ap.add_argument("--horizon", type=positive_float, default=None, help="rollout length [s] (default: the task's, 40 s; the move's: its direct arrival + 20 s)")
-    ap.add_argument("--param", action="append", default=[], metavar="NAME=VALUE", help="plant parameter override (repeatable), e.g. --param m=3000")
-    ap.add_argument("--redesign", action="store_true", help="design the baselines for the overridden plant (default: for the nominal one)")
-    ap.add_argument("--sweep", action="store_true", help="also run the robustness grid over m, l, l1, rho (controllers designed for nominal)")
-    ap.add_argument("--sweep-factors", default=None, help="comma-separated factors on the nominal values (default 0.6,0.8,0.9,1.1,1.2,1.4)")
+    ap.add_argument(
+        "--env",
+        default="SlewCrane-v0",
+        choices=env_ids(),
+        help="SlewCrane-v0 (start-up), SlewCraneStop-v0, SlewCraneMove-v0, "
+        "or their ...Random-v0 / ...Informed-v0 versions (plant drawn per episode: the per-plant report)",
+    )
+    ap.add_argument(
+        "--sensors",
+        default="ideal",
+        choices=SENSORS,
+        help="the env's sensors (SPEC §9; default ideal: no noise, no delay)",
+    )
+    ap.add_argument(
+        "--target-angle",
+        type=finite_float,
+        nargs="+",
+        default=None,
+        metavar="DEG",
+        help=f"the move's target angle(s) [degrees] (default {DEFAULT_ANGLE:g}); several give one report each",
+    )
+    ap.add_argument(
+        "--episodes",
+        type=positive_int,
+        default=1,
+        help="a random or informed env: the number of held-out plants "
+        "of the per-plant report (reset seeds --seed, --seed+1, ...); a nominal env: one episode is run",
+    )
+    ap.add_argument(
+        "--seed",
+        type=seed,
+        default=0,
+        help="reset seed of the first episode / plant (also the sensor noise's)",
+    )
+    ap.add_argument(
+        "--horizon",
+        type=positive_float,
+        default=None,
+        help="rollout length [s] (default: the task's, 40 s; the move's: its direct arrival + 20 s)",
+    )
+    ap.add_argument(
+        "--param",
+        action="append",
+        default=[],
+        metavar="NAME=VALUE",
+        help="plant parameter override (repeatable), e.g. --param m=3000",
+    )
+    ap.add_argument(
+        "--redesign",
+        action="store_true",
+        help="design the baselines for the overridden plant (default: for the nominal one)",
+    )
+    ap.add_argument(
+        "--sweep",
+        action="store_true",
+        help="also run the robustness grid over m, l, l1, rho (controllers designed for nominal)",
+    )
+    ap.add_argument(
+        "--sweep-factors",
+        default=None,
+        help="comma-separated factors on the nominal values (default 0.6,0.8,0.9,1.1,1.2,1.4)",
+    )
     ap.add_argument("--no-plots", action="store_true", help="skip the PNGs")
-    ap.add_argument("--video", action="store_true",
-                    help="also write video_<controller>.gif (and .mp4 with the 'video' extra), each next to the direct baseline")
+    ap.add_argument(
+        "--video",
+        action="store_true",
+        help="also write video_<controller>.gif (and .mp4 with the 'video' extra), each next to the direct baseline",
+    )
     ap.add_argument("--video-seconds", type=float, default=None, help="video length [s] (default 15)")
     ap.add_argument("--video-fps", type=float, default=None, help="video frames per second (default 10)")
-    ap.add_argument("--video-scale", type=float, default=None, help="video size relative to 600x420 px per panel (default 0.5)")
+    ap.add_argument(
+        "--video-scale",
+        type=float,
+        default=None,
+        help="video size relative to 600x420 px per panel (default 0.5)",
+    )
     return ap
 
 
@@ -128,7 +202,9 @@ def main(argv: list[str] | None = None) -> int:
             from crane_env.paper import reproduce_paper
 
             if args.sensors != "ideal":
-                raise ValueError("--sensors does not apply to --paper (the paper's direct-on-line start has no sensors)")
+                raise ValueError(
+                    "--sensors does not apply to --paper (the paper's direct-on-line start has no sensors)"
+                )
             reproduce_paper(args.out)
             return 0
         return _evaluate(args)
@@ -155,7 +231,9 @@ def _evaluate(args) -> int:
         raise ValueError(f"--target-angle is for the move (SlewCraneMove-v0), not {args.env}")
     angles = [None]
     if task.target_position:
-        angles = [math.degrees(angle_value("--target-angle", a)) for a in (args.target_angle or [DEFAULT_ANGLE])]
+        angles = [
+            math.degrees(angle_value("--target-angle", a)) for a in (args.target_angle or [DEFAULT_ANGLE])
+        ]
     video = video_settings(args)
     plant = DEFAULT_PARAMS.replace(**parse_params(args.param))
     design = plant if args.redesign else DEFAULT_PARAMS
@@ -173,17 +251,31 @@ def _evaluate(args) -> int:
         theta = 0.0 if deg is None else math.radians(deg)
         out = args.out if len(angles) == 1 else args.out / f"theta_{deg:g}deg"
         horizon = args.horizon if args.horizon is not None else task.horizon(plant, plant.omega_star, theta)
-        controllers = make_baselines(design, names, target_speed=plant.omega_star, task=task, theta=theta, sensors=args.sensors)
+        controllers = make_baselines(
+            design, names, target_speed=plant.omega_star, task=task, theta=theta, sensors=args.sensors
+        )
         if policy is not None:
             controllers["policy"] = policy
         options = None if deg is None else {"target_angle": deg}
-        note = (f"Plant: {'nominal' if plant == DEFAULT_PARAMS else ', '.join(args.param)}; baselines designed for the "
-                f"{'overridden' if args.redesign else 'nominal'} plant."
-                + ("" if deg is None else f" Target angle {deg:g} degrees.") + f" Horizon {horizon:g} s."
-                + ("" if args.sensors == "ideal" else f" Sensors: {args.sensors}."))  # fmt: skip
+        note = (
+            f"Plant: {'nominal' if plant == DEFAULT_PARAMS else ', '.join(args.param)}; baselines designed for the "
+            f"{'overridden' if args.redesign else 'nominal'} plant."
+            + ("" if deg is None else f" Target angle {deg:g} degrees.")
+            + f" Horizon {horizon:g} s."
+            + ("" if args.sensors == "ideal" else f" Sensors: {args.sensors}.")
+        )
         results = run_evaluation(
-            controllers, plant, out, horizon, env_id=args.env, episodes=args.episodes, seed=args.seed,
-            plots=not args.no_plots, note=note, options=options, **env_kwargs,
+            controllers,
+            plant,
+            out,
+            horizon,
+            env_id=args.env,
+            episodes=args.episodes,
+            seed=args.seed,
+            plots=not args.no_plots,
+            note=note,
+            options=options,
+            **env_kwargs,
         )
         if deg is not None:
             print(f"\n## target angle {deg:g} degrees")
@@ -191,25 +283,53 @@ def _evaluate(args) -> int:
         if args.video:
             from agents.video import video_rollouts, write_videos
 
-            ref = {} if "direct" in controllers else make_baselines(design, ["direct"], target_speed=plant.omega_star,
-                                                                     task=task, theta=theta)  # fmt: skip
-            rollouts = video_rollouts({**controllers, **ref}, plant, horizon, env_id=args.env, options=options,
-                                      seed=args.seed, **env_kwargs)  # fmt: skip
+            ref = (
+                {}
+                if "direct" in controllers
+                else make_baselines(design, ["direct"], target_speed=plant.omega_star, task=task, theta=theta)
+            )
+            rollouts = video_rollouts(
+                {**controllers, **ref},
+                plant,
+                horizon,
+                env_id=args.env,
+                options=options,
+                seed=args.seed,
+                **env_kwargs,
+            )
             paths = write_videos(rollouts, plant, out, **video)
             print(f"wrote {', '.join(p.name for p in paths)} to {out}")
         plan = lp_plan(design, plant.omega_star, task=task, theta=theta)
         print(f"\nLP limit (design plant): {plan.seconds:.2f} s ({plan.steps} periods of 50 ms)")
         if args.sweep:
             nominal = controllers
-            if design != DEFAULT_PARAMS or plant.omega_star != DEFAULT_PARAMS.omega_star:  # the sweep is about nominal designs
-                nominal = {**make_baselines(DEFAULT_PARAMS, names, task=task, theta=theta, sensors=args.sensors),
-                           **{k: v for k, v in controllers.items() if k == "policy"}}  # fmt: skip
-            rows = sweep(nominal, out, DEFAULT_PARAMS, horizon, factors=factors, plots=not args.no_plots,
-                         progress=lambda s: print(s, file=sys.stderr), env_id=args.env.replace("Random", ""),
-                         options=options, seed=args.seed, **env_kwargs)  # fmt: skip
+            if (
+                design != DEFAULT_PARAMS or plant.omega_star != DEFAULT_PARAMS.omega_star
+            ):  # the sweep is about nominal designs
+                nominal = {
+                    **make_baselines(DEFAULT_PARAMS, names, task=task, theta=theta, sensors=args.sensors),
+                    **{k: v for k, v in controllers.items() if k == "policy"},
+                }
+            rows = sweep(
+                nominal,
+                out,
+                DEFAULT_PARAMS,
+                horizon,
+                factors=factors,
+                plots=not args.no_plots,
+                progress=lambda s: print(s, file=sys.stderr),
+                env_id=args.env.replace("Random", ""),
+                options=options,
+                seed=args.seed,
+                **env_kwargs,
+            )
             print("\nSweep over m, l, l1, rho (controllers designed for the nominal plant):")
             print(format_table(sweep_summary(rows)))
-    wrote = "metrics.json, metrics.md" + (", sweep.csv" if args.sweep else "") + ("" if args.no_plots else " and plots")
+    wrote = (
+        "metrics.json, metrics.md"
+        + (", sweep.csv" if args.sweep else "")
+        + ("" if args.no_plots else " and plots")
+    )
     print(f"\nwrote {wrote} to {args.out} in {time.perf_counter() - t0:.1f} s")
     return 0
 
@@ -238,17 +358,31 @@ def _per_plant(args, task, t0: float) -> int:
     from agents.per_plant import format_ratio_table, per_plant_report
     from crane_env.tasks.base import angle_value
 
-    unused = [flag for flag, given in (("--param", args.param), ("--redesign", args.redesign), ("--sweep", args.sweep),
-                                       ("--sweep-factors", args.sweep_factors is not None), ("--video", args.video))
-              if given]  # fmt: skip
+    unused = [
+        flag
+        for flag, given in (
+            ("--param", args.param),
+            ("--redesign", args.redesign),
+            ("--sweep", args.sweep),
+            ("--sweep-factors", args.sweep_factors is not None),
+            ("--video", args.video),
+        )
+        if given
+    ]
     if unused:
-        raise ValueError(f"{', '.join(unused)} not for the per-plant report of {args.env} (its plants are drawn; "
-                         f"use {args.env.replace('Random', '').replace('Informed', '')} for one plant)")  # fmt: skip
+        raise ValueError(
+            f"{', '.join(unused)} not for the per-plant report of {args.env} (its plants are drawn; "
+            f"use {args.env.replace('Random', '').replace('Informed', '')} for one plant)"
+        )
     video_settings(args)  # (refuses --video-* without --video)
     names = parse_controllers(args.controllers, task, PER_PLANT_BASELINES, ALL_BASELINES)
     if args.target_angle is not None and not task.target_position:
         raise ValueError(f"--target-angle is for the move (SlewCraneMove...-v0), not {args.env}")
-    angles = [None] if args.target_angle is None else [math.degrees(angle_value("--target-angle", a)) for a in args.target_angle]
+    angles = (
+        [None]
+        if args.target_angle is None
+        else [math.degrees(angle_value("--target-angle", a)) for a in args.target_angle]
+    )
     model = args.model if args.model is not None else (None if args.no_model else default_model(args.env))
     if model is None and not args.no_model:
         print(f"note: no shipped model agents/models/ppo_{args.env}.zip; evaluating the baselines only")
@@ -261,17 +395,30 @@ def _per_plant(args, task, t0: float) -> int:
         out = args.out if len(angles) == 1 else args.out / f"theta_{deg:g}deg"
         options = None if deg is None else {"target_angle": deg}
         result, summary = per_plant_report(
-            args.env, args.episodes, args.seed, names, policies, sensors=args.sensors, options=options,
-            horizon=args.horizon, out_dir=out, plots=not args.no_plots, progress=lambda s: print(s, file=sys.stderr),
-        )  # fmt: skip
+            args.env,
+            args.episodes,
+            args.seed,
+            names,
+            policies,
+            sensors=args.sensors,
+            options=options,
+            horizon=args.horizon,
+            out_dir=out,
+            plots=not args.no_plots,
+            progress=lambda s: print(s, file=sys.stderr),
+        )
         head = f"{args.episodes} plants of {args.env} (seeds {args.seed}..{args.seed + args.episodes - 1}), sensors {args.sensors}"
         print(f"\n## {head}" + ("" if deg is None else f", target angle {deg:g} degrees"))
         print(format_ratio_table(summary))
         lim = result.limits
-        print(f"\nLP limits (each plant's own): {lim.min():.2f}-{lim.max():.2f} s; draws and LP limits took "
-              f"{result.seconds['plants']:.1f} s")  # fmt: skip
+        print(
+            f"\nLP limits (each plant's own): {lim.min():.2f}-{lim.max():.2f} s; draws and LP limits took "
+            f"{result.seconds['plants']:.1f} s"
+        )
     plots = "" if args.no_plots else " and ratios.png"
-    print(f"\nwrote metrics.json, metrics.md, plants.csv{plots} to {args.out} in {time.perf_counter() - t0:.1f} s")
+    print(
+        f"\nwrote metrics.json, metrics.md, plants.csv{plots} to {args.out} in {time.perf_counter() - t0:.1f} s"
+    )
     return 0
 
 

@@ -78,10 +78,14 @@ OFF_POLICY_SEARCH = (
     ("tau", Categorical("tau", (0.005, 0.01, 0.02))),
     ("policy_kwargs.net_arch", NetArch(split=False)),
 )
-PPO_SEARCH = ON_POLICY_SEARCH + ROLLOUT_BATCH + (
-    ("clip_range", Categorical("clip_range", (0.1, 0.2, 0.3))),
-    ("n_epochs", Categorical("n_epochs", (5, 10, 20))),
-    ("ent_coef", Float("ent_coef", 1e-8, 1e-2, log=True)),
+PPO_SEARCH = (
+    ON_POLICY_SEARCH
+    + ROLLOUT_BATCH
+    + (
+        ("clip_range", Categorical("clip_range", (0.1, 0.2, 0.3))),
+        ("n_epochs", Categorical("n_epochs", (5, 10, 20))),
+        ("ent_coef", Float("ent_coef", 1e-8, 1e-2, log=True)),
+    )
 )
 
 

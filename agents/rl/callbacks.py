@@ -64,9 +64,19 @@ def _callbacks():
         best score in its folder's ``eval_yardsticks.csv``; a new run from none.
         """
 
-        def __init__(self, eval_env, run_dir: Path, cases: list, horizon: float, trial=None,
-                     resumed: bool = False, env_id: str = "SlewCrane-v0",
-                     sensing: dict[str, Any] | None = None, residual=None, **kwargs):  # fmt: skip
+        def __init__(
+            self,
+            eval_env,
+            run_dir: Path,
+            cases: list,
+            horizon: float,
+            trial=None,
+            resumed: bool = False,
+            env_id: str = "SlewCrane-v0",
+            sensing: dict[str, Any] | None = None,
+            residual=None,
+            **kwargs,
+        ):
             super().__init__(eval_env, best_model_save_path=None, log_path=str(run_dir), **kwargs)
             self.run_dir, self.cases, self.horizon, self.trial = run_dir, cases, horizon, trial
             from agents.evaluation import env_task
@@ -92,11 +102,18 @@ def _callbacks():
                 self.best_score = max(self.best_score, best_logged_score(self._csv))
             # per case: the direct baseline's yardsticks and the time_to_usable target
             self.references = [
-                (evaluate_controller(make_baseline("direct", c.plant, task=self.task, theta=c.theta), c.plant,
-                                     horizon=self.horizon, env_id=self.env_id, options=c.options)[1],
-                 TARGET_OVER_LP * lp_limit(c.plant, task=self.task, theta=c.theta)[0])
+                (
+                    evaluate_controller(
+                        make_baseline("direct", c.plant, task=self.task, theta=c.theta),
+                        c.plant,
+                        horizon=self.horizon,
+                        env_id=self.env_id,
+                        options=c.options,
+                    )[1],
+                    TARGET_OVER_LP * lp_limit(c.plant, task=self.task, theta=c.theta)[0],
+                )
                 for c in self.cases
-            ]  # fmt: skip
+            ]
 
         def _on_step(self) -> bool:
             eval_now = self.eval_freq > 0 and self.n_calls % self.eval_freq == 0
@@ -125,9 +142,15 @@ def _callbacks():
             policy = SB3Policy(self.model, self.model.get_vec_normalize_env(), residual=self.residual)
             ttu, reached, on_target, beaten, resid = [], [], [], [], []
             for k, (c, (direct, target)) in enumerate(zip(self.cases, self.references)):
-                _, m = evaluate_controller(policy, c.plant, horizon=self.horizon, env_id=self.env_id,
-                                           options=c.options, seed=EVAL_NOISE_SEED + k,
-                                           **self.sensing)  # fmt: skip
+                _, m = evaluate_controller(
+                    policy,
+                    c.plant,
+                    horizon=self.horizon,
+                    env_id=self.env_id,
+                    options=c.options,
+                    seed=EVAL_NOISE_SEED + k,
+                    **self.sensing,
+                )
                 t = m["time_to_usable"]
                 reached.append(t is not None)
                 ttu.append(t if t is not None else self.horizon)
@@ -165,8 +188,13 @@ def on_target_case(yardsticks: dict[str, Any], target: float, task, omega: float
 
 def selection_score(summary: dict[str, float]) -> tuple[float, ...]:
     """The best-model order of :class:`YardstickEvalCallback` (higher is better), from its summary."""
-    return (summary["usable_fraction"], summary["within_target"], summary["beats_direct"],
-            -summary["time_to_usable"], summary["mean_reward"])
+    return (
+        summary["usable_fraction"],
+        summary["within_target"],
+        summary["beats_direct"],
+        -summary["time_to_usable"],
+        summary["mean_reward"],
+    )
 
 
 def best_logged_score(path: Path) -> tuple[float, ...]:

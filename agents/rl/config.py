@@ -23,8 +23,20 @@ from agents.rl.algos import algorithms
 
 HYPERPARAMS_DIR = Path(__file__).resolve().parent.parent / "hyperparams"
 #: Hyperparameter keys handled by the trainer rather than passed to the algorithm's constructor.
-SPECIAL_KEYS = ("n_envs", "n_timesteps", "policy", "normalize", "hold_load_init", "noise_type", "noise_std",
-                "env_kwargs", "demo_starts", "kickstart", "frame_stack", "residual")
+SPECIAL_KEYS = (
+    "n_envs",
+    "n_timesteps",
+    "policy",
+    "normalize",
+    "hold_load_init",
+    "noise_type",
+    "noise_std",
+    "env_kwargs",
+    "demo_starts",
+    "kickstart",
+    "frame_stack",
+    "residual",
+)
 VEC_ENV_KINDS = ("native", "dummy", "subproc")
 #: The env arguments that set what a policy observes (crane_env.sensors), kept by its evaluations.
 SENSING_ARGS = ("sensors", "informed")
@@ -121,6 +133,7 @@ def task_of(env_id: str, kwargs: dict[str, Any] | None = None):
 def env_kwargs_of(env_id: str, extra: dict[str, Any] | None = None) -> dict[str, Any]:
     """The registered kwargs of ``env_id`` (e.g. ``randomize=True``) updated with ``extra``."""
     return {**gym.spec(env_id).kwargs, **(extra or {})}
+
 
 # ----------------------------------------------------------------------------- configuration
 @dataclass

@@ -33,8 +33,9 @@ def make_vec_env(
         raise ValueError(f"n_envs must be >= 1, got {n_envs!r}")
     demo = demo_config(demo_starts)
     if demo is not None:  # the envs' start_states (crane_env.env.SlewCraneEnv)
-        states, plants = demo_library(env_id, env_kwargs, demo["teacher"], demo["teacher_kwargs"],
-                                      demo["plants"])  # fmt: skip
+        states, plants = demo_library(
+            env_id, env_kwargs, demo["teacher"], demo["teacher_kwargs"], demo["plants"]
+        )
         env_kwargs = {**(env_kwargs or {}), "start_states": states, "start_fraction": demo["fraction"]}
         if plants is not None:
             env_kwargs["start_plants"] = plants

@@ -116,9 +116,11 @@ def _resumed_env(ckpt: Path, stats: Path | None, venv, normalize: bool):
 
     if stats is None:
         if normalize:
-            raise ValueError(f"--resume {ckpt}: its VecNormalize statistics ({ckpt.stem}{VECNORM_SUFFIX}) "
-                             "are missing, and this run normalises observations; resume from a checkpoint "
-                             "that has them")
+            raise ValueError(
+                f"--resume {ckpt}: its VecNormalize statistics ({ckpt.stem}{VECNORM_SUFFIX}) "
+                "are missing, and this run normalises observations; resume from a checkpoint "
+                "that has them"
+            )
         return venv
     try:
         venv = VecNormalize.load(str(stats), venv)

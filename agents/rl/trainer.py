@@ -238,8 +238,11 @@ def _train_in(cfg: TrainConfig, trial=None) -> dict[str, Any]:
     wall = time.perf_counter() - t0
     if interrupted:
         path = save_model(model, run_dir / "checkpoints" / f"ckpt_{model.num_timesteps}", replay_buffer=True)
-        print(f"\ninterrupted at {model.num_timesteps} steps; saved {path}\n"
-              f"resume with: python train.py --resume {run_dir}", file=sys.stderr)
+        print(
+            f"\ninterrupted at {model.num_timesteps} steps; saved {path}\n"
+            f"resume with: python train.py --resume {run_dir}",
+            file=sys.stderr,
+        )
     else:
         save_model(model, run_dir / "model")
         if not (run_dir / "best_model.zip").exists():
@@ -272,6 +275,13 @@ def final_evaluation(run_dir: Path, cfg: TrainConfig) -> dict[str, dict]:
     sensors = sensing.get("sensors")
     controllers = dict(make_baselines(case.plant, task=task, theta=case.theta, sensors=sensors))
     controllers["policy"] = load_policy(run_dir / "best_model.zip")
-    return run_evaluation(controllers, case.plant, run_dir, horizon=eval_horizon(cfg, [case]),
-                          env_id=task.env_id, options=case.options, seed=EVAL_NOISE_SEED,
-                          **sensing)  # fmt: skip
+    return run_evaluation(
+        controllers,
+        case.plant,
+        run_dir,
+        horizon=eval_horizon(cfg, [case]),
+        env_id=task.env_id,
+        options=case.options,
+        seed=EVAL_NOISE_SEED,
+        **sensing,
+    )

@@ -73,8 +73,13 @@ def open_storage(url: str, heartbeat: int = 60):
         raise ValueError(f"--storage {url}: cannot open the Optuna storage ({reason})") from None
 
 
-def optimize(cfg: TrainConfig, n_trials: int, storage: str | None = None, study_name: str | None = None,
-             heartbeat: int = 60):
+def optimize(
+    cfg: TrainConfig,
+    n_trials: int,
+    storage: str | None = None,
+    study_name: str | None = None,
+    heartbeat: int = 60,
+):
     """An Optuna study minimising the mean ``time_to_usable`` of the best evaluated model per trial.
 
     ``storage`` is any Optuna RDB storage URL: a local SQLite file by default, or a database URL
