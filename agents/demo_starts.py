@@ -148,7 +148,7 @@ def _teacher_states(
             if terminated or truncated:
                 break
         usable = env.yardsticks()["time_to_usable"]
-        k = len(states) if usable is None else max(1, int(round(usable / env.config.dt)))
+        k = len(states) if usable is None else max(1, round(usable / env.config.dt))
         out += states[:k]
     return out
 
@@ -160,7 +160,7 @@ def _random_states(env, episodes: int = 64, seconds: float = 8.0, seed: int = 0)
     states = []
     for _ in range(episodes):
         env.reset()
-        k, n = 0, int(round(seconds / env.config.dt))
+        k, n = 0, round(seconds / env.config.dt)
         while k < n:
             a = np.array([rng.uniform(-1.0, 1.0)], dtype=np.float32)
             for _ in range(int(rng.integers(4, 21))):

@@ -73,7 +73,7 @@ def make_env(params: CraneParams | None, horizon: float, env_id: str = DEFAULT_E
 
     import crane_env.env  # noqa: F401  (registers the envs)
 
-    steps = int(round(horizon / CONTROL_DT))
+    steps = round(horizon / CONTROL_DT)
     if steps < 1 or abs(steps * CONTROL_DT - horizon) > 1e-9 * max(1.0, horizon):
         raise ValueError(f"horizon must be a positive multiple of {CONTROL_DT} s, got {horizon!r}")
     kwargs = dict(env_kwargs)
@@ -229,7 +229,7 @@ def plot_rollouts(rollouts: Mapping[str, Rollout], out_dir: Path, max_points: in
         fig.savefig(paths[-1], dpi=110)
         plt.close(fig)
     fig, axes = plt.subplots(3, 2, figsize=(13, 10), sharex=True)
-    for ax, (field, label, scale, _) in zip(axes.ravel(), PLOT_CHANNELS):
+    for ax, (field, label, scale, _) in zip(axes.ravel(), PLOT_CHANNELS, strict=True):
         draw(ax, field, label, scale)
     axes[0, 0].legend(fontsize=8, ncol=2)
     fig.tight_layout()
@@ -407,7 +407,7 @@ def plot_sweep(
         ),
     ):
         fig, axes = plt.subplots(1, len(names), figsize=(4.2 * len(names), 4), sharey=True)
-        for ax, pname in zip(np.atleast_1d(axes), names):
+        for ax, pname in zip(np.atleast_1d(axes), names, strict=True):
             for c in controllers:
                 pts = sorted(
                     [(r["factor"], r) for r in rows if r["controller"] == c and r["param"] == pname]

@@ -231,7 +231,7 @@ def check_policy(policy: Any, env_id: str, name: str = "policy") -> None:
     have = env.observation_space.shape
     env.close()
     k, extra = int(getattr(policy, "n_stack", 1)), int(getattr(policy, "obs_extra", 0))
-    if tuple(space.shape) != (k * (have[0] + extra),) + tuple(have[1:]):
+    if tuple(space.shape) != (k * (have[0] + extra), *have[1:]):
         raise ValueError(f"{name}: the policy observes {tuple(space.shape)}, {env_id} gives {tuple(have)}")
 
 
@@ -521,9 +521,9 @@ def plot_ratios(result: PerPlantResult, path: Path) -> Path:
 
 __all__ = [
     "PER_PLANT_BASELINES",
+    "RATIO_KEYS",
     "PerPlantResult",
     "Plant",
-    "RATIO_KEYS",
     "check_policy",
     "design_params",
     "draw_plants",

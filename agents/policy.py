@@ -196,7 +196,7 @@ class SB3Policy:
             have = tuple(np.shape(vec_normalize.obs_rms.mean))
             if n_stack is None and len(want) == len(have) == 1 and want[0] % have[0] == 0:
                 n_stack = want[0] // have[0]
-            if want != (have[0] * (n_stack or 1),) + have[1:]:
+            if want != (have[0] * (n_stack or 1), *have[1:]):
                 raise ValueError(
                     f"VecNormalize statistics have shape {have}, the model expects observations {want}"
                 )

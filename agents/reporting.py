@@ -52,7 +52,7 @@ def percentile(values: Iterable[float | None], q: float) -> float:
         raise ValueError(f"q must be in [0, 100], got {q!r}")
     x = np.sort(_scores(values))
     h = (x.size - 1) * q / 100.0
-    lo = int(math.floor(h))
+    lo = math.floor(h)
     frac = h - lo
     if frac == 0.0 or lo + 1 >= x.size:
         return float(x[lo])

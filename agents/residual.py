@@ -224,7 +224,7 @@ class ResidualBase:
 
         try:
             return self._designed(p, target(p), p is not self.nominal)
-        except ValueError as exc:
+        except ValueError:
             if p is not self.nominal:
                 self.design_failures += 1
                 try:
@@ -309,7 +309,7 @@ class ResidualBase:
     def augment(self, observation: np.ndarray, base_action: np.ndarray) -> np.ndarray:
         """The policy's observation: the env's with the base's action appended (float32)."""
         obs = np.asarray(observation, dtype=np.float32)
-        b = np.asarray(base_action, dtype=np.float32).reshape(obs.shape[:-1] + (1,))
+        b = np.asarray(base_action, dtype=np.float32).reshape((*obs.shape[:-1], 1))
         return np.concatenate([obs, b], axis=-1)
 
     def compose(self, base_action: np.ndarray, policy_action: np.ndarray) -> np.ndarray:

@@ -53,7 +53,7 @@ def panel_frames(
     x = states_of(rollout)
     idx = np.minimum(np.searchsorted(rollout.t, times - 1e-9), len(rollout.t) - 1)
     out = []
-    for i, t in zip(idx.tolist(), times.tolist()):
+    for i, t in zip(idx.tolist(), times.tolist(), strict=True):
         panel = Image.new("RGB", (FRAME_SIZE[0], FRAME_SIZE[1] + LABEL_HEIGHT), (255, 255, 255))
         ImageDraw.Draw(panel).text((8, 4), label, fill=(0, 0, 0))
         panel.paste(Image.fromarray(render_frame(x[i], params, target_speed, t)), (0, LABEL_HEIGHT))

@@ -25,7 +25,7 @@ import os
 import platform
 import sys
 import time
-from datetime import datetime, timezone
+from datetime import UTC, datetime
 from pathlib import Path
 
 import gymnasium as gym
@@ -33,7 +33,7 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-import crane_env  # noqa: E402,F401  (registers the envs)
+import crane_env  # noqa: F401  (registers the envs)
 
 SINGLE = ("SlewCrane-v0", "Acrobot-v1", "CartPole-v1")
 VECTOR_SIZES = (1024, 4096)
@@ -136,7 +136,7 @@ def run(steps: int, vec_steps: int, repeats: int, burst: int = 50) -> dict:
             "cpus": os.cpu_count(),
             "load_avg": os.getloadavg() if hasattr(os, "getloadavg") else None,
             "cpu_affinity": sorted(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else None,
-            "date": datetime.now(timezone.utc).isoformat(timespec="seconds"),
+            "date": datetime.now(UTC).isoformat(timespec="seconds"),
         },
     }
 

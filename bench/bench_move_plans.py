@@ -40,7 +40,8 @@ def main(argv: list[str] | None = None) -> int:
 
     from agents.baselines.lqr import Reference
     from agents.baselines.optimal import PlanLimits, _farthest, lp_plan, lp_steps
-    from crane_env import CONTROL_DT, DEFAULT_PARAMS as P, N_SUBSTEPS
+    from crane_env import CONTROL_DT, N_SUBSTEPS
+    from crane_env import DEFAULT_PARAMS as P
     from crane_env.tasks import make_task
 
     move, limits, w = make_task("move"), PlanLimits(free_ends=args.free_ends), P.omega_star

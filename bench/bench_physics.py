@@ -23,15 +23,16 @@ import sys
 import tempfile
 import time
 from collections.abc import Callable
-from datetime import datetime, timezone
+from datetime import UTC, datetime
 from pathlib import Path
 
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from crane_env import CraneParams, dynamics as dyn, rk4_step, simulate_direct_start, torque_drive_plant  # noqa: E402
-from crane_env.paper import reproduce_paper  # noqa: E402
+from crane_env import CraneParams, rk4_step, simulate_direct_start, torque_drive_plant
+from crane_env import dynamics as dyn
+from crane_env.paper import reproduce_paper
 
 BATCHES = (1, 1024)
 
@@ -77,8 +78,9 @@ def run(seconds: float) -> dict:
         shape = () if batch == 1 else (batch,)
         x = dyn.initial_state(p, "torque", shape)
         u = np.full(shape, 0.5 * p.M_max)
-        r_rk4 = rate(lambda: rk4_step(dyn.torque_drive_rhs, x, h, u, p), seconds)
-        r_aff = rate(lambda: plant.step(x, u), seconds)
+        # (x, u bound as defaults: each lambda is timed in its own iteration, B023)
+        r_rk4 = rate(lambda x=x, u=u: rk4_step(dyn.torque_drive_rhs, x, h, u, p), seconds)
+        r_aff = rate(lambda x=x, u=u: plant.step(x, u), seconds)
         rows.append(("rk4_substep", batch, r_rk4, r_rk4 * batch))
         rows.append(("affine_control_step", batch, r_aff, r_aff * batch))
     with tempfile.TemporaryDirectory() as tmp:
@@ -97,7 +99,7 @@ def run(seconds: float) -> dict:
             "numpy": np.__version__,
             "platform": platform.platform(),
             "cpus": os.cpu_count(),
-            "date": datetime.now(timezone.utc).isoformat(timespec="seconds"),
+            "date": datetime.now(UTC).isoformat(timespec="seconds"),
         },
     }
 

@@ -65,7 +65,10 @@ def judge(env_id: str, model: Path) -> list[dict]:
         theta = 0.0 if deg is None else math.radians(deg)
         options = None if deg is None else {"target_angle": deg}
         horizon = task.horizon(P, P.omega_star, theta)
-        run = lambda c: evaluate_controller(c, P, horizon, env_id=env_id, options=options)[1]  # noqa: E731
+
+        def run(c, horizon=horizon, options=options):  # (this angle's, bound: B023)
+            return evaluate_controller(c, P, horizon, env_id=env_id, options=options)[1]
+
         pol = run(policy)
         direct = run(make_baseline("direct", P, task=task, theta=theta))
         optimal = run(make_baseline("optimal", P, task=task, theta=theta))

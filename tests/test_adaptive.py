@@ -14,8 +14,8 @@ from agents.baselines.optimal import from_state, replan
 from agents.evaluation import evaluate_controller
 from crane_env import DEFAULT_PARAMS as P
 from crane_env.sensors import make_sensors, reading_sigmas
-from crane_env.tasks import make_task
 from crane_env.simulate import simulate_commands
+from crane_env.tasks import make_task
 
 #: An off-nominal plant inside SPEC §9's spread.
 PLANT = P.replace(m=2600.0, m1=400.0, l=6.5, l1=8.0, rho=30.0, c=1.15 * P.c)
@@ -143,7 +143,7 @@ def test_the_executed_command_replaces_its_own_in_the_fit_and_the_filter():
     env = gym.make("SlewCraneRandom-v0", sensors="realistic")
     obs, _ = env.reset(seed=4)
     state = None
-    for k in range(10):
+    for _k in range(10):
         a, state = ctrl.predict(obs, state)
         executed = np.clip(a + 0.2, -1, 1).astype(np.float32)
         state = ctrl.with_command(state, executed)

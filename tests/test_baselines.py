@@ -27,9 +27,8 @@ from agents.baselines.shapers import (
     zvd_shaper,
 )
 from agents.evaluation import evaluate_controller
-from crane_env import DEFAULT_PARAMS, simulate_commands, torque_drive_plant
+from crane_env import DEFAULT_PARAMS, metrics, simulate_commands, torque_drive_plant
 from crane_env import dynamics as dyn
-from crane_env import metrics
 from crane_env.env import state_from_observation
 from crane_env.task import observation, outputs
 

@@ -11,14 +11,13 @@ import pytest
 
 from agents.base import Controller
 from agents.baselines import make_baseline, supports
-from agents.baselines.episodes import task_episode
 from agents.baselines.direct import rigid_final, rigid_map
+from agents.baselines.episodes import task_episode
 from agents.baselines.lqr import LQRController, track_law, tune_lqr
 from agents.baselines.ramp import Ramp, move_commands, s_curve_commands, shortest_duration, tune_ramp
 from agents.baselines.shapers import ShapedSpeedController
 from agents.baselines.tuning import batch_closed_loop
-from crane_env import CONTROL_DT, DEFAULT_PARAMS
-from crane_env import metrics
+from crane_env import CONTROL_DT, DEFAULT_PARAMS, metrics
 from crane_env.tasks import make_task
 from crane_env.tasks.base import rigid_inertia
 
@@ -83,7 +82,7 @@ def test_bad_tasks_and_targets_raise():
     for name in ("ramp", "zv", "lqr"):
         with pytest.raises(ValueError, match="theta"):
             make_baseline(name, P, task="move", theta=0.0)
-    with pytest.raises(ValueError, match="pair|scan|task"):
+    with pytest.raises(ValueError, match=r"pair|scan|task"):
         tune_ramp(P, task="lift")
 
 
@@ -104,7 +103,7 @@ def test_the_braking_s_curve_removes_the_momentum_and_is_tuned_within_the_scan()
 @pytest.mark.parametrize("deg", [10.0, 30.0, 90.0, 180.0])
 def test_the_ramp_move_brings_a_rigid_crane_to_rest_at_theta(deg):
     theta = math.radians(deg)
-    u, start, peak = move_commands(P, W, theta, (6.0, 0.3), (5.0, 0.2))
+    u, _start, peak = move_commands(P, W, theta, (6.0, 0.3), (5.0, 0.2))
     A, b, c = rigid_map(P)
     r = np.array([0.0, 0.0, P.M0])
     speeds = []

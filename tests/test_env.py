@@ -168,7 +168,7 @@ def test_reward_is_bounded_and_the_scalar_path_equals_the_batched_one():
     y[::11, task.O_ZC] = 30.0  # and the cost cap
     m_prev = rng.uniform(-1, 1, 5000)
     batched = task.reward_from_outputs(y, m_prev, cfg)
-    scalar = [task.reward(list(row), mp, cfg) for row, mp in zip(y, m_prev)]
+    scalar = [task.reward(list(row), mp, cfg) for row, mp in zip(y, m_prev, strict=True)]
     np.testing.assert_allclose(batched, scalar, rtol=0, atol=1e-14)
     assert batched.min() >= 0.0 and batched.max() <= 1.0
     ideal = np.zeros(task.N_OUT)  # at the target speed, still, steady torque
@@ -207,7 +207,7 @@ def test_non_finite_state_terminates_with_a_valid_observation():
     env = SlewCraneEnv()
     env.reset()
     env._z[5] = np.nan  # (white box: a blown-up state cannot be reached with valid parameters)
-    obs, r, terminated, truncated, info = env.step(act(0.5))
+    obs, r, terminated, _truncated, info = env.step(act(0.5))
     assert terminated and info["non_finite"] and r == 0.0
     assert obs in env.observation_space
 
@@ -289,7 +289,7 @@ def test_same_seed_same_trajectory():
 
     a, pa = trajectory(7)
     b, pb = trajectory(7)
-    c, pc = trajectory(8)
+    _c, pc = trajectory(8)
     np.testing.assert_array_equal(a, b)
     assert pa == pb and pa != pc
 
@@ -299,7 +299,7 @@ def test_reset_options_override_for_one_episode():
     env = SlewCraneEnv()
     env.reset(options={"m": 3000.0, "target_speed": 0.05})
     assert env.params.m == 3000.0 and env.target_speed == 0.05
-    obs, _ = env.reset()
+    _obs, _ = env.reset()
     assert env.params == P and env.target_speed == P.omega_star
 
 

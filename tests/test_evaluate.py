@@ -157,7 +157,7 @@ def test_cli_plant_overrides_and_errors(tmp_path, capsys):
         (["--controllers", "pid"], "pid"),
         (["--param", "l=-1"], "l must be positive"),
     ):
-        assert evaluate.main(bad + ["--out", str(tmp_path), "--no-model"]) == 2
+        assert evaluate.main([*bad, "--out", str(tmp_path), "--no-model"]) == 2
         assert msg in capsys.readouterr().err
 
 
@@ -194,9 +194,9 @@ def test_load_policy_errors_name_the_file(saved_model, tmp_path):
     path, _, _ = saved_model
     bad = tmp_path / "broken.zip"
     bad.write_bytes(b"not a zip")
-    with pytest.raises(ValueError, match="broken.zip"):
+    with pytest.raises(ValueError, match=r"broken\.zip"):
         load_policy(bad)
-    with pytest.raises(ValueError, match="nothing.zip"):
+    with pytest.raises(ValueError, match=r"nothing\.zip"):
         load_policy(tmp_path / "nothing.zip")
     # statistics of another observation space
     import pickle
@@ -207,12 +207,12 @@ def test_load_policy_errors_name_the_file(saved_model, tmp_path):
     (tmp_path / "m.zip").write_bytes(path.read_bytes())
     with (tmp_path / "m_vecnormalize.pkl").open("wb") as fh:
         pickle.dump(other, fh)
-    with pytest.raises(ValueError, match="m_vecnormalize.pkl"):
+    with pytest.raises(ValueError, match=r"m_vecnormalize\.pkl"):
         load_policy(tmp_path / "m.zip")
     # a sidecar naming the algorithm is obeyed
     (tmp_path / "m_vecnormalize.pkl").unlink()
     (tmp_path / "config.yml").write_text("algo: sac\n")
-    with pytest.raises(ValueError, match="m.zip"):
+    with pytest.raises(ValueError, match=r"m\.zip"):
         load_policy(tmp_path / "m.zip")
     # without statistics: refused, unless the run's configuration says normalize off (or raw_obs)
     (tmp_path / "config.yml").write_text("algo: ppo\n")

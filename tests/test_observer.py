@@ -169,7 +169,7 @@ def test_bad_observer_arguments_raise():
         make_baseline("lqr", process_noise={"rate": 0.1})
     with pytest.raises(ValueError, match="observer must be"):
         make_baseline("lqr", sensors="realistic", observer="yes")
-    with pytest.raises(ValueError, match="process_noise.rate"):
+    with pytest.raises(ValueError, match=r"process_noise\.rate"):
         ProcessNoise(rate=-1.0)
     with pytest.raises(ValueError, match="unknown process_noise"):
         make_baseline("lqr", sensors="realistic", process_noise={"state": 0.1})

@@ -13,8 +13,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from crane_env import CraneParams, simulate_direct_start
-from crane_env import paper
+from crane_env import CraneParams, paper, simulate_direct_start
 
 ROOT = Path(__file__).resolve().parents[1]
 P = CraneParams()

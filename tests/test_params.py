@@ -65,7 +65,7 @@ def test_frozen_hashable_and_replace():
     assert hash(P) == hash(CraneParams()) and P == CraneParams()
     q = P.replace(c=2e7)
     assert q.c == 2e7 and P.c == 1e7 and q != P
-    with pytest.raises(ValueError, match="unknown CraneParams field.*Mn"):
+    with pytest.raises(ValueError, match=r"unknown CraneParams field.*Mn"):
         P.replace(Mn=560290.0)
     with pytest.raises(ValueError, match=r"CraneParams\.c must be positive"):
         P.replace(c=-1.0)
@@ -115,7 +115,7 @@ def test_simulators_name_bad_arguments():
         simulate_direct_start(P, 1.0, 0.0)
     with pytest.raises(ValueError, match="t_end must be positive"):
         simulate_direct_start(P, -1.0, 1e-3)
-    with pytest.raises(ValueError, match="t_end .* whole number of steps"):
+    with pytest.raises(ValueError, match=r"t_end .* whole number of steps"):
         simulate_direct_start(P, 1.0005, 1e-3)
     with pytest.raises(ValueError, match="dt must be positive"):
         torque_drive_plant(P, dt=math.nan)

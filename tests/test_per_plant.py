@@ -152,7 +152,7 @@ def test_every_controller_sees_the_same_plant_and_the_same_noise():
     _, m = evaluate_controller(LQRController(), None, 40.0, env_id="SlewCraneRandom-v0", seed=11)
     assert res.time_to_usable["lqr"][0] != m["time_to_usable"]  # the noise and the delay are felt
     assert res.ratios("lqr").tolist() == [
-        t / p.limit if t is not None else INF for t, p in zip(res.time_to_usable["lqr"], plants)
+        t / p.limit if t is not None else INF for t, p in zip(res.time_to_usable["lqr"], plants, strict=True)
     ]
 
 
@@ -230,8 +230,8 @@ def test_cli_writes_the_per_plant_report(tmp_path, capsys):
 
 def test_cli_sensors_reach_a_nominal_env(tmp_path):
     base = ["--controllers", "lqr", "--horizon", "20", "--no-model", "--no-plots"]
-    assert evaluate.main(base + ["--out", str(tmp_path / "ideal")]) == 0
-    assert evaluate.main(base + ["--sensors", "realistic", "--out", str(tmp_path / "real")]) == 0
+    assert evaluate.main([*base, "--out", str(tmp_path / "ideal")]) == 0
+    assert evaluate.main([*base, "--sensors", "realistic", "--out", str(tmp_path / "real")]) == 0
     ideal, real = (json.loads((tmp_path / d / "metrics.json").read_text())["lqr"] for d in ("ideal", "real"))
     assert real["torque_rate_integral"] > ideal["torque_rate_integral"]  # the noise reaches the command
 

@@ -7,7 +7,8 @@ import pytest
 from scipy.integrate import solve_ivp
 
 import crane_env
-from crane_env import CraneParams, dynamics as dyn, rk4_integrate, simulate_commands, simulate_direct_start
+from crane_env import CraneParams, rk4_integrate, simulate_commands, simulate_direct_start
+from crane_env import dynamics as dyn
 from crane_env.simulate import Rollout, torque_drive_plant
 
 P = CraneParams()
@@ -36,9 +37,9 @@ def _assert_close(actual: np.ndarray, desired: np.ndarray, rel: float, axis=0) -
 
 def _perturbed_state(rng: np.random.Generator, batch: tuple[int, ...] = ()) -> np.ndarray:
     """A torque-drive state away from rest: strained transmission, swinging ropes, moving crane."""
-    x = np.zeros(batch + (dyn.N_TORQUE,))
-    x[..., :4] = rng.normal(0.0, 0.01, batch + (4,))
-    x[..., 4:8] = 0.09 + rng.normal(0.0, 0.02, batch + (4,))
+    x = np.zeros((*batch, dyn.N_TORQUE))
+    x[..., :4] = rng.normal(0.0, 0.01, (*batch, 4))
+    x[..., 4:8] = 0.09 + rng.normal(0.0, 0.02, (*batch, 4))
     x[..., 8] = rng.uniform(-P.M_max, P.M_max, batch)
     return x
 

@@ -47,7 +47,7 @@ BAD_VALUES = st.sampled_from([-1.0, 0.0, math.nan, math.inf, -math.inf, "abc", N
 
 
 def _step_ok(env, obs_space, action, vector: bool):
-    obs, r, term, trunc, info = env.step(action)
+    obs, r, term, trunc, _info = env.step(action)
     assert np.isfinite(obs).all() and obs_space.contains(obs)
     r = np.atleast_1d(r)
     assert np.isfinite(r).all() and (r >= 0.0).all() and (r <= 1.0).all()
@@ -230,7 +230,7 @@ def test_same_seed_same_trajectory_and_copies_continue_exactly(seed, vector, tas
         ra = a_env.step(act(a))
         for other in [b_env, *copies]:
             rb = other.step(act(a))
-            for x, y in zip(ra[:4], rb[:4]):
+            for x, y in zip(ra[:4], rb[:4], strict=True):
                 np.testing.assert_array_equal(x, y)
         if not vector and (ra[2] or ra[3]):
             break

@@ -27,7 +27,7 @@ PPO_SMOKE = ["n_steps:64", "batch_size:64", "n_epochs:1"]
 
 
 def _same(a, b) -> None:
-    for x, y in zip(a[:4], b[:4]):
+    for x, y in zip(a[:4], b[:4], strict=True):
         np.testing.assert_array_equal(x, y)
 
 
@@ -87,7 +87,7 @@ def test_single_env_and_sb3_adapter_copies_continue_exactly():
         ref = venv.step(a)
         for c in copies:
             got = c.step(a)
-            for x, y in zip(ref[:3], got[:3]):
+            for x, y in zip(ref[:3], got[:3], strict=True):
                 np.testing.assert_array_equal(x, y)
 
 
@@ -120,7 +120,7 @@ def test_evaluate_refuses_a_model_without_its_statistics(raw_model, tmp_path, ca
     err = capsys.readouterr().err
     assert "m_vecnormalize.pkl" in err and "--raw-obs" in err and len(err.strip().splitlines()) == 1
     assert not (tmp_path / "metrics.json").exists()
-    assert evaluate.main(args + ["--raw-obs"]) == 0  # explicitly a model trained without normalisation
+    assert evaluate.main([*args, "--raw-obs"]) == 0  # explicitly a model trained without normalisation
     assert (tmp_path / "metrics.json").exists()
 
 
@@ -350,7 +350,7 @@ def test_subproc_vec_env_workers_find_the_envs():
     venv = rl.make_vec_env("SlewCrane-v0", 1, "subproc", seed=0)
     try:
         obs = venv.reset()
-        obs, rewards, dones, infos = venv.step(np.full((1, 1), 0.1, dtype=np.float32))
+        obs, rewards, _dones, _infos = venv.step(np.full((1, 1), 0.1, dtype=np.float32))
         assert obs.shape == (1, 11) and np.isfinite(rewards).all()
     finally:
         venv.close()
@@ -390,7 +390,7 @@ def test_param_ranges_that_can_draw_an_invalid_plant_are_refused_up_front(ranges
 
 def test_plants_too_extreme_for_a_finite_model_are_value_errors():
     for extreme in ({"l": 1e-200}, {"c": 1e300}):
-        with pytest.raises(ValueError, match="no finite model|n_substeps"):
+        with pytest.raises(ValueError, match=r"no finite model|n_substeps"):
             SlewCraneEnv(params=DEFAULT_PARAMS.replace(**extreme))
 
 

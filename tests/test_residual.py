@@ -20,7 +20,7 @@ class ZeroModel:
         self.observation_space = gym.spaces.Box(-np.inf, np.inf, (obs_dim,), np.float32)
 
     def predict(self, obs, state=None, episode_start=None, deterministic=True):
-        return np.zeros(np.shape(obs)[:-1] + (1,), np.float32), state
+        return np.zeros((*np.shape(obs)[:-1], 1), np.float32), state
 
 
 def test_plant_entries_read_back_within_float32():
@@ -33,7 +33,7 @@ def test_plant_entries_read_back_within_float32():
         assert q.c == DEFAULT_PARAMS.c
     with pytest.raises(ValueError, match="clip bound"):
         plant_from_entries(np.array([PLANT_BOUND, 0, 0, 0, 0]))
-    with pytest.raises(ValueError, match="five|5 finite"):
+    with pytest.raises(ValueError, match=r"five|5 finite"):
         plant_from_entries(np.zeros(4))
 
 
@@ -58,17 +58,17 @@ def test_residual_config_defaults_and_errors():
         "zero_init": True,
         "bound": "clip",
     }
-    with pytest.raises(ValueError, match="residual.base_kwargs must be a mapping"):
+    with pytest.raises(ValueError, match=r"residual\.base_kwargs must be a mapping"):
         residual_config({"base_kwargs": 3})
-    with pytest.raises(ValueError, match="residual.base must be"):
+    with pytest.raises(ValueError, match=r"residual\.base must be"):
         residual_config({"base": "nothing"})
-    with pytest.raises(ValueError, match="residual.scale"):
+    with pytest.raises(ValueError, match=r"residual\.scale"):
         residual_config({"scale": 0})
     with pytest.raises(ValueError, match="other than direct"):
         residual_config({"base": "direct"})
     with pytest.raises(ValueError, match="unknown residual key"):
         residual_config({"gain": 1})
-    with pytest.raises(ValueError, match="residual.bound must be one of"):
+    with pytest.raises(ValueError, match=r"residual\.bound must be one of"):
         residual_config({"bound": "wrap"})
 
 
@@ -274,18 +274,21 @@ def test_critic_warmup_freezes_the_actor_only(tmp_path):
     )
     model, callbacks, _, _ = build(cfg)
     pol = model.policy
-    actor = lambda: [
-        p.detach().clone()
-        for p in (*pol.mlp_extractor.policy_net.parameters(), *pol.action_net.parameters(), pol.log_std)
-    ]  # noqa: E731
-    critic = lambda: [p.detach().clone() for p in pol.mlp_extractor.value_net.parameters()]  # noqa: E731
+
+    def actor():
+        net = (*pol.mlp_extractor.policy_net.parameters(), *pol.action_net.parameters(), pol.log_std)
+        return [p.detach().clone() for p in net]
+
+    def critic():
+        return [p.detach().clone() for p in pol.mlp_extractor.value_net.parameters()]
+
     a0, c0 = actor(), critic()
     # (zero_init: it starts as its base)
     assert not pol.action_net.weight.any() and not pol.action_net.bias.any()
     model.learn(256, callback=callbacks)
-    assert all(th.equal(x, y) for x, y in zip(a0, actor()))
-    assert not all(th.equal(x, y) for x, y in zip(c0, critic()))
-    with pytest.raises(ValueError, match="residual.warmup"):
+    assert all(th.equal(x, y) for x, y in zip(a0, actor(), strict=True))
+    assert not all(th.equal(x, y) for x, y in zip(c0, critic(), strict=True))
+    with pytest.raises(ValueError, match=r"residual\.warmup"):
         residual_config({"warmup": -1})
-    with pytest.raises(ValueError, match="residual.zero_init"):
+    with pytest.raises(ValueError, match=r"residual\.zero_init"):
         residual_config({"zero_init": "yes"})

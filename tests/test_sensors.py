@@ -11,6 +11,7 @@ import numpy as np
 import pytest
 
 import crane_env  # noqa: F401  (registers the envs)
+from agents.evaluation import env_task
 from crane_env import DEFAULT_PARAMS
 from crane_env.sensors import (
     PLANT_ENTRIES,
@@ -21,7 +22,6 @@ from crane_env.sensors import (
     rate_noise_gain,
 )
 from crane_env.task import NU_RATE_SCALE, NU_SCALE
-from agents.evaluation import env_task
 from crane_env.vector_env import SlewCraneMoveVectorEnv, SlewCraneVectorEnv
 
 ENV_IDS = ["SlewCrane-v0", "SlewCraneRandom-v0", "SlewCraneStop-v0", "SlewCraneMoveRandom-v0"]
@@ -135,7 +135,9 @@ def test_informed_entries_lie_within_the_stated_errors():
             seen.append((key, r))
         assert meas.c == DEFAULT_PARAMS.c  # the stiffness is not measured: the design value
         np.testing.assert_array_equal(obs[-len(PLANT_ENTRIES) :], plant_entries(meas))
-        decoded = [(v + 1.0) * (hi - lo) / 2 + lo for v, (_, _, lo, hi) in zip(obs[-5:], PLANT_ENTRIES)]
+        decoded = [
+            (v + 1.0) * (hi - lo) / 2 + lo for v, (_, _, lo, hi) in zip(obs[-5:], PLANT_ENTRIES, strict=True)
+        ]
         np.testing.assert_allclose(decoded, [getattr(meas, k) for _, k, _, _ in PLANT_ENTRIES], rtol=1e-5)
     for key, e in errors.items():  # the errors use their bounds (uniform), not a fraction of them
         rs = np.array([r for k, r in seen if k == key])
@@ -150,7 +152,7 @@ def test_vector_env_autoresets_start_the_sensors_and_measure_the_new_plant():
     first = obs[:, -5:].copy()
     for _ in range(20):
         obs, *_ = env.step(np.zeros((n, 1), np.float32))
-    obs, r, term, trunc, info = env.step(np.zeros((n, 1), np.float32))  # NEXT_STEP: the reset step
+    obs, _r, _term, _trunc, _info = env.step(np.zeros((n, 1), np.float32))  # NEXT_STEP: the reset step
     assert not np.array_equal(obs[:, -5:], first)
     for i, m in enumerate(env.measured_params):
         np.testing.assert_array_equal(obs[i, -5:], plant_entries(m))

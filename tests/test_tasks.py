@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
 
-import crane_env  # noqa: F401  (registers the envs)
+import crane_env  # (registers the envs)
 from agents.baselines import make_baseline, make_baselines
 from agents.baselines.direct import direct_move_commands, direct_stop_commands
 from agents.baselines.optimal import PlanLimits, lp_plan, lp_steps
@@ -30,13 +30,13 @@ NEW_IDS = ["SlewCraneStop-v0", "SlewCraneStopRandom-v0", "SlewCraneMove-v0", "Sl
 def test_registered_specs_of_the_new_tasks():
     """Every id is one registry entry of the one env class (no env subclass per task): the task's name
     and the variant's arguments."""
-    for env_id, task, steps in (("SlewCraneStop-v0", "stop", 400), ("SlewCraneMove-v0", "move", 1200)):
+    for env_id, name, steps in (("SlewCraneStop-v0", "stop", 400), ("SlewCraneMove-v0", "move", 1200)):
         for eid, randomize in ((env_id, False), (env_id.replace("-v0", "Random-v0"), True)):
             spec = gym.spec(eid)
             assert spec.entry_point == "crane_env.env:SlewCraneEnv"
             assert spec.vector_entry_point == "crane_env.vector_env:SlewCraneVectorEnv"
             assert spec.max_episode_steps == steps
-            assert spec.kwargs["task"] == task
+            assert spec.kwargs["task"] == name
             assert spec.kwargs.get("randomize", False) is randomize
     assert type(gym.make("SlewCraneMove-v0", target_angle=90).unwrapped) is SlewCraneEnv
 
@@ -363,7 +363,7 @@ def test_the_moves_overspeed_trip_ends_the_episode_where_the_speed_passes_it():
         env = gym.make("SlewCraneMove-v0", target_angle=180, overspeed_trip=trip)
         env.reset(seed=0)
         speeds = []
-        for k in range(400):
+        for k in range(400):  # noqa: B007 (k, the last step's, is read after the loop)
             _, _, terminated, truncated, info = env.step(full)
             speeds.append(info["crane_speed"] / env.unwrapped.target_speed)
             if terminated or truncated:
@@ -373,7 +373,7 @@ def test_the_moves_overspeed_trip_ends_the_episode_where_the_speed_passes_it():
     assert s_trip[-1] > 1.02 and max(s_trip[:-1]) <= 1.02 and k_free > k_trip and max(s_free) > 1.02
     venv = SlewCraneMoveVectorEnv(2, target_angle=180, overspeed_trip=0.02)
     venv.reset(seed=0)
-    for k in range(k_trip + 1):
+    for _ in range(k_trip + 1):
         _, _, terminated, _, _ = venv.step(np.ones((2, 1), np.float32))
     assert terminated.all()
     with pytest.raises(ValueError, match="overspeed_trip"):

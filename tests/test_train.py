@@ -265,7 +265,7 @@ def test_ctrl_c_saves_a_checkpoint_and_exits_cleanly(tmp_path):
 def test_bad_model_files_give_clear_errors(tmp_path):
     bad = tmp_path / "broken.zip"
     bad.write_bytes(b"this is not a zip file")
-    with pytest.raises(ValueError, match="broken.zip"):
+    with pytest.raises(ValueError, match=r"broken\.zip"):
         load_policy(bad)
     with pytest.raises(ValueError, match="no such"):
         rl.train(smoke_config("ppo", tmp_path / "r", resume=tmp_path / "missing.zip"))
@@ -400,7 +400,7 @@ def test_frame_stack_trains_and_evaluates_the_last_k_observations(tmp_path):
     policy = load_policy(run_dir / "best_model.zip")
     assert policy.n_stack == 3
     obs = np.zeros(11, np.float32)
-    a1, _ = policy.predict(obs, episode_start=np.ones(1, bool))
+    _a1, _ = policy.predict(obs, episode_start=np.ones(1, bool))
     assert policy._stack.shape == (1, 33) and np.array_equal(policy._stack[0, :22], np.zeros(22))
     for bad in (0, 2.5, "4"):
         with pytest.raises(ValueError, match="frame_stack"):

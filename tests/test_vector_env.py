@@ -56,7 +56,7 @@ def test_next_step_autoreset_trajectories_equal_single_envs():
         out = vec.step(a)
         for i, env in enumerate(singles):
             if pending[i]:  # NEXT_STEP: this step resets env i and ignores its action
-                o1, in1 = env.reset()
+                o1, _in1 = env.reset()
                 np.testing.assert_array_equal(out[0][i], o1)
                 assert out[1][i] == 0.0 and not out[2][i] and not out[3][i]
                 pending[i] = False
@@ -84,7 +84,7 @@ def test_randomised_vector_env_equals_single_envs_with_its_parameters():
             compare(out, env.step(a[i]), i)
     assert out[3].all()
     vec.step(actions_for(rng, n))  # the autoreset draws new parameters
-    assert all(p != q for p, q in zip(vec.params, params))
+    assert all(p != q for p, q in zip(vec.params, params, strict=True))
 
 
 def test_same_step_autoreset_final_obs_info_and_yardsticks():
@@ -94,9 +94,9 @@ def test_same_step_autoreset_final_obs_info_and_yardsticks():
     obs0, _ = vec.reset()
     single.reset()
     a = np.full((n, 1), 0.6, np.float32)
-    for k in range(20):
-        obs, r, term, trunc, info = vec.step(a)
-        o1, r1, _, tr1, in1 = single.step(a[0])
+    for _k in range(20):
+        obs, _r, _term, trunc, info = vec.step(a)
+        o1, _r1, _, tr1, in1 = single.step(a[0])
     assert trunc.all() and tr1
     np.testing.assert_array_equal(obs, np.broadcast_to(obs0[0], obs.shape))  # already the next episode's
     np.testing.assert_allclose(info["final_obs"][0], o1, rtol=2e-6, atol=2e-7)
@@ -159,7 +159,7 @@ def test_other_reward_weights_batched_vector_and_single_env_agree(weights):
     y[::3] *= 0.05  # in the band too
     y[::11, task.O_ZC] = 30.0
     m_prev = rng.uniform(-1, 1, 3000)
-    scalar = [task.reward(list(row), mp, cfg) for row, mp in zip(y, m_prev)]
+    scalar = [task.reward(list(row), mp, cfg) for row, mp in zip(y, m_prev, strict=True)]
     np.testing.assert_allclose(task.reward_from_outputs(y, m_prev, cfg), scalar, rtol=0, atol=1e-14)
     n = 3
     vec = SlewCraneVectorEnv(n, episode_seconds=1.0, reward_config=weights)
@@ -204,11 +204,11 @@ def test_non_finite_state_terminates_with_a_valid_observation_and_restarts():
     obs0, _ = vec.reset()
     vec._W[vec._cur][4, 1] = np.nan  # env 1's motor speed error (white box: unreachable, valid parameters)
     a = np.full((3, 1), 0.5, np.float32)
-    obs, r, term, trunc, info = vec.step(a)
+    obs, r, term, _trunc, info = vec.step(a)
     assert term.tolist() == [False, True, False] and info["non_finite"].tolist() == [False, True, False]
     assert r[1] == 0.0 and not obs[1].any() and not info["sway_limit"].any() and np.isfinite(r).all()
     assert obs in vec.observation_space
-    obs, r, term, trunc, info = vec.step(a)  # NEXT_STEP: env 1 restarts, the others go on
+    obs, r, term, _trunc, info = vec.step(a)  # NEXT_STEP: env 1 restarts, the others go on
     np.testing.assert_array_equal(obs[1], obs0[1])
     assert r[1] == 0.0 and not term.any() and not info["non_finite"].any()
     np.testing.assert_allclose(vec.states[1], SlewCraneEnv().state)
@@ -224,7 +224,7 @@ def test_reset_options_apply_to_all_envs_and_autoresets_restore_the_configuratio
     assert all(p == P for p in vec.params)
     with pytest.raises(ValueError, match="unknown reset option"):
         vec.reset(options={"mass": 1.0})
-    with pytest.raises(ValueError, match="CraneParams.l"):
+    with pytest.raises(ValueError, match=r"CraneParams\.l"):
         vec.reset(options={"l": 0.0})
 
 
@@ -302,8 +302,9 @@ def test_gymnasium_vector_wrappers_and_render():
 
 # --------------------------------------------------------------------------- Stable-Baselines3
 def test_sb3_vecenv_same_step_autoreset():
-    from crane_env.vector_env import SlewCraneSB3VecEnv
     from stable_baselines3.common.vec_env import VecEnv
+
+    from crane_env.vector_env import SlewCraneSB3VecEnv
 
     venv = SlewCraneSB3VecEnv(2, seed=3, episode_seconds=0.5, episode_yardsticks=True)
     assert isinstance(venv, VecEnv) and venv.num_envs == 2
@@ -311,7 +312,7 @@ def test_sb3_vecenv_same_step_autoreset():
     obs = venv.reset()
     np.testing.assert_array_equal(obs[0], single.reset()[0])
     assert venv.reset_infos[0]["time"] == 0.0
-    for k in range(10):
+    for _k in range(10):
         obs, rewards, dones, infos = venv.step(np.full((2, 1), 0.5, np.float32))
         o1, r1, _, tr1, in1 = single.step(np.array([0.5]))
         assert rewards.dtype == np.float32 and rewards[0] == pytest.approx(r1, abs=1e-6)
@@ -344,9 +345,10 @@ def test_sb3_seeding_and_options():
 
 
 def test_sb3_ppo_trains_on_the_native_vecenv():
-    from crane_env.vector_env import SlewCraneSB3VecEnv
     from stable_baselines3 import PPO
     from stable_baselines3.common.vec_env import VecMonitor, VecNormalize
+
+    from crane_env.vector_env import SlewCraneSB3VecEnv
 
     venv = VecNormalize(VecMonitor(SlewCraneSB3VecEnv(4, seed=0, episode_seconds=1.0)))
     model = PPO("MlpPolicy", venv, n_steps=32, batch_size=64, n_epochs=1, seed=0, device="cpu")

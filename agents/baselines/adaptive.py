@@ -45,6 +45,7 @@ per fit and start. Supported: the start-up and the stop. The move's plans start 
 from __future__ import annotations
 
 import dataclasses
+import itertools
 from collections import OrderedDict
 from typing import Any
 
@@ -140,13 +141,13 @@ def fit_plant(
     start = np.clip(np.array([getattr(guess, n) for n in IDENTIFIED]) / scale, lo, hi)
 
     def residuals(q: np.ndarray) -> np.ndarray:
-        p = guess.replace(**dict(zip(IDENTIFIED, (q * scale).tolist())))
+        p = guess.replace(**dict(zip(IDENTIFIED, (q * scale).tolist(), strict=True)))
         return (
             (predicted_readings(p, commands, target_speed, task, delay, theta, dt) - readings) / sigma
         ).ravel()
 
     res = least_squares(residuals, start, bounds=(lo, hi))
-    p = guess.replace(**dict(zip(IDENTIFIED, (res.x * scale).tolist())))
+    p = guess.replace(**dict(zip(IDENTIFIED, (res.x * scale).tolist(), strict=True)))
     return (p, float(res.cost)) if full_output else p
 
 
@@ -154,7 +155,7 @@ class _Design:
     """A re-plan: the fitted plant, its plan from ``x0`` at step ``k0`` as a reference, its LQR gain, its filter."""
 
     def __init__(
-        self, ctrl: "AdaptiveTracking", p: CraneParams, x0: np.ndarray, delay: int, guess: float = 0.0
+        self, ctrl: AdaptiveTracking, p: CraneParams, x0: np.ndarray, delay: int, guess: float = 0.0
     ):
         task, w = ctrl.task, ctrl.target_speed
         self.params = p
@@ -199,8 +200,8 @@ class AdaptiveTracking(Controller):
             raise bad from None
         if not times or not all(np.isfinite(times)):
             raise bad
-        steps = [int(round(t / self.dt)) for t in times]
-        if steps[0] < 1 or any(b <= a for a, b in zip(steps, steps[1:])):
+        steps = [round(t / self.dt) for t in times]
+        if steps[0] < 1 or any(b <= a for a, b in itertools.pairwise(steps)):
             raise bad
         self.identify_at = tuple(times)
         self.steps = tuple(steps)
@@ -239,7 +240,8 @@ class AdaptiveTracking(Controller):
         self._slices = dict(
             zip(
                 ("opening", "readings", "commands", "fit", "x0", "k0", "filter", "post", "last", "delay"),
-                (slice(a, b) for a, b in zip(np.cumsum([0] + sizes[:-1]), np.cumsum(sizes))),
+                (slice(a, b) for a, b in zip(np.cumsum([0, *sizes[:-1]]), np.cumsum(sizes), strict=True)),
+                strict=True,
             )
         )
         self.n_memory = int(sum(sizes))
@@ -259,7 +261,7 @@ class AdaptiveTracking(Controller):
         if key in self._designs:
             self._designs.move_to_end(key)
         else:
-            p = self.params.replace(**dict(zip(IDENTIFIED, fit.tolist())))
+            p = self.params.replace(**dict(zip(IDENTIFIED, fit.tolist(), strict=True)))
             self._designs[key] = _Design(self, p, x0, delay, guess)
             if len(self._designs) > CACHE_SIZE:
                 self._designs.popitem(last=False)
@@ -271,7 +273,11 @@ class AdaptiveTracking(Controller):
         readings = mem[s["readings"]].reshape(self.n_history, N_READINGS)[: k + 1]
         commands = mem[s["commands"]][:k]
         first = k == self.steps[0]
-        guess = self.params if first else self.params.replace(**dict(zip(IDENTIFIED, mem[s["fit"]].tolist())))
+        guess = (
+            self.params
+            if first
+            else self.params.replace(**dict(zip(IDENTIFIED, mem[s["fit"]].tolist(), strict=True)))
+        )
         # the plan still to go, where the new plan's bisection starts: the opening's, or the last re-plan's
         if first:
             left = self.opening.plan.steps - k

@@ -18,10 +18,9 @@ contains a switch commanding the torque that makes the rigid crane end exactly a
 
 from __future__ import annotations
 
-import numpy as np
-
 import math
 
+import numpy as np
 from scipy.linalg import expm
 
 from crane_env import CONTROL_DT, CraneParams, Rollout, simulate_direct_start
@@ -133,13 +132,13 @@ def direct_move_commands(p: CraneParams, w: float, theta: float, dt: float = CON
     r0 = np.array([0.0, 0.0, p.M0])
     for du in (0, -1, 1):
         for dc in (0, -1, 1, -2, 2):
-            n_c = int(math.floor(cruise)) + dc
+            n_c = math.floor(cruise) + dc
             a, b = n_up + du, n_down + du
             if min(a, b, n_c) < 0:
                 continue
             template = [p.M_max] * a + [0.0] + [p.M0] * n_c + [0.0] + [-p.M_max] * b + [0.0]
             # the accelerating period sets the cruise speed, then the braking ones position and rest
-            up = _solve_partials(p, template[: a + 1] + [p.M0], [a], r0, [(1, w)], dt)
+            up = _solve_partials(p, [*template[: a + 1], p.M0], [a], r0, [(1, w)], dt)
             if up is None:
                 continue
             template[a] = up[a]

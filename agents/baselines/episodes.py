@@ -15,7 +15,7 @@ from crane_env.tasks import Task, make_task
 
 def task_episode(
     controller,
-    task: "Task | str",
+    task: Task | str,
     target_angle: float | None = None,
     params: CraneParams | None = None,
     horizon: float | None = None,

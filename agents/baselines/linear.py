@@ -18,8 +18,7 @@ from functools import lru_cache
 
 import numpy as np
 
-from crane_env import CONTROL_DT, N_SUBSTEPS, CraneParams, torque_drive_plant
-from crane_env import metrics
+from crane_env import CONTROL_DT, N_SUBSTEPS, CraneParams, metrics, torque_drive_plant
 from crane_env.tasks.base import rigid_inertia
 
 #: Names of the relative coordinates ``z`` (see the module docstring).

@@ -67,8 +67,10 @@ INTEGRATION_ZONE = 5 * SPEED_TOL
 #: The tuning scores a design on the design plant changed by these factors, one parameter at a time:
 #: ``M0`` -+20 % (the unknown resisting torque the integral action exists for) and -+10 % on the
 #: payload, the ropes and the outreach (a margin: one design must serve more than one lift).
-TUNING_VARIATIONS = (("M0", 0.8), ("M0", 1.2)) + tuple(
-    (n, f) for n in ("m", "l", "l1", "rho") for f in (0.9, 1.1)
+TUNING_VARIATIONS = (
+    ("M0", 0.8),
+    ("M0", 1.2),
+    *((n, f) for n in ("m", "l", "l1", "rho") for f in (0.9, 1.1)),
 )
 #: log10 of the weights in :data:`WEIGHT_NAMES` order, from ``tune_lqr(CraneParams(), seed=0)`` (the start-up).
 DEFAULT_LOG_WEIGHTS = (0.88, 1.27, 0.95, -0.42, -0.32, 0.72, 0.54, 1.84, -1.12, 1.66)

@@ -84,11 +84,10 @@ from crane_env.dynamics import linear_torque_drive_system
 from crane_env.integrators import rk4_affine_map
 from crane_env.metrics import OFFSET_TOL
 from crane_env.sensors import SensorConfig, reading_sigmas
-from crane_env.task import O_NU, O_NUD, O_SPEED, OBS_DIM, N_OUT, task_maps
+from crane_env.task import N_OUT, O_NU, O_NUD, O_SPEED, OBS_DIM, task_maps
 from crane_env.tasks import Task
 
 from ..options import mapping_option
-
 from .linear import (
     Z_ALPHA_D,
     Z_BETA_D,
@@ -143,7 +142,7 @@ class ProcessNoise:
             raise ValueError("process_noise must not be all zero (the filter would ignore its readings)")
 
     @classmethod
-    def coerce(cls, value: "ProcessNoise | dict | None") -> "ProcessNoise":
+    def coerce(cls, value: ProcessNoise | dict | None) -> ProcessNoise:
         """A :class:`ProcessNoise` from itself, a dict of its fields over the default's, or ``None`` (the default)."""
         if value is None:
             return DEFAULT_PROCESS_NOISE
@@ -229,7 +228,7 @@ class KalmanObserver:
         dt: float,
         task: Task,
         sensors: SensorConfig,
-        process_noise: "ProcessNoise | dict | None" = None,
+        process_noise: ProcessNoise | dict | None = None,
     ) -> None:
         self.params, self.target_speed, self.dt, self.task, self.sensors = (
             params,
@@ -336,7 +335,7 @@ class KalmanObserver:
         }
 
 
-def observer_for(controller, use: bool | None = None, process_noise: "ProcessNoise | dict | None" = None):
+def observer_for(controller, use: bool | None = None, process_noise: ProcessNoise | dict | None = None):
     """The :class:`KalmanObserver` of a full-state ``controller`` (:class:`agents.base.Controller`)
     for its sensors, design parameters, target speed and task, or ``None``.
 

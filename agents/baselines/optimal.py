@@ -31,13 +31,12 @@ from __future__ import annotations
 import dataclasses
 import math
 from dataclasses import dataclass
-from functools import lru_cache
+from functools import cache, lru_cache
 
 import numpy as np
 from scipy.optimize import linprog
 
-from crane_env import CONTROL_DT, N_SUBSTEPS, CraneParams
-from crane_env import metrics
+from crane_env import CONTROL_DT, N_SUBSTEPS, CraneParams, metrics
 from crane_env.tasks import START, Task, make_task
 
 from ..base import ScheduleController
@@ -139,7 +138,7 @@ class PlanLimits:
             )
 
     @classmethod
-    def coerce(cls, value: "PlanLimits | dict | None") -> "PlanLimits":
+    def coerce(cls, value: PlanLimits | dict | None) -> PlanLimits:
         """A ``PlanLimits`` from itself, a dict of its fields, or ``None`` (no extra limits)."""
         if value is None:
             return NO_LIMITS
@@ -421,7 +420,7 @@ def _reach_steps(
 
 def _reach_plan(
     p: CraneParams, omega: float, dt: float, n_sub: int, limits: PlanLimits, task: Task, theta: float
-) -> "LPPlan":
+) -> LPPlan:
     """The plan to ``theta`` of :func:`_reach_steps` periods: the mixture of that length's farthest
     plan and the one period shorter's (then ``M0`` at rest: a plan of ``K`` periods too), which
     reach either side of ``theta``: zero residual at ``theta``, every limit kept."""
@@ -462,7 +461,7 @@ def lp_plan(
     dt: float = CONTROL_DT,
     n_sub: int = N_SUBSTEPS,
     limits: PlanLimits = None,
-    task: "Task | str | None" = None,
+    task: Task | str | None = None,
     theta: float = 0.0,
 ) -> LPPlan:
     """The time-optimal zero-residual plan of ``task`` (the start-up by default; ``theta``: the
@@ -481,7 +480,7 @@ def lp_steps(
     dt: float = CONTROL_DT,
     n_sub: int = N_SUBSTEPS,
     limits: PlanLimits = None,
-    task: "Task | str | None" = None,
+    task: Task | str | None = None,
     theta: float = 0.0,
 ) -> int:
     """The length ``K`` [control periods] of :func:`lp_plan`'s plan, by the bisection alone (cached;
@@ -549,7 +548,7 @@ def _lp_plan(
     )
 
 
-@lru_cache(maxsize=None)
+@cache
 def _from_state_class(cls: type) -> type:
     """``cls`` (a task class) with its start replaced by a given state ``x0`` (one subclass per task class)."""
 
@@ -570,7 +569,7 @@ def _from_state_class(cls: type) -> type:
     return FromState
 
 
-def from_state(task: "Task | str | None", x0: np.ndarray, guess: float = 0.0) -> Task:
+def from_state(task: Task | str | None, x0: np.ndarray, guess: float = 0.0) -> Task:
     """``task`` started from the task-frame plant state ``x0`` ``(9,)`` instead of its own start: the
     task a re-plan solves (:func:`replan`), and its :class:`~agents.baselines.lqr.Reference`'s start.
     ``guess`` [s]: where the plan's bisection starts (its length is searched above and below it)."""
@@ -591,7 +590,7 @@ def replan(
     dt: float = CONTROL_DT,
     n_sub: int = N_SUBSTEPS,
     limits: PlanLimits = None,
-    task: "Task | str | None" = None,
+    task: Task | str | None = None,
     theta: float = 0.0,
     guess: float = 0.0,
 ) -> LPPlan:
@@ -615,7 +614,7 @@ def lp_limit(
     p: CraneParams,
     omega: float | None = None,
     dt: float = CONTROL_DT,
-    task: "Task | str | None" = None,
+    task: Task | str | None = None,
     theta: float = 0.0,
 ) -> tuple[float, np.ndarray]:
     """The LP limit of ``task`` (the start-up by default): the shortest zero-residual plan [s] and
@@ -629,9 +628,7 @@ class OptimalPlan(ScheduleController):
 
     name = "optimal"
 
-    def __init__(
-        self, params: CraneParams | None = None, limits: "PlanLimits | dict | None" = None, **kwargs
-    ):
+    def __init__(self, params: CraneParams | None = None, limits: PlanLimits | dict | None = None, **kwargs):
         from crane_env import DEFAULT_PARAMS
 
         p = DEFAULT_PARAMS if params is None else params

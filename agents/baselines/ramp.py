@@ -111,7 +111,7 @@ def s_curve_commands(
     """
     omega = p.omega_star if omega is None else float(omega)
     speed_change = omega if speed_change is None else float(speed_change)
-    K = int(math.ceil(duration / dt - 1e-9))
+    K = math.ceil(duration / dt - 1e-9)
     return p.M0 + scaled_excess(p, s_curve_shape(duration, edge, max(K, 1), dt), speed_change, dt)
 
 
@@ -216,7 +216,7 @@ def move_commands(
         raise ValueError(f"the move's target angle theta must be positive and finite, got {theta!r}")
     J = total_inertia(p)
     Ta, Tb = up[0], down[0]
-    steps = int(math.ceil((Ta + Tb + theta / omega) / dt)) + 2
+    steps = math.ceil((Ta + Tb + theta / omega) / dt) + 2
     rise = s_curve_shape(*up, steps, dt)
 
     def commands(start: float, v: float) -> np.ndarray:

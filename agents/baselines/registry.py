@@ -145,7 +145,7 @@ def design_kwargs(name: str, measured: bool) -> dict:
     return {"measured": True} if measured and getattr(cls, "takes_measured", False) else {}
 
 
-def supports(name: str, task: "Task | str | None" = None) -> bool:
+def supports(name: str, task: Task | str | None = None) -> bool:
     """Whether the baseline ``name`` has a design for ``task`` (the start-up by default)."""
     return make_task(task).name in CONTROLLER_SPECS[name].tasks
 

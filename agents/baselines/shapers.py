@@ -38,8 +38,8 @@ from scipy.optimize import brentq, fsolve
 from crane_env import CraneParams
 
 from ..base import Controller
-from .tuning import batch_closed_loop
 from .linear import Z_ALPHA_D, discrete_modes, pendulum_share, relative_model, total_inertia
+from .tuning import batch_closed_loop
 
 Shaper = tuple[np.ndarray, np.ndarray]  # (amplitudes, times [s])
 #: Vibration tolerance of the EI shaper (5 %, the usual choice).
@@ -285,7 +285,7 @@ class ShapedSpeedController(Controller):
         )
         # the reference per control period: speed at the period's start, mean acceleration over it
         ramp_end = self.shaper[1][-1] + max(t0 + abs(h) / a for t0, h, a in self.ramps)
-        n = int(math.ceil(ramp_end / self.dt)) + 1
+        n = math.ceil(ramp_end / self.dt) + 1
         r = start + shaped_reference(self.shaper, self.ramps, np.arange(n + 1) * self.dt)
         self.w_ref, self.a_ref = r[:-1], np.diff(r) / self.dt
 

@@ -26,7 +26,7 @@ import dataclasses
 from crane_env import CraneParams
 
 from ..base import Controller
-from .lqr import Reference, TASK_LOG_WEIGHTS, lqr_gain, track_law
+from .lqr import TASK_LOG_WEIGHTS, Reference, lqr_gain, track_law
 from .observer import observer_for
 from .optimal import PlanLimits, lp_plan
 

@@ -13,9 +13,8 @@ from collections.abc import Callable
 
 import numpy as np
 
-from crane_env import CONTROL_DT, CraneParams, Rollout, torque_drive_plant
+from crane_env import CONTROL_DT, CraneParams, Rollout, metrics, torque_drive_plant
 from crane_env import dynamics as dyn
-from crane_env import metrics
 from crane_env.tasks import START, Task
 
 TorqueFn = Callable[[int, np.ndarray, np.ndarray], tuple[np.ndarray, np.ndarray]]
@@ -47,7 +46,7 @@ def batch_closed_loop(
     plant = torque_drive_plant(p, dt)
     omega = p.omega_star if omega is None else float(omega)
     horizon = task.horizon(p, omega, theta) if horizon is None else horizon
-    steps = int(round(horizon / dt))
+    steps = round(horizon / dt)
     x = np.broadcast_to(task.initial_state(p, omega, theta), (n, dyn.N_TORQUE)).copy()
     mem = np.zeros((n, n_memory))
     X = np.empty((steps + 1, n, dyn.N_TORQUE))

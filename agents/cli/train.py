@@ -16,7 +16,6 @@ import argparse
 import sys
 from pathlib import Path
 
-
 #: Flags a resumed run may set; the others come from its config.yml (agents.runs.resumed_config).
 RESUME_FLAGS = (
     "resume",

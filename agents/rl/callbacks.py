@@ -141,7 +141,7 @@ def _callbacks():
 
             policy = SB3Policy(self.model, self.model.get_vec_normalize_env(), residual=self.residual)
             ttu, reached, on_target, beaten, resid = [], [], [], [], []
-            for k, (c, (direct, target)) in enumerate(zip(self.cases, self.references)):
+            for k, (c, (direct, target)) in enumerate(zip(self.cases, self.references, strict=True)):
                 _, m = evaluate_controller(
                     policy,
                     c.plant,

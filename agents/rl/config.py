@@ -219,7 +219,7 @@ def eval_cases(env_id: str, episodes: int, seed: int) -> list[EvalCase]:
     return [EvalCase(p, a) for p in eval_plants(env_id, episodes, seed) for a in angles]
 
 
-def eval_horizon(cfg: "TrainConfig", cases: list[EvalCase]) -> float:
+def eval_horizon(cfg: TrainConfig, cases: list[EvalCase]) -> float:
     """``cfg.eval_horizon``, or the task's horizon of the longest case."""
     from agents.evaluation import env_task
 

@@ -23,9 +23,10 @@ def make_vec_env(
     ``demo_starts`` (``{teacher, fraction}``, see :mod:`agents.demo_starts`) starts that share of
     the episodes part-way through the teacher's start-up (training envs only).
     """
-    import crane_env  # noqa: F401  (registers the envs)
     from stable_baselines3.common.env_util import make_vec_env as sb3_make_vec_env
     from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv, VecMonitor
+
+    import crane_env  # noqa: F401  (registers the envs)
 
     if kind not in VEC_ENV_KINDS:
         raise ValueError(f"vec_env must be one of {VEC_ENV_KINDS}, got {kind!r}")
