@@ -37,16 +37,17 @@ class Controller:
     Subclasses implement :meth:`torque`; a controller whose rollout does not come from the
     torque-controlled drive (the direct-on-line start) also overrides :meth:`rollout`.
 
-    :param params: design parameters (nominal by default): the model the controller is built
-        for, which may differ from the plant it is evaluated on.
-    :param target_speed: the task's reference speed [rad/s] (the start-up's target, the speed
-        the stop brakes from, the move's limit); ``params.omega_star`` by default (SPEC §3).
-    :param dt: control period [s] (the env's).
-    :param task: the task (a :class:`~crane_env.tasks.base.Task` or its name; the start-up by default).
-    :param theta: the target angle [rad] (the move's; the open-loop plans need it).
-    :param sensors: the sensors the controller will see (ideal by default; :func:`crane_env.sensors.make_sensors`).
-        Open-loop controllers ignore them; the full-state ones put a :attr:`observer` in front of
-        their torque law when they are not ideal.
+    Args:
+        params: design parameters (nominal by default): the model the controller is built
+            for, which may differ from the plant it is evaluated on.
+        target_speed: the task's reference speed [rad/s] (the start-up's target, the speed
+            the stop brakes from, the move's limit); ``params.omega_star`` by default (SPEC §3).
+        dt: control period [s] (the env's).
+        task: the task (a :class:`~crane_env.tasks.base.Task` or its name; the start-up by default).
+        theta: the target angle [rad] (the move's; the open-loop plans need it).
+        sensors: the sensors the controller will see (ideal by default; :func:`crane_env.sensors.make_sensors`).
+            Open-loop controllers ignore them; the full-state ones put a :attr:`observer` in front of
+            their torque law when they are not ideal.
     """
 
     #: Short name used in tables and plots.
@@ -93,10 +94,13 @@ class Controller:
     def torque(self, k: np.ndarray, x: np.ndarray, memory: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """The commanded torque of one control period.
 
-        :param k: control step index per env ``(n,)`` (time ``k dt`` since the start).
-        :param x: plant states ``(n, 9)`` (with ``beta = 0`` when reconstructed from observations).
-        :param memory: ``(n, n_memory)`` controller memory.
-        :return: ``M_cmd`` ``(n,)`` [N m] (clipped to ``M_max`` afterwards) and the new memory.
+        Args:
+            k: control step index per env ``(n,)`` (time ``k dt`` since the start).
+            x: plant states ``(n, 9)`` (with ``beta = 0`` when reconstructed from observations).
+            memory: ``(n, n_memory)`` controller memory.
+
+        Returns:
+            ``M_cmd`` ``(n,)`` [N m] (clipped to ``M_max`` afterwards) and the new memory.
         """
         raise NotImplementedError
 
@@ -130,11 +134,14 @@ class Controller:
     ) -> tuple[np.ndarray, np.ndarray]:
         """SB3's protocol: normalised actions for ``observation`` (one, or a batch on axis 0).
 
-        :param observation: ``(obs_dim,)`` or ``(n, obs_dim)``.
-        :param state: the memory returned by the previous call (``None`` at an episode's start).
-        :param episode_start: ``(n,)`` booleans; envs whose episode starts get fresh memory.
-        :param deterministic: ignored (the classical controllers are deterministic).
-        :return: actions ``(1,)`` or ``(n, 1)`` in ``[-1, 1]`` (float32) and the new state ``(n, 1 +
+        Args:
+            observation: ``(obs_dim,)`` or ``(n, obs_dim)``.
+            state: the memory returned by the previous call (``None`` at an episode's start).
+            episode_start: ``(n,)`` booleans; envs whose episode starts get fresh memory.
+            deterministic: ignored (the classical controllers are deterministic).
+
+        Returns:
+            actions ``(1,)`` or ``(n, 1)`` in ``[-1, 1]`` (float32) and the new state ``(n, 1 +
             n_memory [+ observer.n_memory])``.
         """
         ob = self.observer
@@ -197,8 +204,9 @@ class Controller:
 class ScheduleController(Controller):
     """An open-loop command schedule: ``M_cmd[k]`` for ``k < K``, then ``hold`` (``M0`` by default).
 
-    :param commands: ``(K,)`` torques [N m], one per control period.
-    :param hold: torque held after the schedule [N m] (``params.M0``: the steady motion's torque).
+    Args:
+        commands: ``(K,)`` torques [N m], one per control period.
+        hold: torque held after the schedule [N m] (``params.M0``: the steady motion's torque).
     """
 
     name = "schedule"

@@ -98,11 +98,14 @@ def evaluate_controller(
     The loop is SB3's: ``action, state = controller.predict(obs, state, episode_start, deterministic=True)``
     until the episode ends (``horizon`` s, or early if the env terminates it).
 
-    :param controller: anything with SB3's ``predict``; a ``rollout(params, horizon)`` method returning
-        a :class:`~crane_env.Rollout` (the direct start) replaces the env loop.
-    :param params: the plant (the env's default when ``None``; the base of the draws for a random env).
-    :param env_id: ``SlewCrane-v0`` or ``SlewCraneRandom-v0`` (whose reset draws the plant from ``seed``).
-    :return: the rollout (every RK4 substep) and :func:`crane_env.metrics.yardsticks` of it.
+    Args:
+        controller: anything with SB3's ``predict``; a ``rollout(params, horizon)`` method returning
+            a :class:`~crane_env.Rollout` (the direct start) replaces the env loop.
+        params: the plant (the env's default when ``None``; the base of the draws for a random env).
+        env_id: ``SlewCrane-v0`` or ``SlewCraneRandom-v0`` (whose reset draws the plant from ``seed``).
+
+    Returns:
+        the rollout (every RK4 substep) and :func:`crane_env.metrics.yardsticks` of it.
     """
     env = make_env(params, horizon, env_id, **env_kwargs)
     try:
@@ -263,7 +266,8 @@ def run_evaluation(
     show the first episode. On the deterministic ``SlewCrane-v0`` every episode is the same,
     so one is run.
 
-    :return: ``{controller: {metric: value}}`` as written to ``metrics.json``.
+    Returns:
+        ``{controller: {metric: value}}`` as written to ``metrics.json``.
     """
     if episodes < 1:
         raise ValueError(f"episodes must be >= 1, got {episodes}")
@@ -305,7 +309,8 @@ def sweep_plants(
 ) -> list[tuple[str, float, CraneParams]]:
     """The grid: the nominal plant, then each parameter in ``names`` alone scaled by each factor.
 
-    :return: ``[(parameter, factor, plant)]``, starting with ``("nominal", 1.0, nominal)``.
+    Returns:
+        ``[(parameter, factor, plant)]``, starting with ``("nominal", 1.0, nominal)``.
     """
     grid = [("nominal", 1.0, nominal)]
     for name in names:
@@ -337,7 +342,8 @@ def sweep(
     Writes ``sweep.csv`` (one row per controller and plant) and ``sweep_time_to_usable.png``,
     ``sweep_residual_sway.png`` to ``out_dir``.
 
-    :return: the rows: ``controller, param, factor``, the swept parameters' values, the yardsticks.
+    Returns:
+        the rows: ``controller, param, factor``, the swept parameters' values, the yardsticks.
     """
     names = tuple(names)
     rows: list[dict[str, Any]] = []

@@ -109,8 +109,11 @@ def kickstart(
 ) -> dict[str, Any]:
     """Imitate ``cfg["teacher"]`` with ``model``'s policy (on-policy SB3 algorithms: PPO, A2C, TRPO).
 
-    :param venv: the training env; its ``VecNormalize`` (if any) gets observation statistics.
-    :return: a report (imitation loss per iteration, value loss, samples).
+    Args:
+        venv: the training env; its ``VecNormalize`` (if any) gets observation statistics.
+
+    Returns:
+        a report (imitation loss per iteration, value loss, samples).
     """
     import torch as th
     from stable_baselines3.common.vec_env import VecNormalize

@@ -248,12 +248,13 @@ def evaluate_plants(
 ) -> PerPlantResult:
     """Every controller on every plant of ``plants`` (drawn from ``env_id`` with the same ``options``).
 
-    :param baselines: baseline names (default: those of :data:`PER_PLANT_BASELINES` the task
-        supports), each designed per plant from :func:`design_params` (a design that fails on a plant
-        counts as never usable there, see :attr:`PerPlantResult.design_failures`).
-    :param policies: ``{row name: controller}`` run as they are (e.g. ``{"policy": load_policy(...)}``).
-    :param sensors: the env's sensors (ideal by default), the same for every controller; the
-        baselines are designed for them (the full-state ones with a Kalman observer when not ideal).
+    Args:
+        baselines: baseline names (default: those of :data:`PER_PLANT_BASELINES` the task
+            supports), each designed per plant from :func:`design_params` (a design that fails on a plant
+            counts as never usable there, see :attr:`PerPlantResult.design_failures`).
+        policies: ``{row name: controller}`` run as they are (e.g. ``{"policy": load_policy(...)}``).
+        sensors: the env's sensors (ideal by default), the same for every controller; the
+            baselines are designed for them (the full-state ones with a Kalman observer when not ideal).
     """
     from agents.evaluation import env_task, evaluate_controller
 
@@ -340,7 +341,8 @@ def per_plant_report(
     """:func:`draw_plants`, :func:`evaluate_plants`, :func:`summarise` and (with ``out_dir``)
     :func:`write_report`: the per-plant report of ``env_id`` on ``n`` plants from ``seed``.
 
-    :return: the measurements and the summary as written to ``metrics.json``.
+    Returns:
+        the measurements and the summary as written to ``metrics.json``.
     """
     for name, policy in (policies or {}).items():
         check_policy(policy, env_id, name)

@@ -131,8 +131,11 @@ def load_model(
 ) -> tuple[Any, Path | None]:
     """Load an SB3 model zip; returns ``(model, path of its VecNormalize statistics or None)``.
 
-    :param algo: algorithm name (``ppo``, ``sac``...); default: from the sidecar, else each known one.
-    :raises ValueError: naming the file, if it is missing, corrupted, or no algorithm loads it.
+    Args:
+        algo: algorithm name (``ppo``, ``sac``...); default: from the sidecar, else each known one.
+
+    Raises:
+        ValueError: naming the file, if it is missing, corrupted, or no algorithm loads it.
     """
     path = Path(path)
     if path.suffix != ".zip" and path.with_suffix(".zip").is_file():
@@ -173,15 +176,16 @@ def load_vecnormalize(path: str | Path):
 class SB3Policy:
     """An SB3 model (plus its observation normalisation) behind the controller protocol.
 
-    :param model: a loaded SB3 / sb3-contrib model.
-    :param vec_normalize: its ``VecNormalize`` (statistics only), or ``None``.
-    :param name: label in tables and plots.
-    :param n_stack: the model's frame stack (SB3's ``VecFrameStack`` over the normalised
-        observations, the ``frame_stack`` hyperparameter); ``None``: 1, or inferred from the
-        statistics (of one observation) against the model's input.
-    :param residual: the base controller of a residual policy (:class:`agents.residual.ResidualBase`,
-        the ``residual`` hyperparameter): the model observes the env's observation with the base's
-        action appended and its action is added to the base's; ``None``: a plain policy.
+    Args:
+        model: a loaded SB3 / sb3-contrib model.
+        vec_normalize: its ``VecNormalize`` (statistics only), or ``None``.
+        name: label in tables and plots.
+        n_stack: the model's frame stack (SB3's ``VecFrameStack`` over the normalised
+            observations, the ``frame_stack`` hyperparameter); ``None``: 1, or inferred from the
+            statistics (of one observation) against the model's input.
+        residual: the base controller of a residual policy (:class:`agents.residual.ResidualBase`,
+            the ``residual`` hyperparameter): the model observes the env's observation with the base's
+            action appended and its action is added to the base's; ``None``: a plain policy.
     """
 
     def __init__(
@@ -260,11 +264,14 @@ def load_policy(
 ) -> SB3Policy:
     """Load ``X.zip`` saved by ``train.py`` with its VecNormalize statistics, as a controller.
 
-    :param raw_obs: accept a model without statistics (raw observations), for one trained
-        without normalisation whose configuration does not say so.
-    :raises ValueError: naming the file, if the model or its statistics are missing, corrupted or
-        mismatched; missing statistics are fine only if the model's configuration says it was
-        trained without normalisation, or with ``raw_obs``.
+    Args:
+        raw_obs: accept a model without statistics (raw observations), for one trained
+            without normalisation whose configuration does not say so.
+
+    Raises:
+        ValueError: naming the file, if the model or its statistics are missing, corrupted or
+            mismatched; missing statistics are fine only if the model's configuration says it was
+            trained without normalisation, or with ``raw_obs``.
     """
     model, stats = load_model(path, algo=algo, device=device)
     if stats is None and not raw_obs and trained_normalized(path) is not False:

@@ -78,7 +78,8 @@ def ratio_summary(ratios: Iterable[float | None]) -> dict[str, float]:
     """The per-plant yardstick's summary (SPEC §9) of one controller's ratios
     ``time_to_usable / limit`` (``inf`` or ``None``: never usable on that plant).
 
-    :return: ``ratio_median``, ``ratio_p90`` (:func:`percentile` 50, 90), ``ratio_iqm`` (:func:`iqm`),
+    Returns:
+        ``ratio_median``, ``ratio_p90`` (:func:`percentile` 50, 90), ``ratio_iqm`` (:func:`iqm`),
         ``usable_fraction`` (the fraction of finite ratios), ``n_plants``; the ratios may be ``inf``.
     """
     x = _scores(ratios, "ratios")
@@ -109,7 +110,8 @@ def bootstrap_ci(
     on enough plants) are allowed: the interval's ends are then :func:`percentile` of the
     bootstrap distribution, ``inf`` where it is. One score gives the interval ``[score, score]``.
 
-    :return: ``{"value", "ci_low", "ci_high", "n"}`` (floats; ``inf`` possible, never NaN).
+    Returns:
+        ``{"value", "ci_low", "ci_high", "n"}`` (floats; ``inf`` possible, never NaN).
     """
     from scipy.stats import bootstrap
 

@@ -125,13 +125,15 @@ def residual_config(value: Any) -> dict[str, Any] | None:
 class ResidualBase:
     """The base controller of a residual policy, per env of a batch, and the composition.
 
-    :param env_id: the env the policy runs in (its registered kwargs updated with ``env_kwargs``
-        give the task, the nominal plant, the target speed, the sensors and ``informed``).
-    :param base: the baseline's name; base_kwargs: its design arguments.
-    :param scale: the policy's authority: ``a = clip(a_base + scale a_policy, -1, 1)``.
-
     Holds, per env, the episode's design and its memory (SB3's recurrent state of the base); an
     ``episode_start`` (or a batch of another size) designs anew from that env's observation.
+
+    Args:
+        env_id: the env the policy runs in (its registered kwargs updated with ``env_kwargs``
+            give the task, the nominal plant, the target speed, the sensors and ``informed``).
+        base: the baseline's name.
+        base_kwargs: its design arguments.
+        scale: the policy's authority: ``a = clip(a_base + scale a_policy, -1, 1)``.
     """
 
     n_extra = 1  #: entries appended to the observation (the base's action)
@@ -259,8 +261,9 @@ class ResidualBase:
     def actions(self, observation: np.ndarray, episode_start: np.ndarray | None = None) -> np.ndarray:
         """The base's actions ``(n,)`` (or a scalar for one observation) for raw observations.
 
-        :param episode_start: ``(n,)``; those envs start an episode (a new design, fresh memory).
-            A first call, or a batch of another size, starts every env.
+        Args:
+            episode_start: ``(n,)``; those envs start an episode (a new design, fresh memory).
+                A first call, or a batch of another size, starts every env.
         """
         obs = np.asarray(observation, dtype=np.float32)
         single = obs.ndim == 1

@@ -170,12 +170,13 @@ class _Design:
 class AdaptiveTracking(Controller):
     """Certainty-equivalence adaptive tracking (see the module docstring).
 
-    :param params: the design plant: the opening's and the first fit's guess (nominal when blind).
-    :param identify_at: the identification times [s], increasing, positive (``None``: :data:`IDENTIFY_AT`,
-        or :data:`IDENTIFY_AT_MEASURED` with ``measured``).
-    :param measured: whether ``params`` is the plant as measured (an informed env): the fit then
-        stays where the measurement puts the plant (:func:`measured_box`, the sensors' error bounds),
-        else within SPEC §9's spread.
+    Args:
+        params: the design plant: the opening's and the first fit's guess (nominal when blind).
+        identify_at: the identification times [s], increasing, positive (``None``: :data:`IDENTIFY_AT`,
+            or :data:`IDENTIFY_AT_MEASURED` with ``measured``).
+        measured: whether ``params`` is the plant as measured (an informed env): the fit then
+            stays where the measurement puts the plant (:func:`measured_box`, the sensors' error bounds),
+            else within SPEC §9's spread.
     """
 
     name = "adaptive"

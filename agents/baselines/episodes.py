@@ -22,9 +22,10 @@ def task_episode(
 ) -> tuple[Rollout, dict[str, float | None]]:
     """The rollout and yardsticks of one episode of ``controller`` on ``task``'s env.
 
-    :param target_angle: the move's target [degrees] (must match the controller's ``theta``).
-    :param params: the plant (nominal by default).
-    :param horizon: [s], the task's :meth:`~crane_env.tasks.base.Task.horizon` by default.
+    Args:
+        target_angle: the move's target [degrees] (must match the controller's ``theta``).
+        params: the plant (nominal by default).
+        horizon: [s], the task's :meth:`~crane_env.tasks.base.Task.horizon` by default.
     """
     from agents.evaluation import evaluate_controller
 

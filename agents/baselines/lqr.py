@@ -114,7 +114,8 @@ def lqr_gain(
     """The discrete LQR gain ``K`` ``(9,)`` in physical units: ``M_cmd - M0 = -K @ (z - z*, xi)``
     (with ``position``: the ninth state is the slew angle from the target, the move's).
 
-    :param log_weights: log10 of the 9 state weights and of ``r`` (:data:`WEIGHT_NAMES`).
+    Args:
+        log_weights: log10 of the 9 state weights and of ``r`` (:data:`WEIGHT_NAMES`).
     """
     w = np.asarray(log_weights, dtype=np.float64)
     if w.shape != (10,) or not np.all(np.isfinite(w)):
@@ -230,10 +231,12 @@ class LQRController(Controller):
     """The task's LQR (see the module docstring): ``M_cmd = M0 - K (z - z*, xi)`` with an
     anti-windup integrator (start-up, stop), or LQR tracking of the ramp's move (move), clipped to ``M_max``.
 
-    :param log_weights: LQR weights (``None``: the task's :data:`TASK_LOG_WEIGHTS`); ``"tune"``
-        re-tunes them for the design parameters with :func:`tune_lqr`.
-    :param observer: the Kalman filter in front of the gain (:func:`~agents.baselines.observer.observer_for`;
-        ``None``: with non-ideal ``sensors``); process_noise: its design knob.
+    Args:
+        log_weights: LQR weights (``None``: the task's :data:`TASK_LOG_WEIGHTS`); ``"tune"``
+            re-tunes them for the design parameters with :func:`tune_lqr`.
+        observer: the Kalman filter in front of the gain (:func:`~agents.baselines.observer.observer_for`;
+            ``None``: with non-ideal ``sensors``).
+        process_noise: the filter's design knob (:class:`~agents.baselines.observer.ProcessNoise`).
     """
 
     name = "lqr"
@@ -290,7 +293,8 @@ def lqr_law(K: np.ndarray, err: np.ndarray, xi: np.ndarray, p: CraneParams, dt: 
     Anti-windup by conditional integration: ``xi`` integrates the speed error only while the
     command is not saturated and the error is inside the integration ``zone`` [rad/s].
 
-    :return: ``M_cmd`` ``(n,)`` and the new integral ``(n, 1)``.
+    Returns:
+        ``M_cmd`` ``(n,)`` and the new integral ``(n, 1)``.
     """
     u = p.M0 - np.sum(err * K[..., :8], axis=-1) - K[..., 8] * xi
     u_sat = np.clip(u, -p.M_max, p.M_max)
@@ -362,7 +366,8 @@ def tune_lqr(
     not end within 0.5 % of ``omega*`` of its final speed counting as not usable. Search: random
     log-uniform weights (states ``10^-3..10^2``, ``r`` ``10^-1..10^5``), then ``n_refine`` rounds of Gaussian perturbations (0.3 decades) of the ten best.
 
-    :return: log10 weights (:data:`WEIGHT_NAMES`).
+    Returns:
+        log10 weights (:data:`WEIGHT_NAMES`).
     """
     omega = p.omega_star if omega is None else float(omega)
     kind = make_task(task)

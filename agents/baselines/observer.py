@@ -206,12 +206,13 @@ def _rate_masks(position: bool) -> tuple[np.ndarray, np.ndarray]:
 class KalmanObserver:
     """The steady-state Kalman filter of a full-state baseline (see the module docstring), batched over envs.
 
-    :param params: the design parameters (the controller's: nominal, or the measured plant).
-    :param target_speed: the task's reference speed [rad/s] (the observation's speed unit).
-    :param dt: control period [s].
-    :param task: the task (its start, its observation's extra entries).
-    :param sensors: the sensors' figures (noise, delay, rate filter).
-    :param process_noise: :class:`ProcessNoise` (``None``: :data:`DEFAULT_PROCESS_NOISE`).
+    Args:
+        params: the design parameters (the controller's: nominal, or the measured plant).
+        target_speed: the task's reference speed [rad/s] (the observation's speed unit).
+        dt: control period [s].
+        task: the task (its start, its observation's extra entries).
+        sensors: the sensors' figures (noise, delay, rate filter).
+        process_noise: :class:`ProcessNoise` (``None``: :data:`DEFAULT_PROCESS_NOISE`).
 
     Attributes:
         position: whether the state holds the angle from the target (``s = (beta, z)``).
@@ -300,12 +301,15 @@ class KalmanObserver:
     def estimate(self, k: np.ndarray, observation: np.ndarray, memory: np.ndarray, start: np.ndarray):
         """The current state estimates of a batch from its observations.
 
-        :param k: the control step of each env ``(n,)`` (0: the episode's first observation).
-        :param observation: ``(n, obs_dim)`` (an informed env's plant entries after them are ignored).
-        :param memory: ``(n, n_memory)``: the prior estimate of the state the new reading measures
-            (``s_(k-d)``), then the commands ``u_(k-d) .. u_(k-1)``.
-        :param start: ``(n, 9)`` the plant states read off the observations (the estimate of an episode's first).
-        :return: the estimates of the current states ``(n, 9)`` and the posterior estimates of the
+        Args:
+            k: the control step of each env ``(n,)`` (0: the episode's first observation).
+            observation: ``(n, obs_dim)`` (an informed env's plant entries after them are ignored).
+            memory: ``(n, n_memory)``: the prior estimate of the state the new reading measures
+                (``s_(k-d)``), then the commands ``u_(k-d) .. u_(k-1)``.
+            start: ``(n, 9)`` the plant states read off the observations (the estimate of an episode's first).
+
+        Returns:
+            the estimates of the current states ``(n, 9)`` and the posterior estimates of the
             measured states ``(n, n_s)`` (for :meth:`advance`).
         """
         d, n_s = self.delay, self.n_state
@@ -339,10 +343,13 @@ def observer_for(controller, use: bool | None = None, process_noise: ProcessNois
     """The :class:`KalmanObserver` of a full-state ``controller`` (:class:`agents.base.Controller`)
     for its sensors, design parameters, target speed and task, or ``None``.
 
-    :param use: ``None``: an observer when the sensors are not ideal; ``True``/``False``: always / never
-        (``False`` with realistic sensors: the state read off the noisy observation as it is).
-    :param process_noise: the filter's :class:`ProcessNoise` (only with an observer).
-    :raises ValueError: for a ``use`` that is not a bool or ``None``, or a ``process_noise`` without an observer.
+    Args:
+        use: ``None``: an observer when the sensors are not ideal; ``True``/``False``: always / never
+            (``False`` with realistic sensors: the state read off the noisy observation as it is).
+        process_noise: the filter's :class:`ProcessNoise` (only with an observer).
+
+    Raises:
+        ValueError: for a ``use`` that is not a bool or ``None``, or a ``process_noise`` without an observer.
     """
     if use is not None and not isinstance(use, (bool, np.bool_)):
         raise ValueError(f"observer must be True, False or None, got {use!r}")

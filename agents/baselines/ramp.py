@@ -102,9 +102,10 @@ def s_curve_commands(
     """Torque commands ``(K,)`` [N m] per control period of one S-curve: ``M0`` plus the excess
     :func:`scaled_excess` of :func:`s_curve_shape`.
 
-    :param omega: the reference speed (``p.omega_star`` by default).
-    :param speed_change: the rigid crane's speed change [rad/s]: ``+omega`` (the start-up, default),
-        ``-omega`` (the stop).
+    Args:
+        omega: the reference speed (``p.omega_star`` by default).
+        speed_change: the rigid crane's speed change [rad/s]: ``+omega`` (the start-up, default),
+            ``-omega`` (the stop).
 
     Raises:
         ValueError: if the profile would need more than ``M_max`` (``duration`` too short).
@@ -210,7 +211,8 @@ def move_commands(
     The peak speed is ``omega``, or lower when ``theta`` is too short for a cruise (the curves
     back to back, at the speed that covers ``theta``).
 
-    :return: the commands, the braking curve's start [s] and the peak speed [rad/s].
+    Returns:
+        the commands, the braking curve's start [s] and the peak speed [rad/s].
     """
     if not (math.isfinite(theta) and theta > 0):
         raise ValueError(f"the move's target angle theta must be positive and finite, got {theta!r}")
@@ -250,9 +252,10 @@ class Ramp(ScheduleController):
     * move: the S-curve up, a cruise, the braking S-curve with the same duration and edge
       (:func:`move_commands`).
 
-    :param duration: S-curve duration [s]; with ``edge``, tuned by :func:`tune_ramp` for the task
-        (and the move's ``theta``) when ``None``.
-    :param edge: fraction of the duration spent on each raised-cosine edge.
+    Args:
+        duration: S-curve duration [s]; with ``edge``, tuned by :func:`tune_ramp` for the task
+            (and the move's ``theta``) when ``None``.
+        edge: fraction of the duration spent on each raised-cosine edge.
     """
 
     name = "ramp"

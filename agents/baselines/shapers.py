@@ -224,10 +224,11 @@ class ShapedSpeedController(Controller):
     (:data:`PEAK_ITERATIONS`; the reference peaks of ZV, ZVD, EI at 90 degrees: 0.916, 0.966, 0.982
     ``omega*``).
 
-    :param kind: ``"zv"``, ``"zvd"`` or ``"ei"``.
-    :param bandwidth: speed-loop bandwidth [rad/s]: ``kp = J_tot bandwidth``, ``ki = kp bandwidth / 4``.
-    :param accel_fraction: the unshaped ramp's acceleration as a fraction of
-        ``(M_max - M0)/J_tot`` (speeding up; ``(M_max + M0)/J_tot`` braking: headroom for the feedback).
+    Args:
+        kind: ``"zv"``, ``"zvd"`` or ``"ei"``.
+        bandwidth: speed-loop bandwidth [rad/s]: ``kp = J_tot bandwidth``, ``ki = kp bandwidth / 4``.
+        accel_fraction: the unshaped ramp's acceleration as a fraction of
+            ``(M_max - M0)/J_tot`` (speeding up; ``(M_max + M0)/J_tot`` braking: headroom for the feedback).
     """
 
     n_memory = 1

@@ -34,10 +34,12 @@ from .optimal import PlanLimits, lp_plan
 class TrackingPlan(Controller):
     """The LP plan (under ``limits``, :class:`~agents.baselines.optimal.PlanLimits`) tracked by LQR feedback.
 
-    :param limits: the plan's limits (``None``: only the drive's).
-    :param log_weights: the LQR weights (``None``: the task's :data:`~agents.baselines.lqr.TASK_LOG_WEIGHTS`).
-    :param observer: the Kalman filter in front of the feedback (:func:`~agents.baselines.observer.observer_for`;
-        ``None``: with non-ideal ``sensors``); process_noise: its design knob.
+    Args:
+        limits: the plan's limits (``None``: only the drive's).
+        log_weights: the LQR weights (``None``: the task's :data:`~agents.baselines.lqr.TASK_LOG_WEIGHTS`).
+        observer: the Kalman filter in front of the feedback (:func:`~agents.baselines.observer.observer_for`;
+            ``None``: with non-ideal ``sensors``).
+        process_noise: the filter's design knob (:class:`~agents.baselines.observer.ProcessNoise`).
     """
 
     name = "tracking"
@@ -97,8 +99,9 @@ class RobustTracking(TrackingPlan):
     stiffness is what leaves ``tracking`` slow: given the true ``c``, its 12 slowest held-out plants
     of 100 fall from 1.7-2.9x their limit to 0.95x (11 of them).
 
-    :param limits: further plan limits (a :class:`~agents.baselines.optimal.PlanLimits` or dict); the
-        ``stiffness`` and ``stiffness_band`` default to :data:`ROBUST_STIFFNESS`, :data:`ROBUST_BAND`.
+    Args:
+        limits: further plan limits (a :class:`~agents.baselines.optimal.PlanLimits` or dict); the
+            ``stiffness`` and ``stiffness_band`` default to :data:`ROBUST_STIFFNESS`, :data:`ROBUST_BAND`.
     """
 
     name = "robust"

@@ -37,11 +37,14 @@ def batch_closed_loop(
     """Yardsticks ``{name: (n,)}`` of ``n`` closed loops ``M_cmd, mem = torque(k, x, mem)`` of ``task``
     (the start-up by default: from eq. 17), from the task's start, scored with the task's yardsticks.
 
-    :param torque: batched law: step index ``k``, task-frame states ``(n, 9)``, memory ``(n, n_memory)``.
-    :param horizon: [s]; the task's evaluation horizon by default (:data:`TUNING_HORIZON` for the start-up).
-    :param omega: the task's reference speed (``p.omega_star`` by default).
-    :param theta: the target angle [rad] (the move's).
-    :return: the yardsticks, plus ``final_speed_error``: ``|beta'/omega - final_speed|`` at the horizon.
+    Args:
+        torque: batched law: step index ``k``, task-frame states ``(n, 9)``, memory ``(n, n_memory)``.
+        horizon: [s]; the task's evaluation horizon by default (:data:`TUNING_HORIZON` for the start-up).
+        omega: the task's reference speed (``p.omega_star`` by default).
+        theta: the target angle [rad] (the move's).
+
+    Returns:
+        the yardsticks, plus ``final_speed_error``: ``|beta'/omega - final_speed|`` at the horizon.
     """
     plant = torque_drive_plant(p, dt)
     omega = p.omega_star if omega is None else float(omega)
@@ -68,8 +71,9 @@ FINAL_SPEED_TOL = 0.25 * metrics.SPEED_TOL
 def score(m: dict[str, np.ndarray], horizon: float = TUNING_HORIZON, converge: bool = False) -> np.ndarray:
     """The tuning objective: ``time_to_usable``, ``horizon`` when it is not reached.
 
-    :param converge: also count as not reached when the final speed error exceeds :data:`FINAL_SPEED_TOL`
-        (a controller with integral action must converge to the target, not just enter the band).
+    Args:
+        converge: also count as not reached when the final speed error exceeds :data:`FINAL_SPEED_TOL`
+            (a controller with integral action must converge to the target, not just enter the band).
     """
     s = np.nan_to_num(m["time_to_usable"], nan=horizon)
     return np.where(m["final_speed_error"] <= FINAL_SPEED_TOL, s, horizon) if converge else s
