@@ -1,4 +1,5 @@
-"""``python evaluate.py``: the same program as the installed ``slewcrane-evaluate`` (:mod:`agents.cli.evaluate`)."""
+"""``python evaluate.py``: the same program as the installed ``slewcrane-evaluate``
+(:mod:`agents.cli.evaluate`)."""
 
 import sys
 

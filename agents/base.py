@@ -9,9 +9,10 @@ evaluates them all.
 The classical controllers derive from :class:`Controller`: a torque law on the full plant
 state (reconstructed from the observation by :func:`crane_env.env.state_from_observation`, in
 the task frame: the move's angles from its target), designed for *design* parameters and a task
-(:mod:`crane_env.tasks`: the start-up by default, the stop, the move by a target angle), with its memory (step counter, integrators) carried in
-SB3's recurrent ``state`` argument -- ``None`` starts an episode, ``episode_start`` restarts
-individual envs of a batch -- so a controller object is stateless and may drive a batch.
+(:mod:`crane_env.tasks`: the start-up by default, the stop, the move by a target angle), with its memory (step
+counter, integrators) carried in SB3's recurrent ``state`` argument -- ``None`` starts an episode,
+``episode_start`` restarts individual envs of a batch -- so a controller object is stateless and may drive a
+batch.
 
 Every controller takes the sensors it will see (``sensors=``: ``"ideal"``, the default,
 ``"realistic"``, a :class:`~crane_env.sensors.SensorConfig` or a dict of its fields; SPEC §9). A
@@ -45,9 +46,9 @@ class Controller:
         dt: control period [s] (the env's).
         task: the task (a :class:`~crane_env.tasks.base.Task` or its name; the start-up by default).
         theta: the target angle [rad] (the move's; the open-loop plans need it).
-        sensors: the sensors the controller will see (ideal by default; :func:`crane_env.sensors.make_sensors`).
-            Open-loop controllers ignore them; the full-state ones put a :attr:`observer` in front of
-            their torque law when they are not ideal.
+        sensors: the sensors the controller will see (ideal by default;
+            :func:`crane_env.sensors.make_sensors`). Open-loop controllers ignore them; the full-state ones
+            put a :attr:`observer` in front of their torque law when they are not ideal.
     """
 
     #: Short name used in tables and plots.
@@ -198,7 +199,8 @@ class Controller:
         return {"name": self.name, "target_speed": self.target_speed, "task": self.task.name}
 
     def __repr__(self) -> str:
-        return f"{type(self).__name__}({', '.join(f'{k}={v!r}' for k, v in self.describe().items() if k != 'name')})"
+        args = ", ".join(f"{k}={v!r}" for k, v in self.describe().items() if k != "name")
+        return f"{type(self).__name__}({args})"
 
 
 class ScheduleController(Controller):

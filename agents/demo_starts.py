@@ -32,14 +32,16 @@ from agents.rl.config import EvalCase, env_kwargs_of, eval_cases
 #: The hyperparameter key (agents/hyperparams/*.yml) and its defaults.
 DEMO_KEY = "demo_starts"
 DEFAULTS = {"teacher": "optimal", "fraction": 0.5, "teacher_kwargs": None, "plants": 0}
-#: Seed of the first demonstration plant (``plants > 0``; evaluation plants use 10_000 on, held-out ones other seeds).
+#: Seed of the first demonstration plant (``plants > 0``; evaluation plants use 10_000 on, held-out ones other
+#: seeds).
 DEMO_PLANT_SEED = 90_000
 #: The teacher-free choice: states reached by random piecewise-constant commands ("exploring starts").
 RANDOM = "random"
 
 
 def demo_config(value: Any) -> dict[str, Any] | None:
-    """The ``demo_starts`` hyperparameter as ``{teacher, fraction, teacher_kwargs}`` (``None``/``False``: off).
+    """The ``demo_starts`` hyperparameter as ``{teacher, fraction, teacher_kwargs}`` (``None``/``False``:
+    off).
 
     ``teacher_kwargs`` go to the teacher's constructor, e.g. ``{limits: {offset: 1.2}}`` for the
     LP plan under a swing limit (:class:`agents.baselines.optimal.PlanLimits`).
@@ -130,7 +132,8 @@ def demo_library(
 def _teacher_states(
     env, cases: list, teacher: str, teacher_kwargs: dict[str, Any] | None
 ) -> list[np.ndarray]:
-    """The task-frame states of the teacher's episodes of ``cases`` (each on its plant) up to where each becomes usable."""
+    """The task-frame states of the teacher's episodes of ``cases`` (each on its plant) up to where each
+    becomes usable."""
     from agents.baselines import make_baseline
 
     out = []

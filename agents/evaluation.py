@@ -2,9 +2,9 @@
 
 * :func:`evaluate_controller` -- one episode of a controller (SB3 model or classical) on a plant,
   through the env of its task (:class:`crane_env.env.SlewCraneEnv` and the stop's and the move's)
-  with every RK4 substep recorded, scored by :func:`crane_env.metrics.yardsticks` (SPEC §4, §8). The direct-on-line start, which is not
-  torque-commanded, brings its own rollout (:meth:`agents.base.Controller.rollout`) and is
-  scored by the same function.
+  with every RK4 substep recorded, scored by :func:`crane_env.metrics.yardsticks` (SPEC §4, §8). The
+  direct-on-line start, which is not torque-commanded, brings its own rollout
+  (:meth:`agents.base.Controller.rollout`) and is scored by the same function.
 * :func:`run_evaluation` -- several controllers on one plant: ``metrics.json``, ``metrics.md`` and
   overlay plots in a folder (what ``evaluate.py`` and ``train.py`` write).
 * :func:`sweep` -- a robustness grid over ``m, l, l1, rho``: the controllers stay as designed
@@ -131,7 +131,8 @@ def evaluate_controller(
 
 
 def _mean_metrics(runs: Sequence[dict[str, float | None]]) -> dict[str, float | None]:
-    """Mean of each yardstick over episodes (over the episodes where it is defined), plus ``usable_fraction``."""
+    """Mean of each yardstick over episodes (over the episodes where it is defined), plus
+    ``usable_fraction``."""
     out: dict[str, float | None] = {}
     for key in runs[0]:
         vals = [r[key] for r in runs if r.get(key) is not None]
@@ -209,7 +210,8 @@ def _pyplot():
 
 
 def plot_rollouts(rollouts: Mapping[str, Rollout], out_dir: Path, max_points: int = 8000) -> list[Path]:
-    """PNGs overlaying every controller's channels (:data:`PLOT_CHANNELS`), one per channel plus ``overview.png``."""
+    """PNGs overlaying every controller's channels (:data:`PLOT_CHANNELS`), one per channel plus
+    ``overview.png``."""
     plt = _pyplot()
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
@@ -376,7 +378,8 @@ def sweep(
 
 
 def sweep_summary(rows: Sequence[Mapping[str, Any]]) -> dict[str, dict[str, float | None]]:
-    """Per controller: fraction of plants usable, worst and median ``time_to_usable``, worst residual offset."""
+    """Per controller: fraction of plants usable, worst and median ``time_to_usable``, worst residual
+    offset."""
     out: dict[str, dict[str, float | None]] = {}
     for c in dict.fromkeys(r["controller"] for r in rows):
         mine = [r for r in rows if r["controller"] == c]

@@ -193,7 +193,8 @@ def kickstart(
 
 
 def _fit(predict, X, Y, opt, cfg: dict[str, Any], rng: np.random.Generator) -> float:
-    """Mean squared error of ``predict(X)`` against ``Y``, minimised for ``cfg["epochs"]`` epochs; the last epoch's loss."""
+    """Mean squared error of ``predict(X)`` against ``Y``, minimised for ``cfg["epochs"]`` epochs; the last
+    epoch's loss."""
     import torch as th
 
     n, bs = len(X), int(cfg["batch_size"])

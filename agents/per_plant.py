@@ -1,4 +1,5 @@
-"""Per-plant evaluation (SPEC §9): every controller on held-out plants, each judged against its own plant's LP limit.
+"""Per-plant evaluation (SPEC §9): every controller on held-out plants, each judged against its own plant's LP
+limit.
 
 A random env (``SlewCraneRandom-v0``, the stop's and the move's) draws its plant at each reset;
 an informed one (``SlewCraneInformed-v0``, ...) also draws what the crane measures of it
@@ -280,9 +281,8 @@ def evaluate_plants(
     result.seconds = {n: 0.0 for n in rows}
     # (name, design params, w, theta) -> controller or its ValueError (blind designs are shared)
     designs: dict[tuple, Any] = {}
-    for k, plant in enumerate(
-        plants
-    ):  # plant by plant: its designs share their caches (the move's ramp and lqr, an LP plan)
+    # plant by plant: its designs share their caches (the move's ramp and lqr, an LP plan)
+    for k, plant in enumerate(plants):
         for name in rows:
             t0 = time.perf_counter()
             ctrl = (
@@ -385,9 +385,10 @@ def _describe(result: PerPlantResult) -> str:
     lims = result.limits
     return (
         f"{len(result.plants)} plants of {result.env_id} (reset seeds {seeds}), sensors: {result.sensors}; "
-        f"baselines designed from {design}. Each controller judged by time_to_usable / its plant's own LP limit "
-        f"(LP limits {lims.min():.2f}-{lims.max():.2f} s, median {np.median(lims):.2f} s); a plant where it never "
-        'becomes usable counts as infinitely slow (∞ here, null in metrics.json and listed under its "infinite" key).'
+        f"baselines designed from {design}. Each controller judged by time_to_usable / its plant's own "
+        f"LP limit (LP limits {lims.min():.2f}-{lims.max():.2f} s, median {np.median(lims):.2f} s); "
+        "a plant where it never becomes usable counts as infinitely slow (∞ here, null in metrics.json "
+        'and listed under its "infinite" key).'
     )
 
 
@@ -427,7 +428,8 @@ def write_report(
     notes = [_describe(result)]
     for name, idx in result.design_failures.items():
         notes.append(
-            f"{name}: no design on {len(idx)} plant(s) (counted as never usable): {result.failure_reasons[name]}"
+            f"{name}: no design on {len(idx)} plant(s) (counted as never usable): "
+            f"{result.failure_reasons[name]}"
         )
     timing = ", ".join(f"{k} {v:.1f} s" for k, v in result.seconds.items())
     if timing:

@@ -217,9 +217,8 @@ class ResidualBase:
             else np.asarray(observation, dtype=np.float64)[OBS_DIM : self.n_task_obs]
         )
 
-        def target(
-            q,
-        ) -> float:  # (at the episode's start: beta = 0, so the task frame's beta is -theta; rho: q's)
+        # (at the episode's start: beta = 0, so the task frame's beta is -theta; rho: q's)
+        def target(q) -> float:
             if not self.task.target_position:
                 return 0.0
             return math.pi / 2 if extra is None else float(-self.task.beta_from_extra(extra, q))

@@ -89,7 +89,9 @@ def _in_range(key: str, value: Any) -> None:
         hi is not None and (value >= hi if hi_open else value > hi)
     )
     if bad:
-        interval = f"{'(' if lo_open else '['}{lo if lo is not None else '-inf'}, {hi if hi is not None else 'inf'}{')' if hi_open or hi is None else ']'}"
+        left = f"{'(' if lo_open else '['}{lo if lo is not None else '-inf'}"
+        right = f"{hi if hi is not None else 'inf'}{')' if hi_open or hi is None else ']'}"
+        interval = f"{left}, {right}"
         raise ValueError(f"hyperparameter {key} must be in {interval}, got {value!r}")
 
 

@@ -102,7 +102,8 @@ def write_mp4(frames: Sequence[Image.Image], path: Path, fps: float) -> Path | N
 
 
 def check_video_settings(settings: Mapping[str, float], prefix: str = "video ") -> None:
-    """ValueError naming ``<prefix><key>`` for a setting (``seconds``, ``fps``, ``scale``) that is not a positive number."""
+    """ValueError naming ``<prefix><key>`` for a setting (``seconds``, ``fps``, ``scale``) that is not a
+    positive number."""
     for key, value in settings.items():
         if not (isinstance(value, (int, float)) and np.isfinite(value) and value > 0):
             raise ValueError(f"{prefix}{key} must be a positive number, got {value!r}")

@@ -24,7 +24,9 @@ from agents.rl.model import _activation
 
 #: Keys of the project's files that the Zoo has no counterpart for; dropped, with what is lost.
 DROPPED = {
-    "hold_load_init": "the fresh policy's mean action does not start at the torque that holds the load (SPEC §6)",
+    "hold_load_init": (
+        "the fresh policy's mean action does not start at the torque that holds the load (SPEC §6)"
+    ),
     "demo_starts": "every training episode starts from rest (none part-way through the LP plan)",
     "kickstart": "no imitation of a baseline before RL",
 }
@@ -81,7 +83,8 @@ def zoo_yaml(algo: str) -> str:
     header = (
         f"# RL Baselines3 Zoo hyperparameters for {algo}, generated from agents/hyperparams/{algo}.yml by\n"
         "# `python -m agents.zoo` (do not edit; a test checks it is up to date). Use:\n"
-        f"#   python -m rl_zoo3.train --algo {algo} --env SlewCrane-v0 --gym-packages crane_env -conf agents/hyperparams/zoo/{algo}.yml\n"
+        f"#   python -m rl_zoo3.train --algo {algo} --env SlewCrane-v0 --gym-packages crane_env -conf "
+        f"agents/hyperparams/zoo/{algo}.yml\n"
         "# Dropped (train.py only), and so lost under the Zoo:\n"
         f"{lost}\n"
         "# The Zoo also selects its best model by the evaluation reward, not by train.py's yardsticks.\n"

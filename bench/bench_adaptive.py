@@ -12,7 +12,8 @@ Per schedule: the median, 90th percentile and maximum of ``time_to_usable / limi
 where it is never usable counts as infinitely slow), the usable fraction, and the wall time per
 plant. Prints a markdown table and writes ``bench/results_adaptive.json`` (merged per env). Usage::
 
-    python bench/bench_adaptive.py [--env SlewCraneRandom-v0] [--plants 40] [--seed 2000000] [--schedules 0 1 2]
+    python bench/bench_adaptive.py [--env SlewCraneRandom-v0] [--plants 40] [--seed 2000000] \\
+        [--schedules 0 1 2]
 """
 
 from __future__ import annotations
@@ -104,7 +105,8 @@ def main(argv=None) -> int:
     print("| identify_at [s] | median | p90 | max | usable | s/plant |\n|---|---:|---:|---:|---:|---:|")
     for r in rows:
         print(
-            f"| {', '.join(f'{t:g}' for t in r['identify_at'])} | {r['ratio_median']:.3f} | {r['ratio_p90']:.3f} | "
+            f"| {', '.join(f'{t:g}' for t in r['identify_at'])} | {r['ratio_median']:.3f} | "
+            f"{r['ratio_p90']:.3f} | "
             f"{r['max']:.3f} | {r['usable_fraction']:.2f} | {r['seconds_per_plant']:.2f} |"
         )
     data = json.loads(args.out.read_text()) if args.out.exists() else {}

@@ -58,7 +58,8 @@ def main(argv: list[str] | None = None) -> int:
         results[f"move_{a:g}"] = measure("move", a)
     fmt = lambda v, f: "-" if v is None else format(v, f)  # noqa: E731
     print(
-        "| case | controller | time_to_usable [s] | LP limit [s] | ratio | residual sway [cm] | peak speed [omega*] |"
+        "| case | controller | time_to_usable [s] | LP limit [s] | ratio | residual sway [cm] "
+        "| peak speed [omega*] |"
     )
     print("|---|---|---:|---:|---:|---:|---:|")
     for case, r in results.items():
@@ -66,7 +67,8 @@ def main(argv: list[str] | None = None) -> int:
             ttu = c["time_to_usable"]
             print(
                 f"| {case} | {name} | {fmt(ttu, '.2f')} | {r['lp_limit_s']:.2f} | "
-                f"{fmt(None if ttu is None else ttu / r['lp_limit_s'], '.2f')} | {100 * c['residual_sway_m']:.2f} | "
+                f"{fmt(None if ttu is None else ttu / r['lp_limit_s'], '.2f')} | "
+                f"{100 * c['residual_sway_m']:.2f} | "
                 f"{fmt(c['peak_speed_over_omega'], '.4f')} |"
             )
     args.out.write_text(json.dumps(results, indent=2) + "\n")

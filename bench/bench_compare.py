@@ -85,7 +85,8 @@ def main(argv: list[str] | None = None) -> int:
     for k, (s, v) in best.items():
         print(f"{k:10} {s:22,.0f} {v:32,.0f}")
     print(
-        f"this / base: single {best['this'][0] / best['base'][0]:.3f}, vector {best['this'][1] / best['base'][1]:.3f}"
+        f"this / base: single {best['this'][0] / best['base'][0]:.3f}, vector "
+        f"{best['this'][1] / best['base'][1]:.3f}"
     )
     args.out.write_text(json.dumps({"base": args.base, "rounds": runs, "best": best}, indent=2))
     return 0

@@ -11,7 +11,8 @@
 Targets (the issue): single env >= 2x Acrobot-v1 (aim: CartPole-v1's rate); vector env >= CartPole's
 vector rate at 1024 envs. Prints a table and writes ``bench/results_env.json``. Usage::
 
-    python bench/bench_env.py [--steps 20000] [--vec-steps 800] [--repeats 3] [--burst 50] [--out bench/results_env.json]
+    python bench/bench_env.py [--steps 20000] [--vec-steps 800] [--repeats 3] [--burst 50] \\
+        [--out bench/results_env.json]
 
 The machine's other load disturbs the numbers: every rate is the best of ``--repeats`` runs (of
 bursts, for the vector envs); pin the process to one core (``taskset -c 1``) on a busy machine.

@@ -98,14 +98,16 @@ def main(argv: list[str] | None = None) -> int:
         f"(load average {load:.2f})"
     )
     print(
-        "| angle [deg] | plan [s] | LP limit [s] | / LP | terminal error | peak / omega* | total variation (LP's) "
-        "| new target's design [s] | plain LP [s wall] |"
+        "| angle [deg] | plan [s] | LP limit [s] | / LP | terminal error | peak / omega* "
+        "| total variation (LP's) | new target's design [s] | plain LP [s wall] |"
     )
     print("|---|---|---|---|---|---|---|---|---|")
     for r in rows:
         print(
-            f"| {r['angle_deg']:g} | {r['plan_s']:.2f} | {r['lp_limit_s']:.2f} | {r['over_lp']:.3f} | {r['terminal_error']:.1e} "
-            f"| {r['peak_speed_over_omega']:.4f} | {r['total_variation']:.1f} ({r['lp_total_variation']:.1f}) "
+            f"| {r['angle_deg']:g} | {r['plan_s']:.2f} | {r['lp_limit_s']:.2f} | {r['over_lp']:.3f} | "
+            f"{r['terminal_error']:.1e} "
+            f"| {r['peak_speed_over_omega']:.4f} | {r['total_variation']:.1f} "
+            f"({r['lp_total_variation']:.1f}) "
             f"| {r['design_new_target_s']:.3f} | {r['lp_plan_s_wall']:.1f} |"
         )
     args.out.write_text(json.dumps(out, indent=2) + "\n")

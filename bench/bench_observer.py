@@ -25,7 +25,8 @@ no saturation) on 60 plants of SlewCraneRandom-v0 (seeds 100-159): full state, t
 state predicted by the design model, and the Kalman filter for several ``swing`` values. Prints
 markdown tables and writes ``bench/results_observer.json``. Usage::
 
-    python bench/bench_observer.py [--plants 20] [--seed 1000] [--tasks start stop] [--sweep] [--linear] [--out ...]
+    python bench/bench_observer.py [--plants 20] [--seed 1000] [--tasks start stop] [--sweep] [--linear] \\
+        [--out ...]
 """
 
 from __future__ import annotations
@@ -120,7 +121,8 @@ def run(
 
 
 def summary(runs: list[dict]) -> dict:
-    """Usable fraction, median / 90th percentile of the ratio (never usable: infinite), median torque-rate integral."""
+    """Usable fraction, median / 90th percentile of the ratio (never usable: infinite), median torque-rate
+    integral."""
     r = np.array([np.inf if x["ratio"] is None else x["ratio"] for x in runs])
 
     def pct(q: float) -> float | None:
@@ -187,13 +189,15 @@ def table(task: str, r: dict) -> str:
             f"| {key} | {fmt(n['time_to_usable'], '.2f')} | {n['torque_rate_integral'] / 1e6:.2f} | "
             f"{b['usable_fraction']:.2f} | {fmt(b['median_ratio'], '.2f')} / {fmt(b['p90_ratio'], '.2f')} | "
             f"{b['median_torque_rate_integral'] / 1e6:.2f} | {i['usable_fraction']:.2f} | "
-            f"{fmt(i['median_ratio'], '.2f')} / {fmt(i['p90_ratio'], '.2f')} | {i['median_torque_rate_integral'] / 1e6:.2f} |"
+            f"{fmt(i['median_ratio'], '.2f')} / {fmt(i['p90_ratio'], '.2f')} | "
+            f"{i['median_torque_rate_integral'] / 1e6:.2f} |"
         )
     return "\n".join(lines)
 
 
 def sweep() -> list[dict]:
-    """The process-noise grid on the start-up (:data:`SWEEP_TORQUE` x :data:`SWEEP_RATE`, plants :data:`SWEEP_SEEDS`)."""
+    """The process-noise grid on the start-up (:data:`SWEEP_TORQUE` x :data:`SWEEP_RATE`, plants
+    :data:`SWEEP_SEEDS`)."""
     plants = draw_plants("start", SWEEP_SEEDS)
     rows = []
     for tq, rate in itertools.product(SWEEP_TORQUE, SWEEP_RATE):
@@ -220,7 +224,8 @@ def lqg_radius(
     """The spectral radius of the linearised LQR start-up loop on ``plant`` with one period of delay:
     the estimate ``s_k = F post + B u_(k-1)``, ``post = (I - LC) s_(k-1) + LC z_(k-1)`` (the filter's
     update on the delayed reading of the true ``z``; ``LC = I``: the delayed state read exactly),
-    ``u_k = -K (s_k, xi_k)``, ``xi+ = xi + dt s_k[beta']``; the state ``(z, z_(k-1), s_(k-1), u_(k-1), xi)``."""
+    ``u_k = -K (s_k, xi_k)``, ``xi+ = xi + dt s_k[beta']``; the state
+    ``(z, z_(k-1), s_(k-1), u_(k-1), xi)``."""
     m = relative_model(plant, None, dt)
     n = 8
     z, zp, sp, up, xi = slice(0, n), slice(n, 2 * n), slice(2 * n, 3 * n), 3 * n, 3 * n + 1
@@ -291,8 +296,8 @@ def main(argv: list[str] | None = None) -> int:
     if args.sweep:
         results["sweep"] = sweep()
         print(
-            "| process noise (torque, rate) | controller | nominal ttu [s] | nominal TRI [MN m] | blind usable | "
-            "blind median ratio | informed usable | informed median ratio |"
+            "| process noise (torque, rate) | controller | nominal ttu [s] | nominal TRI [MN m] "
+            "| blind usable | blind median ratio | informed usable | informed median ratio |"
         )
         print("|---|---|---:|---:|---:|---:|---:|---:|")
         for row in results["sweep"]:
@@ -301,8 +306,9 @@ def main(argv: list[str] | None = None) -> int:
                 v = row[key]
                 print(
                     f"| {pn['torque']}, {pn['rate']} | {key} | {v['nominal']['time_to_usable']} | "
-                    f"{v['nominal']['torque_rate_integral'] / 1e6:.2f} | {v['blind']['usable_fraction']:.2f} | "
-                    f"{v['blind']['median_ratio']} | {v['informed']['usable_fraction']:.2f} | {v['informed']['median_ratio']} |"
+                    f"{v['nominal']['torque_rate_integral'] / 1e6:.2f} | {v['blind']['usable_fraction']:.2f} "
+                    f"| {v['blind']['median_ratio']} | {v['informed']['usable_fraction']:.2f} "
+                    f"| {v['informed']['median_ratio']} |"
                 )
     if args.linear:
         results["linear"] = linear()

@@ -90,9 +90,15 @@ def run(seconds: float) -> dict:
         "rates": [{"what": w, "batch": b, "calls_per_s": c, "state_steps_per_s": s} for w, b, c, s in rows],
         "direct_start_30s": {"simulate_s": t_sim, "reproduce_paper_s": t_paper, "rk4_steps": 30000},
         "notes": {
-            "rk4_substep": f"rk4_step(torque_drive_rhs) with h = {h} s, one call = one substep of the whole batch",
-            "affine_control_step": f"TorqueDrivePlant.step: {plant.n_sub} RK4 substeps ({plant.dt} s) as one affine map",
-            "direct_start_30s": "simulate_direct_start(p, 30, 1e-3) alone, and reproduce_paper (+ CSV + 8 PNGs)",
+            "rk4_substep": (
+                f"rk4_step(torque_drive_rhs) with h = {h} s, one call = one substep of the whole batch"
+            ),
+            "affine_control_step": (
+                f"TorqueDrivePlant.step: {plant.n_sub} RK4 substeps ({plant.dt} s) as one affine map"
+            ),
+            "direct_start_30s": (
+                "simulate_direct_start(p, 30, 1e-3) alone, and reproduce_paper (+ CSV + 8 PNGs)"
+            ),
         },
         "machine": {
             "python": platform.python_version(),
@@ -115,7 +121,8 @@ def main(argv: list[str] | None = None) -> int:
         print(f"{r['what']:<22}{r['batch']:>6}{r['calls_per_s']:>14,.0f}{r['state_steps_per_s']:>16,.0f}")
     d = res["direct_start_30s"]
     print(
-        f"direct start 30 s @ 1 ms: simulate {d['simulate_s']:.2f} s, reproduce_paper {d['reproduce_paper_s']:.2f} s"
+        f"direct start 30 s @ 1 ms: simulate {d['simulate_s']:.2f} s, reproduce_paper "
+        f"{d['reproduce_paper_s']:.2f} s"
     )
     args.out.write_text(json.dumps(res, indent=2) + "\n")
     print(f"wrote {args.out}")

@@ -1,7 +1,8 @@
-"""Robust agents (issue "Robust anti-sway"): per training seed, the per-plant yardstick on held-out plants, over seeds the IQM.
+"""Robust agents (issue "Robust anti-sway"): per training seed, the per-plant yardstick on held-out plants,
+over seeds the IQM.
 
     python bench/bench_robust.py --envs SlewCraneRandom-v0 SlewCraneInformed-v0 --seeds 0 1 2
-    python bench/bench_robust.py --envs SlewCraneInformed-v0 --seeds 0 1 2 --no-train   # evaluate existing runs only
+    python bench/bench_robust.py --envs SlewCraneInformed-v0 --seeds 0 1 2 --no-train   # existing runs only
     python bench/bench_robust.py --envs SlewCraneStopRandom-v0 --seeds 0 --plants 30        # a quicker look
 
 For each env and seed it trains (unless ``runs/robust_<env>_<seed>`` already has ``best_model.zip``)
@@ -11,11 +12,11 @@ For each env and seed it trains (unless ``runs/robust_<env>_<seed>`` already has
 
 * on ``--plants`` (100) held-out plants drawn with ``--plant-seed`` (1000000 on: seeds training
   never uses; its envs are seeded from the run's seed, its best-model evaluations draw their
-  plants at ``10000 + 100 seed + k``, :func:`agents.rl.eval_plants`) under ``--sensors`` (realistic): per seed the
-  policy's ``ratio_median``, ``ratio_p90``, ``ratio_iqm``, ``usable_fraction`` (of ``time_to_usable``
-  over each plant's own LP limit) against every baseline of the env's task (designed from nominal for
-  a blind env, from the measured plant for an informed one; evaluated once, on the same plants, with
-  the same sensors and noise);
+  plants at ``10000 + 100 seed + k``, :func:`agents.rl.eval_plants`) under ``--sensors`` (realistic): per seed
+  the policy's ``ratio_median``, ``ratio_p90``, ``ratio_iqm``, ``usable_fraction`` (of ``time_to_usable`` over
+  each plant's own LP limit) against every baseline of the env's task (designed from nominal for a blind env,
+  from the measured plant for an informed one; evaluated once, on the same plants, with the same sensors and
+  noise);
 * on the nominal plant with ideal sensors (the move at 90 degrees): the ratio to its LP limit;
 * the issue's bars per seed (:data:`BARS`); over the seeds, the interquartile mean of each figure
   with its bootstrap 95 % confidence interval (:func:`agents.reporting.bootstrap_ci`);
@@ -70,7 +71,8 @@ def nominal_options(task) -> dict:
 
 
 def judge(row: dict, baselines: dict, informed: bool) -> dict:
-    """The bars of one seed's ``row`` (its summary plus ``nominal_ratio``) against ``baselines``' summaries."""
+    """The bars of one seed's ``row`` (its summary plus ``nominal_ratio``) against ``baselines``'
+    summaries."""
     bars = BARS["informed" if informed else "blind"]
     below = {name: {k: row[k] < b[k] for k in bars["beats_on"]} for name, b in baselines.items()}
     checks = {
@@ -142,22 +144,27 @@ def _fmt(v, spec=".2f") -> str:
 
 def print_env(res: dict) -> None:
     print(
-        f"\n## {res['env_id']}: {res['plants']} held-out plants (seed {res['plant_seed']}), sensors {res['sensors']}\n"
+        f"\n## {res['env_id']}: {res['plants']} held-out plants (seed {res['plant_seed']}), sensors "
+        f"{res['sensors']}\n"
     )
     print(
-        "| row | ratio median | ratio p90 | ratio IQM | usable | nominal ratio | train wall [s] | steps/s | meets the bars |"
+        "| row | ratio median | ratio p90 | ratio IQM | usable | nominal ratio | train wall [s] | steps/s "
+        "| meets the bars |"
     )
     print("|---|---:|---:|---:|---:|---:|---:|---:|---|")
     for s in res["seeds"]:
         failed = [k for k, ok in s["checks"].items() if not ok]
         print(
-            f"| seed {s['seed']} | {_fmt(s['ratio_median'])} | {_fmt(s['ratio_p90'])} | {_fmt(s['ratio_iqm'])} "
+            f"| seed {s['seed']} | {_fmt(s['ratio_median'])} | {_fmt(s['ratio_p90'])} | "
+            f"{_fmt(s['ratio_iqm'])} "
             f"| {s['usable_fraction']:.2f} | {_fmt(s['nominal_ratio'])} | {_fmt(s['wall_time_s'], '.0f')} "
-            f"| {_fmt(s['steps_per_s'], '.0f')} | {'yes' if s['meets_bars'] else 'no: ' + ', '.join(failed)} |"
+            f"| {_fmt(s['steps_per_s'], '.0f')} "
+            f"| {'yes' if s['meets_bars'] else 'no: ' + ', '.join(failed)} |"
         )
     for f, ci in res["over_seeds"].items():
         print(
-            f"| IQM over seeds: {f} | {_fmt(ci['value'])} [{_fmt(ci['ci_low'])}, {_fmt(ci['ci_high'])}] | | | | | | | |"
+            f"| IQM over seeds: {f} | {_fmt(ci['value'])} [{_fmt(ci['ci_low'])}, {_fmt(ci['ci_high'])}] "
+            "| | | | | | | |"
         )
     for name, b in res["baselines"].items():
         print(

@@ -78,11 +78,13 @@ def main(argv: list[str] | None = None) -> int:
     )
 
     print(
-        f"LP limit {limit:.2f} s, target {TARGET_OVER_LP}x = {target:.2f} s; direct start t95 {direct['t95']:.2f} s; "
+        f"LP limit {limit:.2f} s, target {TARGET_OVER_LP}x = {target:.2f} s; direct start t95 "
+        f"{direct['t95']:.2f} s; "
         f"speed limits at {when:.2f} s"
     )
     print(
-        "| plan | floor | time_to_usable [s] | / LP limit | t95 [s] | lowest speed after [omega*] | loses to direct on |"
+        "| plan | floor | time_to_usable [s] | / LP limit | t95 [s] | lowest speed after [omega*] "
+        "| loses to direct on |"
     )
     print("|---|---|---|---|---|---|---|")
     for name, r in rows.items():

@@ -154,8 +154,9 @@ def main(argv: list[str] | None = None) -> int:
     for env_id, runs in results.items():
         print(f"\n## {env_id}\n")
         print(
-            "| seed | command wall [s] | steps/s | angle [deg] | time_to_usable [s] | LP limit [s] | / LP | bar "
-            "| peak speed / omega* | residual [m] | loses to direct on | direct usable | meets the bars |"
+            "| seed | command wall [s] | steps/s | angle [deg] | time_to_usable [s] | LP limit [s] | / LP "
+            "| bar | peak speed / omega* | residual [m] | loses to direct on | direct usable "
+            "| meets the bars |"
         )
         print("|---|---|---|---|---|---|---|---|---|---|---|---|---|")
         for r in runs:
@@ -163,9 +164,12 @@ def main(argv: list[str] | None = None) -> int:
                 p = row["policy"]
                 lost = [k for k, ok in row["beats_direct"].items() if not ok]
                 print(
-                    f"| {r.get('seed', '-')} | {_fmt(r.get('command_wall_s'), '.0f')} | {_fmt(r.get('steps_per_s'), '.0f')} "
-                    f"| {_fmt(row['angle_deg'], '.0f')} | {_fmt(p['time_to_usable'])} | {row['lp_limit_s']:.2f} "
-                    f"| {_fmt(row['time_to_usable_over_lp'])} | {row['bar']} | {_fmt(row.get('peak_speed_over_omega'), '.3f')} "
+                    f"| {r.get('seed', '-')} | {_fmt(r.get('command_wall_s'), '.0f')} | "
+                    f"{_fmt(r.get('steps_per_s'), '.0f')} "
+                    f"| {_fmt(row['angle_deg'], '.0f')} | {_fmt(p['time_to_usable'])} | "
+                    f"{row['lp_limit_s']:.2f} "
+                    f"| {_fmt(row['time_to_usable_over_lp'])} | {row['bar']} | "
+                    f"{_fmt(row.get('peak_speed_over_omega'), '.3f')} "
                     f"| {max(p['residual_d_g'], p['residual_d_p']):.3f} | {', '.join(lost) or '-'} "
                     f"| {'yes' if row['direct_usable'] else 'no'} | {'yes' if row['meets_bars'] else 'no'} |"
                 )

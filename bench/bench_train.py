@@ -3,15 +3,15 @@
     python bench/bench_train.py --seeds 0 1 2            # train what is missing, then summarise
     python bench/bench_train.py --seeds 0 1 2 --no-train # summarise existing run folders only
     python bench/bench_train.py --algos a2c sac td3 --seeds 0
-    python bench/bench_train.py --env SlewCraneStop-v0 --seeds 0 1 2   # another task (bench/bench_tasks.py: its bars)
+    python bench/bench_train.py --env SlewCraneStop-v0 --seeds 0 1 2   # another task (bars: bench_tasks.py)
 
 For each algorithm and seed it runs (unless the run folder already has ``summary.yml``) the
 default command, ``python train.py --algo A --seed S``, timing the whole command (training and
-the final evaluation; kept in the run folder's ``bench_command.json``), then reads the run's ``summary.yml`` (wall time,
-steps/s) and ``metrics.json`` (the best model against every baseline, SPEC §4 yardsticks over
-40 s) and prints, per seed: time_to_usable against the LP limit (SPEC §4) and whether the policy
-beats the direct start on every yardstick (lower is better for each; t95 and time_to_usable
-count as beaten when the direct start never reaches them). Writes ``bench/results_train.json``.
+the final evaluation; kept in the run folder's ``bench_command.json``), then reads the run's ``summary.yml``
+(wall time, steps/s) and ``metrics.json`` (the best model against every baseline, SPEC §4 yardsticks over
+40 s) and prints, per seed: time_to_usable against the LP limit (SPEC §4) and whether the policy beats the
+direct start on every yardstick (lower is better for each; t95 and time_to_usable count as beaten when the
+direct start never reaches them). Writes ``bench/results_train.json``.
 """
 
 from __future__ import annotations

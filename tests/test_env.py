@@ -433,7 +433,7 @@ def test_out_of_range_actions_are_clipped():
     assert a.step([0.2])[0] is not None  # array-likes of shape (1,) are accepted
 
 
-# --------------------------------------------------------------------------- the reward ranks starts like the yardsticks
+# ---------------------------------------------------------------- the reward ranks starts like the yardsticks
 def zero_residual_plan(p, K: int, dt: float = 0.05) -> np.ndarray | None:
     """A start that ends at rest relative to the jib at omega* after K steps: linear programming over
     the plant's affine map (minimum total variation of the command, |M_cmd| <= M_max)."""

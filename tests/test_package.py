@@ -83,7 +83,8 @@ def test_wheel_installs_and_runs_outside_the_checkout(tmp_path):
     env.update(MPLBACKEND="Agg", PATH=f"{bindir}{os.pathsep}{env.get('PATH', '')}")
 
     code = (
-        "import gymnasium as gym, crane_env, agents.baselines, agents.cli; gym.make('SlewCrane-v0').reset(seed=0); "
+        "import gymnasium as gym, crane_env, agents.baselines, agents.cli; "
+        "gym.make('SlewCrane-v0').reset(seed=0); "
         "from agents.policy import shipped_model; print(crane_env.__file__); print(shipped_model())"
     )
     out = _run([python, "-c", code], work, env).stdout.split()

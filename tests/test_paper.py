@@ -98,7 +98,8 @@ def test_peaks_reproduce_the_measured_start(reproduction):
 
 def test_direct_start_physics(reproduction):
     """What the paper's start shows: the drive peaks near ~190 kN m (not the ~300 kN m Mn would give),
-    the motor overshoots synchronous speed, the transmission amplifies the torque, speeds oscillate about omega*."""
+    the motor overshoots synchronous speed, the transmission amplifies the torque, speeds oscillate about
+    omega*."""
     _, result, _ = reproduction
     pk = {k: v["peak"] for k, v in result["peaks"].items()}
     assert 1.5e5 < pk["drive_torque"] < 2.2e5

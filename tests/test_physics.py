@@ -14,7 +14,8 @@ from crane_env.simulate import Rollout, torque_drive_plant
 P = CraneParams()
 #: SPEC §2: linear natural frequencies at the defaults, drive torque held constant [rad/s].
 SPEC_FREQUENCIES = np.array([0.0, 1.080, 3.761, 4.976])
-#: A direct start long enough to contain every peak of the paper's start (the last, motor speed, is at ~7.6 s).
+#: A direct start long enough to contain every peak of the paper's start (the last, motor speed, is at
+#: ~7.6 s).
 T_REF = 10.0
 #: The torque-drive plant's default RK4 substep [s] (CONTROL_DT / N_SUBSTEPS).
 H_SUB = 0.005

@@ -221,7 +221,7 @@ def test_target_angle_is_an_option_of_the_move_only():
         make_task("brake")
 
 
-# --------------------------------------------------------------------------- the LP limit, the direct baselines
+# ------------------------------------------------------------------------- the LP limit, the direct baselines
 @pytest.mark.parametrize(
     "name, deg, free_ends",
     [

@@ -365,7 +365,8 @@ def test_training_reward_keeps_the_anti_sway_optimum_and_punishes_swinging_at_sp
 
 
 def test_subproc_workers_find_the_env():
-    """SubprocVecEnv's workers start fresh (forkserver): the id ``crane_env:SlewCrane-v0`` registers the env there."""
+    """SubprocVecEnv's workers start fresh (forkserver): the id ``crane_env:SlewCrane-v0`` registers the env
+    there."""
     venv = rl.make_vec_env("SlewCrane-v0", 2, "subproc", seed=0)
     try:
         assert venv.reset().shape == (2, 11)

@@ -1,4 +1,5 @@
-"""``evaluate.py --video``: a GIF (and an MP4 where imageio-ffmpeg is) per controller, next to the direct start."""
+"""``evaluate.py --video``: a GIF (and an MP4 where imageio-ffmpeg is) per controller, next to the direct
+start."""
 
 from __future__ import annotations
 

@@ -58,7 +58,8 @@ def test_zoo_file_has_only_what_the_zoo_reads():
 def test_rl_zoo_trains_on_the_shipped_file(tmp_path):
     pytest.importorskip(
         "rl_zoo3",
-        reason="rl-zoo3 not installed (not in requirements.lock: it would move the pillow and python-dateutil pins)",
+        reason="rl-zoo3 not installed (not in requirements.lock: it would move the pillow and "
+        "python-dateutil pins)",
     )
     cmd = [
         sys.executable,

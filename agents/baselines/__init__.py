@@ -14,7 +14,8 @@ lqr         full-state LQR with anti-windup integral action (start, stop); LQR t
 optimal     the LP's time-optimal zero-residual plan of the task (the physical limit), :class:`OptimalPlan`
 tracking    the task's LP plan (under swing/load limits) with LQR feedback around it, :class:`TrackingPlan`
 robust      ``tracking`` with a plan that stands the unmeasured stiffness (+-20 %), :class:`RobustTracking`
-adaptive    identifies the plant while it moves, re-plans and tracks (start, stop; SPEC §9), :class:`AdaptiveTracking`
+adaptive    identifies the plant while it moves, re-plans and tracks (start, stop; SPEC §9),
+            :class:`AdaptiveTracking`
 ==========  ==========================================================================
 
 Each is built for *design* parameters (nominal by default) and a task (``task=``, the start-up by

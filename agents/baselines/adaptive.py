@@ -97,7 +97,8 @@ def predicted_readings(
 
 
 def spread_box() -> dict[str, tuple[float, float]]:
-    """SPEC §9's spread of :data:`IDENTIFIED` (:func:`crane_env.task.default_param_ranges`): a blind fit's bounds."""
+    """SPEC §9's spread of :data:`IDENTIFIED` (:func:`crane_env.task.default_param_ranges`): a blind fit's
+    bounds."""
     ranges = default_param_ranges(DEFAULT_PARAMS)
     return {n: ranges[n] for n in IDENTIFIED}
 
@@ -152,7 +153,8 @@ def fit_plant(
 
 
 class _Design:
-    """A re-plan: the fitted plant, its plan from ``x0`` at step ``k0`` as a reference, its LQR gain, its filter."""
+    """A re-plan: the fitted plant, its plan from ``x0`` at step ``k0`` as a reference, its LQR gain, its
+    filter."""
 
     def __init__(
         self, ctrl: AdaptiveTracking, p: CraneParams, x0: np.ndarray, delay: int, guess: float = 0.0
@@ -222,10 +224,10 @@ class AdaptiveTracking(Controller):
         # (the design plant's filter for these sensors: its sizes are the largest kept)
         ob = self.opening.observer
         n_filter, n_post = (0, 0) if ob is None else (ob.n_memory, ob.n_state)
-        # memory: the opening's state | readings (n_history, 6) | commands (n_history) | fit (6) | x0 (9) | k0 |
-        # the filter's memory before its last estimate | that estimate's posterior | the last command [N m]
-        # (the filter advances by it at the next step: :meth:`with_command` may replace it first)
-        # | the readings' delay the first fit found [control periods]
+        # memory: the opening's state | readings (n_history, 6) | commands (n_history) | fit (6) | x0 (9) | k0
+        # | the filter's memory before its last estimate | that estimate's posterior | the last command [N m]
+        # (the filter advances by it at the next step: :meth:`with_command` may replace it first) | the
+        # readings' delay the first fit found [control periods]
         sizes = [
             self._opening_size,
             self.n_history * N_READINGS,
@@ -269,7 +271,8 @@ class AdaptiveTracking(Controller):
         return self._designs[key]
 
     def _identify(self, k: int, obs: np.ndarray, mem: np.ndarray) -> None:
-        """Fit the plant to the readings ``0..k``, estimate the state at ``k``, store the new design in ``mem``."""
+        """Fit the plant to the readings ``0..k``, estimate the state at ``k``, store the new design in
+        ``mem``."""
         s = self._slices
         readings = mem[s["readings"]].reshape(self.n_history, N_READINGS)[: k + 1]
         commands = mem[s["commands"]][:k]

@@ -109,7 +109,8 @@ class RelativeModel:
 def relative_model(
     p: CraneParams, omega: float | None = None, dt: float = CONTROL_DT, n_sub: int = N_SUBSTEPS
 ) -> RelativeModel:
-    """The :class:`RelativeModel` of parameters ``p`` (cached), target speed ``omega`` (default ``omega*``)."""
+    """The :class:`RelativeModel` of parameters ``p`` (cached), target speed ``omega`` (default
+    ``omega*``)."""
     omega = p.omega_star if omega is None else float(omega)
     aff = torque_drive_plant(p, dt, n_sub).affine
     W = _T @ aff.Phi @ _T_INV

@@ -28,10 +28,10 @@ with every error in units of its SPEC §4 tolerance (speeds 2 % of ``omega*``, o
 With ideal sensors it reads the state off the observation with its *design* parameters
 (:func:`~crane_env.task.state_from_observation`); with non-ideal ones (``sensors=``, SPEC §9) a
 steady-state Kalman filter of the same design model estimates it (LQG,
-:mod:`~agents.baselines.observer`). Either way the state is in the design's units: the move's observation gives the
-remaining arc length ``rho (theta - beta)``, so a plant whose outreach ``rho`` differs from the
-design's misreads the angle still to go by as much (10 % of a 90-degree move is 9 degrees), and
-the angle feedback acts on the misread error until the crane is near the target.
+:mod:`~agents.baselines.observer`). Either way the state is in the design's units: the move's observation
+gives the remaining arc length ``rho (theta - beta)``, so a plant whose outreach ``rho`` differs from the
+design's misreads the angle still to go by as much (10 % of a 90-degree move is 9 degrees), and the angle
+feedback acts on the misread error until the crane is near the target.
 
 Weights: an LQR regulating from a start 50 tolerances away is dominated by saturation, so
 textbook weights (SPEC §6: ~7 s) are far from what the structure can do. :func:`tune_lqr`
@@ -62,7 +62,8 @@ from .tuning import batch_closed_loop, score
 #: Names of the weighted quantities (the relative coordinates, the ninth state -- the speed
 #: error's integral, or the move's angle from the target -- and the torque).
 WEIGHT_NAMES = ("alpha-beta", "beta-phi", "phi-psi", "alpha_d", "beta_d", "phi_d", "psi_d", "M", "xi", "r")
-#: The integrator runs only while the speed error is within this fraction of the target (conditional integration).
+#: The integrator runs only while the speed error is within this fraction of the target (conditional
+#: integration).
 INTEGRATION_ZONE = 5 * SPEED_TOL
 #: The tuning scores a design on the design plant changed by these factors, one parameter at a time:
 #: ``M0`` -+20 % (the unknown resisting torque the integral action exists for) and -+10 % on the
@@ -72,7 +73,8 @@ TUNING_VARIATIONS = (
     ("M0", 1.2),
     *((n, f) for n in ("m", "l", "l1", "rho") for f in (0.9, 1.1)),
 )
-#: log10 of the weights in :data:`WEIGHT_NAMES` order, from ``tune_lqr(CraneParams(), seed=0)`` (the start-up).
+#: log10 of the weights in :data:`WEIGHT_NAMES` order, from ``tune_lqr(CraneParams(), seed=0)`` (the
+#: start-up).
 DEFAULT_LOG_WEIGHTS = (0.88, 1.27, 0.95, -0.42, -0.32, 0.72, 0.54, 1.84, -1.12, 1.66)
 #: The stop's, from ``tune_lqr(CraneParams(), seed=0, task="stop")`` (78-108 s on this 2-core machine under
 #: load): 3.65 s to usable on the nominal plant, against 4.9 s with the start-up's weights.
@@ -214,7 +216,8 @@ def track_law(
 
 
 def move_reference(p: CraneParams, omega: float, theta: float, dt: float) -> Reference:
-    """The LQR move's reference: the ``ramp`` baseline's move (:class:`~agents.baselines.ramp.Ramp`) on ``p``."""
+    """The LQR move's reference: the ``ramp`` baseline's move (:class:`~agents.baselines.ramp.Ramp`) on
+    ``p``."""
     from .ramp import Ramp
 
     ramp = Ramp(p, target_speed=omega, dt=dt, task="move", theta=theta)
@@ -359,12 +362,14 @@ def tune_lqr(
     task: str = "start",
     theta: float = 0.0,
 ) -> tuple[float, ...]:
-    """Search the LQR weights for the fastest ``task`` (the move's by ``theta`` [rad]) on the design plant ``p``.
+    """Search the LQR weights for the fastest ``task`` (the move's by ``theta`` [rad]) on the design plant
+    ``p``.
 
     The gain is always computed from the design plant's model; the score of a design is its worst
     ``time_to_usable`` over :func:`tuning_plants` (min-max tuning, :func:`_scores`), a run that does
     not end within 0.5 % of ``omega*`` of its final speed counting as not usable. Search: random
-    log-uniform weights (states ``10^-3..10^2``, ``r`` ``10^-1..10^5``), then ``n_refine`` rounds of Gaussian perturbations (0.3 decades) of the ten best.
+    log-uniform weights (states ``10^-3..10^2``, ``r`` ``10^-1..10^5``), then ``n_refine`` rounds of Gaussian
+    perturbations (0.3 decades) of the ten best.
 
     Returns:
         log10 weights (:data:`WEIGHT_NAMES`).

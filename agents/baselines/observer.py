@@ -12,9 +12,10 @@ Kalman filter of the design model and of the sensors' figures (:class:`~crane_en
 absolute angle is unobservable and not needed), with the slew angle ``beta`` from the target in
 front of them for a task that observes it (the move's remaining arc length): ``s = (beta, z)``.
 
-**Model**: the design plant's 50 ms map ``s+ = A s + B M_cmd + c`` (:func:`~agents.baselines.linear.relative_model`,
-RK4's affine map: the LQR design's own model; the drive's first-order lag is its state ``M``)
-driven by the commands the controller applied (clipped to ``M_max``, as the env applies them).
+**Model**: the design plant's 50 ms map ``s+ = A s + B M_cmd + c``
+(:func:`~agents.baselines.linear.relative_model`, RK4's affine map: the LQR design's own model; the drive's
+first-order lag is its state ``M``) driven by the commands the controller applied (clipped to ``M_max``, as
+the env applies them).
 
 **Measurements** ``y = C s + y0 + v``, in the observation's units (the task's affine outputs,
 :func:`crane_env.task.task_maps`'s ``H``): entries 0-5 -- the crane's and the motor's speeds
@@ -55,15 +56,15 @@ rate=0.03``, which the blind designs prefer: 2.6x against 3.0x, neither of them 
 on the benchmark's 20 plants 1.27x, ideal sensors 1.16x).
 
 Designed for the plant it runs on (nominal, or informed: from the measured parameters) the
-filter makes the baselines about as fast as with ideal sensors and usable on every plant. A *blind* design on SPEC §9's spread is
-another matter: the filter predicts the swing with the nominal ropes and load, and on plants far
-from them (long payload ropes, light grippers: pendulum modes 30-50 % off) the estimate's phase
-error undamps a pendulum mode of the loop (LQG has no LQR margins): linearised, the default LQG
-start-up loop is unstable on 12 of 60 random plants, the full-state LQR on none (the exact
-delayed state predicted by the nominal model: on 2; ``bench/bench_observer.py --linear``). More
-process noise on the load's rates (``swing``) trusts the angle readings more and recovers some of
-them (5 of 60 at ``swing=3``) at the price of a much noisier command (at ``swing=0.3`` the
-torque-rate integral is already 5x the default's); the bench measures the trade-off.
+filter makes the baselines about as fast as with ideal sensors and usable on every plant. A *blind* design on
+SPEC §9's spread is another matter: the filter predicts the swing with the nominal ropes and load, and on
+plants far from them (long payload ropes, light grippers: pendulum modes 30-50 % off) the estimate's phase
+error undamps a pendulum mode of the loop (LQG has no LQR margins): linearised, the default LQG start-up loop
+is unstable on 12 of 60 random plants, the full-state LQR on none (the exact delayed state predicted by the
+nominal model: on 2; ``bench/bench_observer.py --linear``). More process noise on the load's rates (``swing``)
+trusts the angle readings more and recovers some of them (5 of 60 at ``swing=3``) at the price of a much
+noisier command (at ``swing=0.3`` the torque-rate integral is already 5x the default's); the bench measures
+the trade-off.
 
 The gain: ``scipy.linalg.solve_discrete_are`` for the steady-state prior covariance ``P`` of the
 (tolerance- and noise-scaled) pair ``(A, C)``, ``L = P C' (C P C' + R)^-1`` (the measurement
@@ -143,7 +144,8 @@ class ProcessNoise:
 
     @classmethod
     def coerce(cls, value: ProcessNoise | dict | None) -> ProcessNoise:
-        """A :class:`ProcessNoise` from itself, a dict of its fields over the default's, or ``None`` (the default)."""
+        """A :class:`ProcessNoise` from itself, a dict of its fields over the default's, or ``None`` (the
+        default)."""
         if value is None:
             return DEFAULT_PROCESS_NOISE
         if isinstance(value, ProcessNoise):
@@ -196,7 +198,8 @@ def disturbance_response(p: CraneParams, dt: float, position: bool = False) -> n
 
 
 def _rate_masks(position: bool) -> tuple[np.ndarray, np.ndarray]:
-    """The coordinates of the drive's rates ``alpha'``, ``beta'`` and of the load's ``phi'``, ``psi'`` (0/1 masks)."""
+    """The coordinates of the drive's rates ``alpha'``, ``beta'`` and of the load's ``phi'``, ``psi'`` (0/1
+    masks)."""
     jib, load = np.zeros(8), np.zeros(8)
     jib[[Z_ALPHA_D, Z_BETA_D]] = 1.0
     load[[Z_PHI_D, Z_PSI_D]] = 1.0
@@ -290,7 +293,8 @@ class KalmanObserver:
         return np.column_stack([x[:, 1], z]) if self.position else z
 
     def plant_state(self, s: np.ndarray) -> np.ndarray:
-        """Task-frame plant states ``(n, 9)`` of filter coordinates ``s`` (``beta = 0`` when not estimated)."""
+        """Task-frame plant states ``(n, 9)`` of filter coordinates ``s`` (``beta = 0`` when not
+        estimated)."""
         return full_state(s[:, 1:], s[:, 0]) if self.position else full_state(s)
 
     def predict(self, s: np.ndarray, u: np.ndarray) -> np.ndarray:

@@ -134,7 +134,8 @@ class PlanLimits:
             )
         if self.floor is not None and (self.touch is None or self.floor > 1.0):
             raise ValueError(
-                f"PlanLimits.floor must be in (0, 1] and needs touch, got floor={self.floor!r}, touch={self.touch!r}"
+                f"PlanLimits.floor must be in (0, 1] and needs touch, got floor={self.floor!r}, "
+                f"touch={self.touch!r}"
             )
 
     @classmethod
@@ -164,7 +165,8 @@ class LPPlan:
 
     Attributes:
         commands: ``(K,)`` torque commands [N m], one per control period.
-        seconds: ``K dt``, the LP limit [s] (``time_to_usable`` is a little shorter: the band is +-2 % / 5 cm).
+        seconds: ``K dt``, the LP limit [s] (``time_to_usable`` is a little shorter: the band is +-2 % /
+            5 cm).
         steps: ``K``.
         terminal_error: max |z_K - z*| of the plan in tolerance units (numerically ~0).
     """
@@ -411,9 +413,8 @@ def _reach_steps(
     while hi - lo > 1:  # lo does not reach (or is the guess), hi does
         mid = (lo + hi) // 2
         lo, hi = (lo, mid) if reach(mid) else (mid, hi)
-    while hi > 1 and reach(
-        hi - 1
-    ):  # (the swinging load may run ahead of the crane: the rigid time is a guess)
+    # (the swinging load may run ahead of the crane: the rigid time is a guess)
+    while hi > 1 and reach(hi - 1):
         hi -= 1
     return hi
 
@@ -427,9 +428,8 @@ def _reach_plan(
     K = _reach_steps(p, omega, dt, n_sub, limits, task, theta)
     far, u_far = _farthest(p, omega, dt, n_sub, limits, task, K)
     near, u_near = _farthest(p, omega, dt, n_sub, limits, task, K - 1) if K > 1 else (-math.inf, None)
-    if (
-        u_near is None
-    ):  # (no plan one period shorter to mix with: the LP at K; else near < theta, by _reach_steps)
+    # (no plan one period shorter to mix with: the LP at K; else near < theta, by _reach_steps)
+    if u_near is None:
         res = _solve(p, omega, K, dt, n_sub, False, limits, task, theta)
         if res.status != 0:
             raise ValueError(
@@ -550,7 +550,8 @@ def _lp_plan(
 
 @cache
 def _from_state_class(cls: type) -> type:
-    """``cls`` (a task class) with its start replaced by a given state ``x0`` (one subclass per task class)."""
+    """``cls`` (a task class) with its start replaced by a given state ``x0`` (one subclass per task
+    class)."""
 
     @dataclass(frozen=True)
     class FromState(cls):  # type: ignore[valid-type, misc]
@@ -624,7 +625,8 @@ def lp_limit(
 
 
 class OptimalPlan(ScheduleController):
-    """The task's LP plan for the design parameters, open loop, then ``M0`` (SPEC §4 / §8's physical limit)."""
+    """The task's LP plan for the design parameters, open loop, then ``M0`` (SPEC §4 / §8's physical
+    limit)."""
 
     name = "optimal"
 

@@ -78,7 +78,8 @@ def _torque_room(p: CraneParams, speed_change: float) -> float:
 def scaled_excess(
     p: CraneParams, shape: np.ndarray, speed_change: float, dt: float = CONTROL_DT
 ) -> np.ndarray:
-    """The excess torque ``shape * A`` [N m] whose sum over the periods is exactly ``J_tot speed_change / dt``.
+    """The excess torque ``shape * A`` [N m] whose sum over the periods is exactly
+    ``J_tot speed_change / dt``.
 
     Raises:
         ValueError: if the profile would need more torque than the drive has.
@@ -230,9 +231,8 @@ def move_commands(
         start, v = Ta, omega * theta / back_to_back
     else:
         start, v = Ta + (theta - back_to_back) / omega, omega
-        for _ in range(
-            MAX_NEWTON
-        ):  # d travel / d start = omega (exactly for a rigid crane in continuous time)
+        # d travel / d start = omega (exactly for a rigid crane in continuous time)
+        for _ in range(MAX_NEWTON):
             miss = theta - _rigid_travel(commands(start, omega), J, dt)
             if abs(miss) <= TRAVEL_TOL:
                 break

@@ -53,7 +53,8 @@ PEAK_TOL = 1e-3
 
 # --------------------------------------------------------------------------- shapers
 def _damped(wn: float, zeta: float) -> tuple[float, float]:
-    """Half the damped period ``pi/omega_d`` and the per-half-cycle decay ``K = exp(-zeta pi/sqrt(1-zeta^2))``."""
+    """Half the damped period ``pi/omega_d`` and the per-half-cycle decay
+    ``K = exp(-zeta pi/sqrt(1-zeta^2))``."""
     if not (np.isfinite(wn) and wn > 0):
         raise ValueError(f"shaper frequency must be positive, got {wn!r}")
     if not (0.0 <= zeta < 1.0):
@@ -160,7 +161,8 @@ def speed_ramps(start: float, final: float, up: float, down: float, theta: float
     """The unshaped speed reference as rate-limited ramps: from ``start`` to ``final`` [rad/s] at the
     acceleration ``up`` (speeding up) or ``down`` (braking); with ``theta`` [rad], the move's trapezoid
     from rest to rest of area ``theta``: up to ``final`` (the peak, lower when ``theta`` is too short
-    for a cruise), cruise, down to 0 (area ``v t_b + v^2/(2 down) - v^2/(2 up)`` for a braking start ``t_b``)."""
+    for a cruise), cruise, down to 0 (area ``v t_b + v^2/(2 down) - v^2/(2 up)`` for a braking start
+    ``t_b``)."""
     if theta is None:
         change = final - start
         return [(0.0, change, up if change > 0 else down)]

@@ -30,7 +30,8 @@ def _number(text: str) -> float:
 
 
 def finite_float(text: str) -> float:
-    """argparse type: a finite float (``inf``, ``nan`` and overflowing literals like ``1e400`` are refused)."""
+    """argparse type: a finite float (``inf``, ``nan`` and overflowing literals like ``1e400`` are
+    refused)."""
     return _number(text)
 
 

@@ -5,7 +5,7 @@ Thin CLI over :mod:`agents.evaluation`; see ``python evaluate.py --help`` and do
 
 Examples::
 
-    python evaluate.py                                  # every baseline (+ the shipped policy) at the defaults
+    python evaluate.py                                  # every baseline (+ the shipped policy), defaults
     python evaluate.py --controllers lqr,optimal --param m=3000
     python evaluate.py --model runs/ppo_SlewCrane-v0_0/best_model.zip --sweep --out out/sweep
     python evaluate.py --env SlewCraneStop-v0           # braking (SPEC §8)
@@ -58,8 +58,9 @@ def build_parser() -> argparse.ArgumentParser:
         "--model",
         type=Path,
         default=None,
-        help="an SB3 zip from train.py, evaluated as 'policy' (default: the shipped agents/models/ppo_<env>.zip); "
-        "its X_vecnormalize.pkl must be beside it unless its run's config.yml says normalize off",
+        help="an SB3 zip from train.py, evaluated as 'policy' (default: the shipped "
+        "agents/models/ppo_<env>.zip); its X_vecnormalize.pkl must be beside it unless its run's "
+        "config.yml says normalize off",
     )
     ap.add_argument(
         "--raw-obs",
@@ -87,7 +88,8 @@ def build_parser() -> argparse.ArgumentParser:
         nargs="+",
         default=None,
         metavar="DEG",
-        help=f"the move's target angle(s) [degrees] (default {DEFAULT_ANGLE:g}); several give one report each",
+        help=f"the move's target angle(s) [degrees] (default {DEFAULT_ANGLE:g}); "
+        "several give one report each",
     )
     ap.add_argument(
         "--episodes",
@@ -134,7 +136,8 @@ def build_parser() -> argparse.ArgumentParser:
     ap.add_argument(
         "--video",
         action="store_true",
-        help="also write video_<controller>.gif (and .mp4 with the 'video' extra), each next to the direct baseline",
+        help="also write video_<controller>.gif (and .mp4 with the 'video' extra), "
+        "each next to the direct baseline",
     )
     ap.add_argument("--video-seconds", type=float, default=None, help="video length [s] (default 15)")
     ap.add_argument("--video-fps", type=float, default=None, help="video frames per second (default 10)")
@@ -258,8 +261,8 @@ def _evaluate(args) -> int:
             controllers["policy"] = policy
         options = None if deg is None else {"target_angle": deg}
         note = (
-            f"Plant: {'nominal' if plant == DEFAULT_PARAMS else ', '.join(args.param)}; baselines designed for the "
-            f"{'overridden' if args.redesign else 'nominal'} plant."
+            f"Plant: {'nominal' if plant == DEFAULT_PARAMS else ', '.join(args.param)}; "
+            f"baselines designed for the {'overridden' if args.redesign else 'nominal'} plant."
             + ("" if deg is None else f" Target angle {deg:g} degrees.")
             + f" Horizon {horizon:g} s."
             + ("" if args.sensors == "ideal" else f" Sensors: {args.sensors}.")
@@ -303,9 +306,8 @@ def _evaluate(args) -> int:
         print(f"\nLP limit (design plant): {plan.seconds:.2f} s ({plan.steps} periods of 50 ms)")
         if args.sweep:
             nominal = controllers
-            if (
-                design != DEFAULT_PARAMS or plant.omega_star != DEFAULT_PARAMS.omega_star
-            ):  # the sweep is about nominal designs
+            # the sweep is about nominal designs
+            if design != DEFAULT_PARAMS or plant.omega_star != DEFAULT_PARAMS.omega_star:
                 nominal = {
                     **make_baselines(DEFAULT_PARAMS, names, task=task, theta=theta, sensors=args.sensors),
                     **{k: v for k, v in controllers.items() if k == "policy"},
@@ -407,7 +409,8 @@ def _per_plant(args, task, t0: float) -> int:
             plots=not args.no_plots,
             progress=lambda s: print(s, file=sys.stderr),
         )
-        head = f"{args.episodes} plants of {args.env} (seeds {args.seed}..{args.seed + args.episodes - 1}), sensors {args.sensors}"
+        seeds = f"{args.seed}..{args.seed + args.episodes - 1}"
+        head = f"{args.episodes} plants of {args.env} (seeds {seeds}), sensors {args.sensors}"
         print(f"\n## {head}" + ("" if deg is None else f", target angle {deg:g} degrees"))
         print(format_ratio_table(summary))
         lim = result.limits
@@ -417,7 +420,8 @@ def _per_plant(args, task, t0: float) -> int:
         )
     plots = "" if args.no_plots else " and ratios.png"
     print(
-        f"\nwrote metrics.json, metrics.md, plants.csv{plots} to {args.out} in {time.perf_counter() - t0:.1f} s"
+        f"\nwrote metrics.json, metrics.md, plants.csv{plots} to {args.out} in "
+        f"{time.perf_counter() - t0:.1f} s"
     )
     return 0
 

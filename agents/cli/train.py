@@ -3,7 +3,8 @@
 
     python train.py --algo ppo                      # the default PPO run (runs/ppo_SlewCrane-v0_0)
     python train.py --algo sac -n 200000 --seed 1
-    python train.py --algo ppo --hyperparams learning_rate:1e-4 policy_kwargs.net_arch:"{pi: [128,128], vf: [128,128]}"
+    python train.py --algo ppo --hyperparams learning_rate:1e-4 \\
+        policy_kwargs.net_arch:"{pi: [128,128], vf: [128,128]}"
     python train.py --resume runs/ppo_SlewCrane-v0_0                   # continue from the latest checkpoint
     python train.py --algo ppo --optimize --n-trials 20 --storage sqlite:///tune.db -n 1000000
 
@@ -225,7 +226,8 @@ def _main(args: argparse.Namespace) -> int:
                 f"no trial of study {study.study_name} finished; see the trials' folders in {cfg.run_dir()}"
             )
         print(
-            f"best trial {study.best_trial.number}: time_to_usable {study.best_value:.2f} s, params {study.best_params}"
+            f"best trial {study.best_trial.number}: time_to_usable {study.best_value:.2f} s, params "
+            f"{study.best_params}"
         )
         return 0
     summary = train(cfg)
