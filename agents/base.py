@@ -9,9 +9,10 @@ evaluates them all.
 The classical controllers derive from :class:`Controller`: a torque law on the full plant
 state (reconstructed from the observation by :func:`crane_env.env.state_from_observation`, in
 the task frame: the move's angles from its target), designed for *design* parameters and a task
-(:mod:`crane_env.tasks`: the start-up by default, the stop, the move by a target angle), with its memory (step counter, integrators) carried in
-SB3's recurrent ``state`` argument -- ``None`` starts an episode, ``episode_start`` restarts
-individual envs of a batch -- so a controller object is stateless and may drive a batch.
+(:mod:`crane_env.tasks`: the start-up by default, the stop, the move by a target angle), with its memory (step
+counter, integrators) carried in SB3's recurrent ``state`` argument -- ``None`` starts an episode,
+``episode_start`` restarts individual envs of a batch -- so a controller object is stateless and may drive a
+batch.
 
 Every controller takes the sensors it will see (``sensors=``: ``"ideal"``, the default,
 ``"realistic"``, a :class:`~crane_env.sensors.SensorConfig` or a dict of its fields; SPEC §9). A
@@ -37,16 +38,17 @@ class Controller:
     Subclasses implement :meth:`torque`; a controller whose rollout does not come from the
     torque-controlled drive (the direct-on-line start) also overrides :meth:`rollout`.
 
-    :param params: design parameters (nominal by default): the model the controller is built
-        for, which may differ from the plant it is evaluated on.
-    :param target_speed: the task's reference speed [rad/s] (the start-up's target, the speed
-        the stop brakes from, the move's limit); ``params.omega_star`` by default (SPEC §3).
-    :param dt: control period [s] (the env's).
-    :param task: the task (a :class:`~crane_env.tasks.base.Task` or its name; the start-up by default).
-    :param theta: the target angle [rad] (the move's; the open-loop plans need it).
-    :param sensors: the sensors the controller will see (ideal by default; :func:`crane_env.sensors.make_sensors`).
-        Open-loop controllers ignore them; the full-state ones put a :attr:`observer` in front of
-        their torque law when they are not ideal.
+    Args:
+        params: design parameters (nominal by default): the model the controller is built
+            for, which may differ from the plant it is evaluated on.
+        target_speed: the task's reference speed [rad/s] (the start-up's target, the speed
+            the stop brakes from, the move's limit); ``params.omega_star`` by default (SPEC §3).
+        dt: control period [s] (the env's).
+        task: the task (a :class:`~crane_env.tasks.base.Task` or its name; the start-up by default).
+        theta: the target angle [rad] (the move's; the open-loop plans need it).
+        sensors: the sensors the controller will see (ideal by default;
+            :func:`crane_env.sensors.make_sensors`). Open-loop controllers ignore them; the full-state ones
+            put a :attr:`observer` in front of their torque law when they are not ideal.
     """
 
     #: Short name used in tables and plots.
@@ -73,7 +75,9 @@ class Controller:
         self.sensors = make_sensors(sensors)
         self.task = make_task(task)
         if self.tasks is not None and self.task.name not in self.tasks:
-            raise ValueError(f"controller {self.name!r} supports the tasks {', '.join(self.tasks)}, not {self.task.name!r}")
+            raise ValueError(
+                f"controller {self.name!r} supports the tasks {', '.join(self.tasks)}, not {self.task.name!r}"
+            )
         self.theta = float(theta)
         if not np.isfinite(self.theta):
             raise ValueError(f"theta must be finite, got {theta!r}")
@@ -91,10 +95,13 @@ class Controller:
     def torque(self, k: np.ndarray, x: np.ndarray, memory: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """The commanded torque of one control period.
 
-        :param k: control step index per env ``(n,)`` (time ``k dt`` since the start).
-        :param x: plant states ``(n, 9)`` (with ``beta = 0`` when reconstructed from observations).
-        :param memory: ``(n, n_memory)`` controller memory.
-        :return: ``M_cmd`` ``(n,)`` [N m] (clipped to ``M_max`` afterwards) and the new memory.
+        Args:
+            k: control step index per env ``(n,)`` (time ``k dt`` since the start).
+            x: plant states ``(n, 9)`` (with ``beta = 0`` when reconstructed from observations).
+            memory: ``(n, n_memory)`` controller memory.
+
+        Returns:
+            ``M_cmd`` ``(n,)`` [N m] (clipped to ``M_max`` afterwards) and the new memory.
         """
         raise NotImplementedError
 
@@ -115,7 +122,9 @@ class Controller:
         from crane_env.task import obs_dim
 
         obs = observation[:, : obs_dim(self.task)]
-        return np.asarray(state_from_observation(obs, self.params, self.target_speed, self.task), dtype=np.float64)
+        return np.asarray(
+            state_from_observation(obs, self.params, self.target_speed, self.task), dtype=np.float64
+        )
 
     def predict(
         self,
@@ -126,11 +135,14 @@ class Controller:
     ) -> tuple[np.ndarray, np.ndarray]:
         """SB3's protocol: normalised actions for ``observation`` (one, or a batch on axis 0).
 
-        :param observation: ``(obs_dim,)`` or ``(n, obs_dim)``.
-        :param state: the memory returned by the previous call (``None`` at an episode's start).
-        :param episode_start: ``(n,)`` booleans; envs whose episode starts get fresh memory.
-        :param deterministic: ignored (the classical controllers are deterministic).
-        :return: actions ``(1,)`` or ``(n, 1)`` in ``[-1, 1]`` (float32) and the new state ``(n, 1 +
+        Args:
+            observation: ``(obs_dim,)`` or ``(n, obs_dim)``.
+            state: the memory returned by the previous call (``None`` at an episode's start).
+            episode_start: ``(n,)`` booleans; envs whose episode starts get fresh memory.
+            deterministic: ignored (the classical controllers are deterministic).
+
+        Returns:
+            actions ``(1,)`` or ``(n, 1)`` in ``[-1, 1]`` (float32) and the new state ``(n, 1 +
             n_memory [+ observer.n_memory])``.
         """
         ob = self.observer
@@ -147,11 +159,15 @@ class Controller:
         action = action.astype(np.float32).reshape(n, 1)
         parts = [mem[:, 0] + 1.0, np.asarray(memory, dtype=np.float64).reshape(n, -1)]
         if ob is not None:  # the command as the env applies it: the float32 action times M_max
-            parts.append(ob.advance(k, post, mem[:, split:], action[:, 0].astype(np.float64) * self.params.M_max))
+            parts.append(
+                ob.advance(k, post, mem[:, split:], action[:, 0].astype(np.float64) * self.params.M_max)
+            )
         new_state = np.column_stack(parts)
         return (action[0] if single else action), new_state
 
-    def batch(self, observation, state, episode_start, n_extra: int = 0) -> tuple[np.ndarray, bool, np.ndarray]:
+    def batch(
+        self, observation, state, episode_start, n_extra: int = 0
+    ) -> tuple[np.ndarray, bool, np.ndarray]:
         """:meth:`predict`'s arguments checked: the observations ``(n, obs_dim)`` (float64), whether one
         was given, and the recurrent state ``(n, 1 + n_memory + n_extra)`` (a copy; fresh where
         ``state`` is ``None`` or ``episode_start`` says so: zeros after :meth:`initial_memory`)."""
@@ -159,7 +175,9 @@ class Controller:
         single = obs.ndim == 1
         obs = obs[None] if single else obs
         if obs.ndim != 2:
-            raise ValueError(f"observation must have shape (obs_dim,) or (n, obs_dim), got {np.shape(observation)}")
+            raise ValueError(
+                f"observation must have shape (obs_dim,) or (n, obs_dim), got {np.shape(observation)}"
+            )
         n = obs.shape[0]
         fresh = np.column_stack([np.zeros(n), self.initial_memory(n), np.zeros((n, n_extra))])
         if state is None:
@@ -181,19 +199,23 @@ class Controller:
         return {"name": self.name, "target_speed": self.target_speed, "task": self.task.name}
 
     def __repr__(self) -> str:
-        return f"{type(self).__name__}({', '.join(f'{k}={v!r}' for k, v in self.describe().items() if k != 'name')})"
+        args = ", ".join(f"{k}={v!r}" for k, v in self.describe().items() if k != "name")
+        return f"{type(self).__name__}({args})"
 
 
 class ScheduleController(Controller):
     """An open-loop command schedule: ``M_cmd[k]`` for ``k < K``, then ``hold`` (``M0`` by default).
 
-    :param commands: ``(K,)`` torques [N m], one per control period.
-    :param hold: torque held after the schedule [N m] (``params.M0``: the steady motion's torque).
+    Args:
+        commands: ``(K,)`` torques [N m], one per control period.
+        hold: torque held after the schedule [N m] (``params.M0``: the steady motion's torque).
     """
 
     name = "schedule"
 
-    def __init__(self, commands: np.ndarray, params: CraneParams | None = None, hold: float | None = None, **kwargs):
+    def __init__(
+        self, commands: np.ndarray, params: CraneParams | None = None, hold: float | None = None, **kwargs
+    ):
         super().__init__(params, **kwargs)
         self.commands = np.asarray(commands, dtype=np.float64).reshape(-1)
         if not np.all(np.isfinite(self.commands)):

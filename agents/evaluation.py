@@ -2,9 +2,9 @@
 
 * :func:`evaluate_controller` -- one episode of a controller (SB3 model or classical) on a plant,
   through the env of its task (:class:`crane_env.env.SlewCraneEnv` and the stop's and the move's)
-  with every RK4 substep recorded, scored by :func:`crane_env.metrics.yardsticks` (SPEC §4, §8). The direct-on-line start, which is not
-  torque-commanded, brings its own rollout (:meth:`agents.base.Controller.rollout`) and is
-  scored by the same function.
+  with every RK4 substep recorded, scored by :func:`crane_env.metrics.yardsticks` (SPEC §4, §8). The
+  direct-on-line start, which is not torque-commanded, brings its own rollout
+  (:meth:`agents.base.Controller.rollout`) and is scored by the same function.
 * :func:`run_evaluation` -- several controllers on one plant: ``metrics.json``, ``metrics.md`` and
   overlay plots in a folder (what ``evaluate.py`` and ``train.py`` write).
 * :func:`sweep` -- a robustness grid over ``m, l, l1, rho``: the controllers stay as designed
@@ -72,7 +72,7 @@ def make_env(params: CraneParams | None, horizon: float, env_id: str = DEFAULT_E
 
     import crane_env.env  # noqa: F401  (registers the envs)
 
-    steps = int(round(horizon / CONTROL_DT))
+    steps = round(horizon / CONTROL_DT)
     if steps < 1 or abs(steps * CONTROL_DT - horizon) > 1e-9 * max(1.0, horizon):
         raise ValueError(f"horizon must be a positive multiple of {CONTROL_DT} s, got {horizon!r}")
     kwargs = dict(env_kwargs)
@@ -97,11 +97,14 @@ def evaluate_controller(
     The loop is SB3's: ``action, state = controller.predict(obs, state, episode_start, deterministic=True)``
     until the episode ends (``horizon`` s, or early if the env terminates it).
 
-    :param controller: anything with SB3's ``predict``; a ``rollout(params, horizon)`` method returning
-        a :class:`~crane_env.Rollout` (the direct start) replaces the env loop.
-    :param params: the plant (the env's default when ``None``; the base of the draws for a random env).
-    :param env_id: ``SlewCrane-v0`` or ``SlewCraneRandom-v0`` (whose reset draws the plant from ``seed``).
-    :return: the rollout (every RK4 substep) and :func:`crane_env.metrics.yardsticks` of it.
+    Args:
+        controller: anything with SB3's ``predict``; a ``rollout(params, horizon)`` method returning
+            a :class:`~crane_env.Rollout` (the direct start) replaces the env loop.
+        params: the plant (the env's default when ``None``; the base of the draws for a random env).
+        env_id: ``SlewCrane-v0`` or ``SlewCraneRandom-v0`` (whose reset draws the plant from ``seed``).
+
+    Returns:
+        the rollout (every RK4 substep) and :func:`crane_env.metrics.yardsticks` of it.
     """
     env = make_env(params, horizon, env_id, **env_kwargs)
     try:
@@ -115,7 +118,9 @@ def evaluate_controller(
             done = False
             while not done:
                 action, state = controller.predict(obs, state=state, episode_start=start, deterministic=True)
-                obs, _, terminated, truncated, _ = env.step(np.asarray(action, dtype=np.float32).reshape(env.action_space.shape))
+                obs, _, terminated, truncated, _ = env.step(
+                    np.asarray(action, dtype=np.float32).reshape(env.action_space.shape)
+                )
                 start = np.zeros((1,), dtype=bool)
                 done = terminated or truncated
             rollout = base.rollout()
@@ -125,7 +130,8 @@ def evaluate_controller(
 
 
 def _mean_metrics(runs: Sequence[dict[str, float | None]]) -> dict[str, float | None]:
-    """Mean of each yardstick over episodes (over the episodes where it is defined), plus ``usable_fraction``."""
+    """Mean of each yardstick over episodes (over the episodes where it is defined), plus
+    ``usable_fraction``."""
     out: dict[str, float | None] = {}
     for key in runs[0]:
         vals = [r[key] for r in runs if r.get(key) is not None]
@@ -149,7 +155,11 @@ def format_table(results: Mapping[str, Mapping[str, Any]], keys: Sequence[str] |
     """A markdown table, one row per controller, one column per yardstick (with units)."""
     units = _units()
     first = next(iter(results.values()), {})
-    keys = list(keys or [k for k in first if k in units] or [k for k in units if any(k in r for r in results.values())])
+    keys = list(
+        keys
+        or [k for k in first if k in units]
+        or [k for k in units if any(k in r for r in results.values())]
+    )
     extra = sorted({k for r in results.values() for k in r} - set(keys) - set(units))
     keys += extra
     head = ["controller"] + [f"{k} [{units[k]}]" if k in units else k for k in keys]
@@ -171,10 +181,16 @@ def _fmt(v: Any) -> str:
 
 
 #: Report titles per task.
-TITLES = {"start": "Start-up yardsticks (SPEC §4)", "stop": "Stop yardsticks (SPEC §8)", "move": "Move yardsticks (SPEC §8)"}
+TITLES = {
+    "start": "Start-up yardsticks (SPEC §4)",
+    "stop": "Stop yardsticks (SPEC §8)",
+    "move": "Move yardsticks (SPEC §8)",
+}
 
 
-def write_metrics(results: Mapping[str, Mapping[str, Any]], out_dir: Path, note: str = "", task: str = "start") -> None:
+def write_metrics(
+    results: Mapping[str, Mapping[str, Any]], out_dir: Path, note: str = "", task: str = "start"
+) -> None:
     """``metrics.json`` (``{controller: {metric: value}}``, SI units, null = undefined) and ``metrics.md``."""
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
@@ -193,7 +209,8 @@ def _pyplot():
 
 
 def plot_rollouts(rollouts: Mapping[str, Rollout], out_dir: Path, max_points: int = 8000) -> list[Path]:
-    """PNGs overlaying every controller's channels (:data:`PLOT_CHANNELS`), one per channel plus ``overview.png``."""
+    """PNGs overlaying every controller's channels (:data:`PLOT_CHANNELS`), one per channel plus
+    ``overview.png``."""
     plt = _pyplot()
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
@@ -216,7 +233,7 @@ def plot_rollouts(rollouts: Mapping[str, Rollout], out_dir: Path, max_points: in
         fig.savefig(paths[-1], dpi=110)
         plt.close(fig)
     fig, axes = plt.subplots(3, 2, figsize=(13, 10), sharex=True)
-    for ax, (field, label, scale, _) in zip(axes.ravel(), PLOT_CHANNELS):
+    for ax, (field, label, scale, _) in zip(axes.ravel(), PLOT_CHANNELS, strict=True):
         draw(ax, field, label, scale)
     axes[0, 0].legend(fontsize=8, ncol=2)
     fig.tight_layout()
@@ -250,7 +267,8 @@ def run_evaluation(
     show the first episode. On the deterministic ``SlewCrane-v0`` every episode is the same,
     so one is run.
 
-    :return: ``{controller: {metric: value}}`` as written to ``metrics.json``.
+    Returns:
+        ``{controller: {metric: value}}`` as written to ``metrics.json``.
     """
     if episodes < 1:
         raise ValueError(f"episodes must be >= 1, got {episodes}")
@@ -266,14 +284,18 @@ def run_evaluation(
     for name, ctrl in controllers.items():
         runs = []
         for k in range(n_ep):
-            r, m = evaluate_controller(ctrl, params, horizon, env_id=env_id, seed=seed + k, options=options, **env_kwargs)
+            r, m = evaluate_controller(
+                ctrl, params, horizon, env_id=env_id, seed=seed + k, options=options, **env_kwargs
+            )
             runs.append(m)
             if k == 0:
                 rollouts[name] = r
         results[name] = runs[0] if n_ep == 1 else _mean_metrics(runs)
     if out_dir is not None:
         if n_ep > 1:
-            note = (note + " " if note else "") + f"Means over {n_ep} episodes of {env_id} (seeds {seed}..{seed + n_ep - 1})."
+            note = (
+                note + " " if note else ""
+            ) + f"Means over {n_ep} episodes of {env_id} (seeds {seed}..{seed + n_ep - 1})."
         write_metrics(results, Path(out_dir), note, env_task(env_id).name)
         if plots:
             plot_rollouts(rollouts, Path(out_dir))
@@ -288,7 +310,8 @@ def sweep_plants(
 ) -> list[tuple[str, float, CraneParams]]:
     """The grid: the nominal plant, then each parameter in ``names`` alone scaled by each factor.
 
-    :return: ``[(parameter, factor, plant)]``, starting with ``("nominal", 1.0, nominal)``.
+    Returns:
+        ``[(parameter, factor, plant)]``, starting with ``("nominal", 1.0, nominal)``.
     """
     grid = [("nominal", 1.0, nominal)]
     for name in names:
@@ -320,7 +343,8 @@ def sweep(
     Writes ``sweep.csv`` (one row per controller and plant) and ``sweep_time_to_usable.png``,
     ``sweep_residual_sway.png`` to ``out_dir``.
 
-    :return: the rows: ``controller, param, factor``, the swept parameters' values, the yardsticks.
+    Returns:
+        the rows: ``controller, param, factor``, the swept parameters' values, the yardsticks.
     """
     names = tuple(names)
     rows: list[dict[str, Any]] = []
@@ -328,8 +352,18 @@ def sweep(
         if progress is not None:
             progress(f"sweep: {param} x{factor:g}")
         for cname, ctrl in controllers.items():
-            _, m = evaluate_controller(ctrl, plant, horizon, env_id=env_id, seed=seed, options=options, **env_kwargs)
-            rows.append({"controller": cname, "param": param, "factor": factor, **{n: getattr(plant, n) for n in names}, **m})
+            _, m = evaluate_controller(
+                ctrl, plant, horizon, env_id=env_id, seed=seed, options=options, **env_kwargs
+            )
+            rows.append(
+                {
+                    "controller": cname,
+                    "param": param,
+                    "factor": factor,
+                    **{n: getattr(plant, n) for n in names},
+                    **m,
+                }
+            )
     if out_dir is not None:
         out_dir = Path(out_dir)
         out_dir.mkdir(parents=True, exist_ok=True)
@@ -343,7 +377,8 @@ def sweep(
 
 
 def sweep_summary(rows: Sequence[Mapping[str, Any]]) -> dict[str, dict[str, float | None]]:
-    """Per controller: fraction of plants usable, worst and median ``time_to_usable``, worst residual offset."""
+    """Per controller: fraction of plants usable, worst and median ``time_to_usable``, worst residual
+    offset."""
     out: dict[str, dict[str, float | None]] = {}
     for c in dict.fromkeys(r["controller"] for r in rows):
         mine = [r for r in rows if r["controller"] == c]
@@ -357,20 +392,36 @@ def sweep_summary(rows: Sequence[Mapping[str, Any]]) -> dict[str, dict[str, floa
     return out
 
 
-def plot_sweep(rows: Sequence[Mapping[str, Any]], out_dir: Path, names: Sequence[str], horizon: float) -> list[Path]:
+def plot_sweep(
+    rows: Sequence[Mapping[str, Any]], out_dir: Path, names: Sequence[str], horizon: float
+) -> list[Path]:
     """``time_to_usable`` (not reached drawn at the horizon) and residual offset against each swept factor."""
     plt = _pyplot()
     controllers = list(dict.fromkeys(r["controller"] for r in rows))
     nominal = {r["controller"]: r for r in rows if r["param"] == "nominal"}
     paths = []
     for key, label, fname, log in (
-        ("time_to_usable", "time_to_usable [s] (not reached: at the horizon)", "sweep_time_to_usable.png", False),
-        ("residual_offset", "residual offset max(d_g, d_p) over the last 10 s [m]", "sweep_residual_sway.png", True),
+        (
+            "time_to_usable",
+            "time_to_usable [s] (not reached: at the horizon)",
+            "sweep_time_to_usable.png",
+            False,
+        ),
+        (
+            "residual_offset",
+            "residual offset max(d_g, d_p) over the last 10 s [m]",
+            "sweep_residual_sway.png",
+            True,
+        ),
     ):
         fig, axes = plt.subplots(1, len(names), figsize=(4.2 * len(names), 4), sharey=True)
-        for ax, pname in zip(np.atleast_1d(axes), names):
+        for ax, pname in zip(np.atleast_1d(axes), names, strict=True):
             for c in controllers:
-                pts = sorted([(r["factor"], r) for r in rows if r["controller"] == c and r["param"] == pname] + [(1.0, nominal[c])], key=lambda x: x[0])
+                pts = sorted(
+                    [(r["factor"], r) for r in rows if r["controller"] == c and r["param"] == pname]
+                    + [(1.0, nominal[c])],
+                    key=lambda x: x[0],
+                )
                 xs = [f for f, _ in pts]
                 if key == "time_to_usable":
                     ys = [horizon if r[key] is None else r[key] for _, r in pts]

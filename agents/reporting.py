@@ -52,7 +52,7 @@ def percentile(values: Iterable[float | None], q: float) -> float:
         raise ValueError(f"q must be in [0, 100], got {q!r}")
     x = np.sort(_scores(values))
     h = (x.size - 1) * q / 100.0
-    lo = int(math.floor(h))
+    lo = math.floor(h)
     frac = h - lo
     if frac == 0.0 or lo + 1 >= x.size:
         return float(x[lo])
@@ -78,7 +78,8 @@ def ratio_summary(ratios: Iterable[float | None]) -> dict[str, float]:
     """The per-plant yardstick's summary (SPEC §9) of one controller's ratios
     ``time_to_usable / limit`` (``inf`` or ``None``: never usable on that plant).
 
-    :return: ``ratio_median``, ``ratio_p90`` (:func:`percentile` 50, 90), ``ratio_iqm`` (:func:`iqm`),
+    Returns:
+        ``ratio_median``, ``ratio_p90`` (:func:`percentile` 50, 90), ``ratio_iqm`` (:func:`iqm`),
         ``usable_fraction`` (the fraction of finite ratios), ``n_plants``; the ratios may be ``inf``.
     """
     x = _scores(ratios, "ratios")
@@ -109,7 +110,8 @@ def bootstrap_ci(
     on enough plants) are allowed: the interval's ends are then :func:`percentile` of the
     bootstrap distribution, ``inf`` where it is. One score gives the interval ``[score, score]``.
 
-    :return: ``{"value", "ci_low", "ci_high", "n"}`` (floats; ``inf`` possible, never NaN).
+    Returns:
+        ``{"value", "ci_low", "ci_high", "n"}`` (floats; ``inf`` possible, never NaN).
     """
     from scipy.stats import bootstrap
 
@@ -120,9 +122,17 @@ def bootstrap_ci(
     if x.size == 1 or np.all(x == x[0]):
         return {"value": value, "ci_low": value, "ci_high": value, "n": int(x.size)}
     with np.errstate(invalid="ignore"), warnings.catch_warnings():
-        warnings.simplefilter("ignore", RuntimeWarning)  # inf - inf in scipy's standard error of infinite resamples
-        res = bootstrap((x,), statistic, confidence_level=confidence, n_resamples=n_resamples, method="percentile",
-                        vectorized=True, rng=np.random.default_rng(seed))  # fmt: skip
+        # inf - inf in scipy's standard error of infinite resamples
+        warnings.simplefilter("ignore", RuntimeWarning)
+        res = bootstrap(
+            (x,),
+            statistic,
+            confidence_level=confidence,
+            n_resamples=n_resamples,
+            method="percentile",
+            vectorized=True,
+            rng=np.random.default_rng(seed),
+        )
     lo, hi = float(res.confidence_interval.low), float(res.confidence_interval.high)
     if not (math.isfinite(lo) and math.isfinite(hi)):  # infinite resamples: the percentiles taken inf-aware
         dist = res.bootstrap_distribution

@@ -24,7 +24,9 @@ from agents.rl.model import _activation
 
 #: Keys of the project's files that the Zoo has no counterpart for; dropped, with what is lost.
 DROPPED = {
-    "hold_load_init": "the fresh policy's mean action does not start at the torque that holds the load (SPEC §6)",
+    "hold_load_init": (
+        "the fresh policy's mean action does not start at the torque that holds the load (SPEC §6)"
+    ),
     "demo_starts": "every training episode starts from rest (none part-way through the LP plan)",
     "kickstart": "no imitation of a baseline before RL",
 }
@@ -39,6 +41,7 @@ def policy_kwargs_code(policy_kwargs: dict[str, Any]) -> str:
     Raises:
         ValueError: for an unknown ``activation_fn`` name.
     """
+
     def code(key: str | None, value: Any) -> str:
         if key == "activation_fn" and isinstance(value, str):
             return f"nn.{_activation(value).__name__}"
@@ -80,14 +83,17 @@ def zoo_yaml(algo: str) -> str:
     header = (
         f"# RL Baselines3 Zoo hyperparameters for {algo}, generated from agents/hyperparams/{algo}.yml by\n"
         "# `python -m agents.zoo` (do not edit; a test checks it is up to date). Use:\n"
-        f"#   python -m rl_zoo3.train --algo {algo} --env SlewCrane-v0 --gym-packages crane_env -conf agents/hyperparams/zoo/{algo}.yml\n"
+        f"#   python -m rl_zoo3.train --algo {algo} --env SlewCrane-v0 --gym-packages crane_env -conf "
+        f"agents/hyperparams/zoo/{algo}.yml\n"
         "# Dropped (train.py only), and so lost under the Zoo:\n"
         f"{lost}\n"
         "# The Zoo also selects its best model by the evaluation reward, not by train.py's yardsticks.\n"
     )
     omitted = omitted_envs(algo)
     if omitted:
-        header += "# Left out (train.py only):\n" + "".join(f"#   {env_id}: {why}\n" for env_id, why in omitted.items())
+        header += "# Left out (train.py only):\n" + "".join(
+            f"#   {env_id}: {why}\n" for env_id, why in omitted.items()
+        )
     return header + yaml.safe_dump(zoo_hyperparams(algo), sort_keys=False, default_flow_style=None, width=120)
 
 
@@ -103,8 +109,12 @@ def write_zoo_configs(out_dir: Path = ZOO_DIR, algos: list[str] | None = None) -
 
 
 def main(argv: list[str] | None = None) -> int:
-    ap = argparse.ArgumentParser(description="Write the RL Zoo configurations agents/hyperparams/zoo/<algo>.yml")
-    ap.add_argument("--out", type=Path, default=ZOO_DIR, help="output folder (default: agents/hyperparams/zoo)")
+    ap = argparse.ArgumentParser(
+        description="Write the RL Zoo configurations agents/hyperparams/zoo/<algo>.yml"
+    )
+    ap.add_argument(
+        "--out", type=Path, default=ZOO_DIR, help="output folder (default: agents/hyperparams/zoo)"
+    )
     args = ap.parse_args(argv)
     for path in write_zoo_configs(args.out):
         print(f"wrote {path}")

@@ -11,7 +11,8 @@
 Targets (the issue): single env >= 2x Acrobot-v1 (aim: CartPole-v1's rate); vector env >= CartPole's
 vector rate at 1024 envs. Prints a table and writes ``bench/results_env.json``. Usage::
 
-    python bench/bench_env.py [--steps 20000] [--vec-steps 800] [--repeats 3] [--burst 50] [--out bench/results_env.json]
+    python bench/bench_env.py [--steps 20000] [--vec-steps 800] [--repeats 3] [--burst 50] \\
+        [--out bench/results_env.json]
 
 The machine's other load disturbs the numbers: every rate is the best of ``--repeats`` runs (of
 bursts, for the vector envs); pin the process to one core (``taskset -c 1``) on a busy machine.
@@ -25,7 +26,7 @@ import os
 import platform
 import sys
 import time
-from datetime import datetime, timezone
+from datetime import UTC, datetime
 from pathlib import Path
 
 import gymnasium as gym
@@ -33,7 +34,7 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-import crane_env  # noqa: E402,F401  (registers the envs)
+import crane_env  # noqa: F401  (registers the envs)
 
 SINGLE = ("SlewCrane-v0", "Acrobot-v1", "CartPole-v1")
 VECTOR_SIZES = (1024, 4096)
@@ -68,7 +69,9 @@ def best_rate(step, batch: int, steps: int, repeats: int) -> float:
     return best
 
 
-def vector_rates(env_ids: tuple[str, ...], num_envs: int, steps: int, repeats: int, burst: int) -> dict[str, float]:
+def vector_rates(
+    env_ids: tuple[str, ...], num_envs: int, steps: int, repeats: int, burst: int
+) -> dict[str, float]:
     """Env-steps/s of the native vector envs ``env_ids`` (autoresets included), measured in turns:
     bursts of ``burst`` steps of each env in a row, ``repeats * steps / burst`` rounds; the best
     burst of each env counts (so that the envs compared see the same load)."""
@@ -134,7 +137,7 @@ def run(steps: int, vec_steps: int, repeats: int, burst: int = 50) -> dict:
             "cpus": os.cpu_count(),
             "load_avg": os.getloadavg() if hasattr(os, "getloadavg") else None,
             "cpu_affinity": sorted(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else None,
-            "date": datetime.now(timezone.utc).isoformat(timespec="seconds"),
+            "date": datetime.now(UTC).isoformat(timespec="seconds"),
         },
     }
 

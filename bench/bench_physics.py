@@ -23,15 +23,16 @@ import sys
 import tempfile
 import time
 from collections.abc import Callable
-from datetime import datetime, timezone
+from datetime import UTC, datetime
 from pathlib import Path
 
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from crane_env import CraneParams, dynamics as dyn, rk4_step, simulate_direct_start, torque_drive_plant  # noqa: E402
-from crane_env.paper import reproduce_paper  # noqa: E402
+from crane_env import CraneParams, rk4_step, simulate_direct_start, torque_drive_plant
+from crane_env import dynamics as dyn
+from crane_env.paper import reproduce_paper
 
 BATCHES = (1, 1024)
 
@@ -77,29 +78,34 @@ def run(seconds: float) -> dict:
         shape = () if batch == 1 else (batch,)
         x = dyn.initial_state(p, "torque", shape)
         u = np.full(shape, 0.5 * p.M_max)
-        r_rk4 = rate(lambda: rk4_step(dyn.torque_drive_rhs, x, h, u, p), seconds)
-        r_aff = rate(lambda: plant.step(x, u), seconds)
+        # (x, u bound as defaults: each lambda is timed in its own iteration, B023)
+        r_rk4 = rate(lambda x=x, u=u: rk4_step(dyn.torque_drive_rhs, x, h, u, p), seconds)
+        r_aff = rate(lambda x=x, u=u: plant.step(x, u), seconds)
         rows.append(("rk4_substep", batch, r_rk4, r_rk4 * batch))
         rows.append(("affine_control_step", batch, r_aff, r_aff * batch))
     with tempfile.TemporaryDirectory() as tmp:
         t_sim = wall_time(lambda: simulate_direct_start(p, 30.0, 1e-3))
         t_paper = wall_time(lambda: reproduce_paper(tmp), repeats=2)
     return {
-        "rates": [
-            {"what": w, "batch": b, "calls_per_s": c, "state_steps_per_s": s} for w, b, c, s in rows
-        ],
+        "rates": [{"what": w, "batch": b, "calls_per_s": c, "state_steps_per_s": s} for w, b, c, s in rows],
         "direct_start_30s": {"simulate_s": t_sim, "reproduce_paper_s": t_paper, "rk4_steps": 30000},
         "notes": {
-            "rk4_substep": f"rk4_step(torque_drive_rhs) with h = {h} s, one call = one substep of the whole batch",
-            "affine_control_step": f"TorqueDrivePlant.step: {plant.n_sub} RK4 substeps ({plant.dt} s) as one affine map",
-            "direct_start_30s": "simulate_direct_start(p, 30, 1e-3) alone, and reproduce_paper (+ CSV + 8 PNGs)",
+            "rk4_substep": (
+                f"rk4_step(torque_drive_rhs) with h = {h} s, one call = one substep of the whole batch"
+            ),
+            "affine_control_step": (
+                f"TorqueDrivePlant.step: {plant.n_sub} RK4 substeps ({plant.dt} s) as one affine map"
+            ),
+            "direct_start_30s": (
+                "simulate_direct_start(p, 30, 1e-3) alone, and reproduce_paper (+ CSV + 8 PNGs)"
+            ),
         },
         "machine": {
             "python": platform.python_version(),
             "numpy": np.__version__,
             "platform": platform.platform(),
             "cpus": os.cpu_count(),
-            "date": datetime.now(timezone.utc).isoformat(timespec="seconds"),
+            "date": datetime.now(UTC).isoformat(timespec="seconds"),
         },
     }
 
@@ -114,7 +120,10 @@ def main(argv: list[str] | None = None) -> int:
     for r in res["rates"]:
         print(f"{r['what']:<22}{r['batch']:>6}{r['calls_per_s']:>14,.0f}{r['state_steps_per_s']:>16,.0f}")
     d = res["direct_start_30s"]
-    print(f"direct start 30 s @ 1 ms: simulate {d['simulate_s']:.2f} s, reproduce_paper {d['reproduce_paper_s']:.2f} s")
+    print(
+        f"direct start 30 s @ 1 ms: simulate {d['simulate_s']:.2f} s, reproduce_paper "
+        f"{d['reproduce_paper_s']:.2f} s"
+    )
     args.out.write_text(json.dumps(res, indent=2) + "\n")
     print(f"wrote {args.out}")
     return 0

@@ -11,14 +11,13 @@ import pytest
 
 from agents.base import Controller
 from agents.baselines import make_baseline, supports
-from agents.baselines.episodes import task_episode
 from agents.baselines.direct import rigid_final, rigid_map
+from agents.baselines.episodes import task_episode
 from agents.baselines.lqr import LQRController, track_law, tune_lqr
 from agents.baselines.ramp import Ramp, move_commands, s_curve_commands, shortest_duration, tune_ramp
 from agents.baselines.shapers import ShapedSpeedController
 from agents.baselines.tuning import batch_closed_loop
-from crane_env import CONTROL_DT, DEFAULT_PARAMS
-from crane_env import metrics
+from crane_env import CONTROL_DT, DEFAULT_PARAMS, metrics
 from crane_env.tasks import make_task
 from crane_env.tasks.base import rigid_inertia
 
@@ -51,7 +50,9 @@ def test_every_baseline_ends_at_rest_at_its_target_or_says_it_does_not(task, deg
     for name, (r, m) in runs.items():
         tail = metrics.tail_mask(r.t)
         speed_ok = np.abs(r.beta_d[tail]) <= metrics.SPEED_TOL * W
-        positions = [r.d_g, r.d_p] if task == "stop" else [P.rho * (q - theta) for q in (r.beta, r.phi, r.psi)]
+        positions = (
+            [r.d_g, r.d_p] if task == "stop" else [P.rho * (q - theta) for q in (r.beta, r.phi, r.psi)]
+        )
         in_band = speed_ok & np.all([np.abs(d[tail]) <= metrics.OFFSET_TOL for d in positions], axis=0)
         if name in NOT_USABLE[task, deg]:
             assert m["time_to_usable"] is None and not in_band.all(), name
@@ -81,7 +82,7 @@ def test_bad_tasks_and_targets_raise():
     for name in ("ramp", "zv", "lqr"):
         with pytest.raises(ValueError, match="theta"):
             make_baseline(name, P, task="move", theta=0.0)
-    with pytest.raises(ValueError, match="pair|scan|task"):
+    with pytest.raises(ValueError, match=r"pair|scan|task"):
         tune_ramp(P, task="lift")
 
 
@@ -102,7 +103,7 @@ def test_the_braking_s_curve_removes_the_momentum_and_is_tuned_within_the_scan()
 @pytest.mark.parametrize("deg", [10.0, 30.0, 90.0, 180.0])
 def test_the_ramp_move_brings_a_rigid_crane_to_rest_at_theta(deg):
     theta = math.radians(deg)
-    u, start, peak = move_commands(P, W, theta, (6.0, 0.3), (5.0, 0.2))
+    u, _start, peak = move_commands(P, W, theta, (6.0, 0.3), (5.0, 0.2))
     A, b, c = rigid_map(P)
     r = np.array([0.0, 0.0, P.M0])
     speeds = []
@@ -121,7 +122,11 @@ def test_the_ramp_move_brings_a_rigid_crane_to_rest_at_theta(deg):
 def test_the_shaped_trapezoid_has_the_area_theta_and_stays_below_omega(kind, deg):
     theta = math.radians(deg)
     c = ShapedSpeedController(kind, P, task="move", theta=theta)
-    assert c.w_ref.max() <= W * (1 + 1e-12) and c.w_ref[0] == 0.0 and c.w_ref[-1] == pytest.approx(0.0, abs=1e-12)
+    assert (
+        c.w_ref.max() <= W * (1 + 1e-12)
+        and c.w_ref[0] == 0.0
+        and c.w_ref[-1] == pytest.approx(0.0, abs=1e-12)
+    )
     # the lowered peak covers the same area (shaping keeps it)
     assert np.sum(c.w_ref) * CONTROL_DT == pytest.approx(theta, rel=1e-4)
     assert c.peak <= W and c.reference(np.array([c.w_ref.size + 3]))[0][0] == 0.0
@@ -160,12 +165,13 @@ def test_lqr_and_tracking_correct_a_heavier_payload_where_the_open_loop_plans_do
     heavy = P.replace(m=1.2 * P.m)
     for task, deg in (("stop", None), ("move", 30.0)):
         for name in ("optimal", "tracking", "lqr"):
-            _, m = run(make_baseline(name, P, task=task, theta=0.0 if deg is None else theta), task, deg, heavy)
+            _, m = run(
+                make_baseline(name, P, task=task, theta=0.0 if deg is None else theta), task, deg, heavy
+            )
             if name == "optimal":
                 assert m["time_to_usable"] is None, (task, name)
             else:
                 assert m["time_to_usable"] is not None, (task, name)
-
 
 
 def test_the_governor_brakes_what_the_reference_would_not_and_leaves_the_reference_alone():
@@ -177,7 +183,10 @@ def test_the_governor_brakes_what_the_reference_would_not_and_leaves_the_referen
     assert on[0] == pytest.approx(ref.u[k[0]], rel=1e-9)  # no deviation: the plan's own command
     behind = ref.x[k].copy()
     behind[:, :4] -= 0.05  # the whole crane 0.05 rad behind the plan, at its speed: the feedback speeds up
-    free, governed = track_law(c.K, ref, k, behind, P, P.M_max, None), track_law(c.K, ref, k, behind, P, P.M_max, W)
+    free, governed = (
+        track_law(c.K, ref, k, behind, P, P.M_max, None),
+        track_law(c.K, ref, k, behind, P, P.M_max, W),
+    )
     _, gain = ref.governor
     assert free[0] > ref.u[k[0]] and governed[0] < free[0]
     assert governed[0] == pytest.approx(ref.u[k[0]] + (W - ref.ahead[k[0]]) / gain, rel=1e-9)  # at the limit

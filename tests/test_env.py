@@ -86,8 +86,16 @@ def test_start_state_and_holding_the_load_keeps_the_crane_at_rest():
     expected[[0, 1, 8]] = -1.0  # standing: -100 % speed, saturated zoom
     expected[2] = expected[3] = HOLD  # M = Mc = M0
     np.testing.assert_allclose(obs, expected, atol=1e-7)
-    assert info == {"d_g": 0.0, "d_p": 0.0, "M": P.M0, "Mc": P.M0, "crane_speed": 0.0, "time": 0.0,
-                    "sway_limit": False, "non_finite": False}  # fmt: skip
+    assert info == {
+        "d_g": 0.0,
+        "d_p": 0.0,
+        "M": P.M0,
+        "Mc": P.M0,
+        "crane_speed": 0.0,
+        "time": 0.0,
+        "sway_limit": False,
+        "non_finite": False,
+    }
     rewards, _ = run(env, [HOLD] * 100)
     np.testing.assert_allclose(env.state, x0, atol=1e-12)  # M0 holds the pre-strained transmission
     cfg = task.RewardConfig()
@@ -160,7 +168,7 @@ def test_reward_is_bounded_and_the_scalar_path_equals_the_batched_one():
     y[::11, task.O_ZC] = 30.0  # and the cost cap
     m_prev = rng.uniform(-1, 1, 5000)
     batched = task.reward_from_outputs(y, m_prev, cfg)
-    scalar = [task.reward(list(row), mp, cfg) for row, mp in zip(y, m_prev)]
+    scalar = [task.reward(list(row), mp, cfg) for row, mp in zip(y, m_prev, strict=True)]
     np.testing.assert_allclose(batched, scalar, rtol=0, atol=1e-14)
     assert batched.min() >= 0.0 and batched.max() <= 1.0
     ideal = np.zeros(task.N_OUT)  # at the target speed, still, steady torque
@@ -199,7 +207,7 @@ def test_non_finite_state_terminates_with_a_valid_observation():
     env = SlewCraneEnv()
     env.reset()
     env._z[5] = np.nan  # (white box: a blown-up state cannot be reached with valid parameters)
-    obs, r, terminated, truncated, info = env.step(act(0.5))
+    obs, r, terminated, _truncated, info = env.step(act(0.5))
     assert terminated and info["non_finite"] and r == 0.0
     assert obs in env.observation_space
 
@@ -281,7 +289,7 @@ def test_same_seed_same_trajectory():
 
     a, pa = trajectory(7)
     b, pb = trajectory(7)
-    c, pc = trajectory(8)
+    _c, pc = trajectory(8)
     np.testing.assert_array_equal(a, b)
     assert pa == pb and pa != pc
 
@@ -291,7 +299,7 @@ def test_reset_options_override_for_one_episode():
     env = SlewCraneEnv()
     env.reset(options={"m": 3000.0, "target_speed": 0.05})
     assert env.params.m == 3000.0 and env.target_speed == 0.05
-    obs, _ = env.reset()
+    _obs, _ = env.reset()
     assert env.params == P and env.target_speed == P.omega_star
 
 
@@ -358,7 +366,12 @@ def test_bad_reset_options_raise(options, match):
 
 @pytest.mark.parametrize(
     "ranges, match",
-    [({"mass": (1, 2)}, "unknown"), ({"m": (3.0, 1.0)}, "low <= high"), ({"m": 5.0}, "low, high"), ({"m": (1, np.inf)}, "finite")],
+    [
+        ({"mass": (1, 2)}, "unknown"),
+        ({"m": (3.0, 1.0)}, "low <= high"),
+        ({"m": 5.0}, "low, high"),
+        ({"m": (1, np.inf)}, "finite"),
+    ],
 )
 def test_bad_param_ranges_raise(ranges, match):
     with pytest.raises(ValueError, match=match):
@@ -391,7 +404,16 @@ def test_bad_constructor_arguments_raise(kwargs, match):
 # --------------------------------------------------------------------------- actions
 @pytest.mark.parametrize(
     "action",
-    [np.array([np.nan], np.float32), np.array([np.inf]), np.array([0.1, 0.2]), np.array(0.1), np.zeros((1, 1)), 0.3, "a", None],
+    [
+        np.array([np.nan], np.float32),
+        np.array([np.inf]),
+        np.array([0.1, 0.2]),
+        np.array(0.1),
+        np.zeros((1, 1)),
+        0.3,
+        "a",
+        None,
+    ],
 )
 def test_bad_actions_raise(action):
     env = SlewCraneEnv()
@@ -411,7 +433,7 @@ def test_out_of_range_actions_are_clipped():
     assert a.step([0.2])[0] is not None  # array-likes of shape (1,) are accepted
 
 
-# --------------------------------------------------------------------------- the reward ranks starts like the yardsticks
+# ---------------------------------------------------------------- the reward ranks starts like the yardsticks
 def zero_residual_plan(p, K: int, dt: float = 0.05) -> np.ndarray | None:
     """A start that ends at rest relative to the jib at omega* after K steps: linear programming over
     the plant's affine map (minimum total variation of the command, |M_cmd| <= M_max)."""
@@ -437,9 +459,13 @@ def zero_residual_plan(p, K: int, dt: float = 0.05) -> np.ndarray | None:
     d0[0] = p.M0 / p.M_max
     res = linprog(
         np.r_[np.zeros(K), np.ones(K)],
-        A_ub=np.block([[D, -np.eye(K)], [-D, -np.eye(K)]]), b_ub=np.r_[d0, -d0],
-        A_eq=A_eq / row[:, None], b_eq=b_eq / row, bounds=[(-1, 1)] * K + [(0, None)] * K, method="highs",
-    )  # fmt: skip
+        A_ub=np.block([[D, -np.eye(K)], [-D, -np.eye(K)]]),
+        b_ub=np.r_[d0, -d0],
+        A_eq=A_eq / row[:, None],
+        b_eq=b_eq / row,
+        bounds=[(-1, 1)] * K + [(0, None)] * K,
+        method="highs",
+    )
     return res.x[:K] if res.status == 0 else None
 
 
@@ -456,7 +482,11 @@ def test_reward_ranks_starts_like_the_yardsticks():
     direct_cmds = direct.M[::50][:400] / P.M_max  # the direct start's torque, resampled every 50 ms
     chatter = np.where(np.arange(400) % 2, 1.0, -1.0) * 0.5 + HOLD
     (R_fast, y_fast), (R_slow, y_slow) = episode(fast), episode(slow)
-    (R_direct, y_direct), (R_hold, y_hold), (R_chatter, _) = episode(direct_cmds), episode([]), episode(chatter)
+    (R_direct, y_direct), (R_hold, y_hold), (R_chatter, _) = (
+        episode(direct_cmds),
+        episode([]),
+        episode(chatter),
+    )
     assert y_fast["time_to_usable"] < y_slow["time_to_usable"] <= 8.0  # the yardsticks' ranking
     assert math.isnan(y_direct["time_to_usable"]) and y_direct["residual_d_p"] > 0.5
     assert math.isnan(y_hold["t95"])

@@ -7,13 +7,15 @@ import pytest
 from scipy.integrate import solve_ivp
 
 import crane_env
-from crane_env import CraneParams, dynamics as dyn, rk4_integrate, simulate_commands, simulate_direct_start
+from crane_env import CraneParams, rk4_integrate, simulate_commands, simulate_direct_start
+from crane_env import dynamics as dyn
 from crane_env.simulate import Rollout, torque_drive_plant
 
 P = CraneParams()
 #: SPEC §2: linear natural frequencies at the defaults, drive torque held constant [rad/s].
 SPEC_FREQUENCIES = np.array([0.0, 1.080, 3.761, 4.976])
-#: A direct start long enough to contain every peak of the paper's start (the last, motor speed, is at ~7.6 s).
+#: A direct start long enough to contain every peak of the paper's start (the last, motor speed, is at
+#: ~7.6 s).
 T_REF = 10.0
 #: The torque-drive plant's default RK4 substep [s] (CONTROL_DT / N_SUBSTEPS).
 H_SUB = 0.005
@@ -29,14 +31,16 @@ def _assert_close(actual: np.ndarray, desired: np.ndarray, rel: float, axis=0) -
     """``|actual - desired| <= rel * (peak of |desired| per channel)``, channels on the last axis."""
     tol = rel * np.abs(desired).max(axis=axis)
     err = np.abs(actual - desired)
-    assert np.all(err <= tol), f"max error {np.max(err / np.where(tol > 0, tol, 1.0)) * rel:.3g} (relative to peak) > {rel}"
+    assert np.all(err <= tol), (
+        f"max error {np.max(err / np.where(tol > 0, tol, 1.0)) * rel:.3g} (relative to peak) > {rel}"
+    )
 
 
 def _perturbed_state(rng: np.random.Generator, batch: tuple[int, ...] = ()) -> np.ndarray:
     """A torque-drive state away from rest: strained transmission, swinging ropes, moving crane."""
-    x = np.zeros(batch + (dyn.N_TORQUE,))
-    x[..., :4] = rng.normal(0.0, 0.01, batch + (4,))
-    x[..., 4:8] = 0.09 + rng.normal(0.0, 0.02, batch + (4,))
+    x = np.zeros((*batch, dyn.N_TORQUE))
+    x[..., :4] = rng.normal(0.0, 0.01, (*batch, 4))
+    x[..., 4:8] = 0.09 + rng.normal(0.0, 0.02, (*batch, 4))
     x[..., 8] = rng.uniform(-P.M_max, P.M_max, batch)
     return x
 
@@ -47,8 +51,13 @@ def dop853_direct_start():
     x0 = dyn.initial_state(P, "direct")
     scale = np.array([1.0] * 4 + [0.1] * 4 + [1e5, 1e5])  # rad, rad/s, N m
     sol = solve_ivp(
-        lambda t, y: dyn.direct_start_rhs(y, P), (0.0, T_REF), x0, method="DOP853",
-        rtol=1e-10, atol=1e-12 * scale, dense_output=True,
+        lambda t, y: dyn.direct_start_rhs(y, P),
+        (0.0, T_REF),
+        x0,
+        method="DOP853",
+        rtol=1e-10,
+        atol=1e-12 * scale,
+        dense_output=True,
     )
     assert sol.success, sol.message
     return sol
@@ -208,7 +217,9 @@ def test_batched_commands_equal_one_by_one():
                 if name == "t":
                     continue
                 ref = getattr(batched, name)[:, i, j]
-                np.testing.assert_allclose(series, ref, rtol=1e-12, atol=1e-12 * np.abs(ref).max(), err_msg=name)
+                np.testing.assert_allclose(
+                    series, ref, rtol=1e-12, atol=1e-12 * np.abs(ref).max(), err_msg=name
+                )
 
 
 def test_batched_direct_start_equals_one_by_one():

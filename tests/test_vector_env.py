@@ -56,7 +56,7 @@ def test_next_step_autoreset_trajectories_equal_single_envs():
         out = vec.step(a)
         for i, env in enumerate(singles):
             if pending[i]:  # NEXT_STEP: this step resets env i and ignores its action
-                o1, in1 = env.reset()
+                o1, _in1 = env.reset()
                 np.testing.assert_array_equal(out[0][i], o1)
                 assert out[1][i] == 0.0 and not out[2][i] and not out[3][i]
                 pending[i] = False
@@ -84,7 +84,7 @@ def test_randomised_vector_env_equals_single_envs_with_its_parameters():
             compare(out, env.step(a[i]), i)
     assert out[3].all()
     vec.step(actions_for(rng, n))  # the autoreset draws new parameters
-    assert all(p != q for p, q in zip(vec.params, params))
+    assert all(p != q for p, q in zip(vec.params, params, strict=True))
 
 
 def test_same_step_autoreset_final_obs_info_and_yardsticks():
@@ -94,9 +94,9 @@ def test_same_step_autoreset_final_obs_info_and_yardsticks():
     obs0, _ = vec.reset()
     single.reset()
     a = np.full((n, 1), 0.6, np.float32)
-    for k in range(20):
-        obs, r, term, trunc, info = vec.step(a)
-        o1, r1, _, tr1, in1 = single.step(a[0])
+    for _k in range(20):
+        obs, _r, _term, trunc, info = vec.step(a)
+        o1, _r1, _, tr1, in1 = single.step(a[0])
     assert trunc.all() and tr1
     np.testing.assert_array_equal(obs, np.broadcast_to(obs0[0], obs.shape))  # already the next episode's
     np.testing.assert_allclose(info["final_obs"][0], o1, rtol=2e-6, atol=2e-7)
@@ -120,7 +120,9 @@ def test_episode_yardsticks_of_early_and_late_terminations():
         pump = 1.0 if np.sin(w * 0.05 * k) > 0 else -1.0
         _, _, term, trunc, info = vec.step(np.array([[pump], [0.3]], np.float32))
         for i in np.flatnonzero(term | trunc):
-            ended.setdefault(i, (k, bool(term[i]), {m: info["yardsticks"][m][i] for m in metrics.METRIC_UNITS}))
+            ended.setdefault(
+                i, (k, bool(term[i]), {m: info["yardsticks"][m][i] for m in metrics.METRIC_UNITS})
+            )
     assert ended[0][1] and ended[0][0] < 159  # env 0 hits the sway limit, env 1 runs to the end
     assert not ended[1][1] and ended[1][0] == 159
     single = SlewCraneEnv(params=p, episode_seconds=8.0)
@@ -135,13 +137,21 @@ def test_episode_yardsticks_of_early_and_late_terminations():
 
 @pytest.mark.parametrize(
     "weights",
-    [{"w_offset": 0.3, "w_elastic": 0.1, "bonus_speed": 0.25, "bonus_still": 0.25},  # three log terms, z_c, bonuses
-     {"w_speed_log": 0.3, "w_oscillation": 0.6, "w_offset": 0.3, "w_oscillation_lin": 0.0},  # one log of powers
-     {"w_speed_log": 0.0, "w_oscillation": 0.0, "w_torque_rate": 0.0, "bonus_usable": 0.0},  # no log term
-     {"w_oscillation": 1.5, "w_elastic": 0.2, "bonus_speed": 0.5, "bonus_usable": 0.0},  # a cube, z_c's block
-     {"w_oscillation": 2.0, "w_speed_lin": 0.0, "w_oscillation_lin": 0.0, "bonus_still": 0.3},  # a 4th power
-     {"w_torque_reserve": 1.0, "torque_reserve": 0.9, "bonus_usable": 3.0, "cost_cap": 2.0}],  # the torque reserve
-)  # fmt: skip
+    [
+        # three log terms, z_c, bonuses
+        {"w_offset": 0.3, "w_elastic": 0.1, "bonus_speed": 0.25, "bonus_still": 0.25},
+        # one log of powers
+        {"w_speed_log": 0.3, "w_oscillation": 0.6, "w_offset": 0.3, "w_oscillation_lin": 0.0},
+        # no log term
+        {"w_speed_log": 0.0, "w_oscillation": 0.0, "w_torque_rate": 0.0, "bonus_usable": 0.0},
+        # a cube, z_c's block
+        {"w_oscillation": 1.5, "w_elastic": 0.2, "bonus_speed": 0.5, "bonus_usable": 0.0},
+        # a 4th power
+        {"w_oscillation": 2.0, "w_speed_lin": 0.0, "w_oscillation_lin": 0.0, "bonus_still": 0.3},
+        # the torque reserve
+        {"w_torque_reserve": 1.0, "torque_reserve": 0.9, "bonus_usable": 3.0, "cost_cap": 2.0},
+    ],
+)
 def test_other_reward_weights_batched_vector_and_single_env_agree(weights):
     cfg = task.RewardConfig(**weights)
     rng = np.random.default_rng(4)
@@ -149,7 +159,7 @@ def test_other_reward_weights_batched_vector_and_single_env_agree(weights):
     y[::3] *= 0.05  # in the band too
     y[::11, task.O_ZC] = 30.0
     m_prev = rng.uniform(-1, 1, 3000)
-    scalar = [task.reward(list(row), mp, cfg) for row, mp in zip(y, m_prev)]
+    scalar = [task.reward(list(row), mp, cfg) for row, mp in zip(y, m_prev, strict=True)]
     np.testing.assert_allclose(task.reward_from_outputs(y, m_prev, cfg), scalar, rtol=0, atol=1e-14)
     n = 3
     vec = SlewCraneVectorEnv(n, episode_seconds=1.0, reward_config=weights)
@@ -195,11 +205,11 @@ def test_non_finite_state_terminates_with_a_valid_observation_and_restarts():
     obs0, _ = vec.reset()
     vec._W[vec._cur][4, 1] = np.nan  # env 1's motor speed error (white box: unreachable, valid parameters)
     a = np.full((3, 1), 0.5, np.float32)
-    obs, r, term, trunc, info = vec.step(a)
+    obs, r, term, _trunc, info = vec.step(a)
     assert term.tolist() == [False, True, False] and info["non_finite"].tolist() == [False, True, False]
     assert r[1] == 0.0 and not obs[1].any() and not info["sway_limit"].any() and np.isfinite(r).all()
     assert obs in vec.observation_space
-    obs, r, term, trunc, info = vec.step(a)  # NEXT_STEP: env 1 restarts, the others go on
+    obs, r, term, _trunc, info = vec.step(a)  # NEXT_STEP: env 1 restarts, the others go on
     np.testing.assert_array_equal(obs[1], obs0[1])
     assert r[1] == 0.0 and not term.any() and not info["non_finite"].any()
     np.testing.assert_allclose(vec.states[1], SlewCraneEnv().state)
@@ -215,15 +225,20 @@ def test_reset_options_apply_to_all_envs_and_autoresets_restore_the_configuratio
     assert all(p == P for p in vec.params)
     with pytest.raises(ValueError, match="unknown reset option"):
         vec.reset(options={"mass": 1.0})
-    with pytest.raises(ValueError, match="CraneParams.l"):
+    with pytest.raises(ValueError, match=r"CraneParams\.l"):
         vec.reset(options={"l": 0.0})
 
 
 @pytest.mark.parametrize(
     "actions, match",
-    [(np.zeros((3,)), "shape"), (np.zeros((2, 1)), "shape"), (np.array([[0.0], [np.nan], [0.0]]), "finite"),
-     (np.array([[0.0], [np.inf], [0.0]], np.float32), "finite"), ("x", "actions")],
-)  # fmt: skip
+    [
+        (np.zeros((3,)), "shape"),
+        (np.zeros((2, 1)), "shape"),
+        (np.array([[0.0], [np.nan], [0.0]]), "finite"),
+        (np.array([[0.0], [np.inf], [0.0]], np.float32), "finite"),
+        ("x", "actions"),
+    ],
+)
 def test_bad_actions_raise(actions, match):
     vec = SlewCraneVectorEnv(3)
     vec.reset()
@@ -233,10 +248,16 @@ def test_bad_actions_raise(actions, match):
 
 @pytest.mark.parametrize(
     "kwargs, match",
-    [({"num_envs": 0}, "num_envs"), ({"params": [P]}, "params"), ({"render_mode": "human"}, "render_mode"),
-     ({"record_substeps": True}, "record_substeps"), ({"autoreset_mode": "Disabled"}, "autoreset_mode"),
-     ({"max_episode_steps": 0}, "max_episode_steps"), ({"dt": -1.0}, "dt")],
-)  # fmt: skip
+    [
+        ({"num_envs": 0}, "num_envs"),
+        ({"params": [P]}, "params"),
+        ({"render_mode": "human"}, "render_mode"),
+        ({"record_substeps": True}, "record_substeps"),
+        ({"autoreset_mode": "Disabled"}, "autoreset_mode"),
+        ({"max_episode_steps": 0}, "max_episode_steps"),
+        ({"dt": -1.0}, "dt"),
+    ],
+)
 def test_bad_constructor_arguments_raise(kwargs, match):
     kwargs = {"num_envs": 2, **kwargs}
     with pytest.raises(ValueError, match=match):
@@ -245,12 +266,18 @@ def test_bad_constructor_arguments_raise(kwargs, match):
 
 def test_inconsistent_episode_length_warns():
     with pytest.warns(UserWarning, match="max_episode_steps"):
-        envs = gym.make_vec("SlewCrane-v0", num_envs=2, vectorization_mode="vector_entry_point", episode_seconds=40)
+        envs = gym.make_vec(
+            "SlewCrane-v0", num_envs=2, vectorization_mode="vector_entry_point", episode_seconds=40
+        )
     assert envs.unwrapped.max_episode_steps == 400
     with warnings.catch_warnings():
         warnings.simplefilter("error")
         envs = gym.make_vec(
-            "SlewCrane-v0", num_envs=2, vectorization_mode="vector_entry_point", episode_seconds=40, max_episode_steps=800
+            "SlewCrane-v0",
+            num_envs=2,
+            vectorization_mode="vector_entry_point",
+            episode_seconds=40,
+            max_episode_steps=800,
         )
     assert envs.unwrapped.max_episode_steps == 800
 
@@ -259,7 +286,11 @@ def test_gymnasium_vector_wrappers_and_render():
     from gymnasium.wrappers.vector import DictInfoToList, RecordEpisodeStatistics
 
     base = gym.make_vec(
-        "SlewCrane-v0", num_envs=2, vectorization_mode="vector_entry_point", episode_seconds=0.5, max_episode_steps=10
+        "SlewCrane-v0",
+        num_envs=2,
+        vectorization_mode="vector_entry_point",
+        episode_seconds=0.5,
+        max_episode_steps=10,
     )
     envs = DictInfoToList(RecordEpisodeStatistics(base))
     envs.reset(seed=0)
@@ -272,8 +303,9 @@ def test_gymnasium_vector_wrappers_and_render():
 
 # --------------------------------------------------------------------------- Stable-Baselines3
 def test_sb3_vecenv_same_step_autoreset():
-    from crane_env.vector_env import SlewCraneSB3VecEnv
     from stable_baselines3.common.vec_env import VecEnv
+
+    from crane_env.vector_env import SlewCraneSB3VecEnv
 
     venv = SlewCraneSB3VecEnv(2, seed=3, episode_seconds=0.5, episode_yardsticks=True)
     assert isinstance(venv, VecEnv) and venv.num_envs == 2
@@ -281,7 +313,7 @@ def test_sb3_vecenv_same_step_autoreset():
     obs = venv.reset()
     np.testing.assert_array_equal(obs[0], single.reset()[0])
     assert venv.reset_infos[0]["time"] == 0.0
-    for k in range(10):
+    for _k in range(10):
         obs, rewards, dones, infos = venv.step(np.full((2, 1), 0.5, np.float32))
         o1, r1, _, tr1, in1 = single.step(np.array([0.5]))
         assert rewards.dtype == np.float32 and rewards[0] == pytest.approx(r1, abs=1e-6)
@@ -314,9 +346,10 @@ def test_sb3_seeding_and_options():
 
 
 def test_sb3_ppo_trains_on_the_native_vecenv():
-    from crane_env.vector_env import SlewCraneSB3VecEnv
     from stable_baselines3 import PPO
     from stable_baselines3.common.vec_env import VecMonitor, VecNormalize
+
+    from crane_env.vector_env import SlewCraneSB3VecEnv
 
     venv = VecNormalize(VecMonitor(SlewCraneSB3VecEnv(4, seed=0, episode_seconds=1.0)))
     model = PPO("MlpPolicy", venv, n_steps=32, batch_size=64, n_epochs=1, seed=0, device="cpu")

@@ -28,10 +28,10 @@ with every error in units of its SPEC §4 tolerance (speeds 2 % of ``omega*``, o
 With ideal sensors it reads the state off the observation with its *design* parameters
 (:func:`~crane_env.task.state_from_observation`); with non-ideal ones (``sensors=``, SPEC §9) a
 steady-state Kalman filter of the same design model estimates it (LQG,
-:mod:`~agents.baselines.observer`). Either way the state is in the design's units: the move's observation gives the
-remaining arc length ``rho (theta - beta)``, so a plant whose outreach ``rho`` differs from the
-design's misreads the angle still to go by as much (10 % of a 90-degree move is 9 degrees), and
-the angle feedback acts on the misread error until the crane is near the target.
+:mod:`~agents.baselines.observer`). Either way the state is in the design's units: the move's observation
+gives the remaining arc length ``rho (theta - beta)``, so a plant whose outreach ``rho`` differs from the
+design's misreads the angle still to go by as much (10 % of a 90-degree move is 9 degrees), and the angle
+feedback acts on the misread error until the crane is near the target.
 
 Weights: an LQR regulating from a start 50 tolerances away is dominated by saturation, so
 textbook weights (SPEC §6: ~7 s) are far from what the structure can do. :func:`tune_lqr`
@@ -62,13 +62,19 @@ from .tuning import batch_closed_loop, score
 #: Names of the weighted quantities (the relative coordinates, the ninth state -- the speed
 #: error's integral, or the move's angle from the target -- and the torque).
 WEIGHT_NAMES = ("alpha-beta", "beta-phi", "phi-psi", "alpha_d", "beta_d", "phi_d", "psi_d", "M", "xi", "r")
-#: The integrator runs only while the speed error is within this fraction of the target (conditional integration).
+#: The integrator runs only while the speed error is within this fraction of the target (conditional
+#: integration).
 INTEGRATION_ZONE = 5 * SPEED_TOL
 #: The tuning scores a design on the design plant changed by these factors, one parameter at a time:
 #: ``M0`` -+20 % (the unknown resisting torque the integral action exists for) and -+10 % on the
 #: payload, the ropes and the outreach (a margin: one design must serve more than one lift).
-TUNING_VARIATIONS = (("M0", 0.8), ("M0", 1.2)) + tuple((n, f) for n in ("m", "l", "l1", "rho") for f in (0.9, 1.1))
-#: log10 of the weights in :data:`WEIGHT_NAMES` order, from ``tune_lqr(CraneParams(), seed=0)`` (the start-up).
+TUNING_VARIATIONS = (
+    ("M0", 0.8),
+    ("M0", 1.2),
+    *((n, f) for n in ("m", "l", "l1", "rho") for f in (0.9, 1.1)),
+)
+#: log10 of the weights in :data:`WEIGHT_NAMES` order, from ``tune_lqr(CraneParams(), seed=0)`` (the
+#: start-up).
 DEFAULT_LOG_WEIGHTS = (0.88, 1.27, 0.95, -0.42, -0.32, 0.72, 0.54, 1.84, -1.12, 1.66)
 #: The stop's, from ``tune_lqr(CraneParams(), seed=0, task="stop")`` (78-108 s on this 2-core machine under
 #: load): 3.65 s to usable on the nominal plant, against 4.9 s with the start-up's weights.
@@ -101,17 +107,23 @@ def _scaled_system(p: CraneParams, omega: float | None, dt: float, position: boo
 
 
 def lqr_gain(
-    p: CraneParams, omega: float | None = None, log_weights=DEFAULT_LOG_WEIGHTS, dt: float = CONTROL_DT,
+    p: CraneParams,
+    omega: float | None = None,
+    log_weights=DEFAULT_LOG_WEIGHTS,
+    dt: float = CONTROL_DT,
     position: bool = False,
-) -> np.ndarray:  # fmt: skip
+) -> np.ndarray:
     """The discrete LQR gain ``K`` ``(9,)`` in physical units: ``M_cmd - M0 = -K @ (z - z*, xi)``
     (with ``position``: the ninth state is the slew angle from the target, the move's).
 
-    :param log_weights: log10 of the 9 state weights and of ``r`` (:data:`WEIGHT_NAMES`).
+    Args:
+        log_weights: log10 of the 9 state weights and of ``r`` (:data:`WEIGHT_NAMES`).
     """
     w = np.asarray(log_weights, dtype=np.float64)
     if w.shape != (10,) or not np.all(np.isfinite(w)):
-        raise ValueError(f"log_weights must be 10 finite numbers ({', '.join(WEIGHT_NAMES)}), got {log_weights!r}")
+        raise ValueError(
+            f"log_weights must be 10 finite numbers ({', '.join(WEIGHT_NAMES)}), got {log_weights!r}"
+        )
     As, Bs, S = _scaled_system(p, omega, dt, position)
     Q, r = np.diag(10.0 ** w[:9]), 10.0 ** w[9]
     P = solve_discrete_are(As, Bs[:, None], Q, np.array([[r]]))
@@ -145,7 +157,9 @@ class Reference:
         return self.u.size
 
     @classmethod
-    def simulate(cls, p: CraneParams, commands: np.ndarray, omega: float, dt: float, task: Task, theta: float = 0.0):
+    def simulate(
+        cls, p: CraneParams, commands: np.ndarray, omega: float, dt: float, task: Task, theta: float = 0.0
+    ):
         """The reference of ``commands`` from ``task``'s start on the design plant ``p``."""
         plant = torque_drive_plant(p, dt)
         u = np.asarray(commands, dtype=np.float64)
@@ -164,7 +178,13 @@ class Reference:
 
 
 def track_law(
-    K: np.ndarray, ref: Reference, k: np.ndarray, x: np.ndarray, p: CraneParams, bound: float, limit: float | None
+    K: np.ndarray,
+    ref: Reference,
+    k: np.ndarray,
+    x: np.ndarray,
+    p: CraneParams,
+    bound: float,
+    limit: float | None,
 ) -> np.ndarray:
     """Feedback around a :class:`Reference`: ``u_ref - K (z - z_ref[, beta - beta_ref])``, ``K`` ``(8,)``
     (no position) or ``(9,)`` / ``(n, 9)`` (with the angle from the target), clipped to ``bound`` [N m].
@@ -196,7 +216,8 @@ def track_law(
 
 
 def move_reference(p: CraneParams, omega: float, theta: float, dt: float) -> Reference:
-    """The LQR move's reference: the ``ramp`` baseline's move (:class:`~agents.baselines.ramp.Ramp`) on ``p``."""
+    """The LQR move's reference: the ``ramp`` baseline's move (:class:`~agents.baselines.ramp.Ramp`) on
+    ``p``."""
     from .ramp import Ramp
 
     ramp = Ramp(p, target_speed=omega, dt=dt, task="move", theta=theta)
@@ -213,25 +234,35 @@ class LQRController(Controller):
     """The task's LQR (see the module docstring): ``M_cmd = M0 - K (z - z*, xi)`` with an
     anti-windup integrator (start-up, stop), or LQR tracking of the ramp's move (move), clipped to ``M_max``.
 
-    :param log_weights: LQR weights (``None``: the task's :data:`TASK_LOG_WEIGHTS`); ``"tune"``
-        re-tunes them for the design parameters with :func:`tune_lqr`.
-    :param observer: the Kalman filter in front of the gain (:func:`~agents.baselines.observer.observer_for`;
-        ``None``: with non-ideal ``sensors``); process_noise: its design knob.
+    Args:
+        log_weights: LQR weights (``None``: the task's :data:`TASK_LOG_WEIGHTS`); ``"tune"``
+            re-tunes them for the design parameters with :func:`tune_lqr`.
+        observer: the Kalman filter in front of the gain (:func:`~agents.baselines.observer.observer_for`;
+            ``None``: with non-ideal ``sensors``).
+        process_noise: the filter's design knob (:class:`~agents.baselines.observer.ProcessNoise`).
     """
 
     name = "lqr"
     tasks = ("start", "stop", "move")
     n_memory = 1
 
-    def __init__(self, params: CraneParams | None = None, log_weights=None, observer: bool | None = None,
-                 process_noise=None, **kwargs):  # fmt: skip
+    def __init__(
+        self,
+        params: CraneParams | None = None,
+        log_weights=None,
+        observer: bool | None = None,
+        process_noise=None,
+        **kwargs,
+    ):
         super().__init__(params, **kwargs)
         self.observer = observer_for(self, observer, process_noise)
         log_weights = _weights(log_weights, self.task)
         if isinstance(log_weights, str):
             if log_weights != "tune":
                 raise ValueError(f"log_weights must be 10 numbers or 'tune', got {log_weights!r}")
-            log_weights = tune_lqr(self.params, self.target_speed, dt=self.dt, task=self.task.name, theta=self.theta)
+            log_weights = tune_lqr(
+                self.params, self.target_speed, dt=self.dt, task=self.task.name, theta=self.theta
+            )
         self.log_weights = tuple(float(v) for v in log_weights)
         p, w = self.params, self.target_speed
         self.moving = self.task.target_position
@@ -250,8 +281,12 @@ class LQRController(Controller):
         return lqr_law(self.K, err, memory[:, 0], p, self.dt, INTEGRATION_ZONE * self.target_speed)
 
     def describe(self):
-        out = {"name": self.name, "task": self.task.name, "log_weights": self.log_weights,
-               "target_speed": self.target_speed}  # fmt: skip
+        out = {
+            "name": self.name,
+            "task": self.task.name,
+            "log_weights": self.log_weights,
+            "target_speed": self.target_speed,
+        }
         return out if self.observer is None else {**out, "observer": self.observer.describe()}
 
 
@@ -261,7 +296,8 @@ def lqr_law(K: np.ndarray, err: np.ndarray, xi: np.ndarray, p: CraneParams, dt: 
     Anti-windup by conditional integration: ``xi`` integrates the speed error only while the
     command is not saturated and the error is inside the integration ``zone`` [rad/s].
 
-    :return: ``M_cmd`` ``(n,)`` and the new integral ``(n, 1)``.
+    Returns:
+        ``M_cmd`` ``(n,)`` and the new integral ``(n, 1)``.
     """
     u = p.M0 - np.sum(err * K[..., :8], axis=-1) - K[..., 8] * xi
     u_sat = np.clip(u, -p.M_max, p.M_max)
@@ -280,7 +316,9 @@ def tuning_plants(p: CraneParams) -> list[CraneParams]:
 NOT_USABLE_COST = 1.0e3
 
 
-def _scores(p: CraneParams, omega: float, dt: float, candidates: np.ndarray, task: Task, theta: float) -> np.ndarray:
+def _scores(
+    p: CraneParams, omega: float, dt: float, candidates: np.ndarray, task: Task, theta: float
+) -> np.ndarray:
     """The min-max tuning score of each candidate (one gain, designed for ``p``) over :func:`tuning_plants`:
     ``NOT_USABLE_COST`` per plant where it is not usable plus its worst ``time_to_usable`` elsewhere
     (a plant that no candidate makes usable still leaves a ranking; a long move's ``time_to_usable``
@@ -298,11 +336,16 @@ def _scores(p: CraneParams, omega: float, dt: float, candidates: np.ndarray, tas
         def law(k, x, mem):
             return lqr_law(K, relative_state(x) - target, mem[:, 0], p, dt, zone)
 
-    runs = np.array([
-        score(batch_closed_loop(plant, law, len(candidates), 1, dt=dt, omega=omega, task=task, theta=theta),
-              horizon=np.inf, converge=True)
-        for plant in tuning_plants(p)
-    ])  # fmt: skip
+    runs = np.array(
+        [
+            score(
+                batch_closed_loop(plant, law, len(candidates), 1, dt=dt, omega=omega, task=task, theta=theta),
+                horizon=np.inf,
+                converge=True,
+            )
+            for plant in tuning_plants(p)
+        ]
+    )
     bad = ~np.isfinite(runs)
     worst = np.max(np.where(bad, 0.0, runs), axis=0)
     return NOT_USABLE_COST * bad.sum(axis=0) + worst
@@ -319,14 +362,17 @@ def tune_lqr(
     task: str = "start",
     theta: float = 0.0,
 ) -> tuple[float, ...]:
-    """Search the LQR weights for the fastest ``task`` (the move's by ``theta`` [rad]) on the design plant ``p``.
+    """Search the LQR weights for the fastest ``task`` (the move's by ``theta`` [rad]) on the design plant
+    ``p``.
 
     The gain is always computed from the design plant's model; the score of a design is its worst
     ``time_to_usable`` over :func:`tuning_plants` (min-max tuning, :func:`_scores`), a run that does
     not end within 0.5 % of ``omega*`` of its final speed counting as not usable. Search: random
-    log-uniform weights (states ``10^-3..10^2``, ``r`` ``10^-1..10^5``), then ``n_refine`` rounds of Gaussian perturbations (0.3 decades) of the ten best.
+    log-uniform weights (states ``10^-3..10^2``, ``r`` ``10^-1..10^5``), then ``n_refine`` rounds of Gaussian
+    perturbations (0.3 decades) of the ten best.
 
-    :return: log10 weights (:data:`WEIGHT_NAMES`).
+    Returns:
+        log10 weights (:data:`WEIGHT_NAMES`).
     """
     omega = p.omega_star if omega is None else float(omega)
     kind = make_task(task)

@@ -12,9 +12,10 @@ Kalman filter of the design model and of the sensors' figures (:class:`~crane_en
 absolute angle is unobservable and not needed), with the slew angle ``beta`` from the target in
 front of them for a task that observes it (the move's remaining arc length): ``s = (beta, z)``.
 
-**Model**: the design plant's 50 ms map ``s+ = A s + B M_cmd + c`` (:func:`~agents.baselines.linear.relative_model`,
-RK4's affine map: the LQR design's own model; the drive's first-order lag is its state ``M``)
-driven by the commands the controller applied (clipped to ``M_max``, as the env applies them).
+**Model**: the design plant's 50 ms map ``s+ = A s + B M_cmd + c``
+(:func:`~agents.baselines.linear.relative_model`, RK4's affine map: the LQR design's own model; the drive's
+first-order lag is its state ``M``) driven by the commands the controller applied (clipped to ``M_max``, as
+the env applies them).
 
 **Measurements** ``y = C s + y0 + v``, in the observation's units (the task's affine outputs,
 :func:`crane_env.task.task_maps`'s ``H``): entries 0-5 -- the crane's and the motor's speeds
@@ -55,15 +56,15 @@ rate=0.03``, which the blind designs prefer: 2.6x against 3.0x, neither of them 
 on the benchmark's 20 plants 1.27x, ideal sensors 1.16x).
 
 Designed for the plant it runs on (nominal, or informed: from the measured parameters) the
-filter makes the baselines about as fast as with ideal sensors and usable on every plant. A *blind* design on SPEC §9's spread is
-another matter: the filter predicts the swing with the nominal ropes and load, and on plants far
-from them (long payload ropes, light grippers: pendulum modes 30-50 % off) the estimate's phase
-error undamps a pendulum mode of the loop (LQG has no LQR margins): linearised, the default LQG
-start-up loop is unstable on 12 of 60 random plants, the full-state LQR on none (the exact
-delayed state predicted by the nominal model: on 2; ``bench/bench_observer.py --linear``). More
-process noise on the load's rates (``swing``) trusts the angle readings more and recovers some of
-them (5 of 60 at ``swing=3``) at the price of a much noisier command (at ``swing=0.3`` the
-torque-rate integral is already 5x the default's); the bench measures the trade-off.
+filter makes the baselines about as fast as with ideal sensors and usable on every plant. A *blind* design on
+SPEC §9's spread is another matter: the filter predicts the swing with the nominal ropes and load, and on
+plants far from them (long payload ropes, light grippers: pendulum modes 30-50 % off) the estimate's phase
+error undamps a pendulum mode of the loop (LQG has no LQR margins): linearised, the default LQG start-up loop
+is unstable on 12 of 60 random plants, the full-state LQR on none (the exact delayed state predicted by the
+nominal model: on 2; ``bench/bench_observer.py --linear``). More process noise on the load's rates (``swing``)
+trusts the angle readings more and recovers some of them (5 of 60 at ``swing=3``) at the price of a much
+noisier command (at ``swing=0.3`` the torque-rate integral is already 5x the default's); the bench measures
+the trade-off.
 
 The gain: ``scipy.linalg.solve_discrete_are`` for the steady-state prior covariance ``P`` of the
 (tolerance- and noise-scaled) pair ``(A, C)``, ``L = P C' (C P C' + R)^-1`` (the measurement
@@ -84,15 +85,30 @@ from crane_env.dynamics import linear_torque_drive_system
 from crane_env.integrators import rk4_affine_map
 from crane_env.metrics import OFFSET_TOL
 from crane_env.sensors import SensorConfig, reading_sigmas
-from crane_env.task import O_NU, O_NUD, O_SPEED, OBS_DIM, N_OUT, task_maps
+from crane_env.task import N_OUT, O_NU, O_NUD, O_SPEED, OBS_DIM, task_maps
 from crane_env.tasks import Task
 
 from ..options import mapping_option
+from .linear import (
+    Z_ALPHA_D,
+    Z_BETA_D,
+    Z_PHI_D,
+    Z_PSI_D,
+    full_state,
+    full_transform,
+    relative_model,
+    relative_state,
+)
 
-from .linear import Z_ALPHA_D, Z_BETA_D, Z_PHI_D, Z_PSI_D, full_state, full_transform, relative_model, relative_state
-
-__all__ = ["DEFAULT_PROCESS_NOISE", "FLOAT32_NOISE", "KalmanObserver", "ProcessNoise", "measured_entries",
-           "measurement_noise", "observer_for"]  # fmt: skip
+__all__ = [
+    "DEFAULT_PROCESS_NOISE",
+    "FLOAT32_NOISE",
+    "KalmanObserver",
+    "ProcessNoise",
+    "measured_entries",
+    "measurement_noise",
+    "observer_for",
+]
 
 #: Standard deviation of every measurement's float32 rounding, in observation units (keeps ``R`` > 0
 #: for the exact readings).
@@ -127,14 +143,17 @@ class ProcessNoise:
             raise ValueError("process_noise must not be all zero (the filter would ignore its readings)")
 
     @classmethod
-    def coerce(cls, value: "ProcessNoise | dict | None") -> "ProcessNoise":
-        """A :class:`ProcessNoise` from itself, a dict of its fields over the default's, or ``None`` (the default)."""
+    def coerce(cls, value: ProcessNoise | dict | None) -> ProcessNoise:
+        """A :class:`ProcessNoise` from itself, a dict of its fields over the default's, or ``None`` (the
+        default)."""
         if value is None:
             return DEFAULT_PROCESS_NOISE
         if isinstance(value, ProcessNoise):
             return value
         if not isinstance(value, dict):
-            raise ValueError(f"process_noise must be a ProcessNoise, a dict of its fields or None, got {value!r}")
+            raise ValueError(
+                f"process_noise must be a ProcessNoise, a dict of its fields or None, got {value!r}"
+            )
         return cls(**mapping_option("process_noise", value, dataclasses.asdict(DEFAULT_PROCESS_NOISE)))
 
 
@@ -142,8 +161,9 @@ class ProcessNoise:
 DEFAULT_PROCESS_NOISE = ProcessNoise()
 
 
-def measurement_noise(config: SensorConfig, p: CraneParams, target_speed: float, n_extra: int = 0,
-                      rates: bool = False) -> np.ndarray:  # fmt: skip
+def measurement_noise(
+    config: SensorConfig, p: CraneParams, target_speed: float, n_extra: int = 0, rates: bool = False
+) -> np.ndarray:
     """Standard deviations of the measured observation entries (:func:`measured_entries` order)
     [observation units] under the sensors ``config`` on the plant ``p`` (SPEC §9; the float32 floor
     :data:`FLOAT32_NOISE` added)."""
@@ -178,7 +198,8 @@ def disturbance_response(p: CraneParams, dt: float, position: bool = False) -> n
 
 
 def _rate_masks(position: bool) -> tuple[np.ndarray, np.ndarray]:
-    """The coordinates of the drive's rates ``alpha'``, ``beta'`` and of the load's ``phi'``, ``psi'`` (0/1 masks)."""
+    """The coordinates of the drive's rates ``alpha'``, ``beta'`` and of the load's ``phi'``, ``psi'`` (0/1
+    masks)."""
     jib, load = np.zeros(8), np.zeros(8)
     jib[[Z_ALPHA_D, Z_BETA_D]] = 1.0
     load[[Z_PHI_D, Z_PSI_D]] = 1.0
@@ -188,12 +209,13 @@ def _rate_masks(position: bool) -> tuple[np.ndarray, np.ndarray]:
 class KalmanObserver:
     """The steady-state Kalman filter of a full-state baseline (see the module docstring), batched over envs.
 
-    :param params: the design parameters (the controller's: nominal, or the measured plant).
-    :param target_speed: the task's reference speed [rad/s] (the observation's speed unit).
-    :param dt: control period [s].
-    :param task: the task (its start, its observation's extra entries).
-    :param sensors: the sensors' figures (noise, delay, rate filter).
-    :param process_noise: :class:`ProcessNoise` (``None``: :data:`DEFAULT_PROCESS_NOISE`).
+    Args:
+        params: the design parameters (the controller's: nominal, or the measured plant).
+        target_speed: the task's reference speed [rad/s] (the observation's speed unit).
+        dt: control period [s].
+        task: the task (its start, its observation's extra entries).
+        sensors: the sensors' figures (noise, delay, rate filter).
+        process_noise: :class:`ProcessNoise` (``None``: :data:`DEFAULT_PROCESS_NOISE`).
 
     Attributes:
         position: whether the state holds the angle from the target (``s = (beta, z)``).
@@ -203,9 +225,22 @@ class KalmanObserver:
         n_memory: memory entries per env (the estimate, then the last ``delay`` commands).
     """
 
-    def __init__(self, params: CraneParams, target_speed: float, dt: float, task: Task, sensors: SensorConfig,
-                 process_noise: "ProcessNoise | dict | None" = None) -> None:  # fmt: skip
-        self.params, self.target_speed, self.dt, self.task, self.sensors = params, target_speed, dt, task, sensors
+    def __init__(
+        self,
+        params: CraneParams,
+        target_speed: float,
+        dt: float,
+        task: Task,
+        sensors: SensorConfig,
+        process_noise: ProcessNoise | dict | None = None,
+    ) -> None:
+        self.params, self.target_speed, self.dt, self.task, self.sensors = (
+            params,
+            target_speed,
+            dt,
+            task,
+            sensors,
+        )
         self.process_noise = ProcessNoise.coerce(process_noise)
         self.delay = sensors.delay
         self.position = task.target_position
@@ -229,7 +264,9 @@ class KalmanObserver:
         if self.position:
             self.C = np.column_stack([Cb, Cz])
         else:
-            assert np.allclose(Cb, 0.0, atol=1e-9 * np.abs(Cz).max()), "the readings must not depend on the absolute angle"
+            assert np.allclose(Cb, 0.0, atol=1e-9 * np.abs(Cz).max()), (
+                "the readings must not depend on the absolute angle"
+            )
             self.C = Cz
         self.y0 = maps.h0[rows]
         self.sigma = measurement_noise(sensors, p, target_speed, len(rows) - (8 if rates else 6), rates)
@@ -256,7 +293,8 @@ class KalmanObserver:
         return np.column_stack([x[:, 1], z]) if self.position else z
 
     def plant_state(self, s: np.ndarray) -> np.ndarray:
-        """Task-frame plant states ``(n, 9)`` of filter coordinates ``s`` (``beta = 0`` when not estimated)."""
+        """Task-frame plant states ``(n, 9)`` of filter coordinates ``s`` (``beta = 0`` when not
+        estimated)."""
         return full_state(s[:, 1:], s[:, 0]) if self.position else full_state(s)
 
     def predict(self, s: np.ndarray, u: np.ndarray) -> np.ndarray:
@@ -267,12 +305,15 @@ class KalmanObserver:
     def estimate(self, k: np.ndarray, observation: np.ndarray, memory: np.ndarray, start: np.ndarray):
         """The current state estimates of a batch from its observations.
 
-        :param k: the control step of each env ``(n,)`` (0: the episode's first observation).
-        :param observation: ``(n, obs_dim)`` (an informed env's plant entries after them are ignored).
-        :param memory: ``(n, n_memory)``: the prior estimate of the state the new reading measures
-            (``s_(k-d)``), then the commands ``u_(k-d) .. u_(k-1)``.
-        :param start: ``(n, 9)`` the plant states read off the observations (the estimate of an episode's first).
-        :return: the estimates of the current states ``(n, 9)`` and the posterior estimates of the
+        Args:
+            k: the control step of each env ``(n,)`` (0: the episode's first observation).
+            observation: ``(n, obs_dim)`` (an informed env's plant entries after them are ignored).
+            memory: ``(n, n_memory)``: the prior estimate of the state the new reading measures
+                (``s_(k-d)``), then the commands ``u_(k-d) .. u_(k-1)``.
+            start: ``(n, 9)`` the plant states read off the observations (the estimate of an episode's first).
+
+        Returns:
+            the estimates of the current states ``(n, 9)`` and the posterior estimates of the
             measured states ``(n, n_s)`` (for :meth:`advance`).
         """
         d, n_s = self.delay, self.n_state
@@ -295,20 +336,24 @@ class KalmanObserver:
 
     def describe(self) -> dict:
         """The design choices (for reports)."""
-        return {"delay": self.delay, "process_noise": dataclasses.asdict(self.process_noise),
-                "measured": [int(i) for i in self.obs_index]}  # fmt: skip
+        return {
+            "delay": self.delay,
+            "process_noise": dataclasses.asdict(self.process_noise),
+            "measured": [int(i) for i in self.obs_index],
+        }
 
 
-
-
-def observer_for(controller, use: bool | None = None, process_noise: "ProcessNoise | dict | None" = None):
+def observer_for(controller, use: bool | None = None, process_noise: ProcessNoise | dict | None = None):
     """The :class:`KalmanObserver` of a full-state ``controller`` (:class:`agents.base.Controller`)
     for its sensors, design parameters, target speed and task, or ``None``.
 
-    :param use: ``None``: an observer when the sensors are not ideal; ``True``/``False``: always / never
-        (``False`` with realistic sensors: the state read off the noisy observation as it is).
-    :param process_noise: the filter's :class:`ProcessNoise` (only with an observer).
-    :raises ValueError: for a ``use`` that is not a bool or ``None``, or a ``process_noise`` without an observer.
+    Args:
+        use: ``None``: an observer when the sensors are not ideal; ``True``/``False``: always / never
+            (``False`` with realistic sensors: the state read off the noisy observation as it is).
+        process_noise: the filter's :class:`ProcessNoise` (only with an observer).
+
+    Raises:
+        ValueError: for a ``use`` that is not a bool or ``None``, or a ``process_noise`` without an observer.
     """
     if use is not None and not isinstance(use, (bool, np.bool_)):
         raise ValueError(f"observer must be True, False or None, got {use!r}")

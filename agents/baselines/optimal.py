@@ -31,13 +31,12 @@ from __future__ import annotations
 import dataclasses
 import math
 from dataclasses import dataclass
-from functools import lru_cache
+from functools import cache, lru_cache
 
 import numpy as np
 from scipy.optimize import linprog
 
-from crane_env import CONTROL_DT, N_SUBSTEPS, CraneParams
-from crane_env import metrics
+from crane_env import CONTROL_DT, N_SUBSTEPS, CraneParams, metrics
 from crane_env.tasks import START, Task, make_task
 
 from ..base import ScheduleController
@@ -53,113 +52,16 @@ from .linear import (
     steady_motion,
     tolerance_scale,
 )
+from .plan import NO_LIMITS, STIFFNESS_POINTS, LPPlan, PlanLimits
 
 #: Longest plan searched [s].
 MAX_PLAN_SECONDS = 90.0
 _T = full_transform()
 
 
-@dataclass(frozen=True)
-class PlanLimits:
-    """Limits of a plan besides the terminal state, held at every control step (``None``: none).
-
-    Attributes:
-        command: ``|M_cmd| <= command * M_max`` (1: the drive's limit).
-        offset: ``|d_p| <= offset`` [m], the payload's swing (SPEC §1).
-        elastic: ``|Mc| <= elastic`` [N m], the transmission's load.
-        reach: ``beta' >= 0.95 omega*`` from this time on [s] (the ``t95`` of SPEC §4, kept).
-        touch: ``beta' >= 0.95 omega*`` at this time [s], so ``t95 <= touch`` (SPEC §4's "first
-            time"); the speed may fall again afterwards unless ``floor`` holds it.
-        floor: ``beta' >= floor * omega*`` at every step from ``touch`` on (a fraction of
-            ``omega*`` in (0, 1]; needs ``touch``): how far the speed may fall after touching.
-        duration: the plan's length [s] instead of the shortest (rounded up to whole control
-            periods): the smoothest plan of that length (least total variation of the command,
-            the objective every plan minimises at its length), e.g. for a torque-rate budget.
-        stiffness: a relative spread ``s`` of the transmission's stiffness ``c`` the plan must
-            stand (SPEC §9: ``c`` is not measured): on the plants with ``c (1 + f s)``,
-            ``f`` in :data:`STIFFNESS_POINTS`, the plan's terminal state lies within
-            ``stiffness_band`` of the task's terminal state, in units of the usable band's tolerances
-            (the zero-residual terminal state still holds on the design plant). A multi-model plan:
-            a little longer than the design plant's limit, far less residual off it.
-        stiffness_band: that bound (a fraction of the tolerances; 0.5 by default).
-        free_ends: the commands are free only in the plan's first and last ``free_ends`` seconds;
-            in between the drive holds ``M0`` (the move's cruise at the speed limit, where the
-            time-optimal plan holds it too). A move's plan is then taken from a table per plant of
-            the farthest target each plan length reaches (:func:`_farthest`, LPs of at most
-            ``2 free_ends / dt`` commands, cached), as the mixture of two of its plans: a plan per
-            target angle in 1-2 ms once the table is filled (with 12 s on the nominal plant: 181 s
-            for every length of the 15-180 degree moves on this 2-core machine, where the plain LP
-            takes 1.3 s at 90 and 8.8 s at 180 degrees per target; ``bench/bench_move_plans.py``).
-            The plan is at least as long as the LP limit, and longer where the load's sway would
-            have been cancelled during the cruise (there: 1.003x at 75 and 1.008x at 180 degrees;
-            30, 45, 60, 90 and 120 degrees exact). A plan
-            of at most ``2 free_ends`` is the plain LP's length. The table's plans trade a little reach
-            for a smooth command (:data:`REACH_SMOOTHING`).
-    """
-
-    command: float = 1.0
-    offset: float | None = None
-    elastic: float | None = None
-    reach: float | None = None
-    touch: float | None = None
-    floor: float | None = None
-    duration: float | None = None
-    stiffness: float | None = None
-    stiffness_band: float = 0.5
-    free_ends: float | None = None
-
-    def __post_init__(self) -> None:
-        if isinstance(self.command, bool) or not (isinstance(self.command, (int, float)) and 0.0 < self.command <= 1.0):
-            raise ValueError(f"PlanLimits.command must be in (0, 1], got {self.command!r}")
-        for name in ("offset", "elastic", "reach", "touch", "floor", "duration", "stiffness", "stiffness_band",
-                     "free_ends"):
-            v = getattr(self, name)
-            if v is not None and (isinstance(v, bool) or not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0)):
-                raise ValueError(f"PlanLimits.{name} must be a positive number or None, got {v!r}")
-        if self.stiffness is not None and self.stiffness >= 1.0:
-            raise ValueError(f"PlanLimits.stiffness must be a relative spread in (0, 1), got {self.stiffness!r}")
-        if self.floor is not None and (self.touch is None or self.floor > 1.0):
-            raise ValueError(f"PlanLimits.floor must be in (0, 1] and needs touch, got floor={self.floor!r}, touch={self.touch!r}")
-
-    @classmethod
-    def coerce(cls, value: "PlanLimits | dict | None") -> "PlanLimits":
-        """A ``PlanLimits`` from itself, a dict of its fields, or ``None`` (no extra limits)."""
-        if value is None:
-            return NO_LIMITS
-        if isinstance(value, cls):
-            return value
-        if isinstance(value, dict):
-            unknown = sorted(set(value) - {f.name for f in dataclasses.fields(cls)})
-            if unknown:
-                raise ValueError(f"unknown PlanLimits field(s) {unknown}")
-            return cls(**value)
-        raise ValueError(f"limits must be a PlanLimits, a dict or None, got {value!r}")
-
-
-NO_LIMITS = PlanLimits()
-#: The stiffness factors ``f`` of :attr:`PlanLimits.stiffness`'s plants, ``c (1 + f s)``: the
-#: spread's ends and midpoints (the terminal error is not linear in ``c``).
-STIFFNESS_POINTS = (-1.0, -0.5, 0.5, 1.0)
-
-
-@dataclass(frozen=True)
-class LPPlan:
-    """A time-optimal zero-residual plan.
-
-    Attributes:
-        commands: ``(K,)`` torque commands [N m], one per control period.
-        seconds: ``K dt``, the LP limit [s] (``time_to_usable`` is a little shorter: the band is +-2 % / 5 cm).
-        steps: ``K``.
-        terminal_error: max |z_K - z*| of the plan in tolerance units (numerically ~0).
-    """
-
-    commands: np.ndarray
-    seconds: float
-    steps: int
-    terminal_error: float
-
-
-def _responses(p: CraneParams, omega: float, K: int, dt: float, n_sub: int, task: Task = START, theta: float = 0.0):
+def _responses(
+    p: CraneParams, omega: float, K: int, dt: float, n_sub: int, task: Task = START, theta: float = 0.0
+):
     """The relative states ``z_k = Z[k] u + c[k]``, ``k = 0..K``, from the task's start, for commands
     ``u`` in units of ``M_max``: ``Z`` ``(K+1, 8, K)``, ``c`` ``(K+1, 8)``."""
     m = relative_model(p, omega, dt, n_sub)
@@ -175,7 +77,14 @@ def _responses(p: CraneParams, omega: float, K: int, dt: float, n_sub: int, task
 
 
 def _limit_rows(
-    p: CraneParams, omega: float, K: int, dt: float, n_sub: int, limits: PlanLimits, task: Task = START, theta: float = 0.0
+    p: CraneParams,
+    omega: float,
+    K: int,
+    dt: float,
+    n_sub: int,
+    limits: PlanLimits,
+    task: Task = START,
+    theta: float = 0.0,
 ):
     """``(A_ub, b_ub)`` of the state limits at steps ``1..K`` (empty without limits), rows scaled to 1;
     with the task's speed limit (the move's ``beta' <= omega``)."""
@@ -225,7 +134,9 @@ def _limit_rows(
     return np.concatenate(A), np.concatenate(b)
 
 
-def _terminal_system(p: CraneParams, omega: float, K: int, dt: float, n_sub: int, task: Task = START, theta: float = 0.0):
+def _terminal_system(
+    p: CraneParams, omega: float, K: int, dt: float, n_sub: int, task: Task = START, theta: float = 0.0
+):
     """``(A_eq, b_eq)`` of the task's terminal state in tolerance units, for commands in units of
     ``M_max``: ``z_K = z*`` (the steady motion at the task's final speed) and, for a task with a
     target angle, ``beta_K = 0`` in the task frame (SPEC §8)."""
@@ -250,9 +161,16 @@ def _terminal_system(p: CraneParams, omega: float, K: int, dt: float, n_sub: int
 
 
 def _solve(
-    p: CraneParams, omega: float, K: int, dt: float, n_sub: int, smooth: bool, limits: PlanLimits = None,
-    task: Task = START, theta: float = 0.0,
-):  # fmt: skip
+    p: CraneParams,
+    omega: float,
+    K: int,
+    dt: float,
+    n_sub: int,
+    smooth: bool,
+    limits: PlanLimits = None,
+    task: Task = START,
+    theta: float = 0.0,
+):
     limits = NO_LIMITS if limits is None else limits
     A, b, L, l, D, d, held = _system(p, omega, K, dt, n_sub, limits, task, theta)
     if smooth:  # the least total variation
@@ -289,7 +207,16 @@ def _with_held(x: np.ndarray, held: np.ndarray, p: CraneParams) -> np.ndarray:
     return u
 
 
-def _system(p: CraneParams, omega: float, K: int, dt: float, n_sub: int, limits: PlanLimits | None, task: Task, theta: float):
+def _system(
+    p: CraneParams,
+    omega: float,
+    K: int,
+    dt: float,
+    n_sub: int,
+    limits: PlanLimits | None,
+    task: Task,
+    theta: float,
+):
     """The LP of a plan of ``K`` periods in its free commands (units of ``M_max``): the terminal
     equalities ``A u = b``, the limits ``L u <= l``, the total variation's differences ``D u - d``
     (``u_(-1) = u_K = M0/M_max``) and the mask ``held`` ``(K,)`` of the commands held at ``M0``
@@ -325,7 +252,12 @@ REACH_SMOOTHING = 0.05
 def _by_reach(limits: PlanLimits, task: Task) -> bool:
     """Whether a plan of ``task`` under ``limits`` comes from :func:`_farthest`'s table (a task with
     a target angle, :attr:`PlanLimits.free_ends`, no limit that depends on the target)."""
-    return task.target_position and limits.free_ends is not None and limits.stiffness is None and limits.duration is None
+    return (
+        task.target_position
+        and limits.free_ends is not None
+        and limits.stiffness is None
+        and limits.duration is None
+    )
 
 
 @lru_cache(maxsize=4096)
@@ -347,7 +279,9 @@ def _farthest(p: CraneParams, omega: float, dt: float, n_sub: int, limits: PlanL
     return float((A[0] @ x - b[0]) * metrics.OFFSET_TOL / p.rho), _with_held(x, held, p)
 
 
-def _reach_steps(p: CraneParams, omega: float, dt: float, n_sub: int, limits: PlanLimits, task: Task, theta: float) -> int:
+def _reach_steps(
+    p: CraneParams, omega: float, dt: float, n_sub: int, limits: PlanLimits, task: Task, theta: float
+) -> int:
     """The fewest periods whose farthest plan (:func:`_farthest`) reaches ``theta``: from the rigid
     crane's time, grown geometrically and bisected, then stepped down while a shorter one reaches
     (the farthest targets are cached per length: a new target mostly costs no LP)."""
@@ -361,28 +295,36 @@ def _reach_steps(p: CraneParams, omega: float, dt: float, n_sub: int, limits: Pl
     while hi - lo > 1:  # lo does not reach (or is the guess), hi does
         mid = (lo + hi) // 2
         lo, hi = (lo, mid) if reach(mid) else (mid, hi)
-    while hi > 1 and reach(hi - 1):  # (the swinging load may run ahead of the crane: the rigid time is a guess)
+    # (the swinging load may run ahead of the crane: the rigid time is a guess)
+    while hi > 1 and reach(hi - 1):
         hi -= 1
     return hi
 
 
-def _reach_plan(p: CraneParams, omega: float, dt: float, n_sub: int, limits: PlanLimits, task: Task, theta: float) -> "LPPlan":
+def _reach_plan(
+    p: CraneParams, omega: float, dt: float, n_sub: int, limits: PlanLimits, task: Task, theta: float
+) -> LPPlan:
     """The plan to ``theta`` of :func:`_reach_steps` periods: the mixture of that length's farthest
     plan and the one period shorter's (then ``M0`` at rest: a plan of ``K`` periods too), which
     reach either side of ``theta``: zero residual at ``theta``, every limit kept."""
     K = _reach_steps(p, omega, dt, n_sub, limits, task, theta)
     far, u_far = _farthest(p, omega, dt, n_sub, limits, task, K)
     near, u_near = _farthest(p, omega, dt, n_sub, limits, task, K - 1) if K > 1 else (-math.inf, None)
-    if u_near is None:  # (no plan one period shorter to mix with: the LP at K; else near < theta, by _reach_steps)
+    # (no plan one period shorter to mix with: the LP at K; else near < theta, by _reach_steps)
+    if u_near is None:
         res = _solve(p, omega, K, dt, n_sub, False, limits, task, theta)
         if res.status != 0:
-            raise ValueError(f"no zero-residual plan of {K * dt:.2f} s to {math.degrees(theta):.2f} degrees under {limits}")
+            raise ValueError(
+                f"no zero-residual plan of {K * dt:.2f} s to {math.degrees(theta):.2f} degrees under {limits}"
+            )
         u = res.x
     else:
         lam = min(1.0, (theta - near) / (far - near))
         u = lam * u_far + (1.0 - lam) * np.r_[u_near, p.M0 / p.M_max]
     A, b = _terminal_system(p, omega, K, dt, n_sub, task, theta)
-    return LPPlan(commands=u * p.M_max, seconds=K * dt, steps=K, terminal_error=float(np.abs(A @ u - b).max()))
+    return LPPlan(
+        commands=u * p.M_max, seconds=K * dt, steps=K, terminal_error=float(np.abs(A @ u - b).max())
+    )
 
 
 def _plan_key(p: CraneParams, omega, dt, n_sub, limits, task, theta) -> tuple:
@@ -401,7 +343,7 @@ def lp_plan(
     dt: float = CONTROL_DT,
     n_sub: int = N_SUBSTEPS,
     limits: PlanLimits = None,
-    task: "Task | str | None" = None,
+    task: Task | str | None = None,
     theta: float = 0.0,
 ) -> LPPlan:
     """The time-optimal zero-residual plan of ``task`` (the start-up by default; ``theta``: the
@@ -420,7 +362,7 @@ def lp_steps(
     dt: float = CONTROL_DT,
     n_sub: int = N_SUBSTEPS,
     limits: PlanLimits = None,
-    task: "Task | str | None" = None,
+    task: Task | str | None = None,
     theta: float = 0.0,
 ) -> int:
     """The length ``K`` [control periods] of :func:`lp_plan`'s plan, by the bisection alone (cached;
@@ -433,7 +375,9 @@ def lp_steps(
 
 
 @lru_cache(maxsize=256)
-def _lp_steps(p: CraneParams, omega: float, dt: float, n_sub: int, limits: PlanLimits, task: Task, theta: float) -> int:
+def _lp_steps(
+    p: CraneParams, omega: float, dt: float, n_sub: int, limits: PlanLimits, task: Task, theta: float
+) -> int:
     if _by_reach(limits, task):
         return _reach_steps(p, omega, dt, n_sub, limits, task, theta)
     feasible = lambda K: _solve(p, omega, K, dt, n_sub, False, limits, task, theta).status == 0  # noqa: E731
@@ -444,7 +388,9 @@ def _lp_steps(p: CraneParams, omega: float, dt: float, n_sub: int, limits: PlanL
     if limits.duration is not None:  # a given length: feasible or not
         K = max(1, math.ceil(limits.duration / dt - 1e-9))
         if not feasible(K):
-            raise ValueError(f"no zero-residual plan of {limits.duration} s under {limits} for these parameters")
+            raise ValueError(
+                f"no zero-residual plan of {limits.duration} s under {limits} for these parameters"
+            )
         return K
     # grow the gap above the rigid bound geometrically (a long move's bound is close: doubling K
     # itself would solve LPs of twice the plan's size), then bisect
@@ -468,7 +414,9 @@ def _lp_steps(p: CraneParams, omega: float, dt: float, n_sub: int, limits: PlanL
 
 
 @lru_cache(maxsize=128)
-def _lp_plan(p: CraneParams, omega: float, dt: float, n_sub: int, limits: PlanLimits, task: Task, theta: float) -> LPPlan:
+def _lp_plan(
+    p: CraneParams, omega: float, dt: float, n_sub: int, limits: PlanLimits, task: Task, theta: float
+) -> LPPlan:
     if _by_reach(limits, task):
         return _reach_plan(p, omega, dt, n_sub, limits, task, theta)
     hi = _lp_steps(p, omega, dt, n_sub, limits, task, theta)
@@ -477,12 +425,15 @@ def _lp_plan(p: CraneParams, omega: float, dt: float, n_sub: int, limits: PlanLi
         res = _solve(p, omega, hi, dt, n_sub, False, limits, task, theta)
     u = np.clip(res.x, -limits.command, limits.command) * p.M_max
     A, b = _terminal_system(p, omega, hi, dt, n_sub, task, theta)
-    return LPPlan(commands=u, seconds=hi * dt, steps=hi, terminal_error=float(np.abs(A @ (u / p.M_max) - b).max()))
+    return LPPlan(
+        commands=u, seconds=hi * dt, steps=hi, terminal_error=float(np.abs(A @ (u / p.M_max) - b).max())
+    )
 
 
-@lru_cache(maxsize=None)
+@cache
 def _from_state_class(cls: type) -> type:
-    """``cls`` (a task class) with its start replaced by a given state ``x0`` (one subclass per task class)."""
+    """``cls`` (a task class) with its start replaced by a given state ``x0`` (one subclass per task
+    class)."""
 
     @dataclass(frozen=True)
     class FromState(cls):  # type: ignore[valid-type, misc]
@@ -501,7 +452,7 @@ def _from_state_class(cls: type) -> type:
     return FromState
 
 
-def from_state(task: "Task | str | None", x0: np.ndarray, guess: float = 0.0) -> Task:
+def from_state(task: Task | str | None, x0: np.ndarray, guess: float = 0.0) -> Task:
     """``task`` started from the task-frame plant state ``x0`` ``(9,)`` instead of its own start: the
     task a re-plan solves (:func:`replan`), and its :class:`~agents.baselines.lqr.Reference`'s start.
     ``guess`` [s]: where the plan's bisection starts (its length is searched above and below it)."""
@@ -516,9 +467,16 @@ def from_state(task: "Task | str | None", x0: np.ndarray, guess: float = 0.0) ->
 
 
 def replan(
-    p: CraneParams, x0: np.ndarray, omega: float | None = None, dt: float = CONTROL_DT, n_sub: int = N_SUBSTEPS,
-    limits: PlanLimits = None, task: "Task | str | None" = None, theta: float = 0.0, guess: float = 0.0,
-) -> LPPlan:  # fmt: skip
+    p: CraneParams,
+    x0: np.ndarray,
+    omega: float | None = None,
+    dt: float = CONTROL_DT,
+    n_sub: int = N_SUBSTEPS,
+    limits: PlanLimits = None,
+    task: Task | str | None = None,
+    theta: float = 0.0,
+    guess: float = 0.0,
+) -> LPPlan:
     """The time-optimal zero-residual plan of ``task`` on ``p`` from the plant state ``x0`` (task
     frame) instead of the task's start: the same LP and bisection (:func:`lp_plan`), the terminal
     state the task's; ``guess`` [s] a length to start the bisection from (the same plan, fewer LPs
@@ -536,7 +494,11 @@ def replan(
 
 
 def lp_limit(
-    p: CraneParams, omega: float | None = None, dt: float = CONTROL_DT, task: "Task | str | None" = None, theta: float = 0.0
+    p: CraneParams,
+    omega: float | None = None,
+    dt: float = CONTROL_DT,
+    task: Task | str | None = None,
+    theta: float = 0.0,
 ) -> tuple[float, np.ndarray]:
     """The LP limit of ``task`` (the start-up by default): the shortest zero-residual plan [s] and
     its commands ``(K,)`` [N m] (cached)."""
@@ -545,22 +507,34 @@ def lp_limit(
 
 
 class OptimalPlan(ScheduleController):
-    """The task's LP plan for the design parameters, open loop, then ``M0`` (SPEC §4 / §8's physical limit)."""
+    """The task's LP plan for the design parameters, open loop, then ``M0`` (SPEC §4 / §8's physical
+    limit)."""
 
     name = "optimal"
 
-    def __init__(self, params: CraneParams | None = None, limits: "PlanLimits | dict | None" = None, **kwargs):
+    def __init__(self, params: CraneParams | None = None, limits: PlanLimits | dict | None = None, **kwargs):
         from crane_env import DEFAULT_PARAMS
 
         p = DEFAULT_PARAMS if params is None else params
         self.limits = PlanLimits.coerce(limits)
-        self.plan = lp_plan(p, kwargs.get("target_speed"), kwargs.get("dt", CONTROL_DT), limits=self.limits,
-                            task=kwargs.get("task"), theta=kwargs.get("theta", 0.0))  # fmt: skip
+        self.plan = lp_plan(
+            p,
+            kwargs.get("target_speed"),
+            kwargs.get("dt", CONTROL_DT),
+            limits=self.limits,
+            task=kwargs.get("task"),
+            theta=kwargs.get("theta", 0.0),
+        )
         super().__init__(self.plan.commands, p, **kwargs)
 
     def describe(self):
-        out = {"name": self.name, "task": self.task.name, "lp_limit_s": self.plan.seconds, "steps": self.plan.steps,
-               "target_speed": self.target_speed}  # fmt: skip
+        out = {
+            "name": self.name,
+            "task": self.task.name,
+            "lp_limit_s": self.plan.seconds,
+            "steps": self.plan.steps,
+            "target_speed": self.target_speed,
+        }
         if self.limits != NO_LIMITS:
             out["limits"] = dataclasses.asdict(self.limits)
         return out

@@ -38,8 +38,8 @@ from scipy.optimize import brentq, fsolve
 from crane_env import CraneParams
 
 from ..base import Controller
-from .tuning import batch_closed_loop
 from .linear import Z_ALPHA_D, discrete_modes, pendulum_share, relative_model, total_inertia
+from .tuning import batch_closed_loop
 
 Shaper = tuple[np.ndarray, np.ndarray]  # (amplitudes, times [s])
 #: Vibration tolerance of the EI shaper (5 %, the usual choice).
@@ -53,7 +53,8 @@ PEAK_TOL = 1e-3
 
 # --------------------------------------------------------------------------- shapers
 def _damped(wn: float, zeta: float) -> tuple[float, float]:
-    """Half the damped period ``pi/omega_d`` and the per-half-cycle decay ``K = exp(-zeta pi/sqrt(1-zeta^2))``."""
+    """Half the damped period ``pi/omega_d`` and the per-half-cycle decay
+    ``K = exp(-zeta pi/sqrt(1-zeta^2))``."""
     if not (np.isfinite(wn) and wn > 0):
         raise ValueError(f"shaper frequency must be positive, got {wn!r}")
     if not (0.0 <= zeta < 1.0):
@@ -123,7 +124,10 @@ def ei_shaper(wn: float, zeta: float = 0.0, vtol: float = EI_VTOL) -> Shaper:
 
     def hump(delta: float) -> float:
         a1, a2, t2, t3 = zeros_at(delta, guess0)
-        return residual_vibration((np.array([a1, a2, 1 - a1 - a2]), np.array([0.0, t2, t3])), wn, zeta)[()] - vtol
+        return (
+            residual_vibration((np.array([a1, a2, 1 - a1 - a2]), np.array([0.0, t2, t3])), wn, zeta)[()]
+            - vtol
+        )
 
     delta = brentq(hump, 0.02, 0.3, xtol=1e-12)
     a1, a2, t2, t3 = zeros_at(delta, guess0)
@@ -157,7 +161,8 @@ def speed_ramps(start: float, final: float, up: float, down: float, theta: float
     """The unshaped speed reference as rate-limited ramps: from ``start`` to ``final`` [rad/s] at the
     acceleration ``up`` (speeding up) or ``down`` (braking); with ``theta`` [rad], the move's trapezoid
     from rest to rest of area ``theta``: up to ``final`` (the peak, lower when ``theta`` is too short
-    for a cruise), cruise, down to 0 (area ``v t_b + v^2/(2 down) - v^2/(2 up)`` for a braking start ``t_b``)."""
+    for a cruise), cruise, down to 0 (area ``v t_b + v^2/(2 down) - v^2/(2 up)`` for a braking start
+    ``t_b``)."""
     if theta is None:
         change = final - start
         return [(0.0, change, up if change > 0 else down)]
@@ -221,10 +226,11 @@ class ShapedSpeedController(Controller):
     (:data:`PEAK_ITERATIONS`; the reference peaks of ZV, ZVD, EI at 90 degrees: 0.916, 0.966, 0.982
     ``omega*``).
 
-    :param kind: ``"zv"``, ``"zvd"`` or ``"ei"``.
-    :param bandwidth: speed-loop bandwidth [rad/s]: ``kp = J_tot bandwidth``, ``ki = kp bandwidth / 4``.
-    :param accel_fraction: the unshaped ramp's acceleration as a fraction of
-        ``(M_max - M0)/J_tot`` (speeding up; ``(M_max + M0)/J_tot`` braking: headroom for the feedback).
+    Args:
+        kind: ``"zv"``, ``"zvd"`` or ``"ei"``.
+        bandwidth: speed-loop bandwidth [rad/s]: ``kp = J_tot bandwidth``, ``ki = kp bandwidth / 4``.
+        accel_fraction: the unshaped ramp's acceleration as a fraction of
+            ``(M_max - M0)/J_tot`` (speeding up; ``(M_max + M0)/J_tot`` braking: headroom for the feedback).
     """
 
     n_memory = 1
@@ -263,7 +269,9 @@ class ShapedSpeedController(Controller):
         if task.speed_limit is not None:  # the move: lower the peak until the crane keeps the limit
             limit = task.speed_limit * w
             for _ in range(PEAK_ITERATIONS):
-                run = batch_closed_loop(p, self.torque, 1, 1, dt=self.dt, omega=w, task=task, theta=self.theta)
+                run = batch_closed_loop(
+                    p, self.torque, 1, 1, dt=self.dt, omega=w, task=task, theta=self.theta
+                )
                 peak = float(run["peak_speed"][0])
                 if peak <= limit * (1.0 + PEAK_TOL):
                     break
@@ -275,10 +283,12 @@ class ShapedSpeedController(Controller):
         task = self.task
         start = float(task.initial_state(self.params, self.target_speed, self.theta)[5])
         target = peak if task.target_position else self.final_ref
-        self.ramps = speed_ramps(start, target, self.accel, self.brake, self.theta if task.target_position else None)
+        self.ramps = speed_ramps(
+            start, target, self.accel, self.brake, self.theta if task.target_position else None
+        )
         # the reference per control period: speed at the period's start, mean acceleration over it
         ramp_end = self.shaper[1][-1] + max(t0 + abs(h) / a for t0, h, a in self.ramps)
-        n = int(math.ceil(ramp_end / self.dt)) + 1
+        n = math.ceil(ramp_end / self.dt) + 1
         r = start + shaped_reference(self.shaper, self.ramps, np.arange(n + 1) * self.dt)
         self.w_ref, self.a_ref = r[:-1], np.diff(r) / self.dt
 

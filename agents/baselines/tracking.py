@@ -26,7 +26,7 @@ import dataclasses
 from crane_env import CraneParams
 
 from ..base import Controller
-from .lqr import Reference, TASK_LOG_WEIGHTS, lqr_gain, track_law
+from .lqr import TASK_LOG_WEIGHTS, Reference, lqr_gain, track_law
 from .observer import observer_for
 from .optimal import PlanLimits, lp_plan
 
@@ -34,17 +34,26 @@ from .optimal import PlanLimits, lp_plan
 class TrackingPlan(Controller):
     """The LP plan (under ``limits``, :class:`~agents.baselines.optimal.PlanLimits`) tracked by LQR feedback.
 
-    :param limits: the plan's limits (``None``: only the drive's).
-    :param log_weights: the LQR weights (``None``: the task's :data:`~agents.baselines.lqr.TASK_LOG_WEIGHTS`).
-    :param observer: the Kalman filter in front of the feedback (:func:`~agents.baselines.observer.observer_for`;
-        ``None``: with non-ideal ``sensors``); process_noise: its design knob.
+    Args:
+        limits: the plan's limits (``None``: only the drive's).
+        log_weights: the LQR weights (``None``: the task's :data:`~agents.baselines.lqr.TASK_LOG_WEIGHTS`).
+        observer: the Kalman filter in front of the feedback (:func:`~agents.baselines.observer.observer_for`;
+            ``None``: with non-ideal ``sensors``).
+        process_noise: the filter's design knob (:class:`~agents.baselines.observer.ProcessNoise`).
     """
 
     name = "tracking"
     tasks = ("start", "stop", "move")
 
-    def __init__(self, params: CraneParams | None = None, limits=None, log_weights=None, observer: bool | None = None,
-                 process_noise=None, **kwargs):  # fmt: skip
+    def __init__(
+        self,
+        params: CraneParams | None = None,
+        limits=None,
+        log_weights=None,
+        observer: bool | None = None,
+        process_noise=None,
+        **kwargs,
+    ):
         super().__init__(params, **kwargs)
         self.observer = observer_for(self, observer, process_noise)
         p, w, task = self.params, self.target_speed, self.task
@@ -61,8 +70,13 @@ class TrackingPlan(Controller):
         return track_law(self.K, self.reference, k, x, self.params, bound, limit), memory
 
     def describe(self):
-        out = {"name": self.name, "task": self.task.name, "plan_s": self.plan.seconds,
-               "limits": dataclasses.asdict(self.limits), "target_speed": self.target_speed}  # fmt: skip
+        out = {
+            "name": self.name,
+            "task": self.task.name,
+            "plan_s": self.plan.seconds,
+            "limits": dataclasses.asdict(self.limits),
+            "target_speed": self.target_speed,
+        }
         return out if self.observer is None else {**out, "observer": self.observer.describe()}
 
 
@@ -85,8 +99,9 @@ class RobustTracking(TrackingPlan):
     stiffness is what leaves ``tracking`` slow: given the true ``c``, its 12 slowest held-out plants
     of 100 fall from 1.7-2.9x their limit to 0.95x (11 of them).
 
-    :param limits: further plan limits (a :class:`~agents.baselines.optimal.PlanLimits` or dict); the
-        ``stiffness`` and ``stiffness_band`` default to :data:`ROBUST_STIFFNESS`, :data:`ROBUST_BAND`.
+    Args:
+        limits: further plan limits (a :class:`~agents.baselines.optimal.PlanLimits` or dict); the
+            ``stiffness`` and ``stiffness_band`` default to :data:`ROBUST_STIFFNESS`, :data:`ROBUST_BAND`.
     """
 
     name = "robust"

@@ -23,8 +23,20 @@ from agents.rl.algos import algorithms
 
 HYPERPARAMS_DIR = Path(__file__).resolve().parent.parent / "hyperparams"
 #: Hyperparameter keys handled by the trainer rather than passed to the algorithm's constructor.
-SPECIAL_KEYS = ("n_envs", "n_timesteps", "policy", "normalize", "hold_load_init", "noise_type", "noise_std",
-                "env_kwargs", "demo_starts", "kickstart", "frame_stack", "residual")
+SPECIAL_KEYS = (
+    "n_envs",
+    "n_timesteps",
+    "policy",
+    "normalize",
+    "hold_load_init",
+    "noise_type",
+    "noise_std",
+    "env_kwargs",
+    "demo_starts",
+    "kickstart",
+    "frame_stack",
+    "residual",
+)
 VEC_ENV_KINDS = ("native", "dummy", "subproc")
 #: The env arguments that set what a policy observes (crane_env.sensors), kept by its evaluations.
 SENSING_ARGS = ("sensors", "informed")
@@ -122,6 +134,7 @@ def env_kwargs_of(env_id: str, extra: dict[str, Any] | None = None) -> dict[str,
     """The registered kwargs of ``env_id`` (e.g. ``randomize=True``) updated with ``extra``."""
     return {**gym.spec(env_id).kwargs, **(extra or {})}
 
+
 # ----------------------------------------------------------------------------- configuration
 @dataclass
 class TrainConfig:
@@ -206,7 +219,7 @@ def eval_cases(env_id: str, episodes: int, seed: int) -> list[EvalCase]:
     return [EvalCase(p, a) for p in eval_plants(env_id, episodes, seed) for a in angles]
 
 
-def eval_horizon(cfg: "TrainConfig", cases: list[EvalCase]) -> float:
+def eval_horizon(cfg: TrainConfig, cases: list[EvalCase]) -> float:
     """``cfg.eval_horizon``, or the task's horizon of the longest case."""
     from agents.evaluation import env_task
 

@@ -23,9 +23,10 @@ def make_vec_env(
     ``demo_starts`` (``{teacher, fraction}``, see :mod:`agents.demo_starts`) starts that share of
     the episodes part-way through the teacher's start-up (training envs only).
     """
-    import crane_env  # noqa: F401  (registers the envs)
     from stable_baselines3.common.env_util import make_vec_env as sb3_make_vec_env
     from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv, VecMonitor
+
+    import crane_env  # noqa: F401  (registers the envs)
 
     if kind not in VEC_ENV_KINDS:
         raise ValueError(f"vec_env must be one of {VEC_ENV_KINDS}, got {kind!r}")
@@ -33,8 +34,9 @@ def make_vec_env(
         raise ValueError(f"n_envs must be >= 1, got {n_envs!r}")
     demo = demo_config(demo_starts)
     if demo is not None:  # the envs' start_states (crane_env.env.SlewCraneEnv)
-        states, plants = demo_library(env_id, env_kwargs, demo["teacher"], demo["teacher_kwargs"],
-                                      demo["plants"])  # fmt: skip
+        states, plants = demo_library(
+            env_id, env_kwargs, demo["teacher"], demo["teacher_kwargs"], demo["plants"]
+        )
         env_kwargs = {**(env_kwargs or {}), "start_states": states, "start_fraction": demo["fraction"]}
         if plants is not None:
             env_kwargs["start_plants"] = plants
