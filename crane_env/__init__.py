@@ -2,8 +2,11 @@
 whose load hangs as a double pendulum (gripper + payload). See ``SPEC.md`` §1-4."""
 
 from . import dynamics, metrics
+from .core.reward import RewardConfig
+from .env import SlewCraneEnv, SlewCraneMoveEnv, SlewCraneStopEnv, state_from_observation
 from .integrators import AffineStep, rk4_affine_map, rk4_integrate, rk4_step
 from .params import DEFAULT_PARAMS, CraneParams
+from .sensors import SensorConfig
 from .simulate import (
     CONTROL_DT,
     N_SUBSTEPS,
@@ -14,31 +17,28 @@ from .simulate import (
     simulate_feedback,
     torque_drive_plant,
 )
-from .env import SlewCraneEnv, SlewCraneMoveEnv, SlewCraneStopEnv, state_from_observation
-from .sensors import SensorConfig
-from .core.reward import RewardConfig
 from .tasks import TASKS, Task, make_task
 from .vector_env import SlewCraneVectorEnv
 
 __all__ = [
-    "AffineStep",
-    "TASKS",
-    "Task",
-    "make_task",
     "CONTROL_DT",
-    "CraneParams",
     "DEFAULT_PARAMS",
     "N_SUBSTEPS",
+    "TASKS",
+    "AffineStep",
+    "CraneParams",
     "RewardConfig",
-    "SensorConfig",
     "Rollout",
+    "SensorConfig",
     "SlewCraneEnv",
     "SlewCraneMoveEnv",
-    "SlewCraneStopEnv",
     "SlewCraneSB3VecEnv",
+    "SlewCraneStopEnv",
     "SlewCraneVectorEnv",
+    "Task",
     "TorqueDrivePlant",
     "dynamics",
+    "make_task",
     "metrics",
     "rk4_affine_map",
     "rk4_integrate",

@@ -169,10 +169,10 @@ def initial_state(p: CraneParams, drive: str = "torque", batch_shape: tuple[int,
     transmission); the direct-on-line motor at ``M = 0``, ``U = -2 Mk`` (SPEC §3).
     """
     if drive == "torque":
-        x = np.zeros(batch_shape + (N_TORQUE,))
+        x = np.zeros((*batch_shape, N_TORQUE))
         x[..., I_M] = p.M0
     elif drive == "direct":
-        x = np.zeros(batch_shape + (N_DIRECT,))
+        x = np.zeros((*batch_shape, N_DIRECT))
         x[..., I_U] = -2.0 * p.Mk
     else:
         raise ValueError(f"drive must be 'torque' or 'direct', got {drive!r}")

@@ -15,7 +15,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Mapping
-from typing import Any, SupportsFloat
+from typing import Any, ClassVar, SupportsFloat
 
 import gymnasium as gym
 import numpy as np
@@ -26,9 +26,9 @@ from . import metrics
 from .core.config import RENDER_MODES, EnvConfig
 from .core.episode import INITIAL_STATE, Episodes, action_value, initial_state_value
 from .core.layout import O_M
+from .core.maps import TaskMaps
 from .core.observation import observe, state_from_observation
 from .core.ops import SCALAR
-from .core.maps import TaskMaps
 from .core.reward import RewardConfig, reward_function
 from .core.step import step_info, sway_exceeded, tripped
 from .params import CraneParams
@@ -36,11 +36,19 @@ from .sensors import SensorConfig
 from .simulate import Rollout
 from .tasks import Task
 
-__all__ = ["EnvConfig", "RewardConfig", "SlewCraneEnv", "SlewCraneMoveEnv", "SlewCraneStopEnv", "state_from_observation"]
+__all__ = [
+    "EnvConfig",
+    "RewardConfig",
+    "SlewCraneEnv",
+    "SlewCraneMoveEnv",
+    "SlewCraneStopEnv",
+    "state_from_observation",
+]
 
 _N = dyn.N_TORQUE  # 9 state entries; the step map's input is (x, M_cmd, 1)
 _ONE_ENV = np.zeros(1, np.intp)  # (the env's index among the episodes' one)
 _ONE_ENV.setflags(write=False)
+
 
 class SlewCraneEnv(gym.Env[np.ndarray, np.ndarray]):
     """Start a jib crane's slewing drive without setting its double-pendulum load swinging.
@@ -186,7 +194,8 @@ class SlewCraneEnv(gym.Env[np.ndarray, np.ndarray]):
     * ``target_speed``: [rad/s] (``params.omega_star``).
     * ``randomize``: draw the parameters at each reset; ``param_ranges``: ``{field: (low, high)}``
       merged over the defaults (``None`` stops drawing a field).
-    * ``render_mode``: ``"rgb_array"`` (top view + bars, headless) or ``"human"`` (a window, where a display is).
+    * ``render_mode``: ``"rgb_array"`` (top view + bars, headless) or ``"human"`` (a window, where a
+      display is).
     * ``record_substeps``: record every RK4 substep for :meth:`rollout` (else every control step).
     * ``reward_config``: :class:`~crane_env.task.RewardConfig` or a dict of its fields.
     * ``start_states``: plant states ``(K, 9)`` in the task frame (:attr:`frame_state`: the move's
@@ -212,7 +221,7 @@ class SlewCraneEnv(gym.Env[np.ndarray, np.ndarray]):
     * v0: initial version.
     """
 
-    metadata = {"render_modes": list(RENDER_MODES), "render_fps": 20}
+    metadata: ClassVar[dict[str, Any]] = {"render_modes": list(RENDER_MODES), "render_fps": 20}
 
     def __init__(
         self,
@@ -235,10 +244,24 @@ class SlewCraneEnv(gym.Env[np.ndarray, np.ndarray]):
         **task_kwargs: Any,
     ) -> None:
         self.config = EnvConfig(
-            params, dt, n_substeps, episode_seconds, target_speed, randomize, param_ranges,
-            render_mode, record_substeps, reward_config, start_states, start_fraction,
-            task, sensors, informed, start_plants, task_kwargs,
-        )  # fmt: skip
+            params,
+            dt,
+            n_substeps,
+            episode_seconds,
+            target_speed,
+            randomize,
+            param_ranges,
+            render_mode,
+            record_substeps,
+            reward_config,
+            start_states,
+            start_fraction,
+            task,
+            sensors,
+            informed,
+            start_plants,
+            task_kwargs,
+        )
         self.task: Task = self.config.task
         self.render_mode = render_mode
         self.metadata = {**self.metadata, "render_fps": 1.0 / self.config.dt}
@@ -259,7 +282,11 @@ class SlewCraneEnv(gym.Env[np.ndarray, np.ndarray]):
         self._n_rec = self.config.n_substeps if self.config.record_substeps else 1  # recorded rows per step
         self._viewer = None
         p = self.config.params
-        self._begin(self.config.maps(p, p.omega_star if self.config.target_speed is None else self.config.target_speed))
+        self._begin(
+            self.config.maps(
+                p, p.omega_star if self.config.target_speed is None else self.config.target_speed
+            )
+        )
 
     def __getstate__(self) -> dict[str, Any]:
         """The state without the bound reward function (a copy binds its own)."""
@@ -286,7 +313,11 @@ class SlewCraneEnv(gym.Env[np.ndarray, np.ndarray]):
         self._z[_N + 1] = 1.0
         self._k = 0
         self._alloc(self._n_steps)
-        y0 = maps.y0 if theta == 0.0 else maps.rows(self.task.initial_state(maps.params, maps.target_speed, theta))
+        y0 = (
+            maps.y0
+            if theta == 0.0
+            else maps.rows(self.task.initial_state(maps.params, maps.target_speed, theta))
+        )
         self._set_state(y0)
 
     def _set_state(self, y: np.ndarray) -> None:
@@ -304,7 +335,9 @@ class SlewCraneEnv(gym.Env[np.ndarray, np.ndarray]):
             cmd[: self._k] = self._cmd[: self._k]
         self._X, self._cmd, self._cap = X, cmd, n_steps
 
-    def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None) -> tuple[np.ndarray, dict]:
+    def reset(
+        self, *, seed: int | None = None, options: dict[str, Any] | None = None
+    ) -> tuple[np.ndarray, dict]:
         """Start an episode at rest (eq. 17); see the class docstring for ``options``."""
         super().reset(seed=seed)
         x0 = None
@@ -320,7 +353,9 @@ class SlewCraneEnv(gym.Env[np.ndarray, np.ndarray]):
             self._set_state(self._maps.rows(self.task.from_absolute(x0, theta)))
         else:
             for _, x, m in ep.start_states(maps, self.np_random):  # a start state: in the task frame
-                if m is not self._maps:  # (a state of another plant's demonstration: the episode runs that plant)
+                if (
+                    m is not self._maps
+                ):  # (a state of another plant's demonstration: the episode runs that plant)
                     self._begin(m, theta)
                 self._set_state(m.rows(x))
         ep.sense(idx, [self._maps])
@@ -341,7 +376,9 @@ class SlewCraneEnv(gym.Env[np.ndarray, np.ndarray]):
         if k > self._cap:
             self._alloc(2 * self._cap)
         if self._n_rec > 1:  # record_substeps: every RK4 substep but the last (the step map gives it)
-            self._X[(k - 1) * self._n_rec + 1 : k * self._n_rec] = self._maps.plant.affine.substeps(z[:_N], u)[:-1]
+            self._X[(k - 1) * self._n_rec + 1 : k * self._n_rec] = self._maps.plant.affine.substeps(
+                z[:_N], u
+            )[:-1]
         y = self._G.dot(z)  # (x_next, outputs(x_next)) in one product (crane_env.task.task_maps)
         z[:_N] = self._X[k * self._n_rec] = y[:_N]
         self._cmd[k - 1] = u
@@ -398,11 +435,16 @@ class SlewCraneEnv(gym.Env[np.ndarray, np.ndarray]):
         ``record_substeps``, else every control step)."""
         rows = self._k * self._n_rec + 1
         t = np.arange(rows) * (self._dt / self._n_rec)
-        return Rollout.from_states(t, self.task.to_absolute(self._X[:rows].copy(), self.target_angle), self.params)
+        return Rollout.from_states(
+            t, self.task.to_absolute(self._X[:rows].copy(), self.target_angle), self.params
+        )
 
     def yardsticks(self) -> dict[str, float | None]:
-        """The task's yardsticks of the episode so far (:func:`crane_env.metrics.yardsticks`, SPEC §4 / §8)."""
-        return metrics.yardsticks(self.rollout(), self.params, self.target_speed, task=self.task, theta=self.target_angle)
+        """The task's yardsticks of the episode so far (:func:`crane_env.metrics.yardsticks`, SPEC §4
+        / §8)."""
+        return metrics.yardsticks(
+            self.rollout(), self.params, self.target_speed, task=self.task, theta=self.target_angle
+        )
 
     # ------------------------------------------------------------------ rendering
     def render(self) -> np.ndarray | None:
@@ -410,14 +452,20 @@ class SlewCraneEnv(gym.Env[np.ndarray, np.ndarray]):
         if self.render_mode is None:
             gym.logger.warn(
                 "You are calling render method without specifying any render mode. "
-                'You can specify the render_mode at initialization, e.g. gym.make("SlewCrane-v0", render_mode="rgb_array")'
+                "You can specify the render_mode at initialization, "
+                'e.g. gym.make("SlewCrane-v0", render_mode="rgb_array")'
             )
             return None
         from .render import HumanViewer, render_frame
 
-        frame = render_frame(self.state, self.params, self.target_speed, time=self._k * self.config.dt,
-                             final_speed=self.task.final_speed,
-                             target_angle=self.target_angle if self.task.target_position else None)
+        frame = render_frame(
+            self.state,
+            self.params,
+            self.target_speed,
+            time=self._k * self.config.dt,
+            final_speed=self.task.final_speed,
+            target_angle=self.target_angle if self.task.target_position else None,
+        )
         if self.render_mode == "rgb_array":
             return frame
         if self._viewer is None:

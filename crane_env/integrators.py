@@ -34,7 +34,7 @@ def rk4_integrate(f: Rhs, x0: np.ndarray, h: float, n_steps: int, *args) -> np.n
     """Integrate ``n_steps`` RK4 steps from ``x0``; returns every state, shape ``(n_steps+1, *x0.shape)``."""
     if not (np.isfinite(h) and h > 0):
         raise ValueError(f"step h must be positive and finite, got {h!r}")
-    out = np.empty((n_steps + 1,) + np.shape(x0))
+    out = np.empty((n_steps + 1, *np.shape(x0)))
     out[0] = x0
     x = np.asarray(x0, dtype=np.float64)
     for k in range(n_steps):

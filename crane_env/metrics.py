@@ -126,7 +126,9 @@ def _trapezoid(y: np.ndarray, t: np.ndarray) -> np.ndarray:
     return np.trapezoid(y, t, axis=0)
 
 
-def compute(t: np.ndarray, *, beta_d: np.ndarray, omega_star: float, tail: float = TAIL, **channels: Any) -> dict[str, np.ndarray]:
+def compute(
+    t: np.ndarray, *, beta_d: np.ndarray, omega_star: float, tail: float = TAIL, **channels: Any
+) -> dict[str, np.ndarray]:
     """Every SPEC §4 yardstick of one start-up (or a batch), as arrays (NaN = undefined): ``t95``, then
     :func:`shared`'s with the start-up's band; ``channels``: :func:`shared`'s keyword arguments."""
     ok = usable(beta_d, channels["d_g"], channels["d_p"], omega_star)
@@ -208,10 +210,33 @@ def rollout_metrics(
     r = rollout
     w = params.omega_star if omega_star is None else omega_star
     if task is None:
-        return compute(r.t, beta_d=r.beta_d, d_g=r.d_g, d_p=r.d_p, nu1=r.nu1, nu=r.nu, Mc=r.Mc, M=r.M,
-                       alpha_d=r.alpha_d, omega_star=w, M0=params.M0, tail=tail)  # fmt: skip
+        return compute(
+            r.t,
+            beta_d=r.beta_d,
+            d_g=r.d_g,
+            d_p=r.d_p,
+            nu1=r.nu1,
+            nu=r.nu,
+            Mc=r.Mc,
+            M=r.M,
+            alpha_d=r.alpha_d,
+            omega_star=w,
+            M0=params.M0,
+            tail=tail,
+        )
     speed_error, positions = task.band(r, params, w, theta)
-    common = shared(r.t, in_band(speed_error, positions, w), d_g=r.d_g, d_p=r.d_p, nu1=r.nu1, nu=r.nu,
-                    Mc=r.Mc, M=r.M, alpha_d=r.alpha_d, M0=params.M0, tail=tail)  # fmt: skip
+    common = shared(
+        r.t,
+        in_band(speed_error, positions, w),
+        d_g=r.d_g,
+        d_p=r.d_p,
+        nu1=r.nu1,
+        nu=r.nu,
+        Mc=r.Mc,
+        M=r.M,
+        alpha_d=r.alpha_d,
+        M0=params.M0,
+        tail=tail,
+    )
     extra = task.report(r, params, w, theta)
     return {**extra, **common} if task.report_first else {**common, **extra}

@@ -29,7 +29,8 @@ PEAKS_HEADER = ("quantity", "unit", "peak", "time_s")
 
 @dataclass(frozen=True)
 class Quantity:
-    """One reported channel: the :class:`~crane_env.simulate.Rollout` field, its SI unit and how it is plotted."""
+    """One reported channel: the :class:`~crane_env.simulate.Rollout` field, its SI unit and how it is
+    plotted."""
 
     field: str
     unit: str
@@ -68,7 +69,11 @@ TIME_FIGURES: tuple[tuple[str, str, tuple[str, ...]], ...] = (
     ("fig_gripper", "Gripper", ("gripper_speed", "gripper_accel")),
     ("fig_payload", "Payload", ("payload_speed", "payload_accel")),
     ("fig_rope_deviations", "Rope deviations from the vertical (eq. 5)", ("gripper_sway", "payload_sway")),
-    ("fig_torques", "Driving torque and elastic torque in the transmission", ("drive_torque", "elastic_torque")),
+    (
+        "fig_torques",
+        "Driving torque and elastic torque in the transmission",
+        ("drive_torque", "elastic_torque"),
+    ),
     ("fig_power", "Drive power", ("power",)),
 )
 PHASE_FIGURE = "fig_phase_portraits"
@@ -127,7 +132,9 @@ def reproduce_paper(
     """
     h = float(h)
     if not (np.isfinite(h) and 0.0 < h <= MAX_STEP):
-        raise ValueError(f"h must be in (0, {MAX_STEP}] s to resolve the motor's electromagnetic mode, got {h!r}")
+        raise ValueError(
+            f"h must be in (0, {MAX_STEP}] s to resolve the motor's electromagnetic mode, got {h!r}"
+        )
     p = CraneParams() if params is None else params
     rollout = simulate_direct_start(p, t_end, h)
     out = Path(out_dir)
@@ -159,13 +166,18 @@ def plot_paper_figures(
     for stem, title, names in TIME_FIGURES:
         fig = Figure(figsize=(7.0, 1.2 + 2.3 * len(names)), layout="constrained")
         axes = fig.subplots(len(names), 1, sharex=True, squeeze=False)[:, 0]
-        for ax, name in zip(axes, names):
+        for ax, name in zip(axes, names, strict=True):
             qty = QUANTITIES[name]
             ax.plot(t, getattr(rollout, qty.field) * qty.plot_scale, color="C0", lw=1.0)
             pk = table[name]
             ax.plot(
-                pk["time_s"], pk["peak"] * qty.plot_scale, "o", color="C3", ms=4,
-                label=f"peak {pk['peak'] * qty.plot_scale:.4g} {qty.plot_unit or qty.unit} at {pk['time_s']:.3f} s",
+                pk["time_s"],
+                pk["peak"] * qty.plot_scale,
+                "o",
+                color="C3",
+                ms=4,
+                label=f"peak {pk['peak'] * qty.plot_scale:.4g} {qty.plot_unit or qty.unit} "
+                f"at {pk['time_s']:.3f} s",
             )
             _reference_lines(ax, name, p, qty)
             ax.set_ylabel(qty.axis_label)
@@ -186,7 +198,13 @@ def _reference_lines(ax, name: str, p: CraneParams, qty: Quantity) -> None:
         if name == "motor_speed":
             ax.axhline(p.omega0, color="C2", ls=":", lw=0.8, label=rf"$\omega_0$ = {p.omega0} rad/s")
     elif name.endswith("_torque"):
-        ax.axhline(p.M0 * qty.plot_scale, color="k", ls="--", lw=0.8, label=f"$M_0$ = {p.M0 * qty.plot_scale:g} {qty.plot_unit}")
+        ax.axhline(
+            p.M0 * qty.plot_scale,
+            color="k",
+            ls="--",
+            lw=0.8,
+            label=f"$M_0$ = {p.M0 * qty.plot_scale:g} {qty.plot_unit}",
+        )
 
 
 def _phase_portraits(rollout: Rollout):
@@ -197,10 +215,22 @@ def _phase_portraits(rollout: Rollout):
     fig = Figure(figsize=(10.0, 4.6), layout="constrained")
     ax1, ax2 = fig.subplots(1, 2)
     pairs = (
-        (ax1, rollout.beta - rollout.psi, rollout.beta_d - rollout.psi_d,
-         r"$\beta-\psi$", r"$\dot\beta-\dot\psi$", "relative to the crane's rotating part"),
-        (ax2, rollout.phi - rollout.psi, rollout.phi_d - rollout.psi_d,
-         r"$\varphi-\psi$", r"$\dot\varphi-\dot\psi$", "relative to the gripper"),
+        (
+            ax1,
+            rollout.beta - rollout.psi,
+            rollout.beta_d - rollout.psi_d,
+            r"$\beta-\psi$",
+            r"$\dot\beta-\dot\psi$",
+            "relative to the crane's rotating part",
+        ),
+        (
+            ax2,
+            rollout.phi - rollout.psi,
+            rollout.phi_d - rollout.psi_d,
+            r"$\varphi-\psi$",
+            r"$\dot\varphi-\dot\psi$",
+            "relative to the gripper",
+        ),
     )
     for ax, x, v, xsym, vsym, what in pairs:
         ax.plot(x, v, color="C0", lw=0.7)

@@ -16,8 +16,23 @@ import numpy as np
 #: Fields that must be strictly positive (masses, lengths, inertias, stiffness,
 #: outreach, time constants, motor constants).
 _POSITIVE = (
-    "m", "m1", "J0", "J", "l", "l1", "rho", "g", "c", "u", "omega0", "omega_n",
-    "Mk", "sk", "Omega", "tau_M", "M_max",
+    "m",
+    "m1",
+    "J0",
+    "J",
+    "l",
+    "l1",
+    "rho",
+    "g",
+    "c",
+    "u",
+    "omega0",
+    "omega_n",
+    "Mk",
+    "sk",
+    "Omega",
+    "tau_M",
+    "M_max",
 )
 #: Fields that must be non-negative (damping, resisting torque).
 _NON_NEGATIVE = ("b", "b1", "b2", "M0")
@@ -99,12 +114,17 @@ class CraneParams:
             if getattr(self, name) < 0.0:
                 raise ValueError(f"CraneParams.{name} must be non-negative, got {getattr(self, name)!r}")
         if self.M0 >= self.Mk:
-            raise ValueError(f"CraneParams.M0 ({self.M0}) must be below Mk ({self.Mk}): the motor cannot carry the load")
+            raise ValueError(
+                f"CraneParams.M0 ({self.M0}) must be below Mk ({self.Mk}): the motor cannot carry the load"
+            )
         if self.M0 >= self.M_max:
-            raise ValueError(f"CraneParams.M0 ({self.M0}) must be below M_max ({self.M_max}): the drive cannot hold the load")
+            raise ValueError(
+                f"CraneParams.M0 ({self.M0}) must be below M_max ({self.M_max}): "
+                "the drive cannot hold the load"
+            )
 
     # ------------------------------------------------------------------ derived
-    def replace(self, **changes: float) -> "CraneParams":
+    def replace(self, **changes: float) -> CraneParams:
         """Return a copy with ``changes`` applied (unknown names raise ``ValueError``)."""
         names = {f.name for f in dataclasses.fields(self)}
         unknown = sorted(set(changes) - names)

@@ -29,7 +29,11 @@ _NON_INTERACTIVE = {"agg", "pdf", "ps", "svg", "pgf", "cairo", "template"}
 
 
 def render_frame(
-    x: np.ndarray, params: CraneParams, target_speed: float, time: float = 0.0, final_speed: float = 1.0,
+    x: np.ndarray,
+    params: CraneParams,
+    target_speed: float,
+    time: float = 0.0,
+    final_speed: float = 1.0,
     target_angle: float | None = None,
 ) -> np.ndarray:
     """One frame of state ``x`` (9 entries): top view of jib, gripper and payload, and bars.
@@ -48,7 +52,9 @@ def render_frame(
     x = np.asarray(x, dtype=np.float64)
     if not np.isfinite(x).all():  # a blown-up state (the env terminates): say so rather than draw it
         img = Image.new("RGB", FRAME_SIZE, _BG)
-        ImageDraw.Draw(img).multiline_text((8, 8), f"t = {time:6.2f} s\nstate not finite", fill=_FG, font=_FONT)
+        ImageDraw.Draw(img).multiline_text(
+            (8, 8), f"t = {time:6.2f} s\nstate not finite", fill=_FG, font=_FONT
+        )
         return np.asarray(img, dtype=np.uint8).copy()
     q, qd = x[dyn.Q], x[dyn.QD]
     d_g, d_p = (float(v) for v in dyn.offsets(q, params))
@@ -58,7 +64,10 @@ def render_frame(
     _top_view(draw, float(q[1]), d_g, d_p, params)
     if target_angle is not None:
         c = _VIEW / 2.0
-        ends = [(c + r * math.cos(target_angle), c - r * math.sin(target_angle)) for r in (_R_JIB - 12, _R_JIB + 12)]
+        ends = [
+            (c + r * math.cos(target_angle), c - r * math.sin(target_angle))
+            for r in (_R_JIB - 12, _R_JIB + 12)
+        ]
         draw.line(ends, fill=_BAND, width=3)
     speed, motor = float(qd[1]) / target_speed, float(qd[0]) / target_speed
     bars = (
@@ -103,7 +112,9 @@ def _top_view(draw: ImageDraw.ImageDraw, beta: float, d_g: float, d_p: float, p:
     draw.text((12 + 5 * scale, _VIEW - 32), "5 m", fill=_FG, font=_FONT)
 
 
-def _bar(draw, x0: float, label: str, value: float, lo: float, hi: float, mark: float | None, band: float) -> None:
+def _bar(
+    draw, x0: float, label: str, value: float, lo: float, hi: float, mark: float | None, band: float
+) -> None:
     """A vertical bar from 0 to ``value`` on the axis ``[lo, hi]``, with an optional mark (and a band of
     half-width ``band`` around it, in the value's units)."""
     top, bottom, width = 30.0, _VIEW - 40.0, 26.0

@@ -46,7 +46,9 @@ class SlewCraneSB3VecEnv(VecEnv):
         if "autoreset_mode" in kwargs:
             raise ValueError("SlewCraneSB3VecEnv always uses same-step autoreset (SB3's convention)")
         self.venv = SlewCraneVectorEnv(num_envs, autoreset_mode=AutoresetMode.SAME_STEP, **kwargs)
-        super().__init__(self.venv.num_envs, self.venv.single_observation_space, self.venv.single_action_space)
+        super().__init__(
+            self.venv.num_envs, self.venv.single_observation_space, self.venv.single_action_space
+        )
         self.metadata = {**self.venv.metadata, "render_modes": ["rgb_array"] if self.venv.render_mode else []}
         self._actions: np.ndarray | None = None
         if seed is not None:
@@ -88,7 +90,7 @@ class SlewCraneSB3VecEnv(VecEnv):
     def _info_list(info: Mapping[str, Any], indices: list[int] | None = None) -> list[dict[str, Any]]:
         """Gymnasium's dict of arrays as SB3's list of per-env dicts (of python scalars)."""
         cols = [(info[k] if indices is None else info[k][indices]).tolist() for k in _INFO_KEYS]
-        return [dict(zip(_INFO_KEYS, vals)) for vals in zip(*cols)]
+        return [dict(zip(_INFO_KEYS, vals, strict=True)) for vals in zip(*cols, strict=True)]
 
     def close(self) -> None:
         self.venv.close()
@@ -107,10 +109,14 @@ class SlewCraneSB3VecEnv(VecEnv):
 
     def set_attr(self, attr_name: str, value: Any, indices: VecEnvIndices = None) -> None:
         if self._count(indices) != self.num_envs:
-            raise ValueError("SlewCraneSB3VecEnv.set_attr sets an attribute of all envs at once (indices=None)")
+            raise ValueError(
+                "SlewCraneSB3VecEnv.set_attr sets an attribute of all envs at once (indices=None)"
+            )
         setattr(self.venv, attr_name, value)
 
-    def env_method(self, method_name: str, *method_args, indices: VecEnvIndices = None, **method_kwargs) -> list[Any]:
+    def env_method(
+        self, method_name: str, *method_args, indices: VecEnvIndices = None, **method_kwargs
+    ) -> list[Any]:
         result = getattr(self.venv, method_name)(*method_args, **method_kwargs)
         return [result] * self._count(indices)
 

@@ -49,9 +49,9 @@ from typing import Any
 
 import numpy as np
 
+from .core.layout import NU_RATE_SCALE, NU_SCALE, O_NU, O_NU1, O_NU1D, O_NUD, O_SPEED, O_ZG, O_ZP, O_ZS
 from .metrics import OFFSET_TOL, SPEED_TOL
 from .params import DEFAULT_PARAMS, CraneParams
-from .core.layout import NU_RATE_SCALE, NU_SCALE, O_NU, O_NU1, O_NU1D, O_NUD, O_SPEED, O_ZG, O_ZP, O_ZS
 
 __all__ = [
     "IDEAL",
@@ -66,7 +66,6 @@ __all__ = [
     "rate_noise_gain",
     "reading_sigmas",
 ]
-
 
 
 @dataclass(frozen=True)
@@ -101,10 +100,14 @@ class SensorConfig:
             object.__setattr__(self, name, float(v))
         for name in ("length_error", "mass_error"):
             if getattr(self, name) >= 0.5:
-                raise ValueError(f"sensors: {name} must be below 0.5 (a relative error bound), got {getattr(self, name)!r}")
+                raise ValueError(
+                    f"sensors: {name} must be below 0.5 (a relative error bound), got {getattr(self, name)!r}"
+                )
         d = self.delay
         if isinstance(d, bool) or not isinstance(d, (int, np.integer)) or not 0 <= d <= 100:
-            raise ValueError(f"sensors: delay must be an integer number of control periods in [0, 100], got {d!r}")
+            raise ValueError(
+                f"sensors: delay must be an integer number of control periods in [0, 100], got {d!r}"
+            )
         object.__setattr__(self, "delay", int(d))
         f = self.rate_filter
         if f is not None:
@@ -115,7 +118,10 @@ class SensorConfig:
     @property
     def ideal(self) -> bool:
         """Whether these sensors observe the state exactly and at once (the observation is the ideal one)."""
-        return not (self.rope_noise or self.speed_noise or self.torque_noise or self.delay) and self.rate_filter is None
+        return (
+            not (self.rope_noise or self.speed_noise or self.torque_noise or self.delay)
+            and self.rate_filter is None
+        )
 
     def rate_gain(self, dt: float) -> float:
         """The filter coefficient ``a = exp(-dt / rate_filter)`` (0 for the plain difference)."""
@@ -144,7 +150,10 @@ def make_sensors(value: Any) -> SensorConfig:
         return value
     if isinstance(value, str):
         if value not in _NAMED:
-            raise ValueError(f"sensors must be one of {sorted(_NAMED)}, a SensorConfig or a dict of its fields, got {value!r}")
+            raise ValueError(
+                f"sensors must be one of {sorted(_NAMED)}, a SensorConfig or a dict of its fields, "
+                f"got {value!r}"
+            )
         return _NAMED[value]
     if isinstance(value, Mapping):
         fields = dict(value)
@@ -155,7 +164,9 @@ def make_sensors(value: Any) -> SensorConfig:
         if unknown:
             raise ValueError(f"unknown sensors key(s) {unknown}; valid: {['kind', *_FIELDS]}")
         return dataclasses.replace(_NAMED[base], **fields)
-    raise ValueError(f"sensors must be 'ideal', 'realistic', a SensorConfig or a dict of its fields, got {value!r}")
+    raise ValueError(
+        f"sensors must be 'ideal', 'realistic', a SensorConfig or a dict of its fields, got {value!r}"
+    )
 
 
 def rate_noise_gain(config: SensorConfig, dt: float) -> float:
@@ -171,8 +182,16 @@ def reading_sigmas(config: SensorConfig, p: CraneParams, target_speed: float) ->
     ``alpha'/w``, ``M/M_max``, ``Mc/M_max``, ``nu1/0.1``, ``nu/0.1``) in those rows' units, on the
     plant ``p`` at the target speed ``w`` (what :class:`Sensors` draws; the observer's model of it)."""
     speed = config.speed_noise * p.omega_star / target_speed
-    return np.array([speed, speed, config.torque_noise, config.torque_noise,
-                     config.rope_noise / (p.l1 * NU_SCALE), config.rope_noise / (p.l * NU_SCALE)])  # fmt: skip
+    return np.array(
+        [
+            speed,
+            speed,
+            config.torque_noise,
+            config.torque_noise,
+            config.rope_noise / (p.l1 * NU_SCALE),
+            config.rope_noise / (p.l * NU_SCALE),
+        ]
+    )
 
 
 # --------------------------------------------------------------------------- plant measurement
@@ -191,14 +210,19 @@ _PLANT_LO = np.array([lo for *_, lo, _ in PLANT_ENTRIES])
 _PLANT_HALF = np.array([(hi - lo) / 2 for *_, lo, hi in PLANT_ENTRIES])
 
 
-def measure_plant(p: CraneParams, rng: np.random.Generator, config: SensorConfig = REALISTIC,
-                  design: CraneParams = DEFAULT_PARAMS) -> CraneParams:
+def measure_plant(
+    p: CraneParams,
+    rng: np.random.Generator,
+    config: SensorConfig = REALISTIC,
+    design: CraneParams = DEFAULT_PARAMS,
+) -> CraneParams:
     """The plant as the crane measures it: ``l``, ``l1``, ``rho`` of ``p`` times ``1 + U(-e_l, e_l)``,
     ``m``, ``m1`` times ``1 + U(-e_m, e_m)`` (``config.length_error``, ``mass_error``; five draws
     from ``rng``), every other field (``c`` included: not measured) from ``design``."""
     e = rng.uniform(-1.0, 1.0, 5)
     err = (config.length_error,) * 3 + (config.mass_error,) * 2
-    values = {k: getattr(p, k) * (1.0 + ei * ek) for k, ei, ek in zip(_LENGTHS + _MASSES, e, err)}
+    names = _LENGTHS + _MASSES
+    values = {k: getattr(p, k) * (1.0 + ei * ek) for k, ei, ek in zip(names, e, err, strict=True)}
     return dataclasses.replace(design, **values)
 
 
@@ -219,11 +243,17 @@ def plant_from_entries(entries: np.ndarray, design: CraneParams = DEFAULT_PARAMS
     """
     e = np.asarray(entries, dtype=np.float64).reshape(-1)
     if e.shape != (len(PLANT_ENTRIES),) or not np.all(np.isfinite(e)):
-        raise ValueError(f"plant entries must be {len(PLANT_ENTRIES)} finite numbers, got {np.shape(entries)}")
+        raise ValueError(
+            f"plant entries must be {len(PLANT_ENTRIES)} finite numbers, got {np.shape(entries)}"
+        )
     if np.any(np.abs(e) >= PLANT_BOUND):
-        raise ValueError(f"plant entries {e.tolist()} reach the clip bound +-{PLANT_BOUND}: the measured plant is not known")
+        raise ValueError(
+            f"plant entries {e.tolist()} reach the clip bound +-{PLANT_BOUND}: "
+            "the measured plant is not known"
+        )
     v = (e + 1.0) * _PLANT_HALF + _PLANT_LO
-    return dataclasses.replace(design, **{k: float(x) for (_, k, _, _), x in zip(PLANT_ENTRIES, v)})
+    fields = {k: float(x) for (_, k, _, _), x in zip(PLANT_ENTRIES, v, strict=True)}
+    return dataclasses.replace(design, **fields)
 
 
 # --------------------------------------------------------------------------- the sensors
@@ -244,22 +274,31 @@ class Sensors:
         extra: the task's extra observation rows (exact, delayed only).
     """
 
-    def __init__(self, config: SensorConfig, n: int, dt: float, rows: int, extra: tuple[int, ...] = ()) -> None:
+    def __init__(
+        self, config: SensorConfig, n: int, dt: float, rows: int, extra: tuple[int, ...] = ()
+    ) -> None:
         self.config, self.n, self.dt, self.n_rows = config, n, dt, rows
         self._a = config.rate_gain(dt)
         self._rows = np.array([*range(O_ZP + 1), *extra], dtype=np.intp)
         self._line = np.zeros((config.delay + 1, rows, n))  # the delay line: slot k % (delay+1) = step k's
         self._slot = 0
-        self._sig = np.zeros((6, n))  # row-unit noise scales of speed, motor speed, M, Mc, nu1, nu (set_plants)
+        self._sig = np.zeros(
+            (6, n)
+        )  # row-unit noise scales of speed, motor speed, M, Mc, nu1, nu (set_plants)
         self._rope = config.rope_noise / OFFSET_TOL  # offsets' noise per unit draw, in their rows' units
         self._angle = np.zeros((2, n))  # the last measured rope angles [rad]
         self._rate = np.zeros((2, n))  # the filtered rates [rad/s]
 
     def set_plants(self, idx: np.ndarray, params: list[CraneParams], target_speeds: np.ndarray) -> None:
-        """The noise scales of envs ``idx`` for their plants and target speeds ``w`` (:func:`reading_sigmas`)."""
-        self._sig[:, idx] = np.array([reading_sigmas(self.config, p, float(w)) for p, w in zip(params, target_speeds)]).T
+        """The noise scales of envs ``idx`` for their plants and target speeds ``w``
+        (:func:`reading_sigmas`)."""
+        self._sig[:, idx] = np.array(
+            [reading_sigmas(self.config, p, float(w)) for p, w in zip(params, target_speeds, strict=True)]
+        ).T
 
-    def _measure(self, R: np.ndarray, idx: np.ndarray | slice, rng: np.random.Generator, start: bool) -> np.ndarray:
+    def _measure(
+        self, R: np.ndarray, idx: np.ndarray | slice, rng: np.random.Generator, start: bool
+    ) -> np.ndarray:
         """One measurement ``(rows, len(idx))`` of the true rows ``R`` of envs ``idx``; updates the
         rate filters (``start``: set them to the true rates: the sensors ran before the episode)."""
         u = rng.standard_normal((6, R.shape[1]))  # unit draws: speed, motor speed, M, Mc, nu1, nu
@@ -274,7 +313,9 @@ class Sensors:
             if start:
                 rate = R[O_NU1D : O_NUD + 1] * NU_RATE_SCALE
             else:
-                rate = self._a * self._rate[:, idx] + (1.0 - self._a) / self.dt * (angle - self._angle[:, idx])
+                rate = self._a * self._rate[:, idx] + (1.0 - self._a) / self.dt * (
+                    angle - self._angle[:, idx]
+                )
             self._angle[:, idx], self._rate[:, idx] = angle, rate
             out[O_NU1D : O_NUD + 1] = rate / NU_RATE_SCALE
         return out

@@ -56,7 +56,7 @@ class Rollout:
     P: np.ndarray
 
     @classmethod
-    def from_states(cls, t: np.ndarray, x: np.ndarray, p: CraneParams) -> "Rollout":
+    def from_states(cls, t: np.ndarray, x: np.ndarray, p: CraneParams) -> Rollout:
         """Derive every channel from states ``x`` of shape ``(T, ..., >=9)`` at times ``t``."""
         q, qd, M = x[..., dyn.Q], x[..., dyn.QD], x[..., dyn.I_M]
         qdd = dyn.accelerations(q, qd, M, p)
@@ -91,7 +91,7 @@ def _check_time(name: str, value: float) -> float:
 
 
 def _n_steps(t_end: float, h: float, name: str = "h") -> int:
-    n = int(round(_check_time("t_end", t_end) / _check_time(name, h)))
+    n = round(_check_time("t_end", t_end) / _check_time(name, h))
     if abs(n * h - t_end) > 1e-9 * max(1.0, t_end):
         raise ValueError(f"t_end ({t_end}) must be a whole number of steps {name}={h}")
     return n

@@ -1,4 +1,4 @@
-"""The native vector env: ``N`` SlewCrane episodes stepped together in numpy, a shell over :mod:`crane_env.core`.
+"""The native vector env: ``N`` SlewCrane episodes stepped together in numpy (a shell over the core).
 
 * :class:`SlewCraneVectorEnv`: a ``gymnasium.vector.VectorEnv`` (``gymnasium.make_vec("SlewCrane-v0",
   num_envs=N, vectorization_mode="vector_entry_point")``) with Gymnasium 1.x autoreset
@@ -17,7 +17,7 @@ from __future__ import annotations
 
 from collections.abc import Callable, Mapping, Sequence
 from functools import partial
-from typing import Any
+from typing import Any, ClassVar
 
 import gymnasium as gym
 import numpy as np
@@ -92,7 +92,11 @@ class SlewCraneVectorEnv(VectorEnv):
     Infos are dicts of ``(N,)`` arrays with Gymnasium's ``_key`` masks.
     """
 
-    metadata = {"render_modes": ["rgb_array"], "render_fps": 20, "autoreset_mode": AutoresetMode.NEXT_STEP}
+    metadata: ClassVar[dict[str, Any]] = {
+        "render_modes": ["rgb_array"],
+        "render_fps": 20,
+        "autoreset_mode": AutoresetMode.NEXT_STEP,
+    }
 
     def __init__(
         self,
@@ -113,7 +117,9 @@ class SlewCraneVectorEnv(VectorEnv):
         if params is not None and not isinstance(params, CraneParams):
             bases = list(params) if isinstance(params, Sequence) else None
             if bases is None or len(bases) != n or not all(isinstance(b, CraneParams) for b in bases):
-                raise ValueError(f"params must be a CraneParams or a sequence of {n} CraneParams, got {params!r}")
+                raise ValueError(
+                    f"params must be a CraneParams or a sequence of {n} CraneParams, got {params!r}"
+                )
             if env_kwargs.get("randomize"):
                 raise ValueError("params as a sequence cannot be combined with randomize=True")
         self.config = EnvConfig.of(params=bases[0] if bases else params, **env_kwargs)
@@ -129,16 +135,23 @@ class SlewCraneVectorEnv(VectorEnv):
         try:
             mode = AutoresetMode(autoreset_mode)
         except ValueError:
-            raise ValueError(f"autoreset_mode must be NEXT_STEP or SAME_STEP, got {autoreset_mode!r}") from None
+            raise ValueError(
+                f"autoreset_mode must be NEXT_STEP or SAME_STEP, got {autoreset_mode!r}"
+            ) from None
         if mode not in (AutoresetMode.NEXT_STEP, AutoresetMode.SAME_STEP):
             raise ValueError(f"autoreset_mode must be NEXT_STEP or SAME_STEP, got {autoreset_mode!r}")
         if max_episode_steps is None:
             max_episode_steps = self.config.n_steps
-        elif isinstance(max_episode_steps, bool) or not isinstance(max_episode_steps, (int, np.integer)) or max_episode_steps < 1:
+        elif (
+            isinstance(max_episode_steps, bool)
+            or not isinstance(max_episode_steps, (int, np.integer))
+            or max_episode_steps < 1
+        ):
             raise ValueError(f"max_episode_steps must be a positive integer, got {max_episode_steps!r}")
         elif max_episode_steps != self.config.n_steps:
             gym.logger.warn(
-                f"max_episode_steps={max_episode_steps} truncates episodes at {max_episode_steps * self.config.dt:g} s, "
+                f"max_episode_steps={max_episode_steps} truncates episodes at "
+                f"{max_episode_steps * self.config.dt:g} s, "
                 f"not episode_seconds={self.config.episode_seconds:g}; pass both consistently"
             )
         self.num_envs = n
@@ -196,7 +209,7 @@ class SlewCraneVectorEnv(VectorEnv):
         self._n_sensed = self.config.sensor_rows()[0]
         self._every = np.ones(n, dtype=bool)
         self._every.setflags(write=False)
-        self._masks = dict(zip(_INFO_MASKS, [self._every] * len(_INFO_KEYS)))
+        self._masks = dict(zip(_INFO_MASKS, [self._every] * len(_INFO_KEYS), strict=True))
         self._write_reset(np.arange(n), self._setup(np.arange(n), None))
 
     def _bind(self) -> None:
@@ -234,11 +247,15 @@ class SlewCraneVectorEnv(VectorEnv):
             y0 = np.array(y0)
             for j, x, m in drawn:
                 i = int(idx[j])
-                if m is not maps[j]:  # (a state of another plant's demonstration: the episode runs that plant)
+                if (
+                    m is not maps[j]
+                ):  # (a state of another plant's demonstration: the episode runs that plant)
                     self._assign(i, m)
                 y0[j] = m.rows(x)[self._rows_kept]  # (start states are in the task frame)
         y0 = np.array(y0)
-        y0[:, 1 + O_OSC + _OSC_RANK : 1 + O_OSC + N_OSC] = 0.0  # (rows the step does not compute: see _OSC_RANK)
+        y0[:, 1 + O_OSC + _OSC_RANK : 1 + O_OSC + N_OSC] = (
+            0.0  # (rows the step does not compute: see _OSC_RANK)
+        )
         ep.sense(idx, [self._maps[i] for i in idx.tolist()])
         return y0
 
@@ -246,7 +263,9 @@ class SlewCraneVectorEnv(VectorEnv):
         """The first observations ``(len(idx), obs_dim)`` of envs ``idx`` from their true output rows ``R``
         ``(rows, len(idx))``: through the sensors (which start their episodes) and with the plant entries
         (unless not ``plant``: a step adds them to every env's)."""
-        obs = np.ascontiguousarray(observe(self._ep.sensed(idx, R[: self._n_sensed], start=True), self._spec, ROWS))
+        obs = np.ascontiguousarray(
+            observe(self._ep.sensed(idx, R[: self._n_sensed], start=True), self._spec, ROWS)
+        )
         if plant and self.config.informed:
             obs = np.concatenate([obs, self._ep.plant_obs[idx]], axis=1)
         return obs
@@ -278,7 +297,7 @@ class SlewCraneVectorEnv(VectorEnv):
                 self._M_max[i] = m.params.M_max
                 self._w[i] = m.target_speed
             return
-        for i, m in zip(idx.tolist(), maps):
+        for i, m in zip(idx.tolist(), maps, strict=True):
             self._assign(i, m)
 
     def _assign(self, i: int, maps: TaskMaps) -> None:
@@ -307,7 +326,7 @@ class SlewCraneVectorEnv(VectorEnv):
                 for a, b in self._blocks
                 for chunk in [max(64, _BLAS_SINGLE_THREAD // ((b - a) * _Z) // 64 * 64)]
                 for s in range(0, n, chunk)
-            )  # fmt: skip
+            )
 
     def _y0(self, idx: np.ndarray) -> np.ndarray:
         """The initial rows ``(beta, outputs)`` of envs ``idx``, ``(len(idx), 1 + n_out)`` (``(len(idx), 9)``
@@ -315,10 +334,14 @@ class SlewCraneVectorEnv(VectorEnv):
         rows = self._rows_kept
         if np.any(self._theta[idx]):  # (the move: each env's start from its target)
             task = self.task
-            return np.stack([
-                (m := self._maps[i]).rows(task.initial_state(m.params, m.target_speed, self._theta[i]))[rows]
-                for i in idx.tolist()
-            ])  # fmt: skip
+            return np.stack(
+                [
+                    (m := self._maps[i]).rows(task.initial_state(m.params, m.target_speed, self._theta[i]))[
+                        rows
+                    ]
+                    for i in idx.tolist()
+                ]
+            )
         if self._shared:
             return np.broadcast_to(self._maps[0].y0[rows], (len(idx), len(rows)))
         return np.stack([self._maps[i].y0[rows] for i in idx.tolist()])
@@ -350,7 +373,9 @@ class SlewCraneVectorEnv(VectorEnv):
         info = self._info(y0.T[1:], None, no, no.copy(), self._M_max, self._w)
         return self._observe_start(idx, y0.T[1:]), info
 
-    def step(self, actions: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, dict[str, Any]]:
+    def step(
+        self, actions: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, dict[str, Any]]:
         """Step every env with ``actions`` ``(N, 1)``; autoreset as ``self.autoreset_mode``."""
         c = self._cur
         W_in, W = self._W[c], self._W[1 - c]
@@ -377,7 +402,9 @@ class SlewCraneVectorEnv(VectorEnv):
         r = self._reward(R, W_in[_Y + O_M], ROWS)  # (resetting envs: set to 0 below)
         sway = sway_exceeded(R, ROWS)
         obs = observe(self._ep.sensed(None, R[: self._n_sensed]), self._spec, ROWS)
-        if resetting is not None and self._ep.sensors is not None:  # their episodes start: their first measurement
+        if (
+            resetting is not None and self._ep.sensors is not None
+        ):  # their episodes start: their first measurement
             obs[resetting] = self._observe_start(resetting, R[:, resetting], plant=False)
         if self.config.informed:
             obs = np.concatenate([obs, self._ep.plant_obs], axis=1)
@@ -426,7 +453,8 @@ class SlewCraneVectorEnv(VectorEnv):
         return obs, r, terminated, truncated, info
 
     def _commands(self, actions: Any, out: np.ndarray) -> None:
-        """``clip(a, -1, 1)`` into ``out`` (``M_max`` is in the map); ``ValueError`` for a bad shape or a NaN/inf."""
+        """``clip(a, -1, 1)`` into ``out`` (``M_max`` is in the map); ``ValueError`` for a bad shape or a
+        NaN/inf."""
         a = actions
         if not (type(a) is np.ndarray and a.dtype.kind == "f"):
             a = real_array(actions, "actions", f"({self.num_envs}, 1)")
@@ -434,7 +462,9 @@ class SlewCraneVectorEnv(VectorEnv):
             raise ValueError(f"actions must have shape ({self.num_envs}, 1), got shape {a.shape}")
         a = a.ravel()
         if not np.isfinite(a, self._finite_actions).all():  # (no sum or dot: they overflow, with a warning)
-            raise ValueError(f"actions must be finite; envs {np.flatnonzero(~np.isfinite(a)).tolist()} are not")
+            raise ValueError(
+                f"actions must be finite; envs {np.flatnonzero(~np.isfinite(a)).tolist()} are not"
+            )
         np.fmin(a, _ONE, out)  # (fmin/fmax: the fast ufunc calls with a positional output; no NaN here)
         np.fmax(out, _MINUS_ONE, out)
 
@@ -478,7 +508,7 @@ class SlewCraneVectorEnv(VectorEnv):
         if n == self.num_envs:
             info.update(self._masks)  # (read-only arrays, shared by the masks)
         else:
-            info.update(zip(_INFO_MASKS, [np.ones(n, dtype=bool)] * len(_INFO_KEYS)))
+            info.update(zip(_INFO_MASKS, [np.ones(n, dtype=bool)] * len(_INFO_KEYS), strict=True))
         return info
 
     # ------------------------------------------------------------------ recording
@@ -513,14 +543,21 @@ class SlewCraneVectorEnv(VectorEnv):
                     theta = self._theta[part]
                     states = self.task.to_absolute(s @ P[:, :_S].T + P[:, _S], theta)
                     roll = Rollout.from_states(t, states, maps.params)
-                    m = metrics.rollout_metrics(roll, maps.params, maps.target_speed, task=self.task, theta=theta)
+                    m = metrics.rollout_metrics(
+                        roll, maps.params, maps.target_speed, task=self.task, theta=theta
+                    )
                     for name, v in m.items():
                         table[name][part] = v
         else:
             for i in idx.tolist():
                 maps = self._maps[i]
-                m = metrics.rollout_metrics(self.episode_rollout(i), maps.params, maps.target_speed,
-                                            task=self.task, theta=self._theta[i])  # fmt: skip
+                m = metrics.rollout_metrics(
+                    self.episode_rollout(i),
+                    maps.params,
+                    maps.target_speed,
+                    task=self.task,
+                    theta=self._theta[i],
+                )
                 for name, v in m.items():
                     table[name][i] = v
         mask = np.zeros(self.num_envs, dtype=bool)
@@ -566,8 +603,14 @@ class SlewCraneVectorEnv(VectorEnv):
 
         states = self.states
         return tuple(
-            render_frame(states[i], m.params, m.target_speed, float(self._steps[i]) * self.config.dt,
-                         self._final_speed, self._theta[i] if self.task.target_position else None)
+            render_frame(
+                states[i],
+                m.params,
+                m.target_speed,
+                float(self._steps[i]) * self.config.dt,
+                self._final_speed,
+                self._theta[i] if self.task.target_position else None,
+            )
             for i, m in enumerate(self._maps)
         )
 

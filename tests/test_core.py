@@ -32,7 +32,9 @@ def test_task_maps_are_the_folded_affine_plant_and_agree_with_an_independent_int
     for i in range(4):  # the held command over one period, integrated by scipy (eq. 16 and the drive)
         rhs = lambda t, s, ui=u[i]: dyn.torque_drive_rhs(s, ui, P)  # noqa: E731
         ref = solve_ivp(rhs, (0.0, 0.05), x[i], method="DOP853", rtol=1e-12, atol=1e-12).y[:, -1]
-        np.testing.assert_allclose(nxt[i], ref, rtol=2e-4, atol=1e-8)  # (RK4 at h = 5 ms against tau_M = 20 ms)
+        np.testing.assert_allclose(
+            nxt[i], ref, rtol=2e-4, atol=1e-8
+        )  # (RK4 at h = 5 ms against tau_M = 20 ms)
     np.testing.assert_allclose(maps.outputs(nxt), outputs(nxt, P, P.omega_star), rtol=1e-12, atol=1e-9)
 
 
@@ -60,7 +62,9 @@ def test_the_two_evaluations_of_each_definition_agree(task):
     y = rng.normal(size=(500, 23 + t.n_extra)) * 3
     y[::3] *= 30  # past the bounds too
     rows = np.ascontiguousarray(y.T)
-    np.testing.assert_array_equal(observe(rows, spec, ROWS), np.stack([observe(list(r), spec, SCALAR) for r in y]))
+    np.testing.assert_array_equal(
+        observe(rows, spec, ROWS), np.stack([observe(list(r), spec, SCALAR) for r in y])
+    )
     np.testing.assert_array_equal(sway_exceeded(rows, ROWS), [sway_exceeded(list(r)) for r in y])
     info = step_info(rows, P.M_max, P.omega_star, t.final_speed, 0.5, False, False)
     for i in (0, 7, 99):

@@ -3,7 +3,7 @@
 =================  =====================================================================================
 module             what it defines
 =================  =====================================================================================
-``layout``         the output rows every env reads from the plant (affine in the state), the observation's table
+``layout``         the output rows every env reads from the plant (affine in the state); the observation table
 ``maps``           a control step and the outputs folded into one matrix (:class:`~.maps.TaskMaps`)
 ``plant``          the plant interface, batched ``step(x, u)``, and its folded affine implementation
 ``ops``            the two evaluations: one env on python floats, ``N`` envs on rows

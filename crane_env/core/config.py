@@ -29,6 +29,7 @@ from .step import ObservationSpec
 #: The render modes of the envs.
 RENDER_MODES = ("human", "rgb_array")
 
+
 @dataclass(frozen=True)
 class EnvConfig:
     """The constructor arguments shared by the single and the vector env, validated.
@@ -92,16 +93,24 @@ class EnvConfig:
             fix("param_ranges", merge_param_ranges(default_param_ranges(params), self.param_ranges))
             check_param_ranges(params, self.param_ranges)
         if self.render_mode is not None and self.render_mode not in RENDER_MODES:
-            raise ValueError(f"render_mode must be one of {list(RENDER_MODES)} or None, got {self.render_mode!r}")
+            raise ValueError(
+                f"render_mode must be one of {list(RENDER_MODES)} or None, got {self.render_mode!r}"
+            )
         fix("reward_config", RewardConfig.coerce(self.reward_config, RewardConfig(**task.reward_defaults)))
         self.reward_config.check(task)
         if self.start_states is not None:
             fix("start_states", start_states_value(self.start_states))
         if self.start_plants is not None:
             plants = tuple(self.start_plants) if not isinstance(self.start_plants, CraneParams) else None
-            if self.start_states is None or plants is None or len(plants) != len(self.start_states) \
-                    or not all(isinstance(q, CraneParams) for q in plants):
-                raise ValueError("start_plants must be a sequence of CraneParams, one per row of start_states")
+            if (
+                self.start_states is None
+                or plants is None
+                or len(plants) != len(self.start_states)
+                or not all(isinstance(q, CraneParams) for q in plants)
+            ):
+                raise ValueError(
+                    "start_plants must be a sequence of CraneParams, one per row of start_states"
+                )
             fix("start_plants", plants)
         f = self.start_fraction
         if isinstance(f, bool) or not isinstance(f, (int, float)) or not 0.0 <= f <= 1.0:
@@ -144,7 +153,9 @@ class EnvConfig:
         spec = self.observation_spec
         return spec.n_rows, spec.rows[OBS_DIM:]
 
-    def noise_generator(self, seed: int | None, current: np.random.Generator | None) -> np.random.Generator | None:
+    def noise_generator(
+        self, seed: int | None, current: np.random.Generator | None
+    ) -> np.random.Generator | None:
         """The generator of the sensors' noise and the plant measurement after ``reset(seed=seed)``:
         its own stream of ``seed`` (the plant draws do not depend on the sensors), ``current``
         without a seed, a fresh one at first; ``None`` for ideal, blind sensing (nothing to draw)."""
@@ -162,5 +173,3 @@ class EnvConfig:
     def maps(self, params: CraneParams, target_speed: float) -> TaskMaps:
         """The cached :func:`~crane_env.task.task_maps` of an episode."""
         return task_maps(params, target_speed, self.dt, self.n_substeps, self.task)
-
-

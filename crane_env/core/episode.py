@@ -94,7 +94,9 @@ def real_array(value: Any, what: str, shape: str) -> np.ndarray:
     except (TypeError, ValueError):
         raise ValueError(f"{what} must be a float array of shape {shape}, got {value!r}") from None
     if arr.dtype.kind not in "biuf":
-        raise ValueError(f"{what} must be real numbers (a float array of shape {shape}), got dtype {arr.dtype}")
+        raise ValueError(
+            f"{what} must be real numbers (a float array of shape {shape}), got dtype {arr.dtype}"
+        )
     return arr.astype(np.float64, copy=False)
 
 
@@ -147,7 +149,9 @@ def episode_setup(
     changes: dict[str, float] = {}
     if "param_ranges" in options:
         if ranges is None:
-            raise ValueError("options['param_ranges'] needs a randomised env (randomize=True, SlewCraneRandom-v0)")
+            raise ValueError(
+                "options['param_ranges'] needs a randomised env (randomize=True, SlewCraneRandom-v0)"
+            )
         ranges = merge_param_ranges(ranges, options["param_ranges"])
         check_param_ranges(base, ranges)
     if ranges is not None:
@@ -174,7 +178,9 @@ def initial_state_value(value: Any) -> np.ndarray:
     try:
         x = np.array(value, dtype=np.float64)
     except (TypeError, ValueError):
-        raise ValueError(f"options['{INITIAL_STATE}'] must be {N_STATE} numbers (the plant state), got {value!r}") from None
+        raise ValueError(
+            f"options['{INITIAL_STATE}'] must be {N_STATE} numbers (the plant state), got {value!r}"
+        ) from None
     if x.shape != (N_STATE,):
         raise ValueError(f"options['{INITIAL_STATE}'] must have shape ({N_STATE},), got shape {x.shape}")
     if not np.isfinite(x).all():
@@ -187,7 +193,9 @@ def start_states_value(value: Any) -> np.ndarray:
     try:
         x = np.array(value, dtype=np.float64)
     except (TypeError, ValueError):
-        raise ValueError(f"start_states must be an array of plant states (K, {N_STATE}), got {value!r}") from None
+        raise ValueError(
+            f"start_states must be an array of plant states (K, {N_STATE}), got {value!r}"
+        ) from None
     if x.ndim != 2 or x.shape[1] != N_STATE or len(x) == 0:
         raise ValueError(f"start_states must have shape (K, {N_STATE}) with K >= 1, got shape {x.shape}")
     if not np.isfinite(x).all():
@@ -212,8 +220,6 @@ def action_value(action: Any) -> float:
     if not math.isfinite(v):
         raise ValueError(f"action must be finite, got {action!r}")
     return -1.0 if v < -1.0 else (1.0 if v > 1.0 else v)
-
-
 
 
 class Episodes:
@@ -252,10 +258,13 @@ class Episodes:
         self.noise: np.random.Generator | None = None
 
     def seed(self, seed: int | None) -> None:
-        """The sensors' generator after ``reset(seed=seed)`` (:meth:`~crane_env.core.config.EnvConfig.noise_generator`)."""
+        """The sensors' generator after ``reset(seed=seed)``
+        (:meth:`~crane_env.core.config.EnvConfig.noise_generator`)."""
         self.noise = self.config.noise_generator(seed, self.noise)
 
-    def plants(self, idx: np.ndarray, options: Mapping[str, Any] | None, rng: np.random.Generator) -> list[Any]:
+    def plants(
+        self, idx: np.ndarray, options: Mapping[str, Any] | None, rng: np.random.Generator
+    ) -> list[Any]:
         """The maps (:class:`~crane_env.core.maps.TaskMaps`) of new episodes of envs ``idx``, one per env,
         and their target angles (written to :attr:`theta`), from ``options`` and draws with ``rng``
         (:func:`episode_setup`)."""
@@ -268,7 +277,9 @@ class Episodes:
             return [cfg.maps(p, w)] * len(idx)
         maps = []
         for i in idx.tolist():
-            p, w, self.theta[i] = episode_setup(options, self.bases[i], cfg.target_speed, cfg.param_ranges, rng, task)
+            p, w, self.theta[i] = episode_setup(
+                options, self.bases[i], cfg.target_speed, cfg.param_ranges, rng, task
+            )
             maps.append(cfg.maps(p, w))
         return maps
 
@@ -300,7 +311,7 @@ class Episodes:
         if self.sensors is not None:
             self.sensors.set_plants(idx, params, np.array([m.target_speed for m in maps]))
         if cfg.informed:
-            for i, p in zip(idx.tolist(), params):
+            for i, p in zip(idx.tolist(), params, strict=True):
                 self.measured[i] = measure_plant(p, self.noise, cfg.sensors, design=self.bases[i])
                 self.plant_obs[i] = plant_entries(self.measured[i])
 

@@ -71,14 +71,29 @@ OBS_HIGH.setflags(write=False)
 N_LINEAR = 8
 
 # Rows of :func:`outputs` (the task's affine outputs of the state).
-(O_SPEED, O_MOTOR, O_M, O_MC, O_NU1, O_NU, O_NU1D, O_NUD,  # observation entries 0-7
- O_ZS, O_ZG, O_ZP) = range(11)  # speed error / 2 %, d_g / 5 cm, d_p / 5 cm (reward; tanh'd into obs 8-10)
+(
+    O_SPEED,
+    O_MOTOR,
+    O_M,
+    O_MC,
+    O_NU1,
+    O_NU,
+    O_NU1D,
+    O_NUD,  # observation entries 0-7
+    O_ZS,
+    O_ZG,
+    O_ZP,
+) = range(11)  # speed error / 2 %, d_g / 5 cm, d_p / 5 cm (reward; tanh'd into obs 8-10)
 #: Rows 11-18: the oscillation coordinates ``v`` of :func:`oscillation_coordinates` (reward),
 #: right after the observation's rows (the vector env computes rows 0-16 in one block).
 O_OSC = 11
 N_OSC = 8
-(O_ZC,  # (Mc - M0) / M_max (reward)
- O_DG, O_DP, O_MCN) = range(O_OSC + N_OSC, O_OSC + N_OSC + 4)  # d_g [m], d_p [m], Mc [N m] (info)
+(
+    O_ZC,  # (Mc - M0) / M_max (reward)
+    O_DG,
+    O_DP,
+    O_MCN,
+) = range(O_OSC + N_OSC, O_OSC + N_OSC + 4)  # d_g [m], d_p [m], Mc [N m] (info)
 N_OUT = O_MCN + 1
 #: Scale of the reward's linear oscillation term: ``z_o = 20`` is a 1 m payload swing.
 OSC_LIN_SCALE = 20.0
@@ -161,7 +176,9 @@ def outputs(x: np.ndarray, p: CraneParams, target_speed: float, task: Task = STA
     x = np.asarray(x, dtype=np.float64)
     y, (d_g, d_p, Mc) = _observed_outputs(x, p, target_speed, task)
     info = np.stack([(Mc - p.M0) / p.M_max, d_g, d_p, Mc], axis=-1)
-    return np.concatenate([y, oscillation_coordinates(x, p), info, task.extra_outputs(x, p, target_speed)], axis=-1)
+    return np.concatenate(
+        [y, oscillation_coordinates(x, p), info, task.extra_outputs(x, p, target_speed)], axis=-1
+    )
 
 
 def observed_outputs(x: np.ndarray, p: CraneParams, target_speed: float, task: Task = START) -> np.ndarray:
@@ -202,4 +219,3 @@ def output_rows(y: np.ndarray) -> np.ndarray:
     definitions below (one contiguous row per quantity; the vector env keeps its outputs so)."""
     y = np.asarray(y)
     return np.ascontiguousarray(np.moveaxis(y, -1, 0).reshape(y.shape[-1], -1))
-

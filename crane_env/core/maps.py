@@ -46,7 +46,8 @@ class TaskMaps:
     y0: np.ndarray
 
     def rows(self, x: np.ndarray) -> np.ndarray:
-        """``(x, outputs(x))`` ``(32,)`` of a plant state ``x`` ``(9,)``: the layout of ``y0`` and of ``G``'s product."""
+        """``(x, outputs(x))`` ``(32,)`` of a plant state ``x`` ``(9,)``: the layout of ``y0`` and of
+        ``G``'s product."""
         return _state_rows(x, self.H, self.h0)
 
     # the plant interface (crane_env.core.plant.Plant), batched
@@ -87,7 +88,9 @@ def _task_maps(p: CraneParams, target_speed: float, dt: float, n_sub: int, kind:
             warnings.simplefilter("error", LinAlgWarning)
             return _build_maps(p, target_speed, dt, n_sub, kind())
     except (FloatingPointError, ZeroDivisionError, np.linalg.LinAlgError, LinAlgWarning) as exc:
-        raise ValueError(f"these CraneParams give no finite model ({type(exc).__name__}: {exc}): {p}") from None
+        raise ValueError(
+            f"these CraneParams give no finite model ({type(exc).__name__}: {exc}): {p}"
+        ) from None
 
 
 def _build_maps(p: CraneParams, target_speed: float, dt: float, n_sub: int, task: Task) -> TaskMaps:

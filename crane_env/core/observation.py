@@ -56,10 +56,19 @@ class ObservationSpec:
         bounds = list(_HI) + [1.0] * (OBS_DIM - N_LINEAR) + [float(e.bound) for e in task.extra_obs]
         zoom = [False] * N_LINEAR + [True] * (OBS_DIM - N_LINEAR) + [e.zoom for e in task.extra_obs]
         n_rows = N_OUT + len(task.extra_obs)
-        clipped = tuple((i, b) for i, (b, z) in enumerate(zip(bounds, zoom)) if not z)
+        clipped = tuple((i, b) for i, (b, z) in enumerate(zip(bounds, zoom, strict=True)) if not z)
         zoomed = tuple(i for i, z in enumerate(zoom) if z)
-        return cls(tuple(rows), tuple(bounds), tuple(zoom), n_rows, _runs(zoom), _sources(rows),
-                   clipped, zoomed, rows == list(range(len(rows))))  # fmt: skip
+        return cls(
+            tuple(rows),
+            tuple(bounds),
+            tuple(zoom),
+            n_rows,
+            _runs(zoom),
+            _sources(rows),
+            clipped,
+            zoomed,
+            rows == list(range(len(rows))),
+        )
 
     @property
     def dim(self) -> int:
@@ -99,7 +108,7 @@ def observation(y: np.ndarray, task: Task = START) -> np.ndarray:
     y = np.asarray(y, dtype=np.float64)
     spec = ObservationSpec.of(task)
     obs = observe(output_rows(y[..., : spec.n_rows]), spec, ROWS)
-    return np.ascontiguousarray(obs).reshape(y.shape[:-1] + (spec.dim,))
+    return np.ascontiguousarray(obs).reshape((*y.shape[:-1], spec.dim))
 
 
 def state_from_observation(
@@ -138,4 +147,3 @@ def state_from_observation(
     psi_d = phi_d - nu_d * params.l / params.rho
     alpha = beta + (Mc - params.b2 * (alpha_d - beta_d)) / params.c  # Mc (SPEC §1) inverted
     return np.stack([alpha, beta, phi, psi, alpha_d, beta_d, phi_d, psi_d, M], axis=-1)
-

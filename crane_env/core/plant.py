@@ -22,7 +22,8 @@ class Plant(Protocol):
     """A plant stepped with its command held over one control period, batched over a leading axis."""
 
     def step(self, x: np.ndarray, u: np.ndarray) -> np.ndarray:
-        """The states ``(N, 9)`` one control period after ``x`` ``(N, 9)`` under the commands ``u`` ``(N,)`` [N m]."""
+        """The states ``(N, 9)`` one control period after ``x`` ``(N, 9)`` under the commands ``u``
+        ``(N,)`` [N m]."""
         ...
 
     def outputs(self, x: np.ndarray) -> np.ndarray:

@@ -113,7 +113,10 @@ class RewardConfig:
 
     def check(self, task: Task) -> None:
         """Refuse weights ``task`` has no output rows for (``ValueError`` naming the weight)."""
-        for name, row in (("w_position_log", task.rows.position_log), ("w_position_lin", task.rows.position_lin)):
+        for name, row in (
+            ("w_position_log", task.rows.position_log),
+            ("w_position_lin", task.rows.position_lin),
+        ):
             if getattr(self, name) > 0 and row is None:
                 raise ValueError(
                     f"RewardConfig.{name} needs a task with a target position (the move), not {task.name!r}"
@@ -166,7 +169,12 @@ _FUNCTIONS: dict[tuple[RewardConfig, Task], Callable[[Any, Any, Any], Any]] = {}
 def _reward_function(cfg: RewardConfig, task: Task) -> Callable[[Any, Any, Any], Any]:
     c, rows, norm = cfg, task.rows, cfg.log_norm
     # the L terms' weights over log_norm; the linear terms' weights
-    w_s, w_g, w_o, w_j = c.w_speed_log / norm, c.w_offset / norm, c.w_oscillation / norm, c.w_position_log / norm
+    w_s, w_g, w_o, w_j = (
+        c.w_speed_log / norm,
+        c.w_offset / norm,
+        c.w_oscillation / norm,
+        c.w_position_log / norm,
+    )
     w_e, w_ol, w_dm, w_c = c.w_speed_lin, c.w_oscillation_lin / OSC_LIN_SCALE, c.w_torque_rate, c.w_elastic
     w_tr, level = c.w_torque_reserve / (1.0 - c.torque_reserve), c.torque_reserve
     w_lin, w_os, over = c.w_position_lin, c.w_overspeed / SPEED_TOL, 1.0 - task.final_speed
@@ -245,7 +253,9 @@ def reward_rows_read(cfg: RewardConfig, task: Task = START) -> tuple[int, ...]:
     return tuple(sorted(rows))
 
 
-def reward_from_outputs(y: np.ndarray, m_prev: np.ndarray, cfg: RewardConfig, task: Task = START) -> np.ndarray:
+def reward_from_outputs(
+    y: np.ndarray, m_prev: np.ndarray, cfg: RewardConfig, task: Task = START
+) -> np.ndarray:
     """:func:`reward` of outputs ``y`` ``(..., n_outputs(task))`` after steps that started at
     ``M/M_max = m_prev`` (batched over the leading axes)."""
     y = np.asarray(y, dtype=np.float64)

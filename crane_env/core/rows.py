@@ -12,6 +12,7 @@ quantity), in two buffers that a step reads and writes in turn.
 
 from __future__ import annotations
 
+import itertools
 import math
 
 import numpy as np
@@ -31,11 +32,11 @@ _Z = _X + _S  # the input's rows
 assert _S == _N  # (s is a change of basis of x)
 
 
-
-
 def map_rows(n_out: int) -> list[int]:
     """The rows of TaskMaps.G (and y0) that the step map keeps: beta (x_next's), the ``n_out`` outputs."""
     return [_BETA, *range(_N, _N + n_out)]
+
+
 #: OpenBLAS (here) multiplies ``(m x 11) @ (11 x N)`` about 4 times slower per row above 20 rows,
 #: and uses threads above ``m N 11 > 4 * 65536`` (on a busy machine, 50 times slower): the shared
 #: product is done in blocks of at most 20 rows and column chunks below that threshold.
@@ -86,7 +87,9 @@ def step_map(maps: TaskMaps) -> tuple[np.ndarray, np.ndarray]:
     G[:, _BIAS] = A[:, _N + 1] + A[:, :_N] @ P[:, _N]
     G[:, _X:] = A[:, :_N] @ P[:, :_N]
     col = G[: 1 + N_OUT, _X]
-    if not (abs(col[0] - 1.0) <= 1e-9 and np.abs(col[1:]).max() <= 1e-9 * np.abs(G[1 : 1 + N_OUT, _X + 1 :]).max()):
+    if not (
+        abs(col[0] - 1.0) <= 1e-9 and np.abs(col[1:]).max() <= 1e-9 * np.abs(G[1 : 1 + N_OUT, _X + 1 :]).max()
+    ):
         raise RuntimeError(f"the step depends on the absolute slew angle ({col})")
     col[:] = 0.0
     col[0] = 1.0
@@ -115,6 +118,7 @@ def finite(chunks: list[np.ndarray]) -> bool:
 def row_blocks(rows: list[int], max_gap: int = 3) -> list[tuple[int, int]]:
     """The buffer rows ``rows`` as ``[a, b)`` ranges of at most ``_BLOCK_ROWS`` rows (gaps of up to
     ``max_gap`` rows are computed rather than split, unless that needs one more block)."""
+
     def blocks_of(a: int, b: int) -> int:
         return -(-(b - a) // _BLOCK_ROWS)
 
@@ -128,7 +132,5 @@ def row_blocks(rows: list[int], max_gap: int = 3) -> list[tuple[int, int]]:
     for a, b in runs:
         k = -(-(b - a) // _BLOCK_ROWS)  # as few, as even blocks as possible
         edges = [a + (b - a) * j // k for j in range(k + 1)]
-        blocks += list(zip(edges[:-1], edges[1:]))
+        blocks += list(itertools.pairwise(edges))
     return blocks
-
-

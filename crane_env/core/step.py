@@ -39,7 +39,9 @@ def tripped(y: Any, level: float | None) -> Any:
     return False if level is None else y[O_SPEED] > level
 
 
-def step_info(y: Any, m_max: Any, w: Any, final_speed: float, t: Any, sway: Any, non_finite: Any) -> dict[str, Any]:
+def step_info(
+    y: Any, m_max: Any, w: Any, final_speed: float, t: Any, sway: Any, non_finite: Any
+) -> dict[str, Any]:
     """The step's physical quantities (keys :data:`INFO_KEYS`) from its outputs ``y``: ``d_g``,
     ``d_p`` [m], ``M``, ``Mc`` [N m], ``crane_speed`` [rad/s] (``w (f + speed error)``), ``time`` [s]
     and the termination flags."""

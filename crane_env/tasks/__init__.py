@@ -24,8 +24,9 @@ TASKS: dict[str, type[Task]] = {"start": StartTask, "stop": StopTask, "move": Mo
 START = StartTask()
 
 
-def make_task(task: "Task | str | None" = None, **kwargs: Any) -> Task:
-    """A :class:`Task` from itself, a name of :data:`TASKS` (with its arguments) or ``None`` (the start-up)."""
+def make_task(task: Task | str | None = None, **kwargs: Any) -> Task:
+    """A :class:`Task` from itself, a name of :data:`TASKS` (with its arguments) or ``None`` (the
+    start-up); ``ValueError`` naming an unknown task or argument."""
     if task is None:
         task = "start"
     if isinstance(task, Task):
@@ -43,4 +44,4 @@ def make_task(task: "Task | str | None" = None, **kwargs: Any) -> Task:
     return cls(**kwargs)
 
 
-__all__ = ["MoveTask", "ObsEntry", "START", "StartTask", "StopTask", "TASKS", "Task", "TaskRows", "make_task"]
+__all__ = ["START", "TASKS", "MoveTask", "ObsEntry", "StartTask", "StopTask", "Task", "TaskRows", "make_task"]

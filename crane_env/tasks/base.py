@@ -110,6 +110,7 @@ class Task:
         """The speed error (output row 0, ``beta'/w - final_speed``) above which an episode ends
         (the drive's overspeed protection trips), or ``None`` (no trip: the default of every task)."""
         return None
+
     env_id: ClassVar[str] = ""
 
     @classmethod
@@ -119,14 +120,18 @@ class Task:
 
     @classmethod
     def informed_env_id(cls) -> str:
-        """The id of the random-plant env whose observation adds the measured plant (``...Informed-v0``, SPEC §9)."""
+        """The id of the random-plant env whose observation adds the measured plant
+        (``...Informed-v0``, SPEC §9)."""
         return cls.env_id.replace("-v0", "Informed-v0")
 
     @classmethod
     def env_variants(cls) -> dict[str, dict[str, bool]]:
         """The registered env ids of the task and their constructor arguments: nominal, random, informed."""
-        return {cls.env_id: {}, cls.random_env_id(): {"randomize": True},
-                cls.informed_env_id(): {"randomize": True, "informed": True}}  # fmt: skip
+        return {
+            cls.env_id: {},
+            cls.random_env_id(): {"randomize": True},
+            cls.informed_env_id(): {"randomize": True, "informed": True},
+        }
 
     # ------------------------------------------------------------------ the episode
     def episode_angle(self, options: Mapping[str, Any], rng: np.random.Generator) -> float:
@@ -157,7 +162,7 @@ class Task:
 
     def extra_outputs(self, x: np.ndarray, p: CraneParams, w: float) -> np.ndarray:
         """Extra affine outputs ``(..., n_extra)`` of task-frame states ``x`` ``(..., 9)``."""
-        return np.zeros(np.shape(x)[:-1] + (0,))
+        return np.zeros((*np.shape(x)[:-1], 0))
 
     def beta_from_extra(self, extra: np.ndarray, p: CraneParams) -> np.ndarray:
         """The task-frame slew angle from the observation's extra entries (0: not observed)."""
@@ -202,7 +207,9 @@ def angle_value(name: str, value: Any, low: float = 0.0, high: float = 360.0) ->
     try:
         v = float(value)
     except (TypeError, ValueError):
-        raise ValueError(f"{name} must be a number of degrees in ({low:g}, {high:g}], got {value!r}") from None
+        raise ValueError(
+            f"{name} must be a number of degrees in ({low:g}, {high:g}], got {value!r}"
+        ) from None
     if not (math.isfinite(v) and low < v <= high):
         raise ValueError(f"{name} must be a finite number of degrees in ({low:g}, {high:g}], got {value!r}")
     return math.radians(v)

@@ -83,7 +83,8 @@ obs, info = env.reset(options={"target_angle": 45})           # this episode 45 
 
 Those of :class:`SlewCraneEnv`, and ``target_angle`` (degrees in (0, 360], ``None``: drawn),
 ``target_angle_range`` (degrees, (15, 180)), ``overspeed_trip`` (``None``; e.g. 0.02: the episode
-ends, terminated, once ``beta' > 1.02 w``, as a drive's overspeed protection trips; for training). ``target_speed`` is the speed limit ``w``. Bad
+ends, terminated, once ``beta' > 1.02 w``, as a drive's overspeed protection trips; for training).
+``target_speed`` is the speed limit ``w``. Bad
 angles raise ``ValueError``.
 
 ## Version History
@@ -144,8 +145,12 @@ class MoveTask(Task):
     env_id: ClassVar[str] = "SlewCraneMove-v0"
     reported_only: ClassVar[tuple[str, ...]] = ()
     reward_defaults: ClassVar[dict[str, float]] = {
-        "w_speed_log": 0.0, "w_speed_lin": 0.0, "w_position_log": 0.5, "w_position_lin": 1.0, "w_overspeed": 1.0,
-    }  # fmt: skip
+        "w_speed_log": 0.0,
+        "w_speed_lin": 0.0,
+        "w_position_log": 0.5,
+        "w_position_lin": 1.0,
+        "w_overspeed": 1.0,
+    }
     final_speed: ClassVar[float] = 0.0
     option_keys: ClassVar[tuple[str, ...]] = (TARGET_ANGLE,)
     target_position: ClassVar[bool] = True
@@ -162,7 +167,9 @@ class MoveTask(Task):
 
     def __post_init__(self) -> None:
         if self.target_angle is not None:
-            object.__setattr__(self, "target_angle", math.degrees(angle_value("target_angle", self.target_angle)))
+            object.__setattr__(
+                self, "target_angle", math.degrees(angle_value("target_angle", self.target_angle))
+            )
         rng = self.target_angle_range
         try:
             lo, hi = (float(v) for v in rng)
@@ -175,8 +182,15 @@ class MoveTask(Task):
         object.__setattr__(self, "target_angle_range", (lo, hi))
         trip = self.overspeed_trip
         if trip is not None:
-            if isinstance(trip, bool) or not isinstance(trip, (int, float)) or not math.isfinite(trip) or trip < 0:
-                raise ValueError(f"overspeed_trip must be a number >= 0 (a fraction of w) or None, got {trip!r}")
+            if (
+                isinstance(trip, bool)
+                or not isinstance(trip, (int, float))
+                or not math.isfinite(trip)
+                or trip < 0
+            ):
+                raise ValueError(
+                    f"overspeed_trip must be a number >= 0 (a fraction of w) or None, got {trip!r}"
+                )
             object.__setattr__(self, "overspeed_trip", float(trip))
 
     def trip_level(self) -> float | None:
@@ -222,9 +236,12 @@ class MoveTask(Task):
         return max(40.0, 5.0 * math.ceil((rigid_move_time(p, w, theta) + SETTLE) / 5.0))
 
 
-def move_task(task: Task | str | None = None, target_angle: float | None = None,
-              target_angle_range: tuple[float, float] = DEFAULT_ANGLE_RANGE,
-              overspeed_trip: float | None = None) -> Task | str:  # fmt: skip
+def move_task(
+    task: Task | str | None = None,
+    target_angle: float | None = None,
+    target_angle_range: tuple[float, float] = DEFAULT_ANGLE_RANGE,
+    overspeed_trip: float | None = None,
+) -> Task | str:
     """The task of a move env's arguments: ``task`` as given, else a :class:`MoveTask` of the
     task arguments (``ValueError`` for both)."""
     if task is None:
