@@ -27,7 +27,7 @@ from .core.config import RENDER_MODES, EnvConfig
 from .core.episode import INITIAL_STATE, Episodes, action_value, initial_state_value
 from .core.layout import O_M
 from .core.maps import TaskMaps
-from .core.observation import observe, state_from_observation
+from .core.observation import check_observable, observe, state_from_observation
 from .core.ops import SCALAR
 from .core.reward import RewardConfig, reward_function
 from .core.step import step_info, sway_exceeded, tripped
@@ -350,7 +350,9 @@ class SlewCraneEnv(gym.Env[np.ndarray, np.ndarray]):
         theta = float(ep.theta[0])
         self._begin(maps[0], theta)
         if x0 is not None:  # a given absolute start (initial_state): the state and its outputs
-            self._set_state(self._maps.rows(self.task.from_absolute(x0, theta)))
+            y = self._maps.rows(self.task.from_absolute(x0, theta))
+            check_observable(y[_N:].tolist(), f"options['{INITIAL_STATE}']")
+            self._set_state(y)
         else:
             for _, x, m in ep.start_states(maps, self.np_random):  # a start state: in the task frame
                 if (

@@ -19,7 +19,7 @@ from collections.abc import Callable, Iterable
 from dataclasses import dataclass
 
 from crane_env import CraneParams
-from crane_env.tasks import Task, make_task
+from crane_env.tasks import TASKS, Task, make_task
 
 from ..base import Controller
 from .adaptive import AdaptiveTracking
@@ -34,7 +34,7 @@ from .tracking import RobustTracking, TrackingPlan
 #: per-plant report), ``per_plant`` the per-plant report only, ``extra`` none (on request only).
 REPORTS = ("default", "per_plant", "extra")
 #: The tasks of :mod:`crane_env.tasks` by name.
-ALL_TASKS = ("start", "stop", "move")
+ALL_TASKS = tuple(TASKS)
 
 
 @dataclass(frozen=True)

@@ -10,6 +10,7 @@ import this module, never the trainer (:mod:`agents.rl.trainer`).
 from __future__ import annotations
 
 import ast
+import dataclasses
 import math
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -20,6 +21,7 @@ import numpy as np
 import yaml
 
 from agents.rl.algos import algorithms
+from crane_env.tasks import TASKS
 
 HYPERPARAMS_DIR = Path(__file__).resolve().parent.parent / "hyperparams"
 #: Hyperparameter keys handled by the trainer rather than passed to the algorithm's constructor.
@@ -46,8 +48,8 @@ RANDOM_EVAL_PLANTS = 8
 EVAL_NOISE_SEED = 5000
 #: The move's evaluation target angles [degrees] (SPEC §8: 15-180; the issue's bars at 30, 90, 180).
 EVAL_ANGLES = (30.0, 90.0, 180.0)
-#: Constructor arguments of a task's env that configure its task (the move's target angles).
-TASK_ARGS = ("target_angle", "target_angle_range", "overspeed_trip")
+#: Constructor arguments of a task's env that configure its task (every task's fields: the move's angles).
+TASK_ARGS = tuple(dict.fromkeys(f.name for t in TASKS.values() for f in dataclasses.fields(t)))
 
 
 @dataclass(frozen=True)

@@ -26,6 +26,8 @@ from .maps import TaskMaps, task_maps
 from .reward import RewardConfig
 from .step import ObservationSpec
 
+#: The longest episode an env accepts [control steps] (its recording is allocated per episode).
+MAX_EPISODE_STEPS = 10_000_000
 #: The render modes of the envs.
 RENDER_MODES = ("human", "rgb_array")
 
@@ -79,10 +81,16 @@ class EnvConfig:
         fix("n_substeps", int(n_sub))
         T = positive("episode_seconds", self.episode_seconds)
         fix("episode_seconds", T)
-        n = round(T / self.dt)
+        steps = T / self.dt
+        if not steps <= MAX_EPISODE_STEPS:
+            raise ValueError(
+                f"episode_seconds / dt = {T:g} / {self.dt:g} s is {steps:.3g} control steps; "
+                f"an episode has at most {MAX_EPISODE_STEPS:g}"
+            )
+        n = round(steps)
         if n < 1 or abs(n * self.dt - T) > 1e-9 * max(1.0, T):
             raise ValueError(f"episode_seconds ({T}) must be a whole number of control periods dt={self.dt}")
-        fix("target_speed", check_target_speed(self.target_speed))
+        fix("target_speed", check_target_speed(self.target_speed, params))
         for name in ("randomize", "record_substeps", "informed"):
             if not isinstance(getattr(self, name), (bool, np.bool_)):
                 raise ValueError(f"{name} must be a bool, got {getattr(self, name)!r}")

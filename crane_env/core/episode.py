@@ -111,9 +111,22 @@ def positive(name: str, value: Any) -> float:
     return v
 
 
-def check_target_speed(value: Any) -> float | None:
-    """``None`` or a positive finite target speed [rad/s]; else ``ValueError``."""
-    return None if value is None else positive("target_speed", value)
+#: The highest target speed, in units of the motor's synchronous speed ``omega0`` (the drive's range).
+MAX_SPEED = 2.0
+
+
+def check_target_speed(value: Any, params: CraneParams | None = None) -> float | None:
+    """``None`` or a positive finite target speed [rad/s] of at most ``MAX_SPEED omega0`` (of
+    ``params``, when given); else ``ValueError``."""
+    if value is None:
+        return None
+    w = positive("target_speed", value)
+    if params is not None and w > MAX_SPEED * params.omega0:
+        raise ValueError(
+            f"target_speed must be at most {MAX_SPEED:g} omega0 = {MAX_SPEED * params.omega0:.4g} rad/s "
+            f"(the drive's speed range), got {value!r}"
+        )
+    return w
 
 
 def episode_setup(
@@ -160,7 +173,9 @@ def episode_setup(
     changes.update({k: v for k, v in options.items() if k in _FIELDS})
     params = base.replace(**changes) if changes else base
     if "target_speed" in options:
-        target_speed = check_target_speed(options["target_speed"])
+        target_speed = check_target_speed(options["target_speed"], params)
+    elif target_speed is not None and target_speed > MAX_SPEED * params.omega0:  # (a drawn omega0)
+        check_target_speed(target_speed, params)
     theta = task.episode_angle(options, rng)
     return params, params.omega_star if target_speed is None else target_speed, theta
 

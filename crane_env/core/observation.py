@@ -15,7 +15,18 @@ import numpy as np
 
 from ..params import CraneParams
 from ..tasks import START, Task
-from .layout import N_LINEAR, N_OUT, NU_RATE_SCALE, NU_SCALE, OBS_DIM, OBS_HIGH, obs_dim, output_rows
+from .layout import (
+    N_LINEAR,
+    N_OUT,
+    NU_RATE_SCALE,
+    NU_SCALE,
+    OBS_DIM,
+    OBS_ENTRIES,
+    OBS_HIGH,
+    SWAY_LIMIT,
+    obs_dim,
+    output_rows,
+)
 from .ops import ROWS, SCALAR
 
 _HI = tuple(OBS_HIGH[:N_LINEAR].tolist())
@@ -100,6 +111,21 @@ def observe(y: Any, spec: ObservationSpec, xp: Any = SCALAR) -> np.ndarray:
     from a list of floats; ``N`` envs: ``(N, obs_dim)``, F-ordered, from rows ``(k, N)``). Entries are
     rounded to float32, then clipped or ``tanh``'d."""
     return xp.observation(y, spec)
+
+
+def check_observable(f: list[float], what: str) -> None:
+    """Refuse outputs ``f`` (one env's, a list of floats) whose observation would be clipped (entries
+    0-7 past their bounds: the state is no longer recoverable from it) or whose rope angle is past
+    the sway limit (the episode would end at once): ``ValueError`` naming ``what`` and the entry."""
+    for (name, bound), v in zip(OBS_ENTRIES[:N_LINEAR], f[:N_LINEAR], strict=True):
+        if not -bound <= v <= bound:
+            raise ValueError(f"{what}: its {name} would be {v:.4g}, past the observation's bound +-{bound:g}")
+    for name, row in (("gripper rope", 4), ("payload rope", 5)):  # (rows O_NU1, O_NU in units of NU_SCALE)
+        if abs(f[row] * NU_SCALE) > SWAY_LIMIT:
+            raise ValueError(
+                f"{what}: its {name} angle {f[row] * NU_SCALE:.4g} rad is past the sway limit "
+                f"{SWAY_LIMIT} rad"
+            )
 
 
 def observation(y: np.ndarray, task: Task = START) -> np.ndarray:

@@ -202,7 +202,7 @@ def rigid_inertia(p: CraneParams) -> float:
 
 def angle_value(name: str, value: Any, low: float = 0.0, high: float = 360.0) -> float:
     """A target angle in degrees as radians: a finite number in ``(low, high]``; else ``ValueError``."""
-    if isinstance(value, bool):
+    if isinstance(value, (bool, str, bytes)):  # (no parsing of "90": a number is asked for)
         raise ValueError(f"{name} must be a number of degrees in ({low:g}, {high:g}], got {value!r}")
     try:
         v = float(value)
