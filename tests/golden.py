@@ -46,40 +46,35 @@ def _actions(seed: int, n: int, shape: tuple[int, ...], pump: bool = False) -> n
     return np.clip(0.14 + 0.6 * np.tanh(a), -1.0, 1.0).astype(np.float32)
 
 
-def single(env_id: str, kwargs: dict, steps: int, seed: int) -> dict[str, np.ndarray]:
-    kwargs = dict(kwargs)
-    pump = kwargs.pop("pump", False)
-    env = gym.make(env_id, disable_env_checker=True, **kwargs)
+def _run(env, actions, seed: int, autoreset: bool) -> dict[str, np.ndarray]:
+    """Reset ``env`` with ``seed``, step it with ``actions`` and record every step (``autoreset``: reset
+    a single env whose episode ended; a vector env resets its own)."""
     obs, info = env.reset(seed=seed)
     rec = {"obs": [obs], "rew": [], "term": [], "trunc": [], "info": [[info[k] for k in INFO]]}
-    for a in _actions(seed, steps, (1,), pump):
+    for a in actions:
         obs, r, term, trunc, info = env.step(a)
-        rec["obs"].append(obs)
-        rec["rew"].append(r)
-        rec["term"].append(term)
-        rec["trunc"].append(trunc)
+        for key, value in (("obs", obs), ("rew", r), ("term", term), ("trunc", trunc)):
+            rec[key].append(value)
         rec["info"].append([info[k] for k in INFO])
-        if term or trunc:
+        if autoreset and (term or trunc):
             obs, info = env.reset()
             rec["obs"].append(obs)
             rec["info"].append([info[k] for k in INFO])
     return {k: np.array(v) for k, v in rec.items()}
 
 
+def single(env_id: str, kwargs: dict, steps: int, seed: int) -> dict[str, np.ndarray]:
+    kwargs = dict(kwargs)
+    pump = kwargs.pop("pump", False)
+    env = gym.make(env_id, disable_env_checker=True, **kwargs)
+    return _run(env, _actions(seed, steps, (1,), pump), seed, autoreset=True)
+
+
 def vector(env_id: str, kwargs: dict, steps: int, seed: int) -> dict[str, np.ndarray]:
     kwargs = dict(kwargs)
     pump = kwargs.pop("pump", False)
     envs = gym.make_vec(env_id, num_envs=3, vectorization_mode="vector_entry_point", **kwargs)
-    obs, info = envs.reset(seed=seed)
-    rec = {"obs": [obs], "rew": [], "term": [], "trunc": [], "info": [[info[k] for k in INFO]]}
-    for a in _actions(seed + 1, steps, (3, 1), pump):
-        obs, r, term, trunc, info = envs.step(a)
-        rec["obs"].append(obs)
-        rec["rew"].append(r)
-        rec["term"].append(term)
-        rec["trunc"].append(trunc)
-        rec["info"].append([info[k] for k in INFO])
-    return {k: np.array(v) for k, v in rec.items()}
+    return _run(envs, _actions(seed + 1, steps, (3, 1), pump), seed, autoreset=False)
 
 
 def record() -> dict[str, np.ndarray]:
