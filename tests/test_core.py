@@ -62,9 +62,8 @@ def test_the_two_evaluations_of_each_definition_agree(task):
     y = rng.normal(size=(500, 23 + t.n_extra)) * 3
     y[::3] *= 30  # past the bounds too
     rows = np.ascontiguousarray(y.T)
-    np.testing.assert_array_equal(
-        observe(rows, spec, ROWS), np.stack([observe(list(r), spec, SCALAR) for r in y])
-    )
+    one = np.stack([observe(list(r), spec, SCALAR) for r in y])  # (the rows' tanh in float32: to a rounding)
+    np.testing.assert_allclose(observe(rows, spec, ROWS), one, rtol=0, atol=1.2e-7)
     np.testing.assert_array_equal(sway_exceeded(rows, ROWS), [sway_exceeded(list(r)) for r in y])
     info = step_info(rows, P.M_max, P.omega_star, t.final_speed, 0.5, False, False)
     for i in (0, 7, 99):

@@ -105,10 +105,8 @@ class RowsOps:
             np.copyto(O[first : first + count], y[row : row + count], casting="unsafe")
         for a, b, zoom in spec.runs:
             block = O[a:b]
-            if zoom:  # (tanh of the float64 rows, then rounded: as the one-env evaluation)
-                r0 = spec.rows[a]
-                src = y[r0 : r0 + b - a] if spec.rows[b - 1] - r0 == b - 1 - a else y[list(spec.rows[a:b])]
-                np.copyto(block, np.tanh(src), casting="unsafe")
+            if zoom:  # (in float32: a quarter of float64's cost; the one-env evaluation rounds after)
+                np.tanh(block, out=block)
             else:  # (full-size bounds: np.minimum is twice as fast without broadcasting)
                 hi, lo = self._full_bounds(spec, a, b, n)
                 np.minimum(block, hi, out=block)

@@ -214,6 +214,11 @@ def _reward_function(cfg: RewardConfig, task: Task) -> Callable[[Any, Any, Any],
         if w_os:
             cost = cost + w_os * xp.maximum(y[O_SPEED] - over, 0.0)
         r = cap - xp.minimum(cost, cap)
+        if b_usable and not (b_speed or b_still):  # (the default: one band check, the largest |z| <= 1)
+            band = xp.maximum(xp.maximum(a_s, xp.abs(y[O_ZG])), xp.abs(y[O_ZP]))
+            for i in bands:
+                band = xp.maximum(band, xp.abs(y[i]))
+            return (r + b_usable * (band <= 1.0)) / scale
         speed_ok = a_s <= 1.0
         if b_speed:
             r = r + b_speed * speed_ok
