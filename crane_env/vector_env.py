@@ -502,7 +502,7 @@ class SlewCraneVectorEnv(VectorEnv):
         (target speeds ``w``, time ``steps dt``, 0 if ``None``), as (new) arrays with Gymnasium's masks."""
         n = R.shape[1]
         t = np.zeros(n) if steps is None else steps * self._dt
-        info = step_info(R, m_max, w, self._final_speed, t, sway, non_finite)
+        info = step_info(R, m_max, w, self._final_speed, t, sway, non_finite, ROWS)
         if info["crane_speed"].shape != (n,):  # (a shared target speed: a 0-d w)
             info["crane_speed"] = np.broadcast_to(info["crane_speed"], (n,)).copy()
         if n == self.num_envs:

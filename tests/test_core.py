@@ -65,7 +65,7 @@ def test_the_two_evaluations_of_each_definition_agree(task):
     one = np.stack([observe(list(r), spec, SCALAR) for r in y])  # (the rows' tanh in float32: to a rounding)
     np.testing.assert_allclose(observe(rows, spec, ROWS), one, rtol=0, atol=1.2e-7)
     np.testing.assert_array_equal(sway_exceeded(rows, ROWS), [sway_exceeded(list(r)) for r in y])
-    info = step_info(rows, P.M_max, P.omega_star, t.final_speed, 0.5, False, False)
+    info = step_info(rows, P.M_max, P.omega_star, t.final_speed, 0.5, False, False, ROWS)
     for i in (0, 7, 99):
         one = step_info(list(y[i]), P.M_max, P.omega_star, t.final_speed, 0.5, False, False)
         for key in ("d_g", "d_p", "M", "Mc", "crane_speed"):

@@ -99,6 +99,9 @@ N_OUT = O_MCN + 1
 OSC_LIN_SCALE = 20.0
 assert (O_ZS, O_ZG, O_ZP) == tuple(range(N_LINEAR, OBS_DIM))  # output rows 0-10 = observation entries
 assert O_OSC == OBS_DIM and N_OUT == 23
+assert (
+    O_NU == O_NU1 + 1 and O_MC == O_M + 1 and O_ZP == O_ZG + 1
+)  # (pairs read as blocks: crane_env.core.step)
 
 
 def obs_dim(task: Task = START) -> int:

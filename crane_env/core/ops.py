@@ -39,6 +39,16 @@ class ScalarOps:
         return total
 
     @staticmethod
+    def scaled(y: list[float], a: int, b: int, scale: float) -> list[float]:
+        """Rows ``a..b-1`` of ``y`` times ``scale``."""
+        return [v * scale for v in y[a:b]]
+
+    @staticmethod
+    def max_abs(y: list[float], a: int, b: int) -> float:
+        """The largest ``|y[i]|`` of rows ``a..b-1``."""
+        return max(map(abs, y[a:b]))
+
+    @staticmethod
     def norm(block: list[float]) -> float:
         """The Euclidean norm of a block of rows."""
         return math.hypot(*block)
@@ -68,33 +78,49 @@ class RowsOps:
     minimum = staticmethod(np.minimum)
     maximum = staticmethod(np.maximum)
 
-    @staticmethod
-    def weighted_log1p(terms: list[tuple[float, np.ndarray]]) -> np.ndarray:
+    def weighted_log1p(self, terms: list[tuple[float, np.ndarray]]) -> np.ndarray:
         """``sum(w log(1 + x))`` over the ``(w, x)`` of ``terms`` (``x >= 0``), with one logarithm per
         group of weights that are 1-4 times the group's smallest: ``w1 log(1 + x1) + k w1 log(1 + x2)
-        = w1 log((1 + x1) (1 + x2)^k)`` (a logarithm of ``N`` values costs as much as ten products)."""
-        groups: dict[float, list[tuple[int, np.ndarray]]] = {}
-        for w, x in sorted(terms, key=lambda t: t[0]):
-            base = next((b for b in groups if w / b in (1.0, 2.0, 3.0, 4.0) and (w / b) * b == w), w)
-            groups.setdefault(base, []).append((round(w / base), x))
+        = w1 log((1 + x1) (1 + x2)^k)`` (a logarithm of ``N`` values costs as much as ten products;
+        the grouping is made once per set of weights)."""
+        weights = tuple(w for w, _ in terms)
+        groups = self._log_groups.get(weights)
+        if groups is None:
+            groups = self._log_groups[weights] = _log_groups(weights)
         total = None
-        for base, factors in groups.items():
+        for base, factors in groups:
             prod = None
-            for k, x in factors:
-                f = x + 1.0
-                f = f if k == 1 else f**k
+            for i, k in factors:
+                f = terms[i][1] + 1.0
+                if k > 1:
+                    f = f**k
                 prod = f if prod is None else np.multiply(prod, f, out=prod)
             term = base * np.log(prod)
             total = term if total is None else np.add(total, term, out=total)
         return total
 
     @staticmethod
-    def norm(block: np.ndarray) -> np.ndarray:
-        """The Euclidean norm of a block of rows ``(k, N)``, per env."""
-        return np.sqrt(np.einsum("kn,kn->n", block, block))
+    def scaled(y: np.ndarray, a: int, b: int, scale: Any) -> np.ndarray:
+        """Rows ``a..b-1`` of ``y`` times ``scale`` (a scalar or one value per env): one new block."""
+        return y[a:b] * scale
+
+    @staticmethod
+    def max_abs(y: np.ndarray, a: int, b: int) -> np.ndarray:
+        """The largest ``|y[i]|`` of rows ``a..b-1``, per env."""
+        block = np.absolute(y[a:b])
+        return np.maximum.reduce(block, axis=0) if b - a > 2 else np.maximum(block[0], block[1])
+
+    def norm(self, block: np.ndarray) -> np.ndarray:
+        """The Euclidean norm of a block of rows ``(k, N)``, per env (a sum of squares by BLAS)."""
+        ones = self._ones.get(len(block))
+        if ones is None:
+            ones = self._ones[len(block)] = np.ones(len(block))
+        return np.sqrt(ones @ np.square(block))
 
     def __init__(self) -> None:
         self._bounds: dict[tuple[Any, int, int, int], tuple[np.ndarray, np.ndarray]] = {}
+        self._log_groups: dict[tuple[float, ...], tuple[tuple[float, tuple[tuple[int, int], ...]], ...]] = {}
+        self._ones: dict[int, np.ndarray] = {}
 
     def observation(self, y: np.ndarray, spec: Any) -> np.ndarray:
         """An :class:`~crane_env.core.observation.ObservationSpec`'s entries of rows ``y`` ``(k, N)``:
@@ -121,6 +147,16 @@ class RowsOps:
             hi = np.repeat(np.array(spec.bounds[a:b], np.float32)[:, None], n, axis=1)
             self._bounds[key] = (hi, -hi)
         return self._bounds[key]
+
+
+def _log_groups(weights: tuple[float, ...]) -> tuple[tuple[float, tuple[tuple[int, int], ...]], ...]:
+    """The terms (their indices) grouped by a base weight and each term's power of it (1-4)."""
+    groups: dict[float, list[tuple[int, int]]] = {}
+    for i in sorted(range(len(weights)), key=lambda j: weights[j]):
+        w = weights[i]
+        base = next((b for b in groups if w / b in (1.0, 2.0, 3.0, 4.0) and (w / b) * b == w), w)
+        groups.setdefault(base, []).append((i, round(w / base)))
+    return tuple((base, tuple(f)) for base, f in groups.items())
 
 
 def _bound(ops: Any) -> Any:

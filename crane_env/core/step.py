@@ -31,7 +31,7 @@ _SWAY_BOUND = SWAY_LIMIT / NU_SCALE  # in the observation's units of the rope an
 def sway_exceeded(y: Any, xp: Any = SCALAR) -> Any:
     """Whether ``|nu1|`` or ``|nu|`` is past :data:`~crane_env.core.layout.SWAY_LIMIT` (the small-angle
     model no longer holds: the episode ends)."""
-    return xp.maximum(xp.abs(y[O_NU1]), xp.abs(y[O_NU])) > _SWAY_BOUND
+    return xp.max_abs(y, O_NU1, O_NU + 1) > _SWAY_BOUND
 
 
 def tripped(y: Any, level: float | None) -> Any:
@@ -40,16 +40,18 @@ def tripped(y: Any, level: float | None) -> Any:
 
 
 def step_info(
-    y: Any, m_max: Any, w: Any, final_speed: float, t: Any, sway: Any, non_finite: Any
+    y: Any, m_max: Any, w: Any, final_speed: float, t: Any, sway: Any, non_finite: Any, xp: Any = SCALAR
 ) -> dict[str, Any]:
     """The step's physical quantities (keys :data:`INFO_KEYS`) from its outputs ``y``: ``d_g``,
     ``d_p`` [m], ``M``, ``Mc`` [N m], ``crane_speed`` [rad/s] (``w (f + speed error)``), ``time`` [s]
     and the termination flags."""
+    d_g, d_p = xp.scaled(y, O_ZG, O_ZP + 1, OFFSET_TOL)
+    M, Mc = xp.scaled(y, O_M, O_MC + 1, m_max)
     return {
-        "d_g": y[O_ZG] * OFFSET_TOL,
-        "d_p": y[O_ZP] * OFFSET_TOL,
-        "M": y[O_M] * m_max,
-        "Mc": y[O_MC] * m_max,
+        "d_g": d_g,
+        "d_p": d_p,
+        "M": M,
+        "Mc": Mc,
         "crane_speed": (y[O_SPEED] + final_speed) * w,
         "time": t,
         "sway_limit": sway,
