@@ -15,7 +15,7 @@ counter, integrators) carried in SB3's recurrent ``state`` argument -- ``None`` 
 batch.
 
 Every controller takes the sensors it will see (``sensors=``: ``"ideal"``, the default,
-``"realistic"``, a :class:`~crane_env.sensors.SensorConfig` or a dict of its fields; SPEC §9). A
+``"realistic"``, a :class:`~crane_env.sensors.SensorConfig` or a dict of its fields; spec §9). A
 full-state controller with non-ideal sensors estimates the state with a steady-state Kalman
 filter (:class:`~agents.baselines.observer.KalmanObserver`, its :attr:`Controller.observer`)
 instead of reading it off the observation; the filter's estimate and the commands it still has
@@ -42,7 +42,7 @@ class Controller:
         params: design parameters (nominal by default): the model the controller is built
             for, which may differ from the plant it is evaluated on.
         target_speed: the task's reference speed [rad/s] (the start-up's target, the speed
-            the stop brakes from, the move's limit); ``params.omega_star`` by default (SPEC §3).
+            the stop brakes from, the move's limit); ``params.omega_star`` by default (spec §3).
         dt: control period [s] (the env's).
         task: the task (a :class:`~crane_env.tasks.base.Task` or its name; the start-up by default).
         theta: the target angle [rad] (the move's; the open-loop plans need it).

@@ -1,6 +1,6 @@
 """Demonstration starts: training episodes that begin part-way through a teacher's start-up.
 
-The time-optimal start (SPEC §4, the LP limit) is a bang-bang manoeuvre: full torque, a
+The time-optimal start (spec §4, the LP limit) is a bang-bang manoeuvre: full torque, a
 brake that lets the payload swing out to about 2 m, full torque again. A policy that explores
 with small Gaussian steps from rest finds the gentle "lean and release" starts first (offsets
 stay near the quasi-static lean) and stays there, some 2x slower. Starting a share of the
@@ -78,7 +78,7 @@ def demo_states(
     teacher_kwargs: dict[str, Any] | None = None,
 ) -> np.ndarray:
     """The plant states ``(K, 9)`` (in the task frame) after each control step of the teacher's
-    episode from the task's start, up to the step at which it becomes usable (SPEC §4, §8), on the
+    episode from the task's start, up to the step at which it becomes usable (spec §4, §8), on the
     env's nominal plant; for the move, of the teacher's moves to each of
     :data:`agents.rl.config.EVAL_ANGLES`."""
     return demo_library(env_id, env_kwargs, teacher, teacher_kwargs)[0]

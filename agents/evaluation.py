@@ -2,7 +2,7 @@
 
 * :func:`evaluate_controller` -- one episode of a controller (SB3 model or classical) on a plant,
   through the env of its task (:class:`crane_env.env.SlewCraneEnv` and the stop's and the move's)
-  with every RK4 substep recorded, scored by :func:`crane_env.metrics.yardsticks` (SPEC §4, §8). The
+  with every RK4 substep recorded, scored by :func:`crane_env.metrics.yardsticks` (spec §4, §8). The
   direct-on-line start, which is not torque-commanded, brings its own rollout
   (:meth:`agents.base.Controller.rollout`) and is scored by the same function.
 * :func:`run_evaluation` -- several controllers on one plant: ``metrics.json``, ``metrics.md`` and
@@ -92,7 +92,7 @@ def evaluate_controller(
     **env_kwargs,
 ) -> tuple[Rollout, dict[str, float | None]]:
     """One episode of ``controller`` on the plant ``params``: its rollout and the task's yardsticks
-    (SPEC §4, §8; ``options``: the reset's, e.g. the move's ``{"target_angle": 90}``).
+    (spec §4, §8; ``options``: the reset's, e.g. the move's ``{"target_angle": 90}``).
 
     The loop is SB3's: ``action, state = controller.predict(obs, state, episode_start, deterministic=True)``
     until the episode ends (``horizon`` s, or early if the env terminates it).
@@ -182,9 +182,9 @@ def _fmt(v: Any) -> str:
 
 #: Report titles per task.
 TITLES = {
-    "start": "Start-up yardsticks (SPEC §4)",
-    "stop": "Stop yardsticks (SPEC §8)",
-    "move": "Move yardsticks (SPEC §8)",
+    "start": "Start-up yardsticks (spec §4)",
+    "stop": "Stop yardsticks (spec §8)",
+    "move": "Move yardsticks (spec §8)",
 }
 
 

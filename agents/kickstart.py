@@ -1,7 +1,7 @@
 """Kickstarting: the fresh policy imitates a classical teacher (DAgger) before RL fine-tunes it.
 
 Why: the fast starts are bang-bang manoeuvres that swing the payload out and catch it again
-(the LP plan, SPEC §4). PPO that explores from rest with Gaussian noise settles on gentle
+(the LP plan, spec §4). PPO that explores from rest with Gaussian noise settles on gentle
 "lean and release" starts near 2x the LP limit and, within a training budget of minutes,
 does not find the manoeuvre or learn to finish it precisely (see README, "Training").
 Imitation gives the policy the manoeuvre; PPO then optimises it on the reward (on-policy, from

@@ -1,4 +1,4 @@
-"""Per-plant evaluation (SPEC §9): every controller on held-out plants, each judged against its own plant's LP
+"""Per-plant evaluation (spec §9): every controller on held-out plants, each judged against its own plant's LP
 limit.
 
 A random env (``SlewCraneRandom-v0``, the stop's and the move's) draws its plant at each reset;
@@ -7,7 +7,7 @@ an informed one (``SlewCraneInformed-v0``, ...) also draws what the crane measur
 
 * :func:`draw_plants` -- ``n`` plants exactly as the env draws them: the env reset with seeds
   ``seed, seed+1, ...`` (its params, target speed, the move's target angle, the measured
-  params), each with its evaluation horizon and its own LP limit (:func:`plant_limit`: SPEC §4 / §8
+  params), each with its evaluation horizon and its own LP limit (:func:`plant_limit`: spec §4 / §8
   on the true plant, cached);
 * :func:`evaluate_plants` -- every controller on every plant through the same env with the same
   reset seed, so each sees the same plant *and* the same sensor noise on plant ``i``. The
@@ -41,7 +41,7 @@ from .baselines import ALL_BASELINES, PER_PLANT_BASELINES, design_kwargs, make_b
 from .baselines.optimal import lp_steps
 from .reporting import RATIO_KEYS, json_row, ratio_summary
 
-#: The plant parameters the random envs draw (SPEC §9), written to ``plants.csv``.
+#: The plant parameters the random envs draw (spec §9), written to ``plants.csv``.
 PLANT_FIELDS = ("m", "m1", "l", "l1", "rho", "c")
 #: The sensor settings of the command line.
 SENSORS = ("ideal", "realistic")
@@ -92,7 +92,7 @@ class Plant:
         target_angle: the move's target [rad] (0 for the start-up and the stop).
         measured: what an informed env measures of it (``None``: a blind env).
         horizon: the evaluation horizon [s].
-        limit: its LP limit [s] (SPEC §4 / §8 on ``params``).
+        limit: its LP limit [s] (spec §4 / §8 on ``params``).
     """
 
     index: int
@@ -106,7 +106,7 @@ class Plant:
 
 
 def plant_limit(p: CraneParams, target_speed: float | None = None, task=None, theta: float = 0.0) -> float:
-    """The LP limit of ``task`` on the plant ``p`` [s] (SPEC §4, §8: the length of the shortest
+    """The LP limit of ``task`` on the plant ``p`` [s] (spec §4, §8: the length of the shortest
     zero-residual plan, :func:`~agents.baselines.optimal.lp_steps`, cached; ``theta`` the move's
     target angle [rad])."""
     return lp_steps(p, target_speed, task=task, theta=theta) * CONTROL_DT
@@ -435,7 +435,7 @@ def write_report(
     if timing:
         notes.append(f"Wall time: {timing}.")
     (out / "metrics.md").write_text(
-        "# Per-plant yardstick (SPEC §9)\n\n"
+        "# Per-plant yardstick (spec §9)\n\n"
         + "\n\n".join(notes)
         + "\n\n"
         + format_ratio_table(summary)

@@ -1,7 +1,7 @@
-"""Summaries of scores where some are infinite, and the reporting over training seeds (SPEC §9).
+"""Summaries of scores where some are infinite, and the reporting over training seeds (spec §9).
 
 A per-plant ratio ``time_to_usable / LP limit`` is ``inf`` on a plant where the controller never
-becomes usable (SPEC §9: "counts as infinitely slow"), so every statistic here takes ``inf``
+becomes usable (spec §9: "counts as infinitely slow"), so every statistic here takes ``inf``
 as larger than any number and never turns it into NaN:
 
 * :func:`percentile` -- numpy's default (``"linear"``) percentile, ``inf`` wherever the
@@ -75,7 +75,7 @@ def iqm(values: Iterable[float | None], axis: int | None = None) -> float | np.n
 
 
 def ratio_summary(ratios: Iterable[float | None]) -> dict[str, float]:
-    """The per-plant yardstick's summary (SPEC §9) of one controller's ratios
+    """The per-plant yardstick's summary (spec §9) of one controller's ratios
     ``time_to_usable / limit`` (``inf`` or ``None``: never usable on that plant).
 
     Returns:

@@ -10,7 +10,7 @@ task's LP plan with LQR feedback, behind a Kalman filter with non-ideal sensors)
 ``a_policy`` the network's output. The policy observes the env's observation with ``a_base``
 appended, so it learns what to add to the base, not the whole manoeuvre. At the start of
 training the network's output is close to zero and the policy *is* the base; PPO then improves
-on it where the reward says so (SPEC §9: the plant the base was designed for is not the one it
+on it where the reward says so (spec §9: the plant the base was designed for is not the one it
 drives).
 
 The base is designed at every episode's start from what the controller knows, read off the

@@ -25,7 +25,7 @@ from agents.rl.model import _activation
 #: Keys of the project's files that the Zoo has no counterpart for; dropped, with what is lost.
 DROPPED = {
     "hold_load_init": (
-        "the fresh policy's mean action does not start at the torque that holds the load (SPEC §6)"
+        "the fresh policy's mean action does not start at the torque that holds the load (spec §6)"
     ),
     "demo_starts": "every training episode starts from rest (none part-way through the LP plan)",
     "kickstart": "no imitation of a baseline before RL",

@@ -2,7 +2,7 @@
 
 Every baseline of :mod:`agents.baselines` that supports the task, designed for and run on the nominal
 plant through the task's env (:func:`agents.baselines.episodes.task_episode`, every RK4 substep, the
-task's horizon): ``time_to_usable`` (SPEC §8), the residual sway (the larger of ``residual_d_g`` and
+task's horizon): ``time_to_usable`` (spec §8), the residual sway (the larger of ``residual_d_g`` and
 ``residual_d_p``), the peak crane speed (the move's, in units of ``omega*``), and the LP limit
 ``lp_plan(...).seconds`` of the task. Prints a markdown table and writes
 ``bench/results_baselines_tasks.json``. Usage::

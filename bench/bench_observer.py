@@ -1,6 +1,6 @@
 """The full-state baselines with realistic sensors, with and without their Kalman filter (not a test).
 
-``lqr`` and ``tracking`` (:mod:`agents.baselines`) on the SPEC §9 realistic sensors, three ways:
+``lqr`` and ``tracking`` (:mod:`agents.baselines`) on the spec §9 realistic sensors, three ways:
 ``ideal`` (ideal sensors: the reference), ``raw`` (realistic sensors, the state read off the
 noisy, late observation as it is: ``observer=False``), ``observer`` (realistic sensors and the
 steady-state Kalman filter, :mod:`agents.baselines.observer`, its default process noise) and

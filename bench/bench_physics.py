@@ -1,6 +1,6 @@
 """Benchmark of the physics core (not a test): RK4 substeps, the affine-map control step, the paper's start.
 
-Measures, on the torque-controlled drive's plant (SPEC §3, 9 states):
+Measures, on the torque-controlled drive's plant (spec §3, 9 states):
 
 * plain RK4 substeps per second (``rk4_step`` on ``torque_drive_rhs``) for 1 and 1024 batched states;
 * the precomputed affine-map control step (``TorqueDrivePlant.step``: 10 substeps of 5 ms in one

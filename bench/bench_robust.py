@@ -8,7 +8,7 @@ over seeds the IQM.
 For each env and seed it trains (unless ``runs/robust_<env>_<seed>`` already has ``best_model.zip``)
 ``python train.py --algo ppo --env ENV --seed K --out runs/robust_<env>_<K>`` (timed through
 ``bench/bench_train.py``'s :func:`train_run`; ``--train-args`` adds flags), then judges every run's
-``best_model.zip`` (SPEC §9, :mod:`agents.per_plant`):
+``best_model.zip`` (spec §9, :mod:`agents.per_plant`):
 
 * on ``--plants`` (100) held-out plants drawn with ``--plant-seed`` (1000000 on: seeds training
   never uses; its envs are seeded from the run's seed, its best-model evaluations draw their

@@ -1,8 +1,8 @@
-"""What beating the direct start's ``t95`` costs: LP plans that reach 95 % speed first (SPEC §4).
+"""What beating the direct start's ``t95`` costs: LP plans that reach 95 % speed first (spec §4).
 
     python bench/bench_t95.py        # writes bench/results_t95.json
 
-The issue's bar asks a start that beats the direct start on every SPEC §4 yardstick and has
+The issue's bar asks a start that beats the direct start on every spec §4 yardstick and has
 ``time_to_usable`` within 1.5x the LP limit. ``t95`` is the *first* time ``beta' >= 0.95
 omega*``. Every plan below is the LP limit (``agents.baselines.optimal.lp_plan``) under the
 limits that beat the direct start's peak drive torque (command <= 0.95 ``M_max``) and its

@@ -7,7 +7,7 @@
 For each env and seed it runs (unless the run folder already has ``summary.yml``) the default
 command through ``bench/bench_train.py`` (``python train.py --algo ppo --env ENV --seed S``, timing
 the whole command), then evaluates the run's ``best_model.zip`` on the nominal plant against the
-task's direct baseline and LP limit (SPEC §8), with the evaluation horizon of the task:
+task's direct baseline and LP limit (spec §8), with the evaluation horizon of the task:
 
 * stop: ``time_to_usable`` over the stop's LP limit (bar 1.3x, aim 1.15x); beats the direct stop on
   the residual sway (``residual_d_g``, ``residual_d_p``, ``residual_nu1``, ``residual_nu``), the peak

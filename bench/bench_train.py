@@ -8,8 +8,8 @@
 For each algorithm and seed it runs (unless the run folder already has ``summary.yml``) the
 default command, ``python train.py --algo A --seed S``, timing the whole command (training and
 the final evaluation; kept in the run folder's ``bench_command.json``), then reads the run's ``summary.yml``
-(wall time, steps/s) and ``metrics.json`` (the best model against every baseline, SPEC §4 yardsticks over
-40 s) and prints, per seed: time_to_usable against the LP limit (SPEC §4) and whether the policy beats the
+(wall time, steps/s) and ``metrics.json`` (the best model against every baseline, spec §4 yardsticks over
+40 s) and prints, per seed: time_to_usable against the LP limit (spec §4) and whether the policy beats the
 direct start on every yardstick (lower is better for each; t95 and time_to_usable count as beaten when the
 direct start never reaches them). Writes ``bench/results_train.json``.
 """
@@ -158,7 +158,7 @@ def main(argv: list[str] | None = None) -> int:
             file=sys.stderr,
         )
         return 2
-    print(f"{args.env}: LP limit (SPEC §4, §8): {limit:.2f} s")
+    print(f"{args.env}: LP limit (spec §4, §8): {limit:.2f} s")
     print(
         "| algo | seed | command wall [s] | training wall [s] | steps/s | time_to_usable [s] | / LP limit "
         "| t95 [s] | dynamic factor | peak M [kN m] | residual d_p [m] | beats direct on every yardstick |"

@@ -1,5 +1,8 @@
 """SlewCrane: physics and Gymnasium environments for the slewing drive of a jib crane
-whose load hangs as a double pendulum (gripper + payload). See ``SPEC.md`` §1-4."""
+whose load hangs as a double pendulum (gripper + payload).
+
+"spec §N" in the code's docstrings and comments is section N of ``docs/spec.md`` (the model, the
+parameters, the drives, the tasks and their yardsticks); "eq. N" its equation N (the paper's numbering)."""
 
 from . import dynamics, metrics
 from .core.reward import RewardConfig

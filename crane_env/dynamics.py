@@ -1,4 +1,4 @@
-"""Equations of motion of the slewing mechanism (SPEC §1) and its drives (SPEC §3).
+"""Equations of motion of the slewing mechanism (spec §1) and its drives (spec §3).
 
 Pure functions of (state, parameters, input), batched over any leading axes, float64.
 
@@ -41,7 +41,7 @@ def rope_deviations(q: np.ndarray, p: CraneParams) -> tuple[np.ndarray, np.ndarr
 
 
 def offsets(q: np.ndarray, p: CraneParams) -> tuple[np.ndarray, np.ndarray]:
-    """Horizontal offsets from the jib head's plumb line ``(d_g, d_p)`` [m] (SPEC §1).
+    """Horizontal offsets from the jib head's plumb line ``(d_g, d_p)`` [m] (spec §1).
 
     ``d_g = l1 nu1 = rho (beta - phi)``, ``d_p = l1 nu1 + l nu = rho (beta - psi)``.
     """
@@ -49,7 +49,7 @@ def offsets(q: np.ndarray, p: CraneParams) -> tuple[np.ndarray, np.ndarray]:
 
 
 def elastic_torque(q: np.ndarray, qd: np.ndarray, p: CraneParams) -> np.ndarray:
-    """Elastic torque in the transmission ``Mc = c (alpha-beta) + b2 (alpha'-beta')`` [N m] (SPEC §1)."""
+    """Elastic torque in the transmission ``Mc = c (alpha-beta) + b2 (alpha'-beta')`` [N m] (spec §1)."""
     return p.c * (q[..., 0] - q[..., 1]) + p.b2 * (qd[..., 0] - qd[..., 1])
 
 
@@ -82,7 +82,7 @@ def accelerations(q: np.ndarray, qd: np.ndarray, M: np.ndarray, p: CraneParams) 
 
 
 def energy(q: np.ndarray, qd: np.ndarray, p: CraneParams) -> np.ndarray:
-    """Mechanical energy ``T + Pi`` [J] that eq. 16 conserves without damping and drive (SPEC §1).
+    """Mechanical energy ``T + Pi`` [J] that eq. 16 conserves without damping and drive (spec §1).
 
     ``T`` is eq. 2; ``Pi`` is eq. 3 with ``1 - cos x ≈ x^2/2`` (the quadratic potential).
     """
@@ -112,7 +112,7 @@ def external_power(qd: np.ndarray, M: np.ndarray, p: CraneParams) -> np.ndarray:
 def induction_motor_rates(
     M: np.ndarray, U: np.ndarray, alpha_d: np.ndarray, p: CraneParams
 ) -> tuple[np.ndarray, np.ndarray]:
-    """Dynamic mechanical characteristic of the direct-on-line induction motor (SPEC §3).
+    """Dynamic mechanical characteristic of the direct-on-line induction motor (spec §3).
 
     Two-state form with slip ``s = 1 - alpha'/omega0``::
 
@@ -128,17 +128,17 @@ def induction_motor_rates(
 
 
 def kloss_torque(s: np.ndarray, p: CraneParams) -> np.ndarray:
-    """Kloss's static torque-slip characteristic ``2 Mk s sk / (s^2 + sk^2)`` [N m] (SPEC §3)."""
+    """Kloss's static torque-slip characteristic ``2 Mk s sk / (s^2 + sk^2)`` [N m] (spec §3)."""
     return 2.0 * p.Mk * s * p.sk / (s**2 + p.sk**2)
 
 
 def clip_command(M_cmd: np.ndarray, p: CraneParams) -> np.ndarray:
-    """The torque limit of the torque-controlled drive, ``|M_cmd| <= M_max`` (SPEC §3)."""
+    """The torque limit of the torque-controlled drive, ``|M_cmd| <= M_max`` (spec §3)."""
     return np.clip(M_cmd, -p.M_max, p.M_max)
 
 
 def torque_drive_rate(M: np.ndarray, M_cmd: np.ndarray, p: CraneParams) -> np.ndarray:
-    """Current loop of the torque-controlled drive, ``M' = (M_cmd - M)/tau_M`` (SPEC §3).
+    """Current loop of the torque-controlled drive, ``M' = (M_cmd - M)/tau_M`` (spec §3).
 
     ``M_cmd`` is taken as given; apply :func:`clip_command` first to enforce the limit.
     """
@@ -147,7 +147,7 @@ def torque_drive_rate(M: np.ndarray, M_cmd: np.ndarray, p: CraneParams) -> np.nd
 
 # --------------------------------------------------------------------------- full systems
 def torque_drive_rhs(x: np.ndarray, M_cmd: np.ndarray, p: CraneParams) -> np.ndarray:
-    """Time derivative of the 9-entry state with the torque-controlled drive (eq. 16 + SPEC §3)."""
+    """Time derivative of the 9-entry state with the torque-controlled drive (eq. 16 + spec §3)."""
     q, qd, M = x[..., Q], x[..., QD], x[..., I_M]
     qdd = accelerations(q, qd, M, p)
     dM = torque_drive_rate(M, M_cmd, p)
@@ -155,7 +155,7 @@ def torque_drive_rhs(x: np.ndarray, M_cmd: np.ndarray, p: CraneParams) -> np.nda
 
 
 def direct_start_rhs(x: np.ndarray, p: CraneParams) -> np.ndarray:
-    """Time derivative of the 10-entry state with the direct-on-line motor (eq. 16 + SPEC §3)."""
+    """Time derivative of the 10-entry state with the direct-on-line motor (eq. 16 + spec §3)."""
     q, qd, M, U = x[..., Q], x[..., QD], x[..., I_M], x[..., I_U]
     qdd = accelerations(q, qd, M, p)
     dM, dU = induction_motor_rates(M, U, qd[..., 0], p)
@@ -166,7 +166,7 @@ def initial_state(p: CraneParams, drive: str = "torque", batch_shape: tuple[int,
     """State at rest, eq. 17: ``alpha = M0/c``, every other position and rate zero.
 
     The torque-controlled drive starts at ``M = M0`` (the brake holds the pre-strained
-    transmission); the direct-on-line motor at ``M = 0``, ``U = -2 Mk`` (SPEC §3).
+    transmission); the direct-on-line motor at ``M = 0``, ``U = -2 Mk`` (spec §3).
     """
     if drive == "torque":
         x = np.zeros((*batch_shape, N_TORQUE))

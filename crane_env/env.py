@@ -1,4 +1,4 @@
-"""The Gymnasium environment of a jib crane's slewing drive (SPEC §1-4, §8): the plant plus a task.
+"""The Gymnasium environment of a jib crane's slewing drive (spec §1-4, §8): the plant plus a task.
 
 Registered on ``import crane_env``, each task of :mod:`crane_env.tasks` as one registry entry per
 variant: ``SlewCrane-v0`` (the anti-sway start-up, nominal parameters), ``SlewCraneRandom-v0``
@@ -60,8 +60,8 @@ class SlewCraneEnv(gym.Env[np.ndarray, np.ndarray]):
     from the gripper on a second rope: a double pendulum in the slewing plane. From rest,
     bring the crane to the target speed ``omega*`` (the induction motor's loaded speed,
     0.0947 rad/s) as fast as possible and leave gripper and payload hanging still, with no
-    oscillation left in the transmission either (SPEC §4). The model is the linear eq. 16
-    (``sin nu ~ nu``) with the drive's current loop ``M' = (M_cmd - M)/tau_M`` (SPEC §3),
+    oscillation left in the transmission either (spec §4). The model is the linear eq. 16
+    (``sin nu ~ nu``) with the drive's current loop ``M' = (M_cmd - M)/tau_M`` (spec §3),
     integrated by RK4 (``n_substeps`` per control period, precomputed as one affine map).
 
     ## Action Space
@@ -133,7 +133,7 @@ class SlewCraneEnv(gym.Env[np.ndarray, np.ndarray]):
 
     Every ``reset`` and ``step``: ``d_g``, ``d_p`` [m], ``M``, ``Mc`` [N m], ``crane_speed``
     [rad/s], ``time`` [s], ``sway_limit``, ``non_finite``. At the episode's end,
-    ``info["yardsticks"]``: the SPEC §4 yardsticks of the episode (:func:`crane_env.metrics.yardsticks`),
+    ``info["yardsticks"]``: the spec §4 yardsticks of the episode (:func:`crane_env.metrics.yardsticks`),
     all floats: ``nan`` marks one the episode did not reach (``t95``: never at 95 % speed;
     ``time_to_usable``: not usable to the end), never ``None``, so that libraries that stack infos
     into arrays (tianshou, torchrl) can store them. ``env.unwrapped.yardsticks()`` and the JSON
@@ -142,7 +142,7 @@ class SlewCraneEnv(gym.Env[np.ndarray, np.ndarray]):
     ## Sensors and the informed observation
 
     ``sensors="ideal"`` (the default) observes the state exactly and at once. ``sensors="realistic"``
-    (SPEC §9, :mod:`crane_env.sensors`): the rope angles with white noise of 1 cm at the rope's end
+    (spec §9, :mod:`crane_env.sensors`): the rope angles with white noise of 1 cm at the rope's end
     (``sigma(nu1) = 0.01/l1``, ``sigma(nu) = 0.01/l`` rad; the offsets ``d_g``, ``d_p`` from the same
     readings), the rope rates as the measured angles' filtered derivative (time constant 0.1 s), the
     speeds with 0.2 % of ``omega*``, the torques with 1 % of ``M_max``, every reading one control
@@ -163,7 +163,7 @@ class SlewCraneEnv(gym.Env[np.ndarray, np.ndarray]):
     | d+3    | payload_mass        | ``(m - 2000 kg) / 1000 kg``    | +-3    |
     | d+4    | gripper_mass        | ``(m1 - 625 kg) / 375 kg``     | +-3    |
 
-    (``d`` = the task's observation length: 11 here, 13 for the move; SPEC §9's spread maps to
+    (``d`` = the task's observation length: 11 here, 13 for the move; spec §9's spread maps to
     [-1, 1]). ``env.unwrapped.measured_params`` is the measured plant as a
     :class:`~crane_env.params.CraneParams` (``c`` and the rest: the design values), for classical
     controllers designed from it; ``None`` for a blind env. The stop's and the move's informed
@@ -174,7 +174,7 @@ class SlewCraneEnv(gym.Env[np.ndarray, np.ndarray]):
     ``env.unwrapped.rollout()``: the episode so far as a :class:`~crane_env.simulate.Rollout`
     (every control step, or every RK4 substep with ``record_substeps=True``);
     ``env.unwrapped.commands``: the clipped ``M_cmd`` per step [N m]; ``.yardsticks()``: the
-    SPEC §4 yardsticks so far; ``.state``: the plant state (9 entries).
+    spec §4 yardsticks so far; ``.state``: the plant state (9 entries).
 
     ## Arguments
 
@@ -183,7 +183,7 @@ class SlewCraneEnv(gym.Env[np.ndarray, np.ndarray]):
     env = gym.make("SlewCrane-v0", render_mode="rgb_array")
     env = gym.make("SlewCrane-v0", episode_seconds=40, max_episode_steps=800, record_substeps=True)
     env = gym.make("SlewCraneRandom-v0", param_ranges={"m": (1500, 2500), "c": None})
-    env = gym.make("SlewCraneInformed-v0", sensors="realistic")   # SPEC §9: unknown plant, real sensors
+    env = gym.make("SlewCraneInformed-v0", sensors="realistic")   # spec §9: unknown plant, real sensors
     envs = gym.make_vec("SlewCrane-v0", num_envs=1024, vectorization_mode="vector_entry_point")
     ```
 
@@ -272,7 +272,7 @@ class SlewCraneEnv(gym.Env[np.ndarray, np.ndarray]):
         self._ep = Episodes(cfg, 1)  # the episode's plant, angle, start and sensing
         self._ideal = self._ep.sensors is None and not cfg.informed  # the observation is the state's
         self._trip = self.task.trip_level()  # (the move's overspeed trip, if set)
-        #: The plant as measured at the episode's start (``informed`` envs, SPEC §9), else ``None``.
+        #: The plant as measured at the episode's start (``informed`` envs, spec §9), else ``None``.
         self.measured_params: CraneParams | None = None
         self._spec = cfg.observation_spec
         self._reward_cfg = self.config.reward_config
@@ -370,7 +370,7 @@ class SlewCraneEnv(gym.Env[np.ndarray, np.ndarray]):
         return obs, info
 
     def step(self, action: np.ndarray) -> tuple[np.ndarray, SupportsFloat, bool, bool, dict[str, Any]]:
-        """Hold ``M_cmd = action * M_max`` for one control period (RK4 affine map, SPEC §3)."""
+        """Hold ``M_cmd = action * M_max`` for one control period (RK4 affine map, spec §3)."""
         u = action_value(action) * self._M_max
         z = self._z
         z[_N] = u
@@ -442,7 +442,7 @@ class SlewCraneEnv(gym.Env[np.ndarray, np.ndarray]):
         )
 
     def yardsticks(self) -> dict[str, float | None]:
-        """The task's yardsticks of the episode so far (:func:`crane_env.metrics.yardsticks`, SPEC §4
+        """The task's yardsticks of the episode so far (:func:`crane_env.metrics.yardsticks`, spec §4
         / §8)."""
         return metrics.yardsticks(
             self.rollout(), self.params, self.target_speed, task=self.task, theta=self.target_angle

@@ -1,8 +1,8 @@
-"""The yardsticks of every task (SPEC §4, §8): the project's one definition.
+"""The yardsticks of every task (spec §4, §8): the project's one definition.
 
 Used by the environment's episode info, by ``evaluate.py``, by training and by the tests. The
 shared yardsticks (:data:`COMMON_UNITS`) are computed alike for every task; what a task changes is
-its usable band (its final speed and the positions that must stay within 5 cm, SPEC §4 for the
+its usable band (its final speed and the positions that must stay within 5 cm, spec §4 for the
 start-up, §8 for the stop and the move) and the figures it reports besides (``t95`` for the
 start-up, the stopping angle, the peak speed): :meth:`crane_env.tasks.base.Task.band` and
 :meth:`~crane_env.tasks.base.Task.report`.
@@ -19,7 +19,7 @@ from typing import Any
 
 import numpy as np
 
-#: Tolerances of the usable band (SPEC §4).
+#: Tolerances of the usable band (spec §4).
 SPEED_TOL = 0.02  # |beta' - omega*| <= 2 % of omega*
 OFFSET_TOL = 0.05  # |d_g|, |d_p| <= 5 cm
 T95_FRACTION = 0.95
@@ -42,7 +42,7 @@ COMMON_UNITS: dict[str, str] = {
     "energy": "J",
     "torque_rate_integral": "N m",
 }
-#: The start-up's yardsticks in reporting order, with units (SPEC §4: ``t95`` first).
+#: The start-up's yardsticks in reporting order, with units (spec §4: ``t95`` first).
 METRIC_UNITS: dict[str, str] = {"t95": "s", **COMMON_UNITS}
 
 
@@ -58,7 +58,7 @@ def metric_units(task=None) -> dict[str, str]:
 def beats(values: dict[str, float | None], reference: dict[str, float | None], task=None) -> dict[str, bool]:
     """Per yardstick both dicts hold: is ``values`` better than ``reference``? Lower is better for every one.
 
-    With a ``task``, its reported-only figures are left out (SPEC §4: ``t95``; §8: the stop's
+    With a ``task``, its reported-only figures are left out (spec §4: ``t95``; §8: the stop's
     energy and stopping angle, :attr:`~crane_env.tasks.base.Task.reported_only`).
 
     A yardstick ``values`` leaves undefined (``None``: never reached) is not beaten; one the
@@ -79,18 +79,18 @@ def _first_time(t: np.ndarray, cond: np.ndarray) -> np.ndarray:
 
 
 def t95(t: np.ndarray, beta_d: np.ndarray, omega_star: float) -> np.ndarray:
-    """First time ``beta' >= 0.95 omega*`` [s] (SPEC §4)."""
+    """First time ``beta' >= 0.95 omega*`` [s] (spec §4)."""
     return _first_time(t, beta_d >= T95_FRACTION * omega_star)
 
 
 def usable(beta_d: np.ndarray, d_g: np.ndarray, d_p: np.ndarray, omega_star: float) -> np.ndarray:
-    """The start-up's usable band (SPEC §4): speed within 2 % of ``omega*``, both offsets within 5 cm."""
+    """The start-up's usable band (spec §4): speed within 2 % of ``omega*``, both offsets within 5 cm."""
     return in_band(beta_d - omega_star, [d_g, d_p], omega_star)
 
 
 def in_band(speed_error: np.ndarray, positions, w: float) -> np.ndarray:
     """Boolean series: inside a usable band, ``|speed_error| <= 2 % w`` and every position within 5 cm
-    (SPEC §4, §8; each task says which speed error and which positions: its ``band``)."""
+    (spec §4, §8; each task says which speed error and which positions: its ``band``)."""
     ok = np.abs(speed_error) <= SPEED_TOL * w
     for d in positions:
         ok = ok & (np.abs(d) <= OFFSET_TOL)
@@ -98,7 +98,7 @@ def in_band(speed_error: np.ndarray, positions, w: float) -> np.ndarray:
 
 
 def time_to_usable(t: np.ndarray, beta_d, d_g, d_p, omega_star: float, tail: float = TAIL) -> np.ndarray:
-    """Earliest time after which the start-up stays usable to the end of the rollout [s] (SPEC §4).
+    """Earliest time after which the start-up stays usable to the end of the rollout [s] (spec §4).
 
     NaN (not reached) when the band holds for less than the last ``tail`` seconds.
     """
@@ -129,7 +129,7 @@ def _trapezoid(y: np.ndarray, t: np.ndarray) -> np.ndarray:
 def compute(
     t: np.ndarray, *, beta_d: np.ndarray, omega_star: float, tail: float = TAIL, **channels: Any
 ) -> dict[str, np.ndarray]:
-    """Every SPEC §4 yardstick of one start-up (or a batch), as arrays (NaN = undefined): ``t95``, then
+    """Every spec §4 yardstick of one start-up (or a batch), as arrays (NaN = undefined): ``t95``, then
     :func:`shared`'s with the start-up's band; ``channels``: :func:`shared`'s keyword arguments."""
     ok = usable(beta_d, channels["d_g"], channels["d_p"], omega_star)
     return {"t95": t95(t, beta_d, omega_star), **shared(t, ok, tail=tail, **channels)}

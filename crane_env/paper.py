@@ -1,4 +1,4 @@
-"""Reproduction of the reference paper's direct-on-line start (issue item 6; SPEC §1-3).
+"""Reproduction of the reference paper's direct-on-line start (issue item 6; spec §1-3).
 
 :func:`reproduce_paper` simulates the direct start from eq. 17 at the given parameters,
 writes the paper's figures as PNG files and the peak of every plotted quantity to
@@ -21,7 +21,7 @@ import numpy as np
 from .params import CraneParams
 from .simulate import Rollout, simulate_direct_start
 
-#: The paper's step must resolve the motor's ~50 Hz electromagnetic mode (SPEC §3).
+#: The paper's step must resolve the motor's ~50 Hz electromagnetic mode (spec §3).
 MAX_STEP = 1e-3
 PEAKS_FILE = "paper_peaks.csv"
 PEAKS_HEADER = ("quantity", "unit", "peak", "time_s")
@@ -45,7 +45,7 @@ class Quantity:
 
 
 #: The quantities of ``paper_peaks.csv``, in its row order. Speeds and accelerations are
-#: those of alpha, beta, phi, psi (SPEC §1); sways are nu1, nu of eq. 5.
+#: those of alpha, beta, phi, psi (spec §1); sways are nu1, nu of eq. 5.
 QUANTITIES: dict[str, Quantity] = {
     "motor_speed": Quantity("alpha_d", "rad/s", r"motor speed $\dot\alpha$"),
     "motor_accel": Quantity("alpha_dd", "rad/s^2", r"motor accel. $\ddot\alpha$", plot_unit="rad/s$^2$"),
@@ -117,7 +117,7 @@ def reproduce_paper(
 
     Args:
         out_dir: output directory (created if missing).
-        params: crane parameters; the defaults of SPEC §2 if ``None``.
+        params: crane parameters; the defaults of spec §2 if ``None``.
         t_end: simulated time [s].
         h: RK4 step [s], at most :data:`MAX_STEP` (1 ms).
 

@@ -1,4 +1,4 @@
-"""Parameters of the slewing mechanism (SPEC §2) and its drives (SPEC §3).
+"""Parameters of the slewing mechanism (spec §2) and its drives (spec §3).
 
 :class:`CraneParams` is the single source of truth for every physical constant of
 the project. All quantities are reduced to the slewing axis and given in SI units.
@@ -40,11 +40,11 @@ _NON_NEGATIVE = ("b", "b1", "b2", "M0")
 
 @dataclass(frozen=True)
 class CraneParams:
-    """Physical parameters of the jib crane's slewing mechanism (SPEC §2-3).
+    """Physical parameters of the jib crane's slewing mechanism (spec §2-3).
 
     Defaults are the reference paper's values; ``c``, ``Mk``, ``sk`` and ``Omega`` are
     not given in the paper and were calibrated so that the direct-on-line start
-    reproduces its figures (SPEC §2). Instances are immutable; use
+    reproduces its figures (spec §2). Instances are immutable; use
     :meth:`replace` to derive a variant (validated again).
 
     Raises:
@@ -93,9 +93,9 @@ class CraneParams:
     Omega: float = 2.0 * math.pi * 50.0
     """Angular frequency of the supply [rad/s]."""
     tau_M: float = 0.02
-    """Time constant of the torque-controlled drive's current loop [s] (SPEC §3)."""
+    """Time constant of the torque-controlled drive's current loop [s] (spec §3)."""
     M_max: float = 1.9e5
-    """Torque limit of the torque-controlled drive [N m] (SPEC §3: equal to Mk)."""
+    """Torque limit of the torque-controlled drive [N m] (spec §3: equal to Mk)."""
 
     def __post_init__(self) -> None:
         for f in dataclasses.fields(self):
@@ -138,12 +138,12 @@ class CraneParams:
 
     @property
     def k1(self) -> float:
-        """Gripper-rope stiffness reduced to the slewing axis, ``(m1+m) g rho^2 / l1`` [N m/rad] (SPEC §1)."""
+        """Gripper-rope stiffness reduced to the slewing axis, ``(m1+m) g rho^2 / l1`` [N m/rad] (spec §1)."""
         return (self.m1 + self.m) * self.g * self.rho**2 / self.l1
 
     @property
     def k2(self) -> float:
-        """Payload-rope stiffness reduced to the slewing axis, ``m g rho^2 / l`` [N m/rad] (SPEC §1)."""
+        """Payload-rope stiffness reduced to the slewing axis, ``m g rho^2 / l`` [N m/rad] (spec §1)."""
         return self.m * self.g * self.rho**2 / self.l
 
     @property
@@ -158,7 +158,7 @@ class CraneParams:
 
     @property
     def slip_star(self) -> float:
-        """Steady-state slip under the load ``M0``: the small root of Kloss's formula = M0 (SPEC §3).
+        """Steady-state slip under the load ``M0``: the small root of Kloss's formula = M0 (spec §3).
 
         ``2 Mk s sk / (s^2 + sk^2) = M0``  <=>  ``M0 s^2 - 2 Mk sk s + M0 sk^2 = 0``.
         """
@@ -166,11 +166,11 @@ class CraneParams:
 
     @property
     def omega_star(self) -> float:
-        """Target speed of every start-up, ``omega0 (1 - s*)`` [rad/s] (SPEC §3)."""
+        """Target speed of every start-up, ``omega0 (1 - s*)`` [rad/s] (spec §3)."""
         return self.omega0 * (1.0 - self.slip_star)
 
     def matrices(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """Inertia, damping and stiffness matrices ``(Mq, Bq, Kq)`` of eq. 16 in matrix form (SPEC §1)."""
+        """Inertia, damping and stiffness matrices ``(Mq, Bq, Kq)`` of eq. 16 in matrix form (spec §1)."""
         Mq = np.diag([self.J0, self.J, self.m1 * self.rho**2, self.m * self.rho**2])
         Kq = _chain_matrix(self.c, self.k1, self.k2)
         Bq = _chain_matrix(self.b2, self.b1_red, self.b_red)
@@ -178,7 +178,7 @@ class CraneParams:
 
     @cached_property
     def natural_frequencies(self) -> np.ndarray:
-        """Undamped linear natural frequencies [rad/s], ascending, drive torque held constant (SPEC §2).
+        """Undamped linear natural frequencies [rad/s], ascending, drive torque held constant (spec §2).
 
         Square roots of the generalised eigenvalues of ``Kq v = w^2 Mq v``; the first is
         the rigid-body mode (0).
@@ -191,7 +191,7 @@ class CraneParams:
 
 
 def _chain_matrix(a: float, b: float, c: float) -> np.ndarray:
-    """The chain pattern shared by ``Kq`` and ``Bq`` (SPEC §1) for link constants a, b, c."""
+    """The chain pattern shared by ``Kq`` and ``Bq`` (spec §1) for link constants a, b, c."""
     return np.array(
         [
             [a, -a, 0.0, 0.0],

@@ -1,10 +1,10 @@
-"""What the controller measures (SPEC §9): the sensor models and the plant measurement.
+"""What the controller measures (spec §9): the sensor models and the plant measurement.
 
 The envs compute every quantity of an episode from the true plant state; the *observation* is
 what the crane's sensors make of it. Two pieces, both options of every env (single and vector):
 
 * **Sensors** (``sensors="ideal"`` or ``"realistic"``, or a :class:`SensorConfig`): ideal sensors
-  (the default) observe the state exactly and at once. Realistic ones (SPEC §9) measure
+  (the default) observe the state exactly and at once. Realistic ones (spec §9) measure
 
   ===========================  ====================================================================
   quantity                     measurement (white noise, independent per control step)
@@ -31,7 +31,7 @@ what the crane's sensors make of it. Two pieces, both options of every env (sing
   by ``reset(seed=...)``, so that the plant an env draws does not depend on its sensors.
 
 * **The plant measurement** (``informed=True``; ``SlewCraneInformed-v0``): what the crane knows of
-  its plant (SPEC §9): the rope lengths ``l``, ``l1`` and the outreach ``rho`` to within
+  its plant (spec §9): the rope lengths ``l``, ``l1`` and the outreach ``rho`` to within
   ``length_error`` (1 %), the masses ``m``, ``m1`` to within ``mass_error`` (5 %; uniform errors
   drawn once per episode), not the stiffness ``c``. :func:`measure_plant` gives the measured
   :class:`~crane_env.params.CraneParams` (``env.unwrapped.measured_params``; classical
@@ -70,7 +70,7 @@ __all__ = [
 
 @dataclass(frozen=True)
 class SensorConfig:
-    """The sensors' figures (SPEC §9); all zero / ``None`` is ideal sensing.
+    """The sensors' figures (spec §9); all zero / ``None`` is ideal sensing.
 
     Attributes:
         rope_noise: standard deviation of the rope angles' readings as a distance at the rope's
@@ -130,7 +130,7 @@ class SensorConfig:
 
 #: Ideal sensors: the observation is the state's (the default of every env).
 IDEAL = SensorConfig()
-#: SPEC §9's realistic sensors.
+#: spec §9's realistic sensors.
 REALISTIC = SensorConfig(rope_noise=0.01, speed_noise=0.002, torque_noise=0.01, delay=1, rate_filter=0.1)
 _NAMED = {"ideal": IDEAL, "realistic": REALISTIC}
 _FIELDS = tuple(f.name for f in dataclasses.fields(SensorConfig))
@@ -195,7 +195,7 @@ def reading_sigmas(config: SensorConfig, p: CraneParams, target_speed: float) ->
 
 
 # --------------------------------------------------------------------------- plant measurement
-#: The informed observation's entries: name, parameter, and the range mapped to [-1, 1] (SPEC §9's
+#: The informed observation's entries: name, parameter, and the range mapped to [-1, 1] (spec §9's
 #: plant spread); the entries are clipped to +-PLANT_BOUND.
 PLANT_ENTRIES: tuple[tuple[str, str, float, float], ...] = (
     ("payload_rope_length", "l", 3.0, 8.0),

@@ -1,9 +1,9 @@
-"""Rollouts: simulate a start-up and return every channel as time series (SPEC §1, §3).
+"""Rollouts: simulate a start-up and return every channel as time series (spec §1, §3).
 
 Two drives share one mechanical model (:mod:`crane_env.dynamics`):
 
 * the direct-on-line induction motor, nonlinear, integrated by plain RK4
-  (:func:`simulate_direct_start`, step <= 1 ms, SPEC §3);
+  (:func:`simulate_direct_start`, step <= 1 ms, spec §3);
 * the torque-controlled drive, linear with the command held over a control step,
   advanced by RK4's precomputed affine map (:class:`TorqueDrivePlant`,
   :func:`simulate_commands`).
@@ -74,7 +74,7 @@ class Rollout:
             d_p=d_p,
             M=M,
             Mc=dyn.elastic_torque(q, qd, p),
-            P=M * qd[..., 0],  # drive power P = M alpha' (SPEC §1)
+            P=M * qd[..., 0],  # drive power P = M alpha' (spec §1)
             **series,
         )
 
@@ -98,7 +98,7 @@ def _n_steps(t_end: float, h: float, name: str = "h") -> int:
 
 
 def simulate_direct_start(p: CraneParams, t_end: float = 30.0, h: float = 1e-3) -> Rollout:
-    """The paper's direct-on-line start from eq. 17, plain RK4 at step ``h`` (SPEC §3).
+    """The paper's direct-on-line start from eq. 17, plain RK4 at step ``h`` (spec §3).
 
     ``h`` must be small: the electromagnetic mode makes explicit RK4 unstable above
     ~8.5 ms and inaccurate above ~1 ms.
@@ -132,7 +132,7 @@ def _direct_start_rhs_single(p: CraneParams) -> Callable[[np.ndarray], np.ndarra
 
 @dataclass(frozen=True)
 class TorqueDrivePlant:
-    """The torque-controlled drive plant over one control period, precomputed (SPEC §3).
+    """The torque-controlled drive plant over one control period, precomputed (spec §3).
 
     ``step(x, M_cmd)`` clips the command to ``|M_cmd| <= M_max`` and applies RK4's
     affine map over ``n_sub`` substeps of ``dt/n_sub`` (the same numbers as the substeps).

@@ -27,7 +27,7 @@ from gymnasium.vector.utils import batch_space
 
 from . import metrics
 from .core.config import EnvConfig
-from .core.episode import Episodes, real_array
+from .core.episode import Episodes, actions_into
 from .core.layout import N_OSC, N_OUT, O_M, O_OSC, O_SPEED, OBS_DIM, n_outputs
 from .core.maps import TaskMaps
 from .core.observation import observe
@@ -43,6 +43,7 @@ from .core.rows import (
     _X,
     _Y,
     _Z,
+    EpisodeRing,
     chunks,
     finite,
     map_rows,
@@ -56,14 +57,12 @@ from .tasks import Task
 
 __all__ = ["SlewCraneMoveVectorEnv", "SlewCraneStopVectorEnv", "SlewCraneVectorEnv"]
 
-_INFO_KEYS = INFO_KEYS
+
 _INFO_MASKS = tuple("_" + k for k in INFO_KEYS)
 #: Attributes of the vector env that hold one value per env (SB3's get_attr indexes them).
 _PER_ENV = ("params", "target_speeds", "target_angles", "states")
 # 0-d constants (cheaper than python floats in a ufunc call)
 _ONE, _MINUS_ONE = np.array(1.0), np.array(-1.0)
-#: Finished episodes' yardsticks are computed in chunks of this many envs (bounds the memory).
-_YARDSTICK_CHUNK = 256
 
 
 class SlewCraneVectorEnv(VectorEnv):
@@ -81,7 +80,7 @@ class SlewCraneVectorEnv(VectorEnv):
         autoreset_mode: ``AutoresetMode.NEXT_STEP`` (Gymnasium's default: a finished env is
             reset on the next ``step``, whose action it ignores, returning reward 0) or
             ``SAME_STEP`` (reset at once; ``info["final_obs"]``, ``info["final_info"]``).
-        episode_yardsticks: record the episodes and put their SPEC §4 yardsticks in
+        episode_yardsticks: record the episodes and put their spec §4 yardsticks in
             ``info["yardsticks"]`` (NaN where undefined) when they end (off by default: it
             costs about as much as the stepping; evaluation uses the single env).
         The other arguments as :class:`~crane_env.env.SlewCraneEnv` (``render_mode`` only
@@ -203,13 +202,11 @@ class SlewCraneVectorEnv(VectorEnv):
         self._start = np.zeros(n, dtype=np.int64)
         self._min_start = 0  # (no env is truncated before t = min_start + max_episode_steps)
         # the recording (touched now, so that no page faults slow the first episode down)
-        self._ring = np.zeros((self.max_episode_steps + 1, _S, n)) if self.episode_yardsticks else None
-        if self._ring is not None:
-            self._ring.fill(0.0)
+        self._ring = EpisodeRing(self.max_episode_steps, n) if self.episode_yardsticks else None
         self._n_sensed = self.config.sensor_rows()[0]
         self._every = np.ones(n, dtype=bool)
         self._every.setflags(write=False)
-        self._masks = dict(zip(_INFO_MASKS, [self._every] * len(_INFO_KEYS), strict=True))
+        self._masks = dict(zip(_INFO_MASKS, [self._every] * len(INFO_KEYS), strict=True))
         self._write_reset(np.arange(n), self._setup(np.arange(n), None))
 
     def _bind(self) -> None:
@@ -353,7 +350,7 @@ class SlewCraneVectorEnv(VectorEnv):
         self._start[idx] = self._t
         self._min_start = int(self._start.min())
         if self._ring is not None:
-            self._ring[self._t % self._ring.shape[0]][:, idx] = y0[:, :_S].T
+            self._ring.write(self._t, y0[:, :_S].T, idx)
 
     def reset(
         self, *, seed: int | None = None, options: dict[str, Any] | None = None
@@ -379,7 +376,7 @@ class SlewCraneVectorEnv(VectorEnv):
         """Step every env with ``actions`` ``(N, 1)``; autoreset as ``self.autoreset_mode``."""
         c = self._cur
         W_in, W = self._W[c], self._W[1 - c]
-        self._commands(actions, W_in[_U])
+        actions_into(actions, self.num_envs, W_in[_U], self._finite_actions)  # (M_max is in the map)
         if self._shared:  # (see _share)
             for product in self._products[c]:
                 product()
@@ -433,7 +430,7 @@ class SlewCraneVectorEnv(VectorEnv):
             self._start[resetting] = self._t
             self._min_start = int(self._start.min())
         if self._ring is not None:
-            self._ring[self._t % self._ring.shape[0]] = W[_X:_Z]
+            self._ring.write(self._t, W[_X:_Z])
         info = self._info(R, steps, sway, non_finite, self._M_max, self._w)
         if not (may_truncate or np.count_nonzero(terminated)):  # none ends (_prev_done: read if pending)
             self._pending = False
@@ -452,22 +449,6 @@ class SlewCraneVectorEnv(VectorEnv):
         self._prev_done = done
         return obs, r, terminated, truncated, info
 
-    def _commands(self, actions: Any, out: np.ndarray) -> None:
-        """``clip(a, -1, 1)`` into ``out`` (``M_max`` is in the map); ``ValueError`` for a bad shape or a
-        NaN/inf."""
-        a = actions
-        if not (type(a) is np.ndarray and a.dtype.kind == "f"):
-            a = real_array(actions, "actions", f"({self.num_envs}, 1)")
-        if a.shape != (self.num_envs, 1):
-            raise ValueError(f"actions must have shape ({self.num_envs}, 1), got shape {a.shape}")
-        a = a.ravel()
-        if not np.isfinite(a, self._finite_actions).all():  # (no sum or dot: they overflow, with a warning)
-            raise ValueError(
-                f"actions must be finite; envs {np.flatnonzero(~np.isfinite(a)).tolist()} are not"
-            )
-        np.fmin(a, _ONE, out)  # (fmin/fmax: the fast ufunc calls with a positional output; no NaN here)
-        np.fmax(out, _MINUS_ONE, out)
-
     def _same_step_reset(self, idx: np.ndarray, obs: np.ndarray, info: dict[str, Any]):
         """SAME_STEP autoreset of the finished envs ``idx``: final obs/info aside, then reset."""
         done = np.zeros(self.num_envs, dtype=bool)
@@ -476,7 +457,7 @@ class SlewCraneVectorEnv(VectorEnv):
         for i in idx.tolist():
             final_obs[i] = obs[i].copy()
         final_info = {k: (done if k.startswith("_") else v) for k, v in info.items()}
-        final_info.update({k: np.array(info[k]) for k in _INFO_KEYS})
+        final_info.update({k: np.array(info[k]) for k in INFO_KEYS})
         y0 = self._setup(idx, None)
         self._write_reset(idx, y0)
         obs[idx] = self._observe_start(idx, y0.T[1:])
@@ -484,7 +465,7 @@ class SlewCraneVectorEnv(VectorEnv):
         m_max, w = (self._M_max, self._w) if self._shared else (self._M_max[idx], self._w[idx])
         reset_info = self._info(y0.T[1:], None, no, no, m_max, w)
         info = {k: v for k, v in info.items() if k not in ("yardsticks", "_yardsticks")}
-        for k in _INFO_KEYS:
+        for k in INFO_KEYS:
             info[k][idx] = reset_info[k]
         info.update(final_obs=final_obs, _final_obs=done, final_info=final_info, _final_info=done.copy())
         return obs, info
@@ -508,46 +489,32 @@ class SlewCraneVectorEnv(VectorEnv):
         if n == self.num_envs:
             info.update(self._masks)  # (read-only arrays, shared by the masks)
         else:
-            info.update(zip(_INFO_MASKS, [np.ones(n, dtype=bool)] * len(_INFO_KEYS), strict=True))
+            info.update(zip(_INFO_MASKS, [np.ones(n, dtype=bool)] * len(INFO_KEYS), strict=True))
         return info
 
     # ------------------------------------------------------------------ recording
-    def _episode_rows(self, i: int) -> np.ndarray:
-        k = int(self._steps[i])
-        return (int(self._start[i]) + np.arange(k + 1)) % self._ring.shape[0]
-
     def episode_rollout(self, i: int) -> Rollout:
         """Env ``i``'s episode so far as a :class:`~crane_env.simulate.Rollout` (every control step)."""
         if self._ring is None:
             raise ValueError("episode_rollout needs episode_yardsticks=True (the recording)")
-        rows = self._episode_rows(i)
-        t = np.arange(len(rows)) * self.config.dt
-        P = self._P[i]
-        x = self.task.to_absolute(self._ring[rows, :, i] @ P[:, :_S].T + P[:, _S], self._theta[i])
-        return Rollout.from_states(t, x, self._maps[i].params)
+        s = self._ring.episode(int(self._start[i]), int(self._steps[i]), i)
+        return self._ring.rollout(s, self._P[i], self._maps[i], self.task, self._theta[i], self.config.dt)
 
     def _add_yardsticks(self, info: dict[str, Any], idx: np.ndarray) -> dict[str, Any]:
         """``info["yardsticks"]``: the task's yardsticks of the finished envs ``idx`` (NaN: undefined)."""
-        units = metrics.metric_units(self.task)
-        table = {name: np.full(self.num_envs, np.nan) for name in units}
+        table = {name: np.full(self.num_envs, np.nan) for name in metrics.metric_units(self.task)}
         if self._shared:  # one batched computation per episode length
-            maps, P = self._maps[0], self._P[0]
-            lengths = self._steps[idx].astype(np.int64)
-            for k in np.unique(lengths).tolist():
-                sel = idx[lengths == k]
-                rows = (self._t - k + np.arange(k + 1)) % self._ring.shape[0]
-                t = np.arange(k + 1) * self.config.dt
-                for c in range(0, len(sel), _YARDSTICK_CHUNK):
-                    part = sel[c : c + _YARDSTICK_CHUNK]
-                    s = self._ring[rows[:, None], :, part[None, :]]  # (k+1, n, 9)
-                    theta = self._theta[part]
-                    states = self.task.to_absolute(s @ P[:, :_S].T + P[:, _S], theta)
-                    roll = Rollout.from_states(t, states, maps.params)
-                    m = metrics.rollout_metrics(
-                        roll, maps.params, maps.target_speed, task=self.task, theta=theta
-                    )
-                    for name, v in m.items():
-                        table[name][part] = v
+            self._ring.shared_yardsticks(
+                table,
+                idx,
+                self._steps,
+                self._t,
+                self._P[0],
+                self._maps[0],
+                self.task,
+                self._theta,
+                self.config.dt,
+            )
         else:
             for i in idx.tolist():
                 maps = self._maps[i]
@@ -574,7 +541,7 @@ class SlewCraneVectorEnv(VectorEnv):
 
     @property
     def measured_params(self) -> list[CraneParams | None]:
-        """Every env's plant as measured at its episode's start (``informed``, SPEC §9), else ``None``s."""
+        """Every env's plant as measured at its episode's start (``informed``, spec §9), else ``None``s."""
         return list(self._ep.measured)
 
     @property
@@ -629,6 +596,5 @@ def SlewCraneStopVectorEnv(num_envs: int = 1, *args: Any, **kwargs: Any) -> Slew
 
 
 def SlewCraneMoveVectorEnv(num_envs: int = 1, *args: Any, **kwargs: Any) -> SlewCraneVectorEnv:
-    """``SlewCraneVectorEnv(num_envs, task="move", ...)``: point-to-point slews stepped together; each
-    env draws its own target angle (``target_angle`` fixes it for all)."""
+    """``SlewCraneVectorEnv(num_envs, task="move", ...)``: point-to-point slews (each env its own target)."""
     return SlewCraneVectorEnv(num_envs, *args, task=kwargs.pop("task", "move"), **kwargs)

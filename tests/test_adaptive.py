@@ -1,4 +1,4 @@
-"""The ``adaptive`` baseline (identify, re-plan, track; SPEC §9) and the re-plan from a state it needs."""
+"""The ``adaptive`` baseline (identify, re-plan, track; spec §9) and the re-plan from a state it needs."""
 
 from __future__ import annotations
 
@@ -17,7 +17,7 @@ from crane_env.sensors import make_sensors, reading_sigmas
 from crane_env.simulate import simulate_commands
 from crane_env.tasks import make_task
 
-#: An off-nominal plant inside SPEC §9's spread.
+#: An off-nominal plant inside spec §9's spread.
 PLANT = P.replace(m=2600.0, m1=400.0, l=6.5, l1=8.0, rho=30.0, c=1.15 * P.c)
 
 

@@ -1,4 +1,4 @@
-"""The classical baselines: the predict protocol, shaper and LP design, and their start-ups (SPEC §3-4)."""
+"""The classical baselines: the predict protocol, shaper and LP design, and their start-ups (spec §3-4)."""
 
 from __future__ import annotations
 
@@ -125,7 +125,7 @@ def test_limited_plan_keeps_its_limits_and_is_no_shorter():
 
 
 def test_keeping_95_percent_speed_from_the_direct_starts_t95_costs_the_most_time():
-    """SPEC §4 vs the issue's bar: a start that reaches 95 % speed as soon as the direct start
+    """spec §4 vs the issue's bar: a start that reaches 95 % speed as soon as the direct start
     (2.46 s) and stays there needs 7.6 s to end at rest: 1.9x the LP limit, beyond the 1.5x
     asked for ``time_to_usable``. (Touching 95 % and braking again is what beats ``t95`` sooner.)"""
     plan = lp_plan(P, limits=PlanLimits(reach=2.45))
@@ -156,7 +156,7 @@ def test_touching_95_percent_first_is_fast_only_if_the_speed_may_fall_far_again(
 
 
 def test_stiffness_robust_plan_ends_near_rest_on_every_stiffness_of_the_spread():
-    """PlanLimits.stiffness (SPEC §9: c is not measured): the plan still ends at rest on its design
+    """PlanLimits.stiffness (spec §9: c is not measured): the plan still ends at rest on its design
     plant and, simulated on c (1 +- 0.1, 0.2), ends within the band's tolerances there (offsets
     <= 5 cm, speed within 2 %), where the plain LP plan does not; it is a little longer."""
     robust = lp_plan(P, limits=PlanLimits(stiffness=0.2, stiffness_band=1.0))
@@ -244,7 +244,7 @@ def test_convolved_shapers_cancel_both_modes():
 
 
 def test_shaper_modes_come_from_the_eigen_analysis():
-    # with a vanishing speed loop the closed-loop pendulum modes are the torque-held ones (SPEC §2)
+    # with a vanishing speed loop the closed-loop pendulum modes are the torque-held ones (spec §2)
     modes = pendulum_modes(P, kp=1e-3, ki=0.0, dt=0.05)
     np.testing.assert_allclose([w for w, _ in modes], P.natural_frequencies[1:3], rtol=1e-4)
     assert [round(w, 3) for w in P.natural_frequencies[1:3]] == [1.08, 3.761]

@@ -1,4 +1,4 @@
-"""The classical baselines of the stop and the move (SPEC §8): each ends at rest (at ``theta``) within
+"""The classical baselines of the stop and the move (spec §8): each ends at rest (at ``theta``) within
 the usable band on the nominal plant, or its yardsticks say that it does not; the move's keep the
 speed limit; the designs' own invariants (momentum, rigid travel, reference area)."""
 
@@ -27,7 +27,7 @@ NAMES = ("direct", "ramp", "zv", "zvd", "ei", "lqr", "optimal", "tracking")
 #: (task, target angle [deg]) of the runs; 180 degrees is left to bench/ (its LP plan takes ~15 s).
 CASES = (("stop", None), ("move", 30.0), ("move", 90.0))
 #: What is not usable within the task's horizon on the nominal plant: the direct stop and move leave
-#: the load swinging (SPEC §8); the EI shaper's 5 % residual at its design modes, left by both of a
+#: the load swinging (spec §8); the EI shaper's 5 % residual at its design modes, left by both of a
 #: 90-degree move's transitions, decays too slowly for the 40 s horizon.
 NOT_USABLE = {("stop", None): {"direct"}, ("move", 30.0): {"direct"}, ("move", 90.0): {"direct", "ei"}}
 
@@ -60,7 +60,7 @@ def test_every_baseline_ends_at_rest_at_its_target_or_says_it_does_not(task, deg
             assert m["time_to_usable"] is not None and in_band.all(), name
             assert m["time_to_usable"] >= fastest - 1e-9, name
         assert m["peak_drive_torque"] <= P.M_max * (1 + 1e-9), name
-        if task == "move" and name != "direct":  # the direct move overshoots (on/off control, SPEC §8)
+        if task == "move" and name != "direct":  # the direct move overshoots (on/off control, spec §8)
             assert m["peak_speed"] <= 1.02 * W, name
 
 

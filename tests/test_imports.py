@@ -1,4 +1,5 @@
-"""The layering of ``agents/``: no import circle between its modules, and no module over 600 lines.
+"""The layering of ``agents/`` and ``crane_env/``: no import circle between their modules, no module
+over 600 lines, and in ``crane_env/`` data flowing one way (physics -> tasks -> core -> shells).
 
 The graph is read with :mod:`ast`, not by importing: every ``import`` / ``from ... import`` of a
 module of ``agents``, at the top of a file and inside functions alike (a function-local import
@@ -15,6 +16,8 @@ import importlib
 import subprocess
 import sys
 from pathlib import Path
+
+import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
 PACKAGE = "agents"
@@ -52,6 +55,9 @@ def import_graph(package: str = PACKAGE) -> dict[str, set[str]]:
     graph: dict[str, set[str]] = {}
     for name, path in modules.items():
         tree = ast.parse(path.read_text(), filename=str(path))
+        # a module-level __getattr__ is a lazy re-export under an old name (crane_env.vector_env's
+        # SlewCraneSB3VecEnv), not a dependency of the module
+        tree.body = [n for n in tree.body if not (isinstance(n, ast.FunctionDef) and n.name == "__getattr__")]
         is_package = path.name == "__init__.py"
         targets: set[str] = set()
         for node in ast.walk(tree):
@@ -104,15 +110,31 @@ def test_the_graph_sees_imports_of_every_form():
     assert find_cycle({"a": {"b"}, "b": set()}) is None
 
 
-def test_agents_has_no_import_circle():
-    cycle = find_cycle(import_graph())
-    assert cycle is None, "import circle in agents/: " + " -> ".join(cycle)
+@pytest.mark.parametrize("package", ["agents", "crane_env"])
+def test_no_import_circle(package):
+    cycle = find_cycle(import_graph(package))
+    assert cycle is None, f"import circle in {package}/: " + " -> ".join(cycle)
 
 
-def test_no_module_of_agents_is_over_600_lines():
-    lines = {name: len(path.read_text().splitlines()) for name, path in module_files().items()}
+@pytest.mark.parametrize("package", ["agents", "crane_env"])
+def test_no_module_is_over_600_lines(package):
+    lines = {name: len(path.read_text().splitlines()) for name, path in module_files(package).items()}
     long = {name: n for name, n in lines.items() if n > MAX_LINES}
-    assert not long, f"modules of agents/ over {MAX_LINES} lines: {long}"
+    assert not long, f"modules of {package}/ over {MAX_LINES} lines: {long}"
+
+
+def test_crane_env_data_flows_one_way():
+    """Nothing below imports anything above it: crane_env never imports agents; the tasks never import
+    the core or the shells; the core never imports a shell (env, vector_env, sb3_vec_env)."""
+    graph = import_graph("crane_env")
+    shells = {"crane_env.env", "crane_env.vector_env", "crane_env.sb3_vec_env"}
+    for name, targets in graph.items():
+        text = module_files("crane_env")[name].read_text()
+        assert "import agents" not in text and "from agents" not in text, name
+        if name.startswith("crane_env.tasks"):
+            assert not {t for t in targets if t.startswith("crane_env.core")} | (targets & shells), name
+        if name.startswith("crane_env.core"):
+            assert not targets & shells, (name, targets & shells)
 
 
 def test_every_module_of_agents_imports_first_in_a_fresh_interpreter():

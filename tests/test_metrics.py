@@ -1,4 +1,4 @@
-"""SPEC §4 yardsticks (crane_env.metrics) on hand-made signals with known answers."""
+"""spec §4 yardsticks (crane_env.metrics) on hand-made signals with known answers."""
 
 from __future__ import annotations
 

@@ -1,4 +1,4 @@
-"""The Kalman filter in front of the full-state baselines (:mod:`agents.baselines.observer`, SPEC §9):
+"""The Kalman filter in front of the full-state baselines (:mod:`agents.baselines.observer`, spec §9):
 its measurement model is the observation's, its estimate converges to the true state under the
 realistic sensors, it makes the LQR start-up usable and smooth with them, it lives per env of a
 batch, and ideal sensors leave every baseline as it was."""
@@ -63,7 +63,7 @@ def test_measurement_model_is_the_observation_of_the_state():
             rtol=1e-12,
             atol=1e-12,
         )
-    # the readings' noise, in observation units: SPEC §9's figures
+    # the readings' noise, in observation units: spec §9's figures
     np.testing.assert_allclose(
         measurement_noise(REALISTIC, P, W),
         [0.002 * P.omega_star / W] * 2 + [0.01] * 2 + [0.01 / P.l1 / 0.1, 0.01 / P.l / 0.1],

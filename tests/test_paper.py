@@ -103,7 +103,7 @@ def test_direct_start_physics(reproduction):
     _, result, _ = reproduction
     pk = {k: v["peak"] for k, v in result["peaks"].items()}
     assert 1.5e5 < pk["drive_torque"] < 2.2e5
-    assert pk["motor_speed"] > P.omega0  # SPEC §3: why the second-order motor form is singular here
+    assert pk["motor_speed"] > P.omega0  # spec §3: why the second-order motor form is singular here
     assert pk["elastic_torque"] > pk["drive_torque"] > P.M0
     assert pk["crane_speed"] > P.omega_star and pk["payload_speed"] > pk["crane_speed"]
     assert abs(result["final_crane_speed"] - P.omega_star) < 0.1 * P.omega_star

@@ -1,4 +1,4 @@
-"""CraneParams (SPEC §2-3): defaults, derived constants, validation naming the bad field."""
+"""CraneParams (spec §2-3): defaults, derived constants, validation naming the bad field."""
 
 from __future__ import annotations
 
@@ -16,7 +16,7 @@ FIELDS = [f.name for f in dataclasses.fields(CraneParams)]
 
 
 def test_defaults_are_the_paper_and_calibrated_values():
-    """SPEC §2's table, and SPEC §3's drive constants."""
+    """spec §2's table, and spec §3's drive constants."""
     expected = {
         "m": 2000.0,
         "m1": 500.0,
@@ -41,11 +41,11 @@ def test_defaults_are_the_paper_and_calibrated_values():
         "M_max": 1.9e5,
     }
     assert P.as_dict() == pytest.approx(expected)
-    assert set(FIELDS) == set(expected)  # Mn (560290 N m) is deliberately not a parameter (SPEC §2)
+    assert set(FIELDS) == set(expected)  # Mn (560290 N m) is deliberately not a parameter (spec §2)
 
 
 def test_derived_constants():
-    """k1, k2 and the reduced damping of SPEC §1; the matrices' structure."""
+    """k1, k2 and the reduced damping of spec §1; the matrices' structure."""
     assert P.k1 == pytest.approx((500 + 2000) * 9.81 * 25**2 / 10)
     assert P.k2 == pytest.approx(2000 * 9.81 * 25**2 / 5)
     p = P.replace(b=10.0, b1=20.0)

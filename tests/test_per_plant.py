@@ -1,4 +1,4 @@
-"""The per-plant yardstick (SPEC §9, :mod:`agents.per_plant`) and the reporting over seeds
+"""The per-plant yardstick (spec §9, :mod:`agents.per_plant`) and the reporting over seeds
 (:mod:`agents.reporting`): ratio summaries with infinitely slow plants, the IQM and its bootstrap
 interval on hand-made numbers; plants drawn as the env draws them, each with its own LP limit;
 the per-plant report of ``evaluate.py`` and its refusals."""

@@ -1,4 +1,4 @@
-"""Physics of the slewing mechanism: invariants, equilibria, integrator order, cross-checks (SPEC §1-3)."""
+"""Physics of the slewing mechanism: invariants, equilibria, integrator order, cross-checks (spec §1-3)."""
 
 from __future__ import annotations
 
@@ -12,7 +12,7 @@ from crane_env import dynamics as dyn
 from crane_env.simulate import Rollout, torque_drive_plant
 
 P = CraneParams()
-#: SPEC §2: linear natural frequencies at the defaults, drive torque held constant [rad/s].
+#: spec §2: linear natural frequencies at the defaults, drive torque held constant [rad/s].
 SPEC_FREQUENCIES = np.array([0.0, 1.080, 3.761, 4.976])
 #: A direct start long enough to contain every peak of the paper's start (the last, motor speed, is at
 #: ~7.6 s).
@@ -137,7 +137,7 @@ def test_eq17_is_equilibrium_under_M0(changes):
 
 @pytest.mark.parametrize("s", [1.0, 0.5, 0.29, 0.05, 0.0196, -0.03])
 def test_kloss_is_the_motor_steady_state(s):
-    """With the slip held, the two-state motor's fixed point is Kloss's torque (SPEC §3)."""
+    """With the slip held, the two-state motor's fixed point is Kloss's torque (spec §3)."""
     M = dyn.kloss_torque(s, P)
     U = -s * M / P.sk  # from U' = 0
     dM, dU = dyn.induction_motor_rates(M, U, P.omega0 * (1.0 - s), P)
@@ -146,7 +146,7 @@ def test_kloss_is_the_motor_steady_state(s):
 
 
 def test_target_speed_is_kloss_root():
-    """omega* = omega0 (1 - s*) with Kloss(s*) = M0, the small root (SPEC §3)."""
+    """omega* = omega0 (1 - s*) with Kloss(s*) = M0, the small root (spec §3)."""
     assert P.omega_star == pytest.approx(0.094693, abs=1e-6)
     assert dyn.kloss_torque(P.slip_star, P) == pytest.approx(P.M0, rel=1e-12)
     assert 0.0 < P.slip_star < P.sk
@@ -188,7 +188,7 @@ def test_fast_direct_start_equals_batched_rhs():
 
 # --------------------------------------------------------------------------- linear model
 def test_eigenfrequencies_match_spec():
-    """SPEC §2's frequencies from the generalised eigenproblem, the rhs's A matrix and the affine map."""
+    """spec §2's frequencies from the generalised eigenproblem, the rhs's A matrix and the affine map."""
     np.testing.assert_allclose(P.natural_frequencies, SPEC_FREQUENCIES, atol=5e-4)
     A, _, _ = dyn.linear_torque_drive_system(P)
     w = np.sort(np.abs(np.linalg.eigvals(A[:8, :8]).imag))[::2]  # M held: the mechanical block
@@ -252,7 +252,7 @@ def test_affine_map_equals_rk4_substeps(dt, n_sub):
 
 
 def test_rollout_channels_follow_spec_definitions():
-    """Derived channels: nu1, nu (eq. 5), offsets, Mc and P (SPEC §1) agree with their definitions."""
+    """Derived channels: nu1, nu (eq. 5), offsets, Mc and P (spec §1) agree with their definitions."""
     p = P.replace(b2=1e4)
     r = simulate_commands(p, np.full(40, 0.8 * p.M_max), n_sub=50)  # 1 ms samples, no command steps
     np.testing.assert_allclose(r.nu1, (r.beta - r.phi) * p.rho / p.l1)

@@ -1,4 +1,4 @@
-"""Sensors and the plant measurement (SPEC §9, :mod:`crane_env.sensors`): ideal sensing is today's
+"""Sensors and the plant measurement (spec §9, :mod:`crane_env.sensors`): ideal sensing is today's
 observation exactly; realistic readings have the documented noise and lag, reproducibly from the
 seed; the informed observation's plant entries lie within their stated errors."""
 
@@ -64,7 +64,7 @@ def test_delay_lags_every_reading_by_whole_control_periods(delay):
 
 def test_realistic_noise_has_the_documented_statistics():
     """At the start-up's equilibrium (rest, holding M0) every reading is the true value plus white
-    noise: mean 0, the standard deviations of SPEC §9 (rates: the filtered derivative's)."""
+    noise: mean 0, the standard deviations of spec §9 (rates: the filtered derivative's)."""
     n, p = 4000, DEFAULT_PARAMS
     env = SlewCraneVectorEnv(n, sensors={"delay": 0})
     env.reset(seed=0)

@@ -1,4 +1,4 @@
-"""The stop and the move (SPEC §8): tasks behind one interface, their envs, LP limits and direct baselines."""
+"""The stop and the move (spec §8): tasks behind one interface, their envs, LP limits and direct baselines."""
 
 from __future__ import annotations
 

@@ -158,7 +158,7 @@ def test_best_model_order_puts_fast_starts_first_then_yardsticks_beaten():
 
 def test_a_move_that_breaks_the_speed_limit_is_not_on_target():
     """The move's best-model selection: a move usable in time but more than 2 % above omega* is off
-    target (its yardsticks do not count), as SPEC §8's limit says; the other tasks have no limit."""
+    target (its yardsticks do not count), as spec §8's limit says; the other tasks have no limit."""
     from crane_env.tasks import make_task
 
     move, start, w = make_task("move"), make_task("start"), 0.1

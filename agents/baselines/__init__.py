@@ -1,10 +1,10 @@
-"""The classical baselines, all under the same torque limit, target speed and yardsticks (SPEC §3-4).
+"""The classical baselines, all under the same torque limit, target speed and yardsticks (spec §3-4).
 
 ==========  ==========================================================================
 name        controller
 ==========  ==========================================================================
 direct      the paper's direct-on-line start (induction-motor model), :class:`DirectStart`;
-            the direct stop and the direct move (SPEC §8), :class:`DirectStop`, :class:`DirectMove`
+            the direct stop and the direct move (spec §8), :class:`DirectStop`, :class:`DirectMove`
 ramp        tuned open-loop torque S-curves (the paper's smooth start; the braking S-curve; the move's
             S-curve, cruise and braking S-curve timed for the rigid travel), :class:`Ramp`
 zv/zvd/ei   input-shaped speed reference (the task's ramp or the move's trapezoid) + motor-speed PI,
@@ -14,7 +14,7 @@ lqr         full-state LQR with anti-windup integral action (start, stop); LQR t
 optimal     the LP's time-optimal zero-residual plan of the task (the physical limit), :class:`OptimalPlan`
 tracking    the task's LP plan (under swing/load limits) with LQR feedback around it, :class:`TrackingPlan`
 robust      ``tracking`` with a plan that stands the unmeasured stiffness (+-20 %), :class:`RobustTracking`
-adaptive    identifies the plant while it moves, re-plans and tracks (start, stop; SPEC §9),
+adaptive    identifies the plant while it moves, re-plans and tracks (start, stop; spec §9),
             :class:`AdaptiveTracking`
 ==========  ==========================================================================
 
@@ -25,7 +25,7 @@ builds every default baseline the task supports. The table of them all, with whe
 reported and what it may teach, is :mod:`~agents.baselines.registry`.
 
 Each also takes the sensors it will see (``sensors=``: ``"ideal"``, the default, ``"realistic"``,
-a :class:`~crane_env.sensors.SensorConfig` or a dict of its fields; SPEC §9). The open-loop ones
+a :class:`~crane_env.sensors.SensorConfig` or a dict of its fields; spec §9). The open-loop ones
 (``direct``, ``ramp``, ``optimal``) ignore them; the input-shaped ones read the motor speed off the
 observation as it comes (:mod:`~agents.baselines.shapers`: the encoder noise hardly matters); the
 full-state ones (``lqr``, ``tracking``) put a steady-state Kalman filter in front of their gain when

@@ -1,6 +1,6 @@
-"""Identify the plant while it moves, re-plan, track: the ``adaptive`` baseline (SPEC §9).
+"""Identify the plant while it moves, re-plan, track: the ``adaptive`` baseline (spec §9).
 
-A blind controller does not know the load, the rope lengths, the outreach or the stiffness (SPEC
+A blind controller does not know the load, the rope lengths, the outreach or the stiffness (spec
 §9's spread: ``m`` 1000-3000 kg, ``m1`` 250-1000 kg, ``l`` 3-8 m, ``l1`` 6-15 m, ``rho`` 15-35 m,
 ``c`` within +-20 %), but the readings it gets while the crane accelerates depend on all of them.
 This is certainty-equivalence adaptive control, in three parts:
@@ -13,7 +13,7 @@ This is certainty-equivalence adaptive control, in three parts:
    (:func:`fit_plant`). The readings are the speeds, the torques and the rope angles, observation
    entries 0-5. The model is the linear plant (eq. 16 with the torque drive, RK4's map, from the
    task's start), fed the commands the controller sent and read with the sensors' delay. The
-   residuals are weighted by the readings' noise, and the fit is bounded to SPEC §9's spread
+   residuals are weighted by the readings' noise, and the fit is bounded to spec §9's spread
    (:func:`crane_env.task.default_param_ranges`, starting from the last fit).
 3. **Re-plan and track.** From the state estimate on the fitted plant, the LP's time-optimal
    zero-residual plan to the task's end (:func:`~agents.baselines.optimal.replan`) is tracked by the
@@ -62,7 +62,7 @@ from .observer import KalmanObserver
 from .optimal import from_state, replan
 from .tracking import RobustTracking
 
-#: The parameters identified (the plant spread of SPEC §9).
+#: The parameters identified (the plant spread of spec §9).
 IDENTIFIED = ("m", "m1", "l", "l1", "rho", "c")
 #: When the plant is fitted and the plan re-made [s], blind (module docstring: why these).
 IDENTIFY_AT = (1.0, 1.5, 2.0, 2.5)
@@ -97,14 +97,14 @@ def predicted_readings(
 
 
 def spread_box() -> dict[str, tuple[float, float]]:
-    """SPEC §9's spread of :data:`IDENTIFIED` (:func:`crane_env.task.default_param_ranges`): a blind fit's
+    """spec §9's spread of :data:`IDENTIFIED` (:func:`crane_env.task.default_param_ranges`): a blind fit's
     bounds."""
     ranges = default_param_ranges(DEFAULT_PARAMS)
     return {n: ranges[n] for n in IDENTIFIED}
 
 
 def measured_box(measured: CraneParams, sensors: SensorConfig) -> dict[str, tuple[float, float]]:
-    """Where the plant lies given its measurement (SPEC §9): ``l``, ``l1``, ``rho`` measured as
+    """Where the plant lies given its measurement (spec §9): ``l``, ``l1``, ``rho`` measured as
     ``true (1 + u)``, ``|u| <= length_error``, so within ``[v/(1 + e), v/(1 - e)]``; ``m``, ``m1``
     alike with ``mass_error``; ``c`` (not measured) the spread; each within the spread (an informed
     fit's bounds; at least 1e-6 wide)."""
@@ -132,7 +132,7 @@ def fit_plant(
 ):
     """The plant ``guess`` with :data:`IDENTIFIED` fitted to ``readings`` ``(K+1, 6)`` of the
     ``commands`` ``(K,)``: output-error least squares (:func:`predicted_readings`), residuals in
-    units of ``sigma`` ``(6,)``, bounded to ``box`` (``None``: SPEC §9's spread, :func:`spread_box`),
+    units of ``sigma`` ``(6,)``, bounded to ``box`` (``None``: spec §9's spread, :func:`spread_box`),
     from ``guess`` (a :class:`CraneParams`; with ``full_output``, and the fit's cost: half the sum
     of the squared residuals)."""
     box = spread_box() if box is None else box
@@ -178,7 +178,7 @@ class AdaptiveTracking(Controller):
             or :data:`IDENTIFY_AT_MEASURED` with ``measured``).
         measured: whether ``params`` is the plant as measured (an informed env): the fit then
             stays where the measurement puts the plant (:func:`measured_box`, the sensors' error bounds),
-            else within SPEC §9's spread.
+            else within spec §9's spread.
     """
 
     name = "adaptive"

@@ -1,7 +1,7 @@
-"""The paper-style references, the ``direct`` baseline of each task (SPEC §4, §8).
+"""The paper-style references, the ``direct`` baseline of each task (spec §4, §8).
 
 * Start-up (:class:`DirectStart`): the induction motor is switched onto the grid: no controller,
-  the motor's dynamic mechanical characteristic (SPEC §3) drives the crane, simulated by the same
+  the motor's dynamic mechanical characteristic (spec §3) drives the crane, simulated by the same
   core (:func:`crane_env.simulate_direct_start`, RK4 at 1 ms). Its rollout therefore does not come
   from the torque-drive env; :meth:`DirectStart.rollout` provides it and the evaluation scores it
   with the same metrics.
@@ -29,12 +29,12 @@ from crane_env.tasks.base import rigid_inertia
 
 from ..base import Controller, ScheduleController
 
-#: RK4 step of the direct start [s] (SPEC §3: h <= 1 ms for accuracy).
+#: RK4 step of the direct start [s] (spec §3: h <= 1 ms for accuracy).
 DIRECT_STEP = 1e-3
 
 
 class DirectStart(Controller):
-    """Direct-on-line start of the induction motor (SPEC §3), the paper's reference case.
+    """Direct-on-line start of the induction motor (spec §3), the paper's reference case.
 
     ``predict`` (for use in the torque-drive env) returns the motor's *static* characteristic,
     Kloss's torque at the current slip -- a quasi-static imitation; the evaluation uses the
@@ -57,7 +57,7 @@ class DirectStart(Controller):
 def rigid_map(p: CraneParams, dt: float = CONTROL_DT) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """The rigid crane over one control period with the command held, exactly (matrix exponential):
     ``r+ = A r + b M_cmd + c`` for ``r = (beta, beta', M)``, ``J_tot beta'' = M - M0`` (eq. 16 with every
-    angle equal), ``M' = (M_cmd - M)/tau_M`` (SPEC §3)."""
+    angle equal), ``M' = (M_cmd - M)/tau_M`` (spec §3)."""
     J = rigid_inertia(p)
     Ac = np.zeros((5, 5))  # (beta, beta', M, M_cmd, 1)
     Ac[0, 1] = 1.0
@@ -151,7 +151,7 @@ def direct_move_commands(p: CraneParams, w: float, theta: float, dt: float = CON
 
 
 class DirectStop(ScheduleController):
-    """The direct stop (SPEC §8): ``-M_max`` at once until the crane stands, then ``M0``; timed on the
+    """The direct stop (spec §8): ``-M_max`` at once until the crane stands, then ``M0``; timed on the
     rigid crane (:func:`direct_stop_commands`)."""
 
     name = "direct"
@@ -166,7 +166,7 @@ class DirectStop(ScheduleController):
 
 
 class DirectMove(ScheduleController):
-    """The direct move (SPEC §8): full torque to ``omega*``, hold, full braking timed for a rigid crane
+    """The direct move (spec §8): full torque to ``omega*``, hold, full braking timed for a rigid crane
     to stop at ``theta``, then ``M0`` (:func:`direct_move_commands`)."""
 
     name = "direct"

@@ -1,11 +1,11 @@
-"""Linear design models of the torque-controlled drive (SPEC §1, §3) for the classical baselines.
+"""Linear design models of the torque-controlled drive (spec §1, §3) for the classical baselines.
 
 The absolute slewing angle never enters eq. 16 (only differences of angles do), so the
 controllers and the LP plan work in *relative coordinates*::
 
     z = (alpha-beta, beta-phi, phi-psi, alpha', beta', phi', psi', M)
 
-in which the steady motion at ``omega*`` (SPEC §4) is an equilibrium, reached with
+in which the steady motion at ``omega*`` (spec §4) is an equilibrium, reached with
 ``M_cmd = M0``: ``alpha-beta = M0/c``, ``beta-phi = phi-psi = 0``, all rates ``omega*``,
 ``M = M0``. :func:`relative_model` reads the 50 ms map of :func:`crane_env.torque_drive_plant`
 (RK4's affine map, one source of truth) in these coordinates.
@@ -61,12 +61,12 @@ def total_inertia(p: CraneParams) -> float:
 
 
 def steady_motion(p: CraneParams, omega: float) -> np.ndarray:
-    """Relative coordinates of the steady motion at speed ``omega`` under ``M0`` (SPEC §4's target)."""
+    """Relative coordinates of the steady motion at speed ``omega`` under ``M0`` (spec §4's target)."""
     return np.array([p.M0 / p.c, 0.0, 0.0, omega, omega, omega, omega, p.M0])
 
 
 def tolerance_scale(p: CraneParams, omega: float) -> np.ndarray:
-    """A natural unit of each relative coordinate: the SPEC §4 tolerances where there is one.
+    """A natural unit of each relative coordinate: the spec §4 tolerances where there is one.
 
     Offsets ``5 cm`` (as angles ``0.05/rho``), rates ``2 %`` of ``omega``, twist and torque by ``M_max``.
     """

@@ -6,7 +6,7 @@ Design (for the *design* parameters): the plant's 50 ms map in relative coordina
 
     sum_k  sum_i w_i (e_i / tol_i)^2 + r ((M_cmd - M0)/M_max)^2
 
-with every error in units of its SPEC §4 tolerance (speeds 2 % of ``omega*``, offsets 5 cm,
+with every error in units of its spec §4 tolerance (speeds 2 % of ``omega*``, offsets 5 cm,
 :func:`~agents.baselines.linear.tolerance_scale`).
 
 * **Start-up and stop** (a servo to a steady motion): ``M_cmd = M0 - K (z - z*, xi)``, ``z*`` the
@@ -14,7 +14,7 @@ with every error in units of its SPEC §4 tolerance (speeds 2 % of ``omega*``, o
   integral of the crane's speed error ``xi+ = xi + dt (beta' - w_end)`` (in units of 2 % x 1 s;
   for the stop, the angle turned). The command saturates at ``M_max`` for much of the transition;
   the integrator runs only while the command is not saturated and the speed error is within 10 %
-  of ``omega*`` (anti-windup by conditional integration -- SPEC §6 found that integral action
+  of ``omega*`` (anti-windup by conditional integration -- spec §6 found that integral action
   without it winds up and doubles the start time). For the stop the integral is the angle turned
   since the crane came within 10 % of rest: it holds the crane where the unknown ``M0`` would make
   it creep, and costs a little turning back, which the tuned weights keep small.
@@ -26,7 +26,7 @@ with every error in units of its SPEC §4 tolerance (speeds 2 % of ``omega*``, o
   reference does (:func:`track_law`).
 
 With ideal sensors it reads the state off the observation with its *design* parameters
-(:func:`~crane_env.task.state_from_observation`); with non-ideal ones (``sensors=``, SPEC §9) a
+(:func:`~crane_env.task.state_from_observation`); with non-ideal ones (``sensors=``, spec §9) a
 steady-state Kalman filter of the same design model estimates it (LQG,
 :mod:`~agents.baselines.observer`). Either way the state is in the design's units: the move's observation
 gives the remaining arc length ``rho (theta - beta)``, so a plant whose outreach ``rho`` differs from the
@@ -34,7 +34,7 @@ design's misreads the angle still to go by as much (10 % of a 90-degree move is 
 feedback acts on the misread error until the crane is near the target.
 
 Weights: an LQR regulating from a start 50 tolerances away is dominated by saturation, so
-textbook weights (SPEC §6: ~7 s) are far from what the structure can do. :func:`tune_lqr`
+textbook weights (spec §6: ~7 s) are far from what the structure can do. :func:`tune_lqr`
 searches the diagonal weights (random search, then local refinement) for the best worst-case
 ``time_to_usable`` of the task over the design plant and small variations of it (``M0`` -+20 %,
 ``m, l, l1, rho`` -+10 %); :data:`DEFAULT_LOG_WEIGHTS` holds its result on the nominal plant per

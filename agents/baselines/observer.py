@@ -1,4 +1,4 @@
-"""A steady-state Kalman filter in front of the full-state baselines (LQG) for non-ideal sensors (SPEC §9).
+"""A steady-state Kalman filter in front of the full-state baselines (LQG) for non-ideal sensors (spec §9).
 
 With ideal sensors the full-state baselines (``lqr``, ``tracking``) read the state straight off
 the observation (:func:`crane_env.task.state_from_observation`). Realistic readings are noisy,
@@ -39,10 +39,10 @@ of the start) and the repeats are not used again.
 
 **Process noise** (the design knob, :class:`ProcessNoise`): the design model is exact on the
 design plant, so with no process noise the gain would fall to zero and trust the model for
-ever; on any other plant (a different load, rope or outreach: SPEC §9's spread; an unknown
+ever; on any other plant (a different load, rope or outreach: spec §9's spread; an unknown
 ``M0``) the estimate would drift. The filter assumes a white torque disturbance on the jib, where
 the resisting torque ``M0`` acts (``torque`` x ``M_max`` per step, :func:`disturbance_response`),
-and white noise on the four rates (``rate`` x their SPEC §4 tolerance, 2 % of ``w``, per step:
+and white noise on the four rates (``rate`` x their spec §4 tolerance, 2 % of ``w``, per step:
 the unmodelled accelerations of an off-design plant; positions follow from the rates, and the
 drive torque ``M`` from the commands through the drive's known lag). :data:`DEFAULT_PROCESS_NOISE`
 is a modest compromise chosen on the start-up (``bench/bench_observer.py --sweep``, on plants of
@@ -57,7 +57,7 @@ on the benchmark's 20 plants 1.27x, ideal sensors 1.16x).
 
 Designed for the plant it runs on (nominal, or informed: from the measured parameters) the
 filter makes the baselines about as fast as with ideal sensors and usable on every plant. A *blind* design on
-SPEC §9's spread is another matter: the filter predicts the swing with the nominal ropes and load, and on
+spec §9's spread is another matter: the filter predicts the swing with the nominal ropes and load, and on
 plants far from them (long payload ropes, light grippers: pendulum modes 30-50 % off) the estimate's phase
 error undamps a pendulum mode of the loop (LQG has no LQR margins): linearised, the default LQG start-up loop
 is unstable on 12 of 60 random plants, the full-state LQR on none (the exact delayed state predicted by the
@@ -123,7 +123,7 @@ class ProcessNoise:
         torque: standard deviation per control period of a torque disturbance on the jib (held
             over the period), as a fraction of ``M_max``.
         rate: standard deviation per control period of each of the four rates ``alpha'``,
-            ``beta'``, ``phi'``, ``psi'``, in units of their SPEC §4 tolerance (2 % of the target
+            ``beta'``, ``phi'``, ``psi'``, in units of their spec §4 tolerance (2 % of the target
             speed, :func:`~agents.baselines.linear.tolerance_scale`).
         swing: as ``rate``, added on the load's rates ``phi'``, ``psi'`` only (the rope dynamics
             of an unknown load and rope length; 0 by default, see the module docstring).
@@ -165,7 +165,7 @@ def measurement_noise(
     config: SensorConfig, p: CraneParams, target_speed: float, n_extra: int = 0, rates: bool = False
 ) -> np.ndarray:
     """Standard deviations of the measured observation entries (:func:`measured_entries` order)
-    [observation units] under the sensors ``config`` on the plant ``p`` (SPEC §9; the float32 floor
+    [observation units] under the sensors ``config`` on the plant ``p`` (spec §9; the float32 floor
     :data:`FLOAT32_NOISE` added)."""
     sig = reading_sigmas(config, p, target_speed).tolist()
     sig += [0.0, 0.0] if rates else []

@@ -1,9 +1,9 @@
-"""The physical limit: the time-optimal zero-residual plan of a task (SPEC §4, §8), the ``optimal`` baseline.
+"""The physical limit: the time-optimal zero-residual plan of a task (spec §4, §8), the ``optimal`` baseline.
 
 For the start-up (below), and alike for every task of :mod:`crane_env.tasks`: the task gives the
 start (the stop's steady slewing, the move's rest ``theta`` before its target), the terminal state
 (the steady motion at its final speed; the move's also at ``beta = theta``) and, for the move, the
-speed limit ``beta' <= omega*`` at every control step (SPEC §8).
+speed limit ``beta' <= omega*`` at every control step (spec §8).
 
 With the command held for one control period and ``|M_cmd| <= M_max``, the state after ``K``
 periods is affine in the commands (the plant's 50 ms map, in relative coordinates since the
@@ -89,11 +89,11 @@ def _limit_rows(
     """``(A_ub, b_ub)`` of the state limits at steps ``1..K`` (empty without limits), rows scaled to 1;
     with the task's speed limit (the move's ``beta' <= omega``)."""
     rows = []
-    if limits.offset is not None:  # d_p = rho ((beta-phi) + (phi-psi)), SPEC §1
+    if limits.offset is not None:  # d_p = rho ((beta-phi) + (phi-psi)), spec §1
         w = np.zeros(8)
         w[Z_GRIP] = w[Z_PAY] = p.rho
         rows.append((w, limits.offset))
-    if limits.elastic is not None:  # Mc = c (alpha-beta) + b2 (alpha'-beta'), SPEC §1
+    if limits.elastic is not None:  # Mc = c (alpha-beta) + b2 (alpha'-beta'), spec §1
         w = np.zeros(8)
         w[Z_TWIST], w[Z_ALPHA_D], w[Z_BETA_D] = p.c, p.b2, -p.b2
         rows.append((w, limits.elastic))
@@ -139,7 +139,7 @@ def _terminal_system(
 ):
     """``(A_eq, b_eq)`` of the task's terminal state in tolerance units, for commands in units of
     ``M_max``: ``z_K = z*`` (the steady motion at the task's final speed) and, for a task with a
-    target angle, ``beta_K = 0`` in the task frame (SPEC §8)."""
+    target angle, ``beta_K = 0`` in the task frame (spec §8)."""
     m = relative_model(p, omega, dt, n_sub)
     W = np.zeros((9, 9))  # the (beta, z) map: beta+ = beta + beta_row z + beta_g u + beta_h
     W[0, 0], W[0, 1:], W[1:, 1:] = 1.0, m.beta_row, m.F
@@ -507,7 +507,7 @@ def lp_limit(
 
 
 class OptimalPlan(ScheduleController):
-    """The task's LP plan for the design parameters, open loop, then ``M0`` (SPEC §4 / §8's physical
+    """The task's LP plan for the design parameters, open loop, then ``M0`` (spec §4 / §8's physical
     limit)."""
 
     name = "optimal"

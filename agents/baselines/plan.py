@@ -17,10 +17,10 @@ class PlanLimits:
 
     Attributes:
         command: ``|M_cmd| <= command * M_max`` (1: the drive's limit).
-        offset: ``|d_p| <= offset`` [m], the payload's swing (SPEC §1).
+        offset: ``|d_p| <= offset`` [m], the payload's swing (spec §1).
         elastic: ``|Mc| <= elastic`` [N m], the transmission's load.
-        reach: ``beta' >= 0.95 omega*`` from this time on [s] (the ``t95`` of SPEC §4, kept).
-        touch: ``beta' >= 0.95 omega*`` at this time [s], so ``t95 <= touch`` (SPEC §4's "first
+        reach: ``beta' >= 0.95 omega*`` from this time on [s] (the ``t95`` of spec §4, kept).
+        touch: ``beta' >= 0.95 omega*`` at this time [s], so ``t95 <= touch`` (spec §4's "first
             time"); the speed may fall again afterwards unless ``floor`` holds it.
         floor: ``beta' >= floor * omega*`` at every step from ``touch`` on (a fraction of
             ``omega*`` in (0, 1]; needs ``touch``): how far the speed may fall after touching.
@@ -28,7 +28,7 @@ class PlanLimits:
             periods): the smoothest plan of that length (least total variation of the command,
             the objective every plan minimises at its length), e.g. for a torque-rate budget.
         stiffness: a relative spread ``s`` of the transmission's stiffness ``c`` the plan must
-            stand (SPEC §9: ``c`` is not measured): on the plants with ``c (1 + f s)``,
+            stand (spec §9: ``c`` is not measured): on the plants with ``c (1 + f s)``,
             ``f`` in :data:`STIFFNESS_POINTS`, the plan's terminal state lies within
             ``stiffness_band`` of the task's terminal state, in units of the usable band's tolerances
             (the zero-residual terminal state still holds on the design plant). A multi-model plan:

@@ -20,7 +20,7 @@ Design (for the *design* parameters, nominal by default):
 The shaped reference then carries no energy at the two pendulum modes of the closed loop
 (the shaper's zeros cancel them), so the start leaves no residual sway on the design plant.
 
-Sensors (SPEC §9): the loop reads only the motor speed, which it takes off the observation as it
+Sensors (spec §9): the loop reads only the motor speed, which it takes off the observation as it
 comes, with no estimator: the encoder's 0.2 % noise and the 50 ms delay are small against a
 0.5 rad/s speed loop. Measured on the nominal start-up (``evaluate_controller(..., sensors=
 "realistic")``, seed 0, against ideal sensors): ``time_to_usable`` ZV 9.72 s (9.42), ZVD 11.62 s

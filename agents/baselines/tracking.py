@@ -1,7 +1,7 @@
 """The LP plan with LQR feedback around it: the ``tracking`` baseline (a two-degree-of-freedom design).
 
 The ``optimal`` plan is open loop: on its own plant it ends at rest, off it the sway is left
-uncorrected (SPEC §4's sweep). Here the task's plan (:func:`~agents.baselines.optimal.lp_plan`:
+uncorrected (spec §4's sweep). Here the task's plan (:func:`~agents.baselines.optimal.lp_plan`:
 the start-up, the stop, the move by ``theta`` under its speed limit) is the feedforward and the
 LQR gain of the task's ``lqr`` baseline closes the loop around the plan's own trajectory
 (:class:`~agents.baselines.lqr.Reference`, :func:`~agents.baselines.lqr.track_law`), in relative
@@ -15,7 +15,7 @@ coordinates (:mod:`~agents.baselines.linear`)::
 from pushing the crane past ``omega*``; clipped to the plan's command bound). On the design plant
 the error stays zero and the motion is the plan's; off it the feedback pulls the motion back onto
 the plan. Being a state feedback at every step, it is also a teacher that labels any state
-(:mod:`agents.kickstart`). With non-ideal ``sensors`` (SPEC §9) the feedback acts on the
+(:mod:`agents.kickstart`). With non-ideal ``sensors`` (spec §9) the feedback acts on the
 estimate of a steady-state Kalman filter (:mod:`~agents.baselines.observer`), as the ``lqr``'s.
 """
 
@@ -80,7 +80,7 @@ class TrackingPlan(Controller):
         return out if self.observer is None else {**out, "observer": self.observer.describe()}
 
 
-#: The stiffness spread a ``robust`` plan stands: SPEC §9's, the random envs' ``c`` within +-20 %.
+#: The stiffness spread a ``robust`` plan stands: spec §9's, the random envs' ``c`` within +-20 %.
 ROBUST_STIFFNESS = 0.2
 #: Its terminal bound off the design stiffness, in tolerance units (chosen on 40 plants of
 #: SlewCraneInformed-v0 at reset seeds 2000000 on, not the benchmark's held-out ones: with realistic
@@ -90,7 +90,7 @@ ROBUST_BAND = 1.0
 
 
 class RobustTracking(TrackingPlan):
-    """``tracking`` with a plan that stands the unmeasured stiffness (SPEC §9: ``c`` within +-20 %).
+    """``tracking`` with a plan that stands the unmeasured stiffness (spec §9: ``c`` within +-20 %).
 
     The LP plan keeps the design plant's zero residual and also ends within :data:`ROBUST_BAND` of
     the band's tolerances on the plants with ``c (1 +- 0.1, 0.2)`` (:attr:`PlanLimits.stiffness

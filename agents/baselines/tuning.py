@@ -1,7 +1,7 @@
 """Design-time tuning of the baselines: many candidate designs simulated at once on the design plant.
 
 :func:`batch_closed_loop` runs ``n`` closed loops side by side on the torque-controlled drive
-(the plant's 50 ms affine map, batched) and scores them with the SPEC §4 yardsticks
+(the plant's 50 ms affine map, batched) and scores them with the spec §4 yardsticks
 (:func:`crane_env.metrics.rollout_metrics`, sampled once per control period -- coarser than
 the evaluation's RK4 substeps, which is all a scan needs). It is a design tool only; every
 evaluation goes through :func:`agents.evaluation.evaluate_controller`.
@@ -19,7 +19,7 @@ from crane_env.tasks import START, Task
 
 TorqueFn = Callable[[int, np.ndarray, np.ndarray], tuple[np.ndarray, np.ndarray]]
 
-#: Horizon of the tuning scans [s] (SPEC §4's evaluation horizon).
+#: Horizon of the tuning scans [s] (spec §4's evaluation horizon).
 TUNING_HORIZON = metrics.HORIZON
 
 

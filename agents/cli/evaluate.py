@@ -8,10 +8,10 @@ Examples::
     python evaluate.py                                  # every baseline (+ the shipped policy), defaults
     python evaluate.py --controllers lqr,optimal --param m=3000
     python evaluate.py --model runs/ppo_SlewCrane-v0_0/best_model.zip --sweep --out out/sweep
-    python evaluate.py --env SlewCraneStop-v0           # braking (SPEC §8)
+    python evaluate.py --env SlewCraneStop-v0           # braking (spec §8)
     python evaluate.py --env SlewCraneMove-v0 --target-angle 30 90 180   # the move, one report per angle
     python evaluate.py --env SlewCraneRandom-v0 --episodes 100 --seed 1000000 --sensors realistic
-                                                        # per-plant report: 100 held-out plants (SPEC §9)
+                                                        # per-plant report: 100 held-out plants (spec §9)
 """
 
 from __future__ import annotations
@@ -80,7 +80,7 @@ def build_parser() -> argparse.ArgumentParser:
         "--sensors",
         default="ideal",
         choices=SENSORS,
-        help="the env's sensors (SPEC §9; default ideal: no noise, no delay)",
+        help="the env's sensors (spec §9; default ideal: no noise, no delay)",
     )
     ap.add_argument(
         "--target-angle",
@@ -354,7 +354,7 @@ def parse_controllers(text: str | None, task, default, allowed) -> list[str]:
 
 
 def _per_plant(args, task, t0: float) -> int:
-    """The per-plant report (SPEC §9) of a random or informed env: ``--episodes`` held-out plants."""
+    """The per-plant report (spec §9) of a random or informed env: ``--episodes`` held-out plants."""
     import math
 
     from agents.per_plant import format_ratio_table, per_plant_report

@@ -7,7 +7,7 @@ SlewCrane-v0: &slewcrane
   n_timesteps: !!float 5e6
   policy: MlpPolicy
   normalize: {norm_obs: true, norm_reward: false}
-  hold_load_init: true        # start from the policy whose mean action holds M0 (SPEC §6)
+  hold_load_init: true        # start from the policy whose mean action holds M0 (spec §6)
   # Training reward: the env's terms re-weighted (README, "Training"): swinging at speed costs
   # more than standing still, being usable earns 3x more, and the drive keeps a 5 % torque
   # reserve (no brief full-torque kicks). Same optimum: the anti-sway start.
@@ -33,11 +33,11 @@ SlewCrane-v0: &slewcrane
     activation_fn: tanh
     log_std_init: -1.0
 
-# Robust start-ups (SPEC §9): the plant drawn at each reset, SPEC §9's realistic sensors (noise,
+# Robust start-ups (spec §9): the plant drawn at each reset, spec §9's realistic sensors (noise,
 # one control period late); the informed env also observes the measured plant (l, l1, rho, m, m1).
 # Both are residual policies (agents/residual.py) on the `adaptive` baseline: it identifies the plant
 # from the readings while the crane accelerates, re-plans the LP's time-optimal start from there and
-# tracks it (agents/baselines/adaptive.py; blind: within SPEC §9's spread, designed for the nominal
+# tracks it (agents/baselines/adaptive.py; blind: within spec §9's spread, designed for the nominal
 # plant; informed: within the measurement's errors of the measured plant). The network adds a
 # correction (at most half the drive's torque), starts as that baseline (its action head zeroed),
 # the value function alone learns for the first 200 k steps, then PPO (to 500 k) with a small learning rate
@@ -68,7 +68,7 @@ SlewCraneRandom-v0: &robust
 SlewCraneInformed-v0: &informed
   <<: *robust
 
-# Braking (SPEC §8): a residual policy (agents/residual.py) on the `tracking` baseline whose plan is
+# Braking (spec §8): a residual policy (agents/residual.py) on the `tracking` baseline whose plan is
 # the smoothest zero-residual stop of 4.8 s (the LP plan of that length, `duration: 4.8`): the
 # base alone is usable after 4.545 s (1.23x the stop's LP limit of 3.70 s) and beats the direct
 # stop on every yardstick the issue names (its torque-rate integral 407 kN m against 431; the
@@ -113,7 +113,7 @@ SlewCraneStopInformed-v0:
     reward_config: {w_speed_lin: 0.5, w_oscillation_lin: 1.0, cost_cap: 3.0, bonus_usable: 3.0}
     sensors: realistic
 
-# The point-to-point slew (SPEC §8): one policy for every target angle (drawn per episode, 15-180
+# The point-to-point slew (spec §8): one policy for every target angle (drawn per episode, 15-180
 # degrees), a residual policy (agents/residual.py) on the `tracking` baseline whose plan holds the
 # cruise (`free_ends: 12`: the commands are free in the plan's first and last 12 s, M0 in between;
 # per target a mixture of two plans of a per-period table, agents/baselines/optimal.py), designed

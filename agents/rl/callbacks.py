@@ -1,5 +1,5 @@
 """The callbacks of a run: periodic checkpoints, and the evaluation that keeps the best model by
-the yardsticks (SPEC §4) rather than by the reward; the best-model order itself.
+the yardsticks (spec §4) rather than by the reward; the best-model order itself.
 
 The SB3 classes are made by :func:`_callbacks` (SB3 is imported only when a run is built).
 """
@@ -17,10 +17,10 @@ from agents.rl.config import EVAL_NOISE_SEED
 from agents.rl.model import save_model
 from crane_env.metrics import SPEED_TOL, beats
 
-#: The issue's quality bar: a start-up within this factor of the LP limit (SPEC §4) is on target;
+#: The issue's quality bar: a start-up within this factor of the LP limit (spec §4) is on target;
 #: the best-model selection counts the yardsticks beaten against the direct start only for those.
 TARGET_OVER_LP = 1.5
-#: The speed a model selected for a task with a speed limit may reach, over that limit (SPEC §8: 2 %).
+#: The speed a model selected for a task with a speed limit may reach, over that limit (spec §8: 2 %).
 SPEED_BAR = 1.0 + SPEED_TOL
 
 
@@ -44,7 +44,7 @@ def _callbacks():
             return True
 
     class YardstickEvalCallback(EvalCallback):
-        """EvalCallback that also measures the SPEC §4 yardsticks and keeps the best by them.
+        """EvalCallback that also measures the spec §4 yardsticks and keeps the best by them.
 
         Every ``eval_freq`` env steps: SB3's evaluation of the mean episode reward (logged,
         ``evaluations.npz``), then the deterministic policy's start-up over ``horizon`` s on
@@ -54,7 +54,7 @@ def _callbacks():
         1. the most usable starts (``usable_fraction``);
         2. the most starts within :data:`TARGET_OVER_LP` times the LP limit (``within_target``) and,
            for a task with a speed limit (the move), never above it by more than the band's 2 %
-           (SPEC §8; a faster move that breaks the limit is not on target);
+           (spec §8; a faster move that breaks the limit is not on target);
         3. the most yardsticks beaten against the direct start, counted on those starts only
            (``beats_direct``, mean over plants; a start outside the target counts 0, so a slow
            but gentle start never outranks a fast one);

@@ -46,7 +46,7 @@ SENSING_ARGS = ("sensors", "informed")
 RANDOM_EVAL_PLANTS = 8
 #: Reset seed of the evaluations' first episode (the sensors' noise; evaluation plants have their own seeds).
 EVAL_NOISE_SEED = 5000
-#: The move's evaluation target angles [degrees] (SPEC §8: 15-180; the issue's bars at 30, 90, 180).
+#: The move's evaluation target angles [degrees] (spec §8: 15-180; the issue's bars at 30, 90, 180).
 EVAL_ANGLES = (30.0, 90.0, 180.0)
 #: Constructor arguments of a task's env that configure its task (every task's fields: the move's angles).
 TASK_ARGS = tuple(dict.fromkeys(f.name for t in TASKS.values() for f in dataclasses.fields(t)))

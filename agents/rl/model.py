@@ -57,7 +57,7 @@ def hold_load_action(env_id: str, env_kwargs: dict | None = None) -> float:
 
 
 def init_hold_load(model, action: float) -> None:
-    """Bias the fresh policy so that its (deterministic) action holds the load (SPEC §6).
+    """Bias the fresh policy so that its (deterministic) action holds the load (spec §6).
 
     The policy then starts from a safe, motionless behaviour instead of a random torque.
     On-policy Gaussian policies: the mean's bias; squashed actors (SAC, TQC): the bias of

@@ -1,4 +1,4 @@
-"""The one definition of the step, which the env shells evaluate (SPEC §7).
+"""The one definition of the step, which the env shells evaluate (spec §7).
 
 =================  =====================================================================================
 module             what it defines

@@ -1,4 +1,4 @@
-"""One episode's set-up: the plant spread, ``reset`` options and the argument checks they share (SPEC §9)."""
+"""One episode's set-up: the plant spread, ``reset`` options and the argument checks they share (spec §9)."""
 
 from __future__ import annotations
 
@@ -235,6 +235,28 @@ def action_value(action: Any) -> float:
     if not math.isfinite(v):
         raise ValueError(f"action must be finite, got {action!r}")
     return -1.0 if v < -1.0 else (1.0 if v > 1.0 else v)
+
+
+def actions_into(actions: Any, n: int, out: np.ndarray, finite: np.ndarray) -> None:
+    """The actions ``(n, 1)`` of ``n`` envs clipped to ``[-1, 1]`` into ``out`` ``(n,)`` (``finite``: an
+    ``(n,)`` bool buffer).
+
+    Raises:
+        ValueError: if the actions are not real numbers of shape ``(n, 1)``, or one is NaN or infinite.
+    """
+    a = actions
+    if not (type(a) is np.ndarray and a.dtype.kind == "f"):
+        a = real_array(actions, "actions", f"({n}, 1)")
+    if a.shape != (n, 1):
+        raise ValueError(f"actions must have shape ({n}, 1), got shape {a.shape}")
+    a = a.ravel()
+    if not np.isfinite(a, finite).all():  # (no sum or dot: they overflow, with a warning)
+        raise ValueError(f"actions must be finite; envs {np.flatnonzero(~np.isfinite(a)).tolist()} are not")
+    np.fmin(a, _ONE, out)  # (fmin/fmax: the fast ufunc calls with a positional output; no NaN here)
+    np.fmax(out, _MINUS_ONE, out)
+
+
+_ONE, _MINUS_ONE = np.array(1.0), np.array(-1.0)  # (0-d: cheaper than python floats in a ufunc call)
 
 
 class Episodes:

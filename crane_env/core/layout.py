@@ -1,7 +1,7 @@
-"""The output rows every env reads from the plant, and the observation's table (SPEC §4, §6, §8).
+"""The output rows every env reads from the plant, and the observation's table (spec §4, §6, §8).
 
 One definition, batched over leading axes, shared by :class:`crane_env.env.SlewCraneEnv` and
-:class:`crane_env.vector_env.SlewCraneVectorEnv` (SPEC §4, §6, §8), for every task of
+:class:`crane_env.vector_env.SlewCraneVectorEnv` (spec §4, §6, §8), for every task of
 :mod:`crane_env.tasks` (which contributes its start, its final speed, its extra outputs and its
 yardsticks). Everything an env reads from the plant is an affine function of the 9-entry state
 (:func:`outputs`), so it is folded with RK4's affine map over a control step into one matrix
@@ -194,8 +194,8 @@ def _observed_outputs(x: np.ndarray, p: CraneParams, target_speed: float, task: 
     q, qd, M = x[..., dyn.Q], x[..., dyn.QD], x[..., dyn.I_M]
     nu1, nu = dyn.rope_deviations(q, p)  # eq. 5
     nu1_d, nu_d = dyn.rope_deviations(qd, p)  # eq. 5 differentiated (it is linear)
-    d_g, d_p = dyn.offsets(q, p)  # SPEC §1
-    Mc = dyn.elastic_torque(q, qd, p)  # SPEC §1
+    d_g, d_p = dyn.offsets(q, p)  # spec §1
+    Mc = dyn.elastic_torque(q, qd, p)  # spec §1
     f = task.final_speed
     e_speed = qd[..., 1] / target_speed - f
     y = np.stack(

@@ -1,4 +1,4 @@
-"""A control step and a task's outputs folded into one matrix (SPEC §3, §5): :class:`TaskMaps`.
+"""A control step and a task's outputs folded into one matrix (spec §3, §5): :class:`TaskMaps`.
 
 RK4's affine map over a control step (:func:`~crane_env.simulate.torque_drive_plant`) followed by
 the affine outputs of :mod:`crane_env.core.layout`: one matrix-vector product yields the next
@@ -22,7 +22,7 @@ from .layout import outputs
 
 @dataclass(frozen=True)
 class TaskMaps:
-    """A control step and a task's outputs as one matrix, for given parameters (SPEC §3).
+    """A control step and a task's outputs as one matrix, for given parameters (spec §3).
 
     With ``z = (x, M_cmd, 1)`` (11 entries), ``G @ z`` is ``(x_next, outputs(x_next))`` (``9 +
     n_outputs(task)`` entries, 32 for the start-up): RK4's affine map over ``n_sub`` substeps

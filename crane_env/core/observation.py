@@ -171,5 +171,5 @@ def state_from_observation(
     psi = phi - nu * params.l / params.rho
     phi_d = beta_d - nu1_d * params.l1 / params.rho
     psi_d = phi_d - nu_d * params.l / params.rho
-    alpha = beta + (Mc - params.b2 * (alpha_d - beta_d)) / params.c  # Mc (SPEC §1) inverted
+    alpha = beta + (Mc - params.b2 * (alpha_d - beta_d)) / params.c  # Mc (spec §1) inverted
     return np.stack([alpha, beta, phi, psi, alpha_d, beta_d, phi_d, psi_d, M], axis=-1)

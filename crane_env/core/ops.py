@@ -5,7 +5,7 @@ written once, against an *ops* namespace, and evaluated by both shells:
 
 * :data:`SCALAR`: one env, the outputs as a list of python floats (``y[i]`` a float). A numpy call
   on a tiny array costs about a microsecond, a python float operation a few tens of nanoseconds
-  (SPEC §5): the single env's step stays as fast as Gymnasium's own.
+  (spec §5): the single env's step stays as fast as Gymnasium's own.
 * :data:`ROWS`: ``N`` envs, the outputs as rows ``(k, N)`` (``y[i]`` one contiguous row of ``N``
   values, the layout the vector env keeps).
 

@@ -1,4 +1,4 @@
-"""The plant interface the shells step: batched ``step(x, u)`` (SPEC §3, §7).
+"""The plant interface the shells step: batched ``step(x, u)`` (spec §3, §7).
 
 A :class:`Plant` maps the states ``x`` ``(N, 9)`` (:mod:`crane_env.dynamics`' order, in the task
 frame) and the clipped torque commands ``u`` ``(N,)`` [N m], each held over one control period, to

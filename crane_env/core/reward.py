@@ -1,4 +1,4 @@
-"""The reward (SPEC §6), written once for both shells (:mod:`crane_env.core.ops`).
+"""The reward (spec §6), written once for both shells (:mod:`crane_env.core.ops`).
 
 :class:`RewardConfig` holds the weights (one place to tune them); :func:`reward` is the definition,
 evaluated on one env's python floats by :class:`~crane_env.env.SlewCraneEnv` and on rows of ``N``
@@ -27,7 +27,7 @@ class RewardConfig:
     """Weights of the reward (one place to tune them; see :func:`reward`).
 
     The errors are normalised by the usable band's tolerances (``SPEED_TOL`` = 2 % of the
-    target speed, ``OFFSET_TOL`` = 5 cm, SPEC §4); ``L(z) = log(1 + |z|) / log_norm``.
+    target speed, ``OFFSET_TOL`` = 5 cm, spec §4); ``L(z) = log(1 + |z|) / log_norm``.
 
     Attributes:
         w_speed_log: weight of ``L`` of the speed error (log-shaped, steep near the band).
@@ -52,7 +52,7 @@ class RewardConfig:
         bonus_speed: bonus while the speed is in the band.
         bonus_still: bonus while both offsets are in the band, times the speed's progress
             ``1 - min(|beta'/w - 1|, 1)`` (nothing for standing still at rest).
-        bonus_usable: extra bonus while usable (speed and offsets, SPEC §4).
+        bonus_usable: extra bonus while usable (speed and offsets, spec §4).
         cost_cap: the cost is capped at this value (keeps the reward bounded).
         log_norm: normaliser of ``L``: ``log(1 + 1/SPEED_TOL)``, so ``L = 1`` at standstill.
     """

@@ -18,6 +18,8 @@ import math
 import numpy as np
 
 from .. import dynamics as dyn
+from .. import metrics
+from ..simulate import Rollout
 from .layout import N_LINEAR, N_OSC, N_OUT, O_OSC
 from .maps import TaskMaps
 
@@ -134,3 +136,53 @@ def row_blocks(rows: list[int], max_gap: int = 3) -> list[tuple[int, int]]:
         edges = [a + (b - a) * j // k for j in range(k + 1)]
         blocks += list(itertools.pairwise(edges))
     return blocks
+
+
+#: Finished episodes' yardsticks are computed in chunks of this many envs (bounds the memory).
+_YARDSTICK_CHUNK = 256
+
+
+class EpisodeRing:
+    """The vector env's recording: the states ``s`` of ``n`` envs over the last ``steps + 1`` control
+    steps (a ring indexed by the env's global step counter), from which the finished episodes'
+    rollouts and yardsticks are made (``episode_yardsticks=True``)."""
+
+    def __init__(self, steps: int, n: int) -> None:
+        self.data = np.zeros((steps + 1, _S, n))
+        self.data.fill(0.0)  # (touched now, so that no page faults slow the first episode down)
+
+    def write(self, t: int, s: np.ndarray, idx: np.ndarray | None = None) -> None:
+        """Record the states ``s`` ``(9, n)`` (of envs ``idx``, else all) at global step ``t``."""
+        row = self.data[t % len(self.data)]
+        if idx is None:
+            row[:] = s
+        else:
+            row[:, idx] = s
+
+    def episode(self, start: int, k: int, i: int) -> np.ndarray:
+        """The states ``(k + 1, 9)`` of env ``i``'s episode that started at global step ``start``."""
+        return self.data[(start + np.arange(k + 1)) % len(self.data), :, i]
+
+    @staticmethod
+    def rollout(s: np.ndarray, P: np.ndarray, maps: TaskMaps, task, theta, dt: float) -> Rollout:
+        """The :class:`~crane_env.simulate.Rollout` of states ``s`` ``(k + 1, ..., 9)`` (state map ``P``,
+        :func:`state_map`; absolute angles of the targets ``theta``)."""
+        t = np.arange(len(s)) * dt
+        return Rollout.from_states(t, task.to_absolute(s @ P[:, :_S].T + P[:, _S], theta), maps.params)
+
+    def shared_yardsticks(self, table, idx, steps, t_now, P, maps, task, theta, dt) -> None:
+        """Fill ``table`` (name -> ``(n,)``) with the yardsticks of the finished envs ``idx`` that share
+        one plant (``maps``): one batched computation per episode length."""
+        lengths = steps[idx].astype(np.int64)
+        for k in np.unique(lengths).tolist():
+            sel = idx[lengths == k]
+            rows = (t_now - k + np.arange(k + 1)) % len(self.data)
+            for c in range(0, len(sel), _YARDSTICK_CHUNK):
+                part = sel[c : c + _YARDSTICK_CHUNK]
+                s = self.data[rows[:, None], :, part[None, :]]  # (k+1, n, 9)
+                roll = self.rollout(s, P, maps, task, theta[part], dt)
+                m = metrics.rollout_metrics(
+                    roll, maps.params, maps.target_speed, task=task, theta=theta[part]
+                )
+                for name, v in m.items():
+                    table[name][part] = v

@@ -1,4 +1,4 @@
-"""The tasks of the slewing crane (SPEC §4, §8), one module each behind :class:`~.base.Task`.
+"""The tasks of the slewing crane (spec §4, §8), one module each behind :class:`~.base.Task`.
 
 =========  ==========================  ======================================================
 name       env ids                     task

@@ -1,4 +1,4 @@
-"""The task interface: what varies between the start-up, the stop and the move (SPEC §4, §8).
+"""The task interface: what varies between the start-up, the stop and the move (spec §4, §8).
 
 An environment is the plant (eq. 16 with the torque-controlled drive, RK4's affine map over a
 control step: :mod:`crane_env.simulate`) plus a :class:`Task` (dm_control's split: a task's
@@ -14,7 +14,7 @@ contributes only *definitions*, never a loop of its own, so that the single env
 * extra affine outputs (:meth:`Task.extra_outputs`, appended to the shared ones), the extra
   observation entries among them (:attr:`Task.extra_obs`) and their roles in the shared reward
   (:class:`TaskRows`);
-* the usable band and the reported yardsticks (:meth:`Task.usable`, :meth:`Task.report`, SPEC §4 / §8),
+* the usable band and the reported yardsticks (:meth:`Task.usable`, :meth:`Task.report`, spec §4 / §8),
   through :mod:`crane_env.metrics`, the one definition of every yardstick.
 
 **The task frame.** A task with a target angle (the move) keeps the plant state with its angles
@@ -99,7 +99,7 @@ class Task:
     option_keys: ClassVar[tuple[str, ...]] = ()
     episode_seconds: ClassVar[float] = 20.0
     reward_defaults: ClassVar[dict[str, float]] = {}
-    #: Figures reported but not yardsticks to beat (SPEC §4: the start-up's ``t95``).
+    #: Figures reported but not yardsticks to beat (spec §4: the start-up's ``t95``).
     reported_only: ClassVar[tuple[str, ...]] = ()
     #: Whether the task ends at a target angle (the move: its LP plan and its bands hold ``beta``).
     target_position: ClassVar[bool] = False
@@ -121,7 +121,7 @@ class Task:
     @classmethod
     def informed_env_id(cls) -> str:
         """The id of the random-plant env whose observation adds the measured plant
-        (``...Informed-v0``, SPEC §9)."""
+        (``...Informed-v0``, spec §9)."""
         return cls.env_id.replace("-v0", "Informed-v0")
 
     @classmethod
@@ -171,7 +171,7 @@ class Task:
     # ------------------------------------------------------------------ yardsticks
     def band(self, rollout, p: CraneParams, w: float, theta: float) -> tuple[np.ndarray, list[np.ndarray]]:
         """The usable band's quantities of an absolute rollout: the speed error ``beta' - final_speed w``
-        [rad/s] and the positions [m] that must stay within 5 cm (SPEC §4 / §8)."""
+        [rad/s] and the positions [m] that must stay within 5 cm (spec §4 / §8)."""
         return rollout.beta_d - self.final_speed * w, [rollout.d_g, rollout.d_p]
 
     def report(self, rollout, p: CraneParams, w: float, theta: float) -> dict[str, np.ndarray]:
@@ -189,7 +189,7 @@ class Task:
 
     def horizon(self, p: CraneParams, w: float, theta: float) -> float:
         """The default evaluation horizon [s]: at least 10 s after the slowest sensible controller
-        is usable (SPEC §4: 40 s)."""
+        is usable (spec §4: 40 s)."""
         return 40.0
 
 

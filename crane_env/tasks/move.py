@@ -1,8 +1,8 @@
-"""The point-to-point slew (SPEC §8): from rest, slew by ``theta`` and stop there with the load still.
+"""The point-to-point slew (spec §8): from rest, slew by ``theta`` and stop there with the load still.
 
 The task of ``SlewCraneMove-v0``: a crane's work cycle. Start: rest (eq. 17). End: rest at
 ``beta = theta`` (every rate zero, ``alpha - beta = M0/c``, ropes vertical), never faster than the
-reference speed ``w`` (``omega*``: ``beta' <= w`` at every control step). Usable (SPEC §8): the jib
+reference speed ``w`` (``omega*``: ``beta' <= w`` at every control step). Usable (spec §8): the jib
 head, the gripper and the payload within 5 cm of the target on the slewing circle
 (``rho |beta - theta|``, ``rho |phi - theta|``, ``rho |psi - theta|``) and ``|beta'| <= 2 % w`` to the
 end of the rollout. Reported besides: the peak crane speed ``max beta'``.
@@ -16,7 +16,7 @@ Slew a jib crane by a target angle and stop there with its double-pendulum load 
 
 ## Description
 
-The plant of ``SlewCrane-v0`` with a crane's work cycle as the task (SPEC §8,
+The plant of ``SlewCrane-v0`` with a crane's work cycle as the task (spec §8,
 :mod:`crane_env.tasks.move`): from rest (eq. 17), slew by ``theta`` (drawn per episode in
 15-180 degrees, or fixed) and stop over the target with the jib head, the gripper and the
 payload within 5 cm of it on the slewing circle, as fast as possible and never faster than
@@ -66,7 +66,7 @@ non-finite state, as ``SlewCrane-v0``.
 
 ## Info
 
-As ``SlewCrane-v0``; at the episode's end ``info["yardsticks"]`` holds SPEC §8's yardsticks:
+As ``SlewCrane-v0``; at the episode's end ``info["yardsticks"]`` holds spec §8's yardsticks:
 ``time_to_usable`` (jib head, gripper, payload within 5 cm of the target and ``|beta'| <= 2 % w``
 to the end), the shared ones and ``peak_speed`` [rad/s] (no ``t95``).
 ``env.unwrapped.target_angle`` is the episode's target [rad]; ``.state`` and ``.rollout()``
@@ -108,11 +108,11 @@ from .base import ObsEntry, Task, TaskRows, angle_value, rigid_inertia
 
 #: Scale of the observed remaining arc length of the jib head [m].
 REMAINING_SCALE = 10.0
-#: Default range of the drawn target angle [degrees] (SPEC §8).
+#: Default range of the drawn target angle [degrees] (spec §8).
 DEFAULT_ANGLE_RANGE = (15.0, 180.0)
 #: The key of ``reset(options=...)`` (and the constructor argument) that fixes the target [degrees].
 TARGET_ANGLE = "target_angle"
-#: What a move task's horizon leaves after the direct move's arrival [s] (SPEC §8).
+#: What a move task's horizon leaves after the direct move's arrival [s] (spec §8).
 SETTLE = 20.0
 
 
@@ -128,7 +128,7 @@ def rigid_move_time(p: CraneParams, w: float, theta: float, torque: float | None
 
 @dataclass(frozen=True)
 class MoveTask(Task):
-    """The point-to-point slew by ``theta`` (SPEC §8).
+    """The point-to-point slew by ``theta`` (spec §8).
 
     Args:
         target_angle: a fixed target [degrees] for every episode; ``None`` draws one per episode.

@@ -1,10 +1,10 @@
-"""The anti-sway start-up (SPEC §4): from rest, reach ``omega*`` with nothing left swinging.
+"""The anti-sway start-up (spec §4): from rest, reach ``omega*`` with nothing left swinging.
 
 The task of ``SlewCrane-v0``. Start: rest, the transmission pre-strained by ``M0`` (eq. 17).
 End: steady slewing at the reference speed ``w`` (``omega*`` by default), ropes vertical, no
-oscillation in the transmission. Usable (SPEC §4): ``|beta' - w| <= 2 % w``, ``|d_g|``,
+oscillation in the transmission. Usable (spec §4): ``|beta' - w| <= 2 % w``, ``|d_g|``,
 ``|d_p| <= 5 cm`` to the end of the rollout. Reported besides: ``t95``, the first time
-``beta' >= 0.95 w`` (SPEC §4: reported, not a yardstick to beat).
+``beta' >= 0.95 w`` (spec §4: reported, not a yardstick to beat).
 """
 
 from __future__ import annotations
@@ -22,7 +22,7 @@ from .base import Task, rigid_inertia
 
 @dataclass(frozen=True)
 class StartTask(Task):
-    """The start-up: rest (eq. 17) to steady slewing at ``w`` (SPEC §4)."""
+    """The start-up: rest (eq. 17) to steady slewing at ``w`` (spec §4)."""
 
     name: ClassVar[str] = "start"
     env_id: ClassVar[str] = "SlewCrane-v0"

@@ -1,9 +1,9 @@
-"""Braking (SPEC §8): from steady slewing at ``omega*``, come to rest with nothing left swinging.
+"""Braking (spec §8): from steady slewing at ``omega*``, come to rest with nothing left swinging.
 
 The task of ``SlewCraneStop-v0``, the paper's second mode. Start: steady slewing at the reference
 speed ``w`` (``omega*`` by default): every rate ``w``, ``alpha - beta = M0/c``, ropes vertical,
 ``M = M0``. End: every rate zero, the transmission still pre-strained by ``M0`` (the drive, or the
-brake, holds it), ropes vertical. Usable (SPEC §8): ``|beta'| <= 2 % w``, ``|d_g|``, ``|d_p| <= 5 cm``
+brake, holds it), ropes vertical. Usable (spec §8): ``|beta'| <= 2 % w``, ``|d_g|``, ``|d_p| <= 5 cm``
 to the end of the rollout. Reported besides: the stopping angle, how far the crane turned from the
 start of braking to the end of the rollout [rad].
 
@@ -14,7 +14,7 @@ Brake a slewing jib crane to rest without leaving its double-pendulum load swing
 ## Description
 
 The plant of ``SlewCrane-v0`` (eq. 16 with the torque-controlled drive, RK4 over each
-control period) with the paper's second mode as the task (SPEC §8, :mod:`crane_env.tasks.stop`):
+control period) with the paper's second mode as the task (spec §8, :mod:`crane_env.tasks.stop`):
 the crane slews steadily at ``w`` (``omega*`` = 0.0947 rad/s by default); bring it to rest as
 fast as possible with the gripper and the payload hanging still and no oscillation left in
 the transmission (which stays pre-strained by ``M0``: the drive, or the brake, holds it).
@@ -51,7 +51,7 @@ Truncated after ``episode_seconds`` (20 s, 400 steps); terminated by the sway li
 
 ## Info
 
-As ``SlewCrane-v0``; at the episode's end ``info["yardsticks"]`` holds SPEC §8's yardsticks:
+As ``SlewCrane-v0``; at the episode's end ``info["yardsticks"]`` holds spec §8's yardsticks:
 ``time_to_usable`` (from rest: ``|beta'| <= 2 % w``, offsets within 5 cm to the end), the shared
 ones and ``stopping_angle`` [rad], how far the crane turned (no ``t95``).
 
@@ -93,7 +93,7 @@ def steady_slewing(p: CraneParams, w: float) -> np.ndarray:
 
 @dataclass(frozen=True)
 class StopTask(Task):
-    """Braking: steady slewing at ``w`` to rest (SPEC §8)."""
+    """Braking: steady slewing at ``w`` to rest (spec §8)."""
 
     name: ClassVar[str] = "stop"
     env_id: ClassVar[str] = "SlewCraneStop-v0"

@@ -2,7 +2,7 @@
 # `python -m agents.zoo` (do not edit; a test checks it is up to date). Use:
 #   python -m rl_zoo3.train --algo tqc --env SlewCrane-v0 --gym-packages crane_env -conf agents/hyperparams/zoo/tqc.yml
 # Dropped (train.py only), and so lost under the Zoo:
-#   hold_load_init: the fresh policy's mean action does not start at the torque that holds the load (SPEC §6)
+#   hold_load_init: the fresh policy's mean action does not start at the torque that holds the load (spec §6)
 #   demo_starts: every training episode starts from rest (none part-way through the LP plan)
 #   kickstart: no imitation of a baseline before RL
 # The Zoo also selects its best model by the evaluation reward, not by train.py's yardsticks.
