@@ -278,6 +278,7 @@ class SlewCraneEnv(gym.Env[np.ndarray, np.ndarray]):
         self._reward_cfg = self.config.reward_config
         self._reward = reward_function(self._reward_cfg, self.task)
         self._final_speed = float(self.task.final_speed)
+        self._signals = bool(self.task.signal_names)  # (the task's signal rows follow the outputs)
         self._n_steps, self._dt = self.config.n_steps, self.config.dt
         self._n_rec = self.config.n_substeps if self.config.record_substeps else 1  # recorded rows per step
         self._viewer = None
@@ -363,6 +364,8 @@ class SlewCraneEnv(gym.Env[np.ndarray, np.ndarray]):
         ep.sense(idx, [self._maps])
         self.measured_params = ep.measured[0]
         f = self._y0.tolist()[_N:]
+        if self._signals:
+            f += ep.signal_rows(f, 0, 0, SCALAR)
         obs = observe(f, self._spec) if self._ideal else self._sense(f, start=True)
         info = step_info(f, self._M_max, self.target_speed, self._final_speed, 0.0, False, False)
         if self.render_mode == "human":
@@ -387,6 +390,8 @@ class SlewCraneEnv(gym.Env[np.ndarray, np.ndarray]):
         self._k = k
         yl = y.tolist()
         f = yl[_N:]
+        if self._signals:
+            f += self._ep.signal_rows(f, 0, k, SCALAR)
         m_prev, self._m = self._m, f[O_M]
         finite = math.isfinite(sum(yl))
         sway = sway_exceeded(f)
@@ -458,16 +463,9 @@ class SlewCraneEnv(gym.Env[np.ndarray, np.ndarray]):
                 'e.g. gym.make("SlewCrane-v0", render_mode="rgb_array")'
             )
             return None
-        from .render import HumanViewer, render_frame
+        from .render import HumanViewer, episode_frame
 
-        frame = render_frame(
-            self.state,
-            self.params,
-            self.target_speed,
-            time=self._k * self.config.dt,
-            final_speed=self.task.final_speed,
-            target_angle=self.target_angle if self.task.target_position else None,
-        )
+        frame = episode_frame(self.state, self._maps, self._k * self.config.dt, self.task, self.target_angle)
         if self.render_mode == "rgb_array":
             return frame
         if self._viewer is None:

@@ -28,6 +28,13 @@ _FONT = ImageFont.load_default()
 _NON_INTERACTIVE = {"agg", "pdf", "ps", "svg", "pgf", "cairo", "template"}
 
 
+def episode_frame(x: np.ndarray, maps, time: float, task, theta: float) -> np.ndarray:
+    """:func:`render_frame` of an env's episode: state ``x`` of the plant and reference speed of ``maps``
+    (:class:`~crane_env.core.maps.TaskMaps`), the task's final speed and, if it has one, its target."""
+    target = theta if task.target_position else None
+    return render_frame(x, maps.params, maps.target_speed, time, task.final_speed, target)
+
+
 def render_frame(
     x: np.ndarray,
     params: CraneParams,

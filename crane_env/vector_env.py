@@ -1,16 +1,12 @@
 """The native vector env: ``N`` SlewCrane episodes stepped together in numpy (a shell over the core).
 
-* :class:`SlewCraneVectorEnv`: a ``gymnasium.vector.VectorEnv`` (``gymnasium.make_vec("SlewCrane-v0",
-  num_envs=N, vectorization_mode="vector_entry_point")``) with Gymnasium 1.x autoreset
-  (``NEXT_STEP`` by default, ``SAME_STEP`` on request).
-* ``SlewCraneSB3VecEnv`` (:mod:`crane_env.sb3_vec_env`): a Stable-Baselines3 ``VecEnv`` on it,
-  importable from here on first access (so that ``import crane_env`` does not import SB3 and torch).
-
-The step's definitions (observation, reward, terminations, info) and an episode's start are the
-single env's (:mod:`crane_env.core`), evaluated on rows of ``N`` envs (:data:`~crane_env.core.ops.ROWS`).
-A step is one product of the step map in the coordinates of :mod:`crane_env.core.rows` with the
-inputs of all envs: with nominal parameters one shared map, with per-env parameters
-(``SlewCraneRandom-v0``, or a list of params) a stacked product.
+:class:`SlewCraneVectorEnv` is a ``gymnasium.vector.VectorEnv`` (``gymnasium.make_vec(id, num_envs=N,
+vectorization_mode="vector_entry_point")``) with Gymnasium 1.x autoreset (``NEXT_STEP`` by default,
+``SAME_STEP`` on request); ``SlewCraneSB3VecEnv`` (:mod:`crane_env.sb3_vec_env`, importable from here
+on first access) is SB3's ``VecEnv`` on it. The step's definitions and an episode's start are the
+single env's (:mod:`crane_env.core`), evaluated on rows of ``N`` envs (:data:`~crane_env.core.ops.ROWS`):
+a step is one product of the step map (:mod:`crane_env.core.rows`) with the inputs of all envs, one
+shared map for nominal parameters, a stacked product for per-env ones (``SlewCraneRandom-v0``).
 """
 
 from __future__ import annotations
@@ -28,7 +24,7 @@ from gymnasium.vector.utils import batch_space
 from . import metrics
 from .core.config import EnvConfig
 from .core.episode import Episodes, actions_into
-from .core.layout import N_OSC, N_OUT, O_M, O_OSC, O_SPEED, OBS_DIM, n_outputs
+from .core.layout import N_OSC, O_M, O_OSC, O_SPEED, n_outputs
 from .core.maps import TaskMaps
 from .core.observation import observe
 from .core.ops import ROWS
@@ -126,6 +122,7 @@ class SlewCraneVectorEnv(VectorEnv):
         self._final_speed = float(self.task.final_speed)
         self._trip = self.task.trip_level()  # (the move's overspeed trip, if set)
         self._n_out = n_outputs(self.task)
+        self._spec = self.config.observation_spec
         self._rows_kept = map_rows(self._n_out)
         if render_mode not in (None, "rgb_array"):
             raise ValueError(f"render_mode must be 'rgb_array' or None, got {render_mode!r}")
@@ -175,8 +172,8 @@ class SlewCraneVectorEnv(VectorEnv):
         self._P = np.empty((n, _N, _S + 1))  # the state maps (_state_map) of the envs
         self._reward_cfg = self.config.reward_config
         # the output rows a step computes: the observation's, the reward's (the info's are among them)
-        obs_rows = [*range(OBS_DIM), *range(N_OUT, N_OUT + len(self.task.extra_obs))]
-        out_rows = sorted(set(obs_rows) | set(reward_rows_read(self._reward_cfg, self.task)))
+        read = set(self._spec.rows) | set(reward_rows_read(self._reward_cfg, self.task))
+        out_rows = sorted(i for i in read if i < self._n_out)  # (the signal rows are not the map's)
         out_rows = [i for i in out_rows if not O_OSC + _OSC_RANK <= i < O_OSC + N_OSC]
         self._blocks = row_blocks(list(range(_X, _Z)) + [_Y + i for i in out_rows])
         self._products: list[tuple[Callable[[], Any], ...]] = [(), ()]  # bound products per buffer (_share)
@@ -186,10 +183,10 @@ class SlewCraneVectorEnv(VectorEnv):
         self._Z = np.empty((n, _Z))
         self._GZ = np.empty((n, len(self._map_rows), 1))
         # the two step buffers (rows, envs): step k reads W[k % 2] and writes W[(k + 1) % 2]
-        self._W = np.zeros((2, _Y + self._n_out, n))
+        self._n_sig = self.config.n_signal_rows  # (the task's signal rows follow the map's outputs)
+        self._W = np.zeros((2, _Y + self._n_out + self._n_sig, n))
         self._W[:, _BIAS] = 1.0
         self._cur = 0
-        self._spec = self.config.observation_spec
         self._theta = self._ep.theta  # the episodes' target angles [rad] (the task frame's origins)
         self._finite_actions = np.empty(n, dtype=bool)  # (the actions' finite check)
         self._bind()
@@ -345,7 +342,10 @@ class SlewCraneVectorEnv(VectorEnv):
 
     def _write_reset(self, idx: np.ndarray, y0: np.ndarray) -> None:
         """Put envs ``idx`` at their initial state (rows ``y0``) at the ring's current time."""
-        self._W[self._cur][_X:, idx] = y0.T  # (the reward's m_prev is the buffer's row O_M)
+        W = self._W[self._cur]
+        W[_X : _Y + self._n_out, idx] = y0.T  # (the reward's m_prev is the buffer's row O_M)
+        if self._n_sig:  # the signals at the episodes' start
+            W[_Y + self._n_out :, idx] = self._ep.signal_rows(W[_Y:, idx], idx, np.zeros(len(idx)), ROWS)
         self._steps[idx] = 0
         self._start[idx] = self._t
         self._min_start = int(self._start.min())
@@ -368,7 +368,7 @@ class SlewCraneVectorEnv(VectorEnv):
         self._pending = False
         no = np.zeros(self.num_envs, dtype=bool)
         info = self._info(y0.T[1:], None, no, no.copy(), self._M_max, self._w)
-        return self._observe_start(idx, y0.T[1:]), info
+        return self._observe_start(idx, self._W[self._cur][_Y:]), info
 
     def step(
         self, actions: np.ndarray
@@ -394,8 +394,13 @@ class SlewCraneVectorEnv(VectorEnv):
         resetting = None
         if self._pending:  # NEXT_STEP: the envs that ended on the last step restart (their action is ignored)
             resetting = np.flatnonzero(self._prev_done)
-            W[_X:, resetting] = self._setup(resetting, None).T
+            W[_X : _Y + self._n_out, resetting] = self._setup(resetting, None).T
         R = W[_Y:]
+        if self._n_sig:  # the task's signals after this step (k = 0 for the envs that restart)
+            k = steps.copy()
+            if resetting is not None:
+                k[resetting] = 0
+            R[self._n_out :] = self._ep.signal_rows(R, range(self.num_envs), k, ROWS)
         r = self._reward(R, W_in[_Y + O_M], ROWS)  # (resetting envs: set to 0 below)
         sway = sway_exceeded(R, ROWS)
         obs = observe(self._ep.sensed(None, R[: self._n_sensed]), self._spec, ROWS)
@@ -460,7 +465,7 @@ class SlewCraneVectorEnv(VectorEnv):
         final_info.update({k: np.array(info[k]) for k in INFO_KEYS})
         y0 = self._setup(idx, None)
         self._write_reset(idx, y0)
-        obs[idx] = self._observe_start(idx, y0.T[1:])
+        obs[idx] = self._observe_start(idx, self._W[self._cur][_Y:, idx])
         no = np.zeros(len(idx), dtype=bool)
         m_max, w = (self._M_max, self._w) if self._shared else (self._M_max[idx], self._w[idx])
         reset_info = self._info(y0.T[1:], None, no, no, m_max, w)
@@ -566,18 +571,11 @@ class SlewCraneVectorEnv(VectorEnv):
         if self.render_mode is None:
             gym.logger.warn('render() needs render_mode="rgb_array" at construction')
             return None
-        from .render import render_frame
+        from .render import episode_frame
 
-        states = self.states
+        states, dt = self.states, self.config.dt
         return tuple(
-            render_frame(
-                states[i],
-                m.params,
-                m.target_speed,
-                float(self._steps[i]) * self.config.dt,
-                self._final_speed,
-                self._theta[i] if self.task.target_position else None,
-            )
+            episode_frame(states[i], m, float(self._steps[i]) * dt, self.task, self._theta[i])
             for i, m in enumerate(self._maps)
         )
 

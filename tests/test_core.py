@@ -3,6 +3,9 @@ arguments through the env's constructor, the two evaluations of one definition."
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+from typing import ClassVar
+
 import gymnasium as gym
 import numpy as np
 import pytest
@@ -11,14 +14,15 @@ from scipy.integrate import solve_ivp
 import crane_env  # noqa: F401  (registers the envs)
 from crane_env import DEFAULT_PARAMS as P
 from crane_env import dynamics as dyn
-from crane_env.core.layout import outputs
+from crane_env.core.layout import O_SPEED, outputs
 from crane_env.core.maps import task_maps
 from crane_env.core.observation import ObservationSpec, observe
 from crane_env.core.ops import ROWS, SCALAR
 from crane_env.core.plant import Plant
 from crane_env.core.step import step_info, sway_exceeded
 from crane_env.env import SlewCraneEnv
-from crane_env.tasks import TASKS, make_task
+from crane_env.tasks import TASKS, ObsEntry, make_task
+from crane_env.tasks.start import StartTask
 from crane_env.vector_env import SlewCraneVectorEnv
 
 
@@ -70,3 +74,47 @@ def test_the_two_evaluations_of_each_definition_agree(task):
         one = step_info(list(y[i]), P.M_max, P.omega_star, t.final_speed, 0.5, False, False)
         for key in ("d_g", "d_p", "M", "Mc", "crane_speed"):
             assert info[key][i] == pytest.approx(one[key], rel=1e-15)
+
+
+@dataclass(frozen=True)
+class _SetPointStart(StartTask):
+    """A start-up with a signal per step: an operator's set-point, 1 (``omega*``) for the first
+    ``switch`` steps, then a level drawn per episode; it observes the set-point and the speed error to it."""
+
+    switch: int = 30
+    signal_names: ClassVar[tuple[str, ...]] = ("set_point",)
+    extra_obs: ClassVar[tuple[ObsEntry, ...]] = (
+        ObsEntry("set_point", 2.0, row=0),
+        ObsEntry("speed_error_to_set_point", 50.0, row=1),
+    )
+
+    def start_signals(self, options, rng):
+        return float(rng.uniform(0.4, 0.6))
+
+    def signals(self, course, k):
+        return (1.0 if k < self.switch else course,)
+
+    def signal_rows(self, y, s, xp):
+        return [s[0], y[O_SPEED] + 1.0 - s[0]]  # beta'/w - set-point (row 0 is beta'/w - 1)
+
+
+def test_a_task_signal_per_step_reaches_the_observation_of_both_shells_alike():
+    task = _SetPointStart()
+    single = SlewCraneEnv(task=task, episode_seconds=2.5)  # 50 steps: the signal switches at 30
+    vec = SlewCraneVectorEnv(3, task=task, episode_seconds=2.5)
+    o_s, _ = single.reset(seed=3)
+    o_v, _ = vec.reset(seed=3)
+    level = single.unwrapped._ep.courses[0]
+    assert 0.4 <= level <= 0.6 and vec._ep.courses[0] == level and len(set(vec._ep.courses)) == 3
+    rng = np.random.default_rng(0)
+    for k in range(1, 60):  # past the end: the vector env restarts (next-step autoreset), the single one too
+        a = rng.uniform(-0.2, 0.6, (3, 1)).astype(np.float32)
+        o_v, *_ = vec.step(a)
+        o_s, _, term, trunc, _ = single.step(a[0])
+        if k <= 50:
+            np.testing.assert_allclose(o_v[0], o_s, rtol=1e-6, atol=1e-6)
+            assert o_s[11] == pytest.approx(1.0 if k < 30 else level)
+            assert o_s[12] == pytest.approx(o_s[0] + 1.0 - o_s[11], abs=1e-6)
+        if term or trunc:
+            o_s, _ = single.reset()
+    assert o_v[0, 11] == 1.0  # restarted: the set-point's course from its start

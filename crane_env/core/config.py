@@ -21,8 +21,9 @@ from .episode import (
     positive,
     start_states_value,
 )
-from .layout import OBS_DIM, obs_high
+from .layout import N_OUT, OBS_DIM, obs_high
 from .maps import TaskMaps, task_maps
+from .ops import SCALAR
 from .reward import RewardConfig
 from .step import ObservationSpec
 
@@ -149,6 +150,16 @@ class EnvConfig:
         if self.informed:
             high = np.concatenate([high, np.full(len(PLANT_ENTRIES), PLANT_BOUND, np.float32)])
         return high
+
+    @property
+    def n_signal_rows(self) -> int:
+        """The number of the task's signal rows (:meth:`~crane_env.tasks.base.Task.signal_rows`), 0 without
+        signals (found by evaluating it once on zeros)."""
+        task = self.task
+        if not task.signal_names:
+            return 0
+        zeros = [0.0] * (N_OUT + task.n_extra)
+        return len(task.signal_rows(zeros, (0.0,) * len(task.signal_names), SCALAR))
 
     @property
     def observation_spec(self) -> ObservationSpec:

@@ -275,6 +275,8 @@ class Episodes:
         shareable: whether every env runs one plant (no draws, no per-env or demonstration plants):
             one parameter set for all, an angle per env.
         theta: each env's target angle [rad] (0 for the tasks without one).
+        courses: each env's signals' course (:meth:`~crane_env.tasks.base.Task.start_signals`), for
+            tasks with signals.
         measured: each env's measured plant (informed envs), else ``None``.
         plant_obs: each env's measured-plant observation entries ``(n, 5)`` (``(n, 0)`` if blind).
         sensors: the :class:`~crane_env.sensors.Sensors` of the ``n`` envs, ``None`` for ideal ones.
@@ -288,6 +290,7 @@ class Episodes:
         self.bases = bases or [config.params] * n
         self.shareable = bases is None and not config.randomize and config.start_plants is None
         self.theta = np.zeros(n)
+        self.courses: list[Any] = [None] * n  # the signals' course of each env's episode (tasks with signals)
         self.measured: list[CraneParams | None] = [None] * n
         self.plant_obs = np.zeros((n, len(PLANT_ENTRIES) if config.informed else 0), np.float32)
         n_rows, extra = config.sensor_rows()
@@ -303,22 +306,37 @@ class Episodes:
         self, idx: np.ndarray, options: Mapping[str, Any] | None, rng: np.random.Generator
     ) -> list[Any]:
         """The maps (:class:`~crane_env.core.maps.TaskMaps`) of new episodes of envs ``idx``, one per env,
-        and their target angles (written to :attr:`theta`), from ``options`` and draws with ``rng``
-        (:func:`episode_setup`)."""
+        their target angles (written to :attr:`theta`) and their signals' courses (:attr:`courses`),
+        from ``options`` and draws with ``rng`` (:func:`episode_setup`, then
+        :meth:`~crane_env.tasks.base.Task.start_signals`)."""
         cfg, task = self.config, self.config.task
         if self.shareable:
             p, w, theta = episode_setup(options, cfg.params, cfg.target_speed, None, rng, task)
             self.theta[idx[:1]] = theta
             if len(idx) > 1 and task.target_position:  # each env its own target angle
                 self.theta[idx[1:]] = [task.episode_angle(options or {}, rng) for _ in idx[1:]]
-            return [cfg.maps(p, w)] * len(idx)
-        maps = []
-        for i in idx.tolist():
-            p, w, self.theta[i] = episode_setup(
-                options, self.bases[i], cfg.target_speed, cfg.param_ranges, rng, task
-            )
-            maps.append(cfg.maps(p, w))
+            maps = [cfg.maps(p, w)] * len(idx)
+        else:
+            maps = []
+            for i in idx.tolist():
+                p, w, self.theta[i] = episode_setup(
+                    options, self.bases[i], cfg.target_speed, cfg.param_ranges, rng, task
+                )
+                maps.append(cfg.maps(p, w))
+        if task.signal_names:  # (after the plants and targets: the draws of tasks without signals unchanged)
+            for i in idx.tolist():
+                self.courses[i] = task.start_signals(options or {}, rng)
         return maps
+
+    def signal_rows(self, y: Any, idx: Any, k: Any, xp: Any) -> list[Any]:
+        """The task's signal rows (:meth:`~crane_env.tasks.base.Task.signal_rows`) of envs ``idx`` after
+        ``k`` control steps of their episodes, given their outputs ``y``: one env's floats
+        (``xp=SCALAR``, ``idx`` an int) or rows of the envs ``idx`` (``xp=ROWS``, ``k`` per env)."""
+        task = self.config.task
+        if isinstance(idx, (int, np.integer)):
+            return task.signal_rows(y, task.signals(self.courses[idx], int(k)), xp)
+        values = [task.signals(self.courses[i], int(j)) for i, j in zip(idx, k, strict=True)]
+        return task.signal_rows(y, np.array(values, dtype=np.float64).T, xp)
 
     def start_states(self, maps: list[Any], rng: np.random.Generator) -> list[tuple[int, np.ndarray, Any]]:
         """The new episodes (of :meth:`plants`' ``maps``) that start from a drawn state of ``start_states``:

@@ -63,10 +63,11 @@ class ObservationSpec:
 
     @classmethod
     def of(cls, task: Task) -> ObservationSpec:
-        rows = list(range(OBS_DIM)) + [N_OUT + i for i in range(len(task.extra_obs))]
+        extra = [N_OUT + (i if e.row is None else e.row) for i, e in enumerate(task.extra_obs)]
+        rows = list(range(OBS_DIM)) + extra
         bounds = list(_HI) + [1.0] * (OBS_DIM - N_LINEAR) + [float(e.bound) for e in task.extra_obs]
         zoom = [False] * N_LINEAR + [True] * (OBS_DIM - N_LINEAR) + [e.zoom for e in task.extra_obs]
-        n_rows = N_OUT + len(task.extra_obs)
+        n_rows = max([N_OUT + len(task.extra_obs), *(r + 1 for r in extra)])
         clipped = tuple((i, b) for i, (b, z) in enumerate(zip(bounds, zoom, strict=True)) if not z)
         zoomed = tuple(i for i, z in enumerate(zoom) if z)
         return cls(

@@ -48,13 +48,16 @@ class ObsEntry:
     """An observation entry a task appends to the shared eleven: its name, bound and kind.
 
     ``zoom=False``: an affine output clipped to ``[-bound, bound]``; ``zoom=True``: ``tanh`` of an
-    affine output (``bound`` is 1).
+    affine output (``bound`` is 1). ``row``: the task row it reads, counted from the first extra
+    output row (:meth:`Task.extra_outputs`, then the signal rows of :meth:`Task.signal_rows`); ``None``:
+    the entry's own position among the task's entries.
     """
 
     name: str
     bound: float
     zoom: bool = False
     definition: str = ""
+    row: int | None = None
 
 
 @dataclass(frozen=True)
@@ -105,6 +108,27 @@ class Task:
     target_position: ClassVar[bool] = False
     #: The task's speed limit ``beta' <= speed_limit w`` at every control step (the move's), or ``None``.
     speed_limit: ClassVar[float | None] = None
+
+    #: The task's signals per step (exogenous inputs, such as an operator's set-point): their names.
+    #: A task with signals draws their course per episode (:meth:`start_signals`) and says their
+    #: values at each control step (:meth:`signals`); :meth:`signal_rows` turns them into rows that
+    #: follow the extra output rows (the observation and the reward read them as any other row).
+    signal_names: ClassVar[tuple[str, ...]] = ()
+
+    def start_signals(self, options: Mapping[str, Any], rng: np.random.Generator) -> Any:
+        """The course of an episode's signals (drawn with ``rng`` after the plant and the target, or
+        given by ``options``: :attr:`option_keys`), ``None`` without signals."""
+        return None
+
+    def signals(self, course: Any, k: int) -> tuple[float, ...]:
+        """The signals' values after ``k`` control steps of the episode whose course is ``course``."""
+        return ()
+
+    def signal_rows(self, y: Any, s: Any, xp: Any) -> list[Any]:
+        """The rows of the signals ``s`` (one value per signal: floats for one env, rows for ``N``)
+        given the outputs ``y`` (evaluated as :mod:`crane_env.core.ops` says): the signals themselves by
+        default; a task may derive rows from both (the speed error to an operator's set-point)."""
+        return list(s)
 
     def trip_level(self) -> float | None:
         """The speed error (output row 0, ``beta'/w - final_speed``) above which an episode ends
