@@ -61,7 +61,9 @@ def _callbacks():
         4. the smallest mean ``time_to_usable``; 5. the highest mean reward.
 
         It is saved as ``best_model.zip`` with its statistics. A ``resumed`` run starts from the
-        best score in its folder's ``eval_yardsticks.csv``; a new run from none.
+        best score in its folder's ``eval_yardsticks.csv`` (and reports that evaluation as its
+        best until a better one), and continues its folder's ``evaluations.npz`` (the history is
+        loaded and appended to); a new run starts from none.
         """
 
         def __init__(
@@ -91,15 +93,41 @@ def _callbacks():
             self.best_summary: dict[str, Any] = {}
             self._csv = run_dir / "eval_yardsticks.csv"
             self.references: list[tuple[dict[str, Any], float]] = []
+            if resumed:
+                self._load_history()
+                # a resumed run's best so far is the bar to beat (and its best evaluation until beaten)
+                if (run_dir / "best_model.zip").exists():
+                    self.best_score, self.best_summary = best_logged(self._csv)
+
+        def _load_history(self) -> None:
+            """Continue the run folder's ``evaluations.npz`` (SB3's lists, appended to at each evaluation)."""
+            path = Path(f"{self.log_path}.npz")
+            if not path.is_file():
+                return
+            try:
+                with np.load(path) as data:
+                    timesteps = [int(t) for t in data["timesteps"]]
+                    results = [list(map(float, r)) for r in data["results"]]
+                    lengths = [list(map(int, n)) for n in data["ep_lengths"]]
+                    successes = [list(map(bool, x)) for x in data["successes"]] if "successes" in data else []
+            except Exception as exc:  # noqa: BLE001 - a corrupted npz raises anything
+                raise ValueError(
+                    f"{path}: cannot read the evaluation history ({type(exc).__name__}: {exc}); "
+                    "move it away to resume without it"
+                ) from None
+            if not len(timesteps) == len(results) == len(lengths):
+                raise ValueError(f"{path}: timesteps, results and ep_lengths differ in length")
+            self.evaluations_timesteps, self.evaluations_results = timesteps, results
+            self.evaluations_length, self.evaluations_successes = lengths, successes
+            if results:
+                means = [float(np.mean(r)) for r in results]
+                self.best_mean_reward, self.last_mean_reward = max(means), means[-1]
 
         def _init_callback(self) -> None:
             super()._init_callback()
             from agents.baselines import lp_limit, make_baseline
             from agents.evaluation import evaluate_controller
 
-            # a resumed run's best so far is the bar to beat
-            if self.resumed and (self.run_dir / "best_model.zip").exists():
-                self.best_score = max(self.best_score, best_logged_score(self._csv))
             # per case: the direct baseline's yardsticks and the time_to_usable target
             self.references = [
                 (
@@ -197,18 +225,29 @@ def selection_score(summary: dict[str, float]) -> tuple[float, ...]:
     )
 
 
-def best_logged_score(path: Path) -> tuple[float, ...]:
-    """The best :func:`selection_score` among the evaluations logged in ``eval_yardsticks.csv``
-    (``(-inf,)`` without any; rows of an older format, without the score's columns, are skipped)."""
+def best_logged(path: Path) -> tuple[tuple[float, ...], dict[str, float]]:
+    """The best :func:`selection_score` among the evaluations logged in ``eval_yardsticks.csv``, and
+    that evaluation's row (``(-inf,)`` and ``{}`` without any; rows of an older format, without the
+    score's columns, are skipped)."""
     best: tuple[float, ...] = (-math.inf,)
+    best_row: dict[str, float] = {}
     if path.exists():
         with path.open(newline="") as fh:
             for row in csv.DictReader(fh):
                 try:
-                    best = max(best, selection_score({k: float(v) for k, v in row.items()}))
+                    values = {k: float(v) for k, v in row.items()}
+                    score = selection_score(values)
                 except (KeyError, TypeError, ValueError):
                     continue
-    return best
+                if score > best:
+                    best, best_row = score, values
+    return best, best_row
+
+
+def best_logged_score(path: Path) -> tuple[float, ...]:
+    """The best :func:`selection_score` among the evaluations logged in ``eval_yardsticks.csv``
+    (``(-inf,)`` without any; see :func:`best_logged`)."""
+    return best_logged(path)[0]
 
 
 def trial_objective(summary: dict[str, float]) -> float:
