@@ -85,6 +85,8 @@ def read_run_config(run_dir: Path) -> dict[str, Any]:
 def resumed_config(resume: Path, **changes: Any) -> TrainConfig:
     """A :class:`~agents.rl.config.TrainConfig` that continues the run of ``resume`` (folder or checkpoint)
     with its own configuration; ``changes`` (e.g. a larger ``n_timesteps``) override it."""
+    if not Path(resume).exists():
+        raise ValueError(f"--resume {resume}: no such file or folder")
     saved = read_run_config(run_dir_of(resume))
     fields = {k: saved[k] for k in CONFIG_FIELDS if saved.get(k) is not None}
     if "tensorboard" in fields:
@@ -103,9 +105,13 @@ def clear_run(run_dir: Path) -> None:
 
 
 @contextlib.contextmanager
-def own_run_dir(run_dir: Path, resume: bool = False, overwrite: bool = False) -> Iterator[Path]:
+def own_run_dir(
+    run_dir: Path, resume: bool = False, overwrite: bool = False, resumed_from: Path | None = None
+) -> Iterator[Path]:
     """Hold ``run_dir`` for one run (create it, lock it); refuse it if another run holds it, or,
     for a new run, if it holds a finished one (unless ``overwrite``: then its files are removed).
+    A run resumed from another folder's checkpoint (``resumed_from``, its ``--resume``) is refused
+    a ``run_dir`` that holds a run of its own (it would replace that run's model and config.yml).
 
     Raises:
         ValueError: saying why the folder cannot be used and what to do.
@@ -123,6 +129,14 @@ def own_run_dir(run_dir: Path, resume: bool = False, overwrite: bool = False) ->
             "wait for it to finish or choose another --out"
         ) from None
     try:
+        if resumed_from is not None and (run_dir / CONFIG_NAME).exists():
+            source = run_dir_of(resumed_from)
+            if source.resolve() != run_dir.resolve():
+                raise ValueError(
+                    f"--out {run_dir} already holds another run ({CONFIG_NAME}); resuming "
+                    f"{resumed_from} there would replace it: choose another --out, or leave --out "
+                    f"out to continue in {source}"
+                )
         if not resume and (run_dir / CONFIG_NAME).exists():
             if not overwrite:
                 raise ValueError(

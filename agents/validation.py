@@ -51,6 +51,67 @@ FROM_FLAGS = {
 #: ``normalize``'s keys (VecNormalize's arguments; ``gamma`` comes from the hyperparameters).
 NORMALIZE_KEYS = ("norm_obs", "norm_reward", "clip_obs", "clip_reward", "epsilon", "norm_obs_keys")
 NOISE_TYPES = (None, "normal", "ornstein-uhlenbeck")
+#: The smallest learning rate taken (below it nothing is learnt; 5e-324 is a subnormal float).
+MIN_LEARNING_RATE = 1e-12
+
+
+def _non_finite(value: Any, key: str) -> None:
+    """Refuse a NaN or infinite number anywhere in ``value`` (nested mappings and lists too)."""
+    if isinstance(value, float) and not math.isfinite(value):
+        raise ValueError(f"hyperparameter {key} must be a finite number, got {value!r}")
+    if isinstance(value, Mapping):
+        for k, v in value.items():
+            _non_finite(v, f"{key}.{k}")
+    elif isinstance(value, (list, tuple)):
+        for v in value:
+            _non_finite(v, key)
+
+
+def _check_net_arch(key: str, arch: Any) -> None:
+    """``net_arch`` (a list of widths, or a mapping of such lists: ``pi``, ``vf``, ``qf``): widths >= 1."""
+    lists = arch.values() if isinstance(arch, Mapping) else [arch]
+    for widths in lists:
+        if widths is None:
+            continue
+        if not isinstance(widths, (list, tuple)):
+            raise ValueError(f"hyperparameter {key} must be a list of layer widths, got {arch!r}")
+        for w in widths:
+            if isinstance(w, float) and w.is_integer():
+                w = int(w)
+            if isinstance(w, bool) or not isinstance(w, int) or w < 1:
+                raise ValueError(f"hyperparameter {key}: layer widths must be integers >= 1, got {arch!r}")
+
+
+def check_env_kwargs(env_kwargs: Mapping[str, Any] | None) -> None:
+    """Refuse an ``env_kwargs`` key that no SlewCrane env takes (its constructor's arguments and
+    the tasks' arguments, :data:`agents.rl.config.TASK_ARGS`), naming it."""
+    from agents.rl.config import TASK_ARGS
+    from crane_env import SlewCraneEnv
+
+    if not env_kwargs:
+        return
+    params = inspect.signature(SlewCraneEnv.__init__).parameters
+    kinds = (inspect.Parameter.POSITIONAL_OR_KEYWORD, inspect.Parameter.KEYWORD_ONLY)
+    known = {k for k, p in params.items() if k != "self" and p.kind in kinds} | set(TASK_ARGS)
+    unknown = sorted(str(k) for k in env_kwargs if k not in known)
+    if unknown:
+        raise ValueError(
+            f"unknown env argument(s) {', '.join(f'env_kwargs.{k}' for k in unknown)}; "
+            f"known: {', '.join(sorted(known))}"
+        )
+
+
+def check_batch_size(hp: Mapping[str, Any], n_envs: int) -> None:
+    """Refuse a ``batch_size`` larger than an on-policy rollout (``n_steps * n_envs``)."""
+    n_steps, batch = hp.get("n_steps"), hp.get("batch_size")
+    if not isinstance(n_steps, int) or not isinstance(batch, int):
+        return
+    rollout = n_steps * int(n_envs)
+    if batch > rollout:
+        raise ValueError(
+            f"hyperparameter batch_size {batch} is larger than a rollout (n_steps x n_envs = "
+            f"{n_steps} x {n_envs} = {rollout}); lower batch_size or raise n_steps or n_envs"
+        )
 
 
 def _constructor_defaults(algo_cls: type) -> dict[str, Any]:
@@ -108,6 +169,7 @@ def check_hyperparams(
     defaults = _constructor_defaults(algo_cls)
     out = dict(hp)
     for key, value in hp.items():
+        _non_finite(value, key)
         if key in FROM_FLAGS:
             flag = FROM_FLAGS[key]
             raise ValueError(
@@ -121,6 +183,8 @@ def check_hyperparams(
         if key in ("n_envs", "n_timesteps"):
             value = _typed(key, value, 1)
         _in_range(key, value)
+        if key == "learning_rate" and isinstance(value, float) and value < MIN_LEARNING_RATE:
+            raise ValueError(f"hyperparameter learning_rate must be >= {MIN_LEARNING_RATE:g}, got {value!r}")
         out[key] = value
     normalize = out.get("normalize")
     if normalize not in (None, False) and not isinstance(normalize, Mapping):
@@ -136,6 +200,10 @@ def check_hyperparams(
     for key in ("policy_kwargs", "env_kwargs"):
         if out.get(key) is not None and not isinstance(out[key], Mapping):
             raise ValueError(f"hyperparameter {key} must be a mapping, got {out[key]!r}")
+    pk = out.get("policy_kwargs") or {}
+    if pk.get("net_arch") is not None:
+        _check_net_arch("policy_kwargs.net_arch", pk["net_arch"])
+    check_env_kwargs(out.get("env_kwargs"))
     if "hold_load_init" in out and not isinstance(out["hold_load_init"], bool):
         raise ValueError(
             f"hyperparameter hold_load_init must be true or false, got {out['hold_load_init']!r}"
@@ -143,3 +211,20 @@ def check_hyperparams(
     demo_config(out.get("demo_starts"))
     kick_config(out.get("kickstart"))
     return out
+
+
+def check_device(device: str, flag: str = "--device") -> None:
+    """Refuse a torch device that is not one or is not on this machine (``cuda`` without CUDA: SB3
+    would train on the CPU without a word); ``auto`` and ``cpu`` are always fine."""
+    if device in ("auto", "cpu"):
+        return
+    import torch
+
+    try:
+        kind = torch.device(device).type
+    except (RuntimeError, TypeError, ValueError):
+        raise ValueError(f"{flag} {device}: not a torch device (e.g. cpu, cuda, cuda:1, auto)") from None
+    if kind == "cuda" and not torch.cuda.is_available():
+        raise ValueError(f"{flag} {device}: CUDA is not available on this machine; use --device cpu")
+    if kind == "mps" and not torch.backends.mps.is_available():
+        raise ValueError(f"{flag} {device}: MPS is not available on this machine; use --device cpu")

@@ -50,7 +50,7 @@ from agents.rl.model import (
     save_model,
 )
 from agents.runs import own_run_dir
-from agents.validation import check_hyperparams
+from agents.validation import check_batch_size, check_device, check_hyperparams
 
 
 def resolve(cfg: TrainConfig) -> tuple[dict[str, Any], int, int]:
@@ -67,6 +67,8 @@ def resolve(cfg: TrainConfig) -> tuple[dict[str, Any], int, int]:
     for name, value in (("n_timesteps", n_timesteps), ("n_envs", n_envs)):
         if value < 1:
             raise ValueError(f"{name} must be >= 1, got {value}")
+    check_batch_size(hp, n_envs)
+    check_device(cfg.device)
     return hp, n_timesteps, n_envs
 
 
@@ -210,7 +212,9 @@ def train(cfg: TrainConfig, trial=None) -> dict[str, Any]:
     created = not run_dir.exists()
     writable_dir(run_dir, "--out")
     try:
-        with own_run_dir(run_dir, resume=cfg.resume is not None, overwrite=cfg.overwrite):
+        with own_run_dir(
+            run_dir, resume=cfg.resume is not None, overwrite=cfg.overwrite, resumed_from=cfg.resume
+        ):
             return _train_in(cfg, trial)
     except BaseException:
         if created and not (run_dir / "config.yml").exists():  # no run folder left behind by a failed start
@@ -222,6 +226,9 @@ def _train_in(cfg: TrainConfig, trial=None) -> dict[str, Any]:
     """:func:`train` in its (owned) run folder."""
     model, callbacks, n_timesteps, run_dir = build(cfg, trial)
     remaining = n_timesteps - model.num_timesteps
+    note = rounding_note(model, n_timesteps, remaining)
+    if note:
+        print(note)
     start_steps, t0 = model.num_timesteps, time.perf_counter()
     interrupted = False
     try:
@@ -259,6 +266,22 @@ def _train_in(cfg: TrainConfig, trial=None) -> dict[str, Any]:
         summary["metrics"] = final_evaluation(run_dir, cfg)
     (run_dir / "summary.yml").write_text(yaml.safe_dump(_to_yaml(summary), sort_keys=False))
     return summary
+
+
+def rounding_note(model, n_timesteps: int, remaining: int) -> str | None:
+    """The line saying that an on-policy run trains whole rollouts (``n_steps x n_envs`` steps each),
+    so beyond ``-n`` when it is not a multiple of one; ``None`` when nothing is rounded."""
+    n_steps = getattr(model, "n_steps", None)
+    if remaining <= 0 or not isinstance(n_steps, int) or not hasattr(model, "rollout_buffer"):
+        return None
+    rollout = n_steps * int(model.n_envs)
+    total = model.num_timesteps + -(-remaining // rollout) * rollout
+    if total == n_timesteps:
+        return None
+    return (
+        f"note: -n {n_timesteps} rounded up to {total} (whole rollouts of n_steps x n_envs = "
+        f"{n_steps} x {model.n_envs} = {rollout})"
+    )
 
 
 def final_evaluation(run_dir: Path, cfg: TrainConfig) -> dict[str, dict]:
