@@ -14,7 +14,7 @@ from typing import Any
 from agents.cli import writable_dir
 from agents.rl.algos import COMMON_SEARCH, NET_WIDTH, search_space
 from agents.rl.callbacks import trial_objective
-from agents.rl.config import TrainConfig, _merge, eval_cases, eval_horizon
+from agents.rl.config import TrainConfig, _merge, eval_cases, eval_horizon, load_hyperparams
 from agents.rl.trainer import resolve, train
 
 
@@ -45,6 +45,23 @@ def _put(hp: dict[str, Any], key: str, value: Any) -> None:
     for part in parents:
         node = node.setdefault(part, {})
     node[leaf] = value
+
+
+def make_sampler(seed: int):
+    """Optuna's ``TPESampler`` whose random state is seeded per trial, from ``seed`` and the trial's
+    number (unique in a study): workers started with the same ``--seed`` on one shared study draw
+    different hyperparameters (one ``TPESampler(seed=...)`` per worker would repeat the same draws),
+    while a study run by one worker is still reproducible."""
+    import optuna
+
+    class PerTrialSeededTPESampler(optuna.samplers.TPESampler):
+        def before_trial(self, study, trial) -> None:
+            trial_seed = (int(seed) * 1_000_003 + int(trial.number)) % 2**32
+            self._rng.rng.seed(trial_seed)
+            self._random_sampler._rng.rng.seed(trial_seed)
+            super().before_trial(study, trial)
+
+    return PerTrialSeededTPESampler(seed=seed)
 
 
 def open_storage(url: str, heartbeat: int = 60):
@@ -109,7 +126,7 @@ def optimize(
         storage=storage,
         load_if_exists=True,
         direction="minimize",
-        sampler=optuna.samplers.TPESampler(seed=cfg.seed),
+        sampler=make_sampler(cfg.seed),
         pruner=optuna.pruners.MedianPruner(n_startup_trials=3, n_warmup_steps=0),
     )
 
@@ -124,10 +141,12 @@ def optimize(
             resume=None,
             overwrite=True,  # trial numbers are the study's: a folder trial_<N> left there is a stale one
         )
-        hp, _, n_envs = resolve(tcfg)
-        # a minibatch fits in one rollout
-        if "n_steps" in hp and hp.get("batch_size", 0) > hp["n_steps"] * n_envs:
-            tcfg.hyperparams["batch_size"] = hp["n_steps"] * n_envs
+        # a minibatch fits in one rollout (resolve refuses a larger one)
+        hp = load_hyperparams(tcfg.algo, tcfg.env_id, tcfg.hyperparams)
+        n_envs = int(tcfg.n_envs if tcfg.n_envs is not None else hp.get("n_envs", 1))
+        n_steps, batch = hp.get("n_steps"), hp.get("batch_size")
+        if isinstance(n_steps, int) and isinstance(batch, int) and batch > n_steps * n_envs:
+            tcfg.hyperparams["batch_size"] = n_steps * n_envs
         summary = train(tcfg, trial=trial)
         if summary["best_eval"]:
             return trial_objective(summary["best_eval"])
