@@ -17,6 +17,11 @@ from pathlib import Path
 
 #: Seeds are what numpy, torch and Gymnasium all accept.
 SEED_MAX = 2**32 - 1
+#: The longest rollout a horizon may ask for, in control steps, and the control period [s]
+#: (crane_env's default ``dt``): 10^5 steps of 50 ms, 5000 s (a rollout's records take ~0.7 kB a step).
+MAX_HORIZON_STEPS = 10**5
+CONTROL_PERIOD = 0.05
+MAX_HORIZON = MAX_HORIZON_STEPS * CONTROL_PERIOD
 
 
 def _number(text: str) -> float:
@@ -40,6 +45,18 @@ def positive_float(text: str) -> float:
     value = _number(text)
     if not value > 0:
         raise argparse.ArgumentTypeError(f"must be positive, got {text!r}")
+    return value
+
+
+def horizon(text: str) -> float:
+    """argparse type: a rollout length [s], a finite float in ``(0, MAX_HORIZON]`` (a longer one
+    would not fit in memory)."""
+    value = positive_float(text)
+    if value > MAX_HORIZON:
+        raise argparse.ArgumentTypeError(
+            f"must be at most {MAX_HORIZON:g} s ({MAX_HORIZON_STEPS} control steps of "
+            f"{CONTROL_PERIOD * 1000:g} ms), got {text!r}"
+        )
     return value
 
 

@@ -31,7 +31,7 @@ RESUME_FLAGS = (
 
 
 def build_parser() -> argparse.ArgumentParser:
-    from agents.cli import integer, positive_float, positive_int, seed
+    from agents.cli import horizon, integer, positive_int, seed
     from agents.evaluation import env_ids
     from agents.rl.algos import algorithms
     from agents.rl.config import VEC_ENV_KINDS, TrainConfig
@@ -72,7 +72,7 @@ def build_parser() -> argparse.ArgumentParser:
         help="episodes (plants) per evaluation (default: 1; 8 on a randomised env)",
     )
     ap.add_argument(
-        "--eval-horizon", type=positive_float, default=d.eval_horizon, help="evaluation rollout length [s]"
+        "--eval-horizon", type=horizon, default=d.eval_horizon, help="evaluation rollout length [s]"
     )
     ap.add_argument(
         "--save-freq", type=integer, default=d.save_freq, help="checkpoint every N env steps (<= 0: never)"
