@@ -84,6 +84,28 @@ def _sidecars(path: Path) -> list[dict]:
     return found
 
 
+def trained_env(path: Path) -> tuple[str, Path] | None:
+    """The env id a model was trained on, from its card (sidecar ``X.yml`` / ``X.yaml``, else the
+    folder's ``config.yml``; key ``env_id``, also under ``config``), and that card's path; ``None``
+    if no card names one."""
+    import yaml
+
+    path = Path(path)
+    for cand in (path.with_suffix(".yml"), path.with_suffix(".yaml"), path.with_name("config.yml")):
+        if not cand.is_file():
+            continue
+        try:
+            cfg = yaml.safe_load(cand.read_text())
+        except yaml.YAMLError as exc:
+            raise ValueError(f"{cand}: not valid YAML ({exc})") from None
+        if not isinstance(cfg, dict):
+            continue
+        for node in (cfg, cfg.get("config")):
+            if isinstance(node, dict) and isinstance(node.get("env_id"), str):
+                return node["env_id"], cand
+    return None
+
+
 def algo_of(path: Path) -> str | None:
     """The algorithm named by a sidecar ``X.yml`` or the folder's ``config.yml`` (key ``algo``), if any."""
     for cfg in _sidecars(path):

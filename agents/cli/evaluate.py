@@ -29,6 +29,8 @@ CONTROLLERS = tuple(BASELINES)
 SENSORS = ("ideal", "realistic")
 #: The move's target angle when ``--target-angle`` is not given [degrees].
 DEFAULT_ANGLE = 90.0
+#: The env when neither ``--env`` nor the model's card names one.
+DEFAULT_ENV = "SlewCrane-v0"
 
 
 def default_model(env_id: str) -> Path | None:
@@ -39,7 +41,7 @@ def default_model(env_id: str) -> Path | None:
 
 
 def build_parser() -> argparse.ArgumentParser:
-    from agents.cli import finite_float, positive_float, positive_int, seed
+    from agents.cli import finite_float, horizon, positive_int, seed
     from agents.evaluation import env_ids
 
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
@@ -71,10 +73,11 @@ def build_parser() -> argparse.ArgumentParser:
     ap.add_argument("--no-model", action="store_true", help="do not evaluate the default shipped policy")
     ap.add_argument(
         "--env",
-        default="SlewCrane-v0",
+        default=None,
         choices=env_ids(),
         help="SlewCrane-v0 (start-up), SlewCraneStop-v0, SlewCraneMove-v0, "
-        "or their ...Random-v0 / ...Informed-v0 versions (plant drawn per episode: the per-plant report)",
+        "or their ...Random-v0 / ...Informed-v0 versions (plant drawn per episode: the per-plant report); "
+        f"default: the env on --model's card, else {DEFAULT_ENV}",
     )
     ap.add_argument(
         "--sensors",
@@ -106,7 +109,7 @@ def build_parser() -> argparse.ArgumentParser:
     )
     ap.add_argument(
         "--horizon",
-        type=positive_float,
+        type=horizon,
         default=None,
         help="rollout length [s] (default: the task's, 40 s; the move's: its direct arrival + 20 s)",
     )
@@ -193,6 +196,108 @@ def parse_factors(text: str) -> list[float]:
     return factors
 
 
+def check_flags(args) -> None:
+    """Refuse flags that would be ignored without a word (ValueError naming them)."""
+    if args.model is not None and args.no_model:
+        raise ValueError("--model and --no-model contradict each other; give one")
+    if args.raw_obs and args.model is None:
+        raise ValueError("--raw-obs only applies with --model (the shipped policies have their statistics)")
+    if args.sweep_factors is not None and not args.sweep and not args.paper:
+        raise ValueError("--sweep-factors only applies with --sweep")
+
+
+def model_and_env(args) -> Path | None:
+    """The model to evaluate (``--model``, else the env's shipped one, else ``None``) and ``args.env``
+    set: ``--env``, else the env on ``--model``'s card (said in one line), else :data:`DEFAULT_ENV`.
+
+    Raises:
+        ValueError: if ``--env`` is of another task than the one the model's card names.
+    """
+    from agents.evaluation import env_ids, env_task
+    from agents.policy import trained_env
+
+    card = trained_env(args.model) if args.model is not None else None
+    if card is not None and card[0] not in env_ids():
+        card = None  # (an env this project does not have: nothing to compare)
+    if args.env is None:
+        args.env = DEFAULT_ENV
+        if card is not None and card[0] != DEFAULT_ENV:
+            args.env = card[0]
+            print(
+                f"note: --model {args.model} was trained on {card[0]} (its card {card[1].name}); "
+                "evaluating it there"
+            )
+    elif card is not None and env_task(card[0]).name != env_task(args.env).name:
+        raise ValueError(
+            f"--model {args.model} was trained on {card[0]} (its card {card[1].name}), the "
+            f"{env_task(card[0]).name} task, not --env {args.env}'s {env_task(args.env).name} task; "
+            f"drop --env to evaluate it on {card[0]}"
+        )
+    if args.model is not None:
+        return args.model
+    return None if args.no_model else default_model(args.env)
+
+
+def load_checked_policy(args, model: Path):
+    """``--model``'s policy, refused unless it observes what ``args.env`` gives (saying which env it
+    was trained on, from its card)."""
+    from agents.per_plant import check_policy
+    from agents.policy import load_policy, trained_env
+
+    policy = load_policy(model, raw_obs=args.raw_obs)
+    try:
+        check_policy(policy, args.env, name=f"--model {model}")
+    except ValueError as exc:
+        card = trained_env(model)
+        where = f" (it was trained on {card[0]}, its card {card[1].name})" if card else ""
+        raise ValueError(f"{exc}{where}") from None
+    return policy
+
+
+def angle_labels(angles: list[float]) -> list[str]:
+    """Distinct labels of distinct target angles [degrees] (folder names, headings): ``{:g}``, with
+    more digits where two would share one.
+
+    Raises:
+        ValueError: if an angle is given twice.
+    """
+    seen: set[float] = set()
+    for a in angles:
+        if a in seen:
+            raise ValueError(f"--target-angle {a:g} is given twice; give each angle once")
+        seen.add(a)
+    for digits in range(6, 18):
+        labels = [f"{a:.{digits}g}" for a in angles]
+        if len(set(labels)) == len(angles):
+            return labels
+    return [repr(a) for a in angles]
+
+
+def make_plant(items: list[str]):
+    """The plant of ``--param`` overrides, refused (ValueError naming the parameter) when its model
+    cannot be built (e.g. a value that overflows it)."""
+    from crane_env import DEFAULT_PARAMS, SlewCraneEnv
+
+    overrides = parse_params(items)
+    plant = DEFAULT_PARAMS.replace(**overrides)
+    if not overrides:
+        return plant
+    errors = (OverflowError, ZeroDivisionError, FloatingPointError, ValueError)
+    try:
+        SlewCraneEnv(params=plant).close()
+    except errors as exc:
+        culprits = []
+        for name, value in overrides.items():  # (which override breaks the model on its own)
+            try:
+                SlewCraneEnv(params=DEFAULT_PARAMS.replace(**{name: value})).close()
+            except errors:
+                culprits.append(f"{name}={value:g}")
+        named = ", ".join(culprits) or ", ".join(f"{k}={v:g}" for k, v in overrides.items())
+        reason = " ".join(str(exc).split())
+        raise ValueError(f"--param {named}: no usable plant model ({type(exc).__name__}: {reason})") from None
+    return plant
+
+
 def main(argv: list[str] | None = None) -> int:
     from agents.cli import run_main, writable_dir
 
@@ -200,6 +305,7 @@ def main(argv: list[str] | None = None) -> int:
     args = ap.parse_args(argv)
 
     def body() -> int:
+        check_flags(args)
         writable_dir(args.out, "--out")  # before the work, not after it
         if args.paper:
             from crane_env.paper import reproduce_paper
@@ -224,35 +330,35 @@ def _evaluate(args) -> int:
     from crane_env.tasks.base import angle_value
 
     t0 = time.perf_counter()
+    model = model_and_env(args)
     task = env_task(args.env)
     if is_per_plant(args.env):
-        return _per_plant(args, task, t0)
+        return _per_plant(args, task, t0, model)
     names = parse_controllers(args.controllers, task, CONTROLLERS, ALL_BASELINES)
     env_kwargs = sensor_kwargs(args.sensors)
     factors = SWEEP_FACTORS if args.sweep_factors is None else parse_factors(args.sweep_factors)
     if args.target_angle is not None and not task.target_position:
         raise ValueError(f"--target-angle is for the move (SlewCraneMove-v0), not {args.env}")
     angles = [None]
+    labels = [""]
     if task.target_position:
         angles = [
             math.degrees(angle_value("--target-angle", a)) for a in (args.target_angle or [DEFAULT_ANGLE])
         ]
+        labels = angle_labels(angles)
     video = video_settings(args)
-    plant = DEFAULT_PARAMS.replace(**parse_params(args.param))
+    plant = make_plant(args.param)
     design = plant if args.redesign else DEFAULT_PARAMS
-    model = args.model if args.model is not None else (None if args.no_model else default_model(args.env))
     if model is None and not args.no_model:
         print(f"note: no shipped model agents/models/ppo_{args.env}.zip; evaluating the baselines only")
     policy = None
     if model is not None:
-        from agents.policy import load_policy
-
-        policy = load_policy(model, raw_obs=args.raw_obs)
+        policy = load_checked_policy(args, model)
     if args.episodes > 1:
         print(f"note: {args.env} has one plant, the {args.episodes} episodes would be alike; running one")
-    for deg in angles:
+    for deg, label in zip(angles, labels, strict=True):
         theta = 0.0 if deg is None else math.radians(deg)
-        out = args.out if len(angles) == 1 else args.out / f"theta_{deg:g}deg"
+        out = args.out if len(angles) == 1 else args.out / f"theta_{label}deg"
         horizon = args.horizon if args.horizon is not None else task.horizon(plant, plant.omega_star, theta)
         controllers = make_baselines(
             design, names, target_speed=plant.omega_star, task=task, theta=theta, sensors=args.sensors
@@ -263,7 +369,7 @@ def _evaluate(args) -> int:
         note = (
             f"Plant: {'nominal' if plant == DEFAULT_PARAMS else ', '.join(args.param)}; "
             f"baselines designed for the {'overridden' if args.redesign else 'nominal'} plant."
-            + ("" if deg is None else f" Target angle {deg:g} degrees.")
+            + ("" if deg is None else f" Target angle {label} degrees.")
             + f" Horizon {horizon:g} s."
             + ("" if args.sensors == "ideal" else f" Sensors: {args.sensors}.")
         )
@@ -281,7 +387,7 @@ def _evaluate(args) -> int:
             **env_kwargs,
         )
         if deg is not None:
-            print(f"\n## target angle {deg:g} degrees")
+            print(f"\n## target angle {label} degrees")
         print(format_table(results))
         if args.video:
             from agents.video import video_rollouts, write_videos
@@ -353,7 +459,7 @@ def parse_controllers(text: str | None, task, default, allowed) -> list[str]:
     return names
 
 
-def _per_plant(args, task, t0: float) -> int:
+def _per_plant(args, task, t0: float, model: Path | None) -> int:
     """The per-plant report (SPEC §9) of a random or informed env: ``--episodes`` held-out plants."""
     import math
 
@@ -385,16 +491,14 @@ def _per_plant(args, task, t0: float) -> int:
         if args.target_angle is None
         else [math.degrees(angle_value("--target-angle", a)) for a in args.target_angle]
     )
-    model = args.model if args.model is not None else (None if args.no_model else default_model(args.env))
+    labels = [""] if angles == [None] else angle_labels(angles)
     if model is None and not args.no_model:
         print(f"note: no shipped model agents/models/ppo_{args.env}.zip; evaluating the baselines only")
     policies = {}
     if model is not None:
-        from agents.policy import load_policy
-
-        policies["policy"] = load_policy(model, raw_obs=args.raw_obs)
-    for deg in angles:
-        out = args.out if len(angles) == 1 else args.out / f"theta_{deg:g}deg"
+        policies["policy"] = load_checked_policy(args, model)
+    for deg, label in zip(angles, labels, strict=True):
+        out = args.out if len(angles) == 1 else args.out / f"theta_{label}deg"
         options = None if deg is None else {"target_angle": deg}
         result, summary = per_plant_report(
             args.env,
@@ -411,7 +515,7 @@ def _per_plant(args, task, t0: float) -> int:
         )
         seeds = f"{args.seed}..{args.seed + args.episodes - 1}"
         head = f"{args.episodes} plants of {args.env} (seeds {seeds}), sensors {args.sensors}"
-        print(f"\n## {head}" + ("" if deg is None else f", target angle {deg:g} degrees"))
+        print(f"\n## {head}" + ("" if deg is None else f", target angle {label} degrees"))
         print(format_ratio_table(summary))
         lim = result.limits
         print(
