@@ -277,3 +277,15 @@ def test_evaluate_refuses_flags_it_would_ignore_or_crash_on(argv, msg, tmp_path,
     assert evaluate.main([*argv, "--controllers", "direct", "--no-plots", "--out", str(tmp_path)]) == 2
     assert msg in _one_line_error(capsys)
     assert not (tmp_path / "metrics.json").exists()
+
+
+def test_a_study_fits_the_files_batch_size_to_its_rollout():
+    from agents.rl.config import TrainConfig
+    from agents.rl.trainer import resolve
+    from agents.rl.tune import _batch_fitted
+
+    cfg = TrainConfig(algo="ppo", n_envs=2)  # the file's batch_size 1024 > 256 x 2
+    with pytest.raises(ValueError, match="larger than a rollout"):
+        resolve(cfg)
+    assert resolve(_batch_fitted(cfg))[0]["batch_size"] == 512
+    assert _batch_fitted(TrainConfig(algo="ppo")) == TrainConfig(algo="ppo")

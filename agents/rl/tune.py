@@ -47,6 +47,20 @@ def _put(hp: dict[str, Any], key: str, value: Any) -> None:
     node[leaf] = value
 
 
+def _batch_fitted(cfg: TrainConfig) -> TrainConfig:
+    """``cfg`` with its ``batch_size`` lowered to one rollout (``n_steps * n_envs``) if larger: a
+    trial's drawn ``n_steps`` or ``--n-envs`` may make the file's batch too large (which
+    :func:`agents.rl.trainer.resolve` refuses for a single run)."""
+    hp = load_hyperparams(cfg.algo, cfg.env_id, cfg.hyperparams)
+    n_envs = cfg.n_envs if cfg.n_envs is not None else hp.get("n_envs", 1)
+    n_steps, batch = hp.get("n_steps"), hp.get("batch_size")
+    if not all(isinstance(v, int) and not isinstance(v, bool) for v in (n_steps, batch, n_envs)):
+        return cfg  # (resolve names a bad value)
+    if batch <= n_steps * n_envs:
+        return cfg
+    return dataclasses.replace(cfg, hyperparams={**cfg.hyperparams, "batch_size": n_steps * n_envs})
+
+
 def make_sampler(seed: int):
     """Optuna's ``TPESampler`` whose random state is seeded per trial, from ``seed`` and the trial's
     number (unique in a study): workers started with the same ``--seed`` on one shared study draw
@@ -116,7 +130,7 @@ def optimize(
             "--optimize needs evaluations (--eval-freq > 0): a trial's score is its best evaluation"
         )
 
-    resolve(cfg)
+    resolve(_batch_fitted(cfg))
     base = cfg.run_dir()
     shared = open_storage(storage, heartbeat) if storage else None  # (checked before any folder is made)
     writable_dir(base, "--out")
@@ -141,13 +155,7 @@ def optimize(
             resume=None,
             overwrite=True,  # trial numbers are the study's: a folder trial_<N> left there is a stale one
         )
-        # a minibatch fits in one rollout (resolve refuses a larger one)
-        hp = load_hyperparams(tcfg.algo, tcfg.env_id, tcfg.hyperparams)
-        n_envs = int(tcfg.n_envs if tcfg.n_envs is not None else hp.get("n_envs", 1))
-        n_steps, batch = hp.get("n_steps"), hp.get("batch_size")
-        if isinstance(n_steps, int) and isinstance(batch, int) and batch > n_steps * n_envs:
-            tcfg.hyperparams["batch_size"] = n_steps * n_envs
-        summary = train(tcfg, trial=trial)
+        summary = train(_batch_fitted(tcfg), trial=trial)
         if summary["best_eval"]:
             return trial_objective(summary["best_eval"])
         return eval_horizon(cfg, eval_cases(cfg.env_id, 1, cfg.seed))
