@@ -14,7 +14,7 @@ from typing import Any
 from agents.cli import writable_dir
 from agents.rl.algos import COMMON_SEARCH, NET_WIDTH, search_space
 from agents.rl.callbacks import trial_objective
-from agents.rl.config import TrainConfig, _merge, eval_cases, eval_horizon
+from agents.rl.config import TrainConfig, _merge, eval_cases, eval_horizon, load_hyperparams
 from agents.rl.trainer import resolve, train
 
 
@@ -45,6 +45,37 @@ def _put(hp: dict[str, Any], key: str, value: Any) -> None:
     for part in parents:
         node = node.setdefault(part, {})
     node[leaf] = value
+
+
+def _batch_fitted(cfg: TrainConfig) -> TrainConfig:
+    """``cfg`` with its ``batch_size`` lowered to one rollout (``n_steps * n_envs``) if larger: a
+    trial's drawn ``n_steps`` or ``--n-envs`` may make the file's batch too large (which
+    :func:`agents.rl.trainer.resolve` refuses for a single run)."""
+    hp = load_hyperparams(cfg.algo, cfg.env_id, cfg.hyperparams)
+    n_envs = cfg.n_envs if cfg.n_envs is not None else hp.get("n_envs", 1)
+    n_steps, batch = hp.get("n_steps"), hp.get("batch_size")
+    if not all(isinstance(v, int) and not isinstance(v, bool) for v in (n_steps, batch, n_envs)):
+        return cfg  # (resolve names a bad value)
+    if batch <= n_steps * n_envs:
+        return cfg
+    return dataclasses.replace(cfg, hyperparams={**cfg.hyperparams, "batch_size": n_steps * n_envs})
+
+
+def make_sampler(seed: int):
+    """Optuna's ``TPESampler`` whose random state is seeded per trial, from ``seed`` and the trial's
+    number (unique in a study): workers started with the same ``--seed`` on one shared study draw
+    different hyperparameters (one ``TPESampler(seed=...)`` per worker would repeat the same draws),
+    while a study run by one worker is still reproducible."""
+    import optuna
+
+    class PerTrialSeededTPESampler(optuna.samplers.TPESampler):
+        def before_trial(self, study, trial) -> None:
+            trial_seed = (int(seed) * 1_000_003 + int(trial.number)) % 2**32
+            self._rng.rng.seed(trial_seed)
+            self._random_sampler._rng.rng.seed(trial_seed)
+            super().before_trial(study, trial)
+
+    return PerTrialSeededTPESampler(seed=seed)
 
 
 def open_storage(url: str, heartbeat: int = 60):
@@ -99,7 +130,7 @@ def optimize(
             "--optimize needs evaluations (--eval-freq > 0): a trial's score is its best evaluation"
         )
 
-    resolve(cfg)
+    resolve(_batch_fitted(cfg))
     base = cfg.run_dir()
     shared = open_storage(storage, heartbeat) if storage else None  # (checked before any folder is made)
     writable_dir(base, "--out")
@@ -109,7 +140,7 @@ def optimize(
         storage=storage,
         load_if_exists=True,
         direction="minimize",
-        sampler=optuna.samplers.TPESampler(seed=cfg.seed),
+        sampler=make_sampler(cfg.seed),
         pruner=optuna.pruners.MedianPruner(n_startup_trials=3, n_warmup_steps=0),
     )
 
@@ -124,11 +155,7 @@ def optimize(
             resume=None,
             overwrite=True,  # trial numbers are the study's: a folder trial_<N> left there is a stale one
         )
-        hp, _, n_envs = resolve(tcfg)
-        # a minibatch fits in one rollout
-        if "n_steps" in hp and hp.get("batch_size", 0) > hp["n_steps"] * n_envs:
-            tcfg.hyperparams["batch_size"] = hp["n_steps"] * n_envs
-        summary = train(tcfg, trial=trial)
+        summary = train(_batch_fitted(tcfg), trial=trial)
         if summary["best_eval"]:
             return trial_objective(summary["best_eval"])
         return eval_horizon(cfg, eval_cases(cfg.env_id, 1, cfg.seed))
