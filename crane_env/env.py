@@ -132,12 +132,13 @@ class SlewCraneEnv(gym.Env[np.ndarray, np.ndarray]):
     ## Info
 
     Every ``reset`` and ``step``: ``d_g``, ``d_p`` [m], ``M``, ``Mc`` [N m], ``crane_speed``
-    [rad/s], ``time`` [s], ``sway_limit``, ``non_finite``. At the episode's end,
+    [rad/s], ``time`` [s], ``sway_limit``, ``non_finite``, as numpy scalars (``np.float64``,
+    ``np.bool_``: values with a ``dtype``, as torchrl's info reader needs). At the episode's end,
     ``info["yardsticks"]``: the spec §4 yardsticks of the episode (:func:`crane_env.metrics.yardsticks`),
-    all floats: ``nan`` marks one the episode did not reach (``t95``: never at 95 % speed;
+    all floats, no NaN: ``inf`` marks one the episode did not reach (``t95``: never at 95 % speed;
     ``time_to_usable``: not usable to the end), never ``None``, so that libraries that stack infos
-    into arrays (tianshou, torchrl) can store them. ``env.unwrapped.yardsticks()`` and the JSON
-    reports give ``None`` (``null``) for these instead.
+    into arrays (tianshou, whose NaN guard refuses NaN; torchrl) can store them.
+    ``env.unwrapped.yardsticks()`` and the JSON reports give ``None`` (``null``) for these instead.
 
     ## Sensors and the informed observation
 

@@ -183,12 +183,14 @@ def to_json(values: dict[str, Any]) -> dict[str, float | None]:
 
 
 def to_info(values: dict[str, Any]) -> dict[str, float]:
-    """Scalar yardsticks as floats for an env's ``info``, undefined ones (``None`` or NaN) as NaN.
+    """Scalar yardsticks as floats for an env's ``info``, one the episode did not reach (``None`` or NaN:
+    ``t95``, ``time_to_usable``) as ``inf`` (never).
 
-    Numeric throughout, so RL libraries that stack infos into arrays (tianshou's buffer,
-    torchrl's batched envs) can store them; reports use :func:`to_json` (``None``, JSON ``null``).
+    Numeric and NaN-free, so RL libraries that stack infos into arrays (tianshou's buffer, whose NaN
+    guard refuses NaN, torchrl's batched envs) can store them; reports use :func:`to_json` (``None``,
+    JSON ``null``).
     """
-    return {k: math.nan if v is None else float(v) for k, v in values.items()}
+    return {k: math.inf if v is None or v != v else float(v) for k, v in values.items()}
 
 
 def yardsticks(

@@ -507,7 +507,7 @@ class SlewCraneVectorEnv(VectorEnv):
 
     def _add_yardsticks(self, info: dict[str, Any], idx: np.ndarray) -> dict[str, Any]:
         """``info["yardsticks"]``: the task's yardsticks of the finished envs ``idx`` (NaN: undefined)."""
-        table = {name: np.full(self.num_envs, np.nan) for name in metrics.metric_units(self.task)}
+        table = {name: np.zeros(self.num_envs) for name in metrics.metric_units(self.task)}  # (0: masked out)
         if self._shared:  # one batched computation per episode length
             self._ring.shared_yardsticks(
                 table,
@@ -532,6 +532,10 @@ class SlewCraneVectorEnv(VectorEnv):
                 )
                 for name, v in m.items():
                     table[name][i] = v
+        for (
+            col
+        ) in table.values():  # a yardstick not reached: inf (never), as the single env's (metrics.to_info)
+            np.copyto(col, np.inf, where=np.isnan(col))
         mask = np.zeros(self.num_envs, dtype=bool)
         mask[idx] = True
         info["yardsticks"] = {**table, **{"_" + name: mask.copy() for name in table}}

@@ -236,8 +236,9 @@ def test_truncation_and_yardsticks_at_the_end():
     assert set(expected) == set(metrics.METRIC_UNITS)
 
 
-def test_info_yardsticks_are_numeric_nan_where_not_reached():
-    """No ``None`` in info (tianshou's buffer and torchrl's batched envs stack infos): NaN instead."""
+def test_info_yardsticks_are_numeric_inf_where_not_reached():
+    """No ``None`` and no NaN in info (tianshou's buffer and torchrl's batched envs stack infos;
+    tianshou's NaN guard refuses NaN): a yardstick not reached is inf (never)."""
     env = gym.make("SlewCrane-v0")
     env.reset(seed=0)
     info = {}
@@ -245,7 +246,8 @@ def test_info_yardsticks_are_numeric_nan_where_not_reached():
         *_, info = env.step(np.array([HOLD], np.float32))
     y = info["yardsticks"]
     assert all(type(v) is float for v in y.values()), y
-    assert math.isnan(y["t95"]) and math.isnan(y["time_to_usable"]) and np.isfinite(y["energy"])
+    assert y["t95"] == math.inf and y["time_to_usable"] == math.inf and np.isfinite(y["energy"])
+    assert all(hasattr(v, "dtype") for k, v in info.items() if k != "yardsticks")  # (torchrl's reader)
     assert env.unwrapped.yardsticks()["t95"] is None  # the JSON-ready dict of reports keeps None
 
 
@@ -488,8 +490,8 @@ def test_reward_ranks_starts_like_the_yardsticks():
         episode(chatter),
     )
     assert y_fast["time_to_usable"] < y_slow["time_to_usable"] <= 8.0  # the yardsticks' ranking
-    assert math.isnan(y_direct["time_to_usable"]) and y_direct["residual_d_p"] > 0.5
-    assert math.isnan(y_hold["t95"])
+    assert y_direct["time_to_usable"] == math.inf and y_direct["residual_d_p"] > 0.5
+    assert y_hold["t95"] == math.inf  # (info: never reached is inf)
     assert R_fast > R_slow > R_direct > R_hold > R_chatter
     assert R_slow - R_direct > 50  # clearly better (per-step rewards are in [0, 1])
 

@@ -24,6 +24,10 @@ import numpy as np
 class ScalarOps:
     """Python floats (one env)."""
 
+    #: An info value: a numpy scalar (a float that has a ``dtype``: torchrl's info reader needs one).
+    number = staticmethod(np.float64)
+    flag = staticmethod(np.bool_)
+
     abs = staticmethod(abs)
     log1p = staticmethod(math.log1p)
     tanh = staticmethod(math.tanh)
@@ -69,8 +73,15 @@ class ScalarOps:
         return np.array(v, dtype=np.float32)
 
 
+def _same(x: Any) -> Any:
+    return x
+
+
 class RowsOps:
     """Rows of ``N`` values (``N`` envs)."""
+
+    number = staticmethod(_same)  # (the rows are arrays already)
+    flag = staticmethod(_same)
 
     abs = staticmethod(np.absolute)
     log1p = staticmethod(np.log1p)

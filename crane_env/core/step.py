@@ -44,18 +44,20 @@ def step_info(
 ) -> dict[str, Any]:
     """The step's physical quantities (keys :data:`INFO_KEYS`) from its outputs ``y``: ``d_g``,
     ``d_p`` [m], ``M``, ``Mc`` [N m], ``crane_speed`` [rad/s] (``w (f + speed error)``), ``time`` [s]
-    and the termination flags."""
+    and the termination flags. One env's are numpy scalars (``np.float64``, ``np.bool_``: values
+    with a ``dtype``, as torchrl's info reader needs), ``N`` envs' arrays."""
     d_g, d_p = xp.scaled(y, O_ZG, O_ZP + 1, OFFSET_TOL)
     M, Mc = xp.scaled(y, O_M, O_MC + 1, m_max)
+    num, flag = xp.number, xp.flag
     return {
-        "d_g": d_g,
-        "d_p": d_p,
-        "M": M,
-        "Mc": Mc,
-        "crane_speed": (y[O_SPEED] + final_speed) * w,
-        "time": t,
-        "sway_limit": sway,
-        "non_finite": non_finite,
+        "d_g": num(d_g),
+        "d_p": num(d_p),
+        "M": num(M),
+        "Mc": num(Mc),
+        "crane_speed": num((y[O_SPEED] + final_speed) * w),
+        "time": num(t),
+        "sway_limit": flag(sway),
+        "non_finite": flag(non_finite),
     }
 
 
