@@ -122,6 +122,19 @@ class CraneParams:
                 f"CraneParams.M0 ({self.M0}) must be below M_max ({self.M_max}): "
                 "the drive cannot hold the load"
             )
+        try:  # eq. 16's coefficients: finite (a length of 1e200 m overflows rho^2)
+            derived = {
+                "k1": self.k1,
+                "k2": self.k2,
+                "J_total": self.J0 + self.J + (self.m1 + self.m) * self.rho**2,
+            }
+        except OverflowError:
+            derived = {"rho**2": math.inf}
+        bad = [name for name, v in derived.items() if not math.isfinite(v)]
+        if bad:
+            raise ValueError(
+                f"CraneParams give no finite model: {', '.join(bad)} overflow (rho={self.rho!r})"
+            )
 
     # ------------------------------------------------------------------ derived
     def replace(self, **changes: float) -> CraneParams:

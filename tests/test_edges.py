@@ -266,7 +266,7 @@ def test_horizon_too_long_for_memory_is_refused(capsys):
 @pytest.mark.parametrize(
     "argv, msg",
     [
-        (["--param", "rho=1e200"], "--param rho=1e+200: no usable plant model (OverflowError"),
+        (["--param", "rho=1e200"], "--param rho=1e+200: no usable plant model (ValueError: CraneParams give"),
         (["--param", "m=3000", "--param", "rho=1e200"], "--param rho=1e+200: no usable plant model"),
         (["--model", "x.zip", "--no-model"], "--model and --no-model contradict each other"),
         (["--raw-obs", "--no-model"], "--raw-obs only applies with --model"),

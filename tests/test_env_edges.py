@@ -46,3 +46,9 @@ def test_a_target_angle_as_a_string_is_refused():
         gym.make("SlewCraneMove-v0", target_angle="90")
     with pytest.raises(ValueError, match="must be a number of degrees"):
         gym.make("SlewCraneMove-v0").reset(options={"target_angle": "90"})
+
+
+@pytest.mark.parametrize(("field", "value"), [("rho", 1e200), ("m", 1e306)])
+def test_parameters_whose_model_overflows_are_refused_by_name(field, value):
+    with pytest.raises(ValueError, match=r"CraneParams give no finite model: .* overflow"):
+        P.replace(**{field: value})

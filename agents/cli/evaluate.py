@@ -279,11 +279,11 @@ def make_plant(items: list[str]):
     from crane_env import DEFAULT_PARAMS, SlewCraneEnv
 
     overrides = parse_params(items)
-    plant = DEFAULT_PARAMS.replace(**overrides)
     if not overrides:
-        return plant
+        return DEFAULT_PARAMS
     errors = (OverflowError, ZeroDivisionError, FloatingPointError, ValueError)
     try:
+        plant = DEFAULT_PARAMS.replace(**overrides)
         SlewCraneEnv(params=plant).close()
     except errors as exc:
         culprits = []
