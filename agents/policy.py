@@ -1,4 +1,5 @@
-"""Trained SB3 policies as controllers: :func:`load_policy` and :class:`SB3Policy`.
+"""Trained SB3 policies as controllers: :func:`load_policy` and :class:`SB3Policy`; as SB3's own
+objects: :func:`load_sb3` (``PPO`` and ``VecNormalize`` over :func:`make_sb3_env`'s env).
 
 A model ``X.zip`` saved by ``train.py`` has its VecNormalize statistics at
 ``X_vecnormalize.pkl`` beside it (else ``vecnormalize.pkl`` in the same folder). Its algorithm
@@ -308,3 +309,94 @@ def load_policy(
         return SB3Policy(model, vn, name=name, residual=residual)
     except ValueError as exc:
         raise ValueError(f"{stats}: {exc}") from None
+
+
+# ----------------------------------------------------------------------------- SB3's own API
+def model_path(model: str | Path) -> Path:
+    """The zip of ``model``: an env id with a shipped model (``SlewCraneStop-v0``) is its
+    ``agents/models/ppo_<id>.zip``; else the path itself (``.zip`` added when only that exists).
+
+    Raises:
+        ValueError: naming it, if it is neither a shipped model's env id nor a model file.
+    """
+    shipped = shipped_model(f"ppo_{model}") if isinstance(model, str) and "/" not in model else None
+    if shipped is not None:
+        return shipped
+    path = Path(model)
+    if path.suffix != ".zip" and path.with_suffix(".zip").is_file():
+        path = path.with_suffix(".zip")
+    if not path.is_file():
+        raise ValueError(f"{model}: neither the env id of a shipped model nor a model file")
+    return path
+
+
+def make_sb3_env(model: str | Path, env_id: str | None = None, **env_kwargs):
+    """The single Gymnasium env model ``model`` (a path, or a shipped model's env id) acts in through
+    SB3's own API: ``gymnasium.make`` of the env on its card (or ``env_id``) with the card's
+    ``env_kwargs`` (the sensors, the reward) updated with ``env_kwargs``, wrapped in
+    :class:`agents.residual.ResidualEnv` with the card's base for a residual policy (observations
+    with the base's action appended; the network's action added to the base's).
+
+    Raises:
+        ValueError: if neither the card nor ``env_id`` names the env.
+    """
+    import gymnasium as gym
+
+    import crane_env  # noqa: F401  (registers the envs)
+    from agents.residual import ResidualEnv
+
+    path = model_path(model)
+    found = _training_config(path)
+    hp, card_env = found if found is not None else ({}, None)
+    card_env = card_env or (trained_env(path) or (None,))[0]
+    env_id = env_id or card_env
+    if env_id is None:
+        raise ValueError(f"{path}: no card names the env it was trained on; pass env_id")
+    env = gym.make(env_id, **{**(hp.get("env_kwargs") or {}), **env_kwargs})
+    base = residual_of(path)
+    return env if base is None else ResidualEnv(env, base)
+
+
+def load_sb3(
+    model: str | Path = "SlewCrane-v0",
+    env_id: str | None = None,
+    n_envs: int = 1,
+    device: str = "cpu",
+    **env_kwargs,
+):
+    """Any shipped (or ``train.py``) model as SB3's own objects: ``(model, venv)``.
+
+    ``venv`` is ``DummyVecEnv`` of ``n_envs`` :func:`make_sb3_env` envs under ``VecNormalize.load``
+    of the model's statistics (``training`` and ``norm_reward`` off), under ``VecFrameStack`` when
+    its card's ``frame_stack`` says so (as ``train.py`` stacked the normalised observations);
+    ``model`` is the algorithm's ``load`` onto ``venv`` (SB3 checks the spaces). Then
+    ``model.predict(obs, deterministic=True)`` on ``venv``'s observations and ``venv.step`` drive the
+    env as :func:`load_policy`'s controller does.
+
+    Args:
+        model: a shipped model's env id (``agents/models/ppo_<id>.zip``) or a model zip.
+        env_id, env_kwargs: the env (default: the card's) and arguments over the card's
+            (e.g. ``randomize=False``: the nominal plant).
+
+    Raises:
+        ValueError: as :func:`load_policy` for a missing model or statistics.
+    """
+    from stable_baselines3.common.vec_env import DummyVecEnv, VecFrameStack, VecNormalize
+
+    from agents.rl.config import frame_stack_of
+
+    path = model_path(model)
+    venv = DummyVecEnv([lambda: make_sb3_env(path, env_id, **env_kwargs) for _ in range(int(n_envs))])
+    stats = stats_path(path)
+    if stats is not None:
+        venv = VecNormalize.load(str(stats), venv)
+        venv.training = False
+        venv.norm_reward = False
+    elif trained_normalized(path) is not False:
+        raise ValueError(f"{path}: no VecNormalize statistics ({path.stem}{VECNORM_SUFFIX}) beside it")
+    found = _training_config(path)
+    n_stack = frame_stack_of(found[0]) if found is not None else 1
+    if n_stack > 1:
+        venv = VecFrameStack(venv, n_stack)
+    loaded, _ = load_model(path, env=venv, device=device)
+    return loaded, venv

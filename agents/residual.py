@@ -24,7 +24,9 @@ alone (:class:`agents.policy.SB3Policy`):
 
 One :class:`ResidualBase` serves the training env (:class:`ResidualVecEnv`, under VecNormalize
 and the frame stack) and the trained policy (:class:`agents.policy.SB3Policy`): the same designs,
-the same observation, the same composition.
+the same observation, the same composition. :class:`ResidualEnv` is the same for one Gymnasium env:
+the wrapper that SB3's own ``PPO.load`` and ``VecNormalize.load`` take a residual model onto
+(:func:`agents.policy.make_sb3_env`, :func:`agents.policy.load_sb3`).
 
 For a task with a target angle (the move) the design takes the target, too, from the episode's
 first observation: the remaining distance ``rho theta`` at rest (``MoveTask.beta_from_extra``).
@@ -48,7 +50,9 @@ import math
 from collections import OrderedDict
 from typing import Any
 
+import gymnasium as gym
 import numpy as np
+from gymnasium import spaces
 
 from agents.options import check_teacher, mapping_option
 from agents.rl.config import env_kwargs_of, task_of
@@ -331,6 +335,51 @@ class ResidualBase:
         if self.bound == "reflect":
             x = np.where(x > 1.0, 2.0 - x, np.where(x < -1.0, -2.0 - x, x))
         return np.clip(x, -1.0, 1.0).astype(np.float32)
+
+
+class ResidualEnv(gym.Wrapper):
+    """A Gymnasium env driven through a residual policy's base: what the policy was trained on,
+    one env at a time (the single-env twin of :class:`ResidualVecEnv`), so that SB3's own
+    ``PPO.load`` and ``VecNormalize.load`` take a residual model onto ``DummyVecEnv([lambda: env])``.
+
+    Its observations are the env's with the base's action appended (:meth:`ResidualBase.augment`;
+    ``observation_space`` one entry longer, that entry in ``[-1, 1]``); its actions are the network's
+    (``Box(-1, 1, (1,))``), turned into the command the env executes, ``base + scale * action`` kept
+    within the drive's limit as the training did (:meth:`ResidualBase.compose`, the ``bound`` of the
+    model's ``residual`` hyperparameter). Each step's ``info`` carries ``base_action`` and
+    ``command`` (the executed action, ``(1,)``). The base is designed anew at every reset from the
+    episode's first observation. The wrapper of a shipped or trained model, with its base from the
+    model's card: :func:`agents.policy.make_sb3_env`.
+
+    Args:
+        env: a single env of the base's task (``gymnasium.make(base.env_id, ...)``).
+        base: the residual policy's base (:func:`agents.policy.residual_of` reads it off a card).
+    """
+
+    def __init__(self, env: gym.Env, base: ResidualBase):
+        super().__init__(env)
+        space = env.observation_space
+        n = int(base.n_extra)
+        low = np.concatenate([space.low, -np.ones(n)]).astype(np.float32)
+        high = np.concatenate([space.high, np.ones(n)]).astype(np.float32)
+        self.observation_space = spaces.Box(low, high, dtype=np.float32)
+        self.action_space = spaces.Box(-1.0, 1.0, (1,), dtype=np.float32)
+        self.base = base
+        self._base_action = np.zeros(1, dtype=np.float32)
+
+    def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None):
+        obs, info = self.env.reset(seed=seed, options=options)
+        self._base_action = self.base.actions(np.asarray(obs)[None], np.ones(1, dtype=bool))
+        return self.base.augment(obs, self._base_action[0]), info
+
+    def step(self, action):
+        base_action = self._base_action
+        command = self.base.compose(base_action, np.reshape(np.asarray(action, dtype=np.float32), (1,)))
+        self.base.executed(command)
+        obs, reward, terminated, truncated, info = self.env.step(command)
+        info = {**info, "base_action": base_action.copy(), "command": command}
+        self._base_action = self.base.actions(np.asarray(obs)[None], np.zeros(1, dtype=bool))
+        return self.base.augment(obs, self._base_action[0]), reward, terminated, truncated, info
 
 
 def _vec_env_wrapper():
