@@ -167,7 +167,7 @@ class ResidualBase:
             }
         )
         kwargs = env_kwargs_of(env_id, env_kwargs)
-        self.env_id = env_id
+        self.env_id, self.env_kwargs = env_id, dict(env_kwargs or {})
         self.task = task_of(env_id, kwargs)
         self.base, self.base_kwargs, self.scale, self.warmup = (
             cfg["base"],
@@ -337,7 +337,7 @@ class ResidualBase:
         return np.clip(x, -1.0, 1.0).astype(np.float32)
 
 
-class ResidualEnv(gym.Wrapper):
+class ResidualEnv(gym.Wrapper, gym.utils.RecordConstructorArgs):
     """A Gymnasium env driven through a residual policy's base: what the policy was trained on,
     one env at a time (the single-env twin of :class:`ResidualVecEnv`), so that SB3's own
     ``PPO.load`` and ``VecNormalize.load`` take a residual model onto ``DummyVecEnv([lambda: env])``.
@@ -353,10 +353,18 @@ class ResidualEnv(gym.Wrapper):
 
     Args:
         env: a single env of the base's task (``gymnasium.make(base.env_id, ...)``).
-        base: the residual policy's base (:func:`agents.policy.residual_of` reads it off a card).
+        base: the residual policy's base (:func:`agents.policy.residual_of` reads it off a card),
+            or the arguments of one (a mapping: ``env_id``, ``env_kwargs`` and the ``residual``
+            hyperparameter's keys; what the env's ``spec`` records, so that ``env.spec.make()``
+            builds a twin with a base of its own).
     """
 
-    def __init__(self, env: gym.Env, base: ResidualBase):
+    def __init__(self, env: gym.Env, base: ResidualBase | dict[str, Any]):
+        if not isinstance(base, ResidualBase):
+            base = ResidualBase(**base)
+        gym.utils.RecordConstructorArgs.__init__(
+            self, base={"env_id": base.env_id, "env_kwargs": base.env_kwargs, **base.config()}
+        )
         super().__init__(env)
         space = env.observation_space
         n = int(base.n_extra)

@@ -87,3 +87,17 @@ def test_shipped_model_loads_with_sb3_and_acts_as_load_policy(path):
     if residual:
         with pytest.raises((ValueError, AssertionError)):
             VecNormalize.load(str(stats_path(path)), DummyVecEnv([lambda: gym.make(env_id)]))
+
+
+@pytest.mark.filterwarnings("ignore:.*is different from the unwrapped version:UserWarning")
+def test_residual_env_passes_gymnasiums_checker_and_its_spec_makes_a_twin():
+    from gymnasium.utils.env_checker import check_env
+
+    env = make_sb3_env("SlewCraneStop-v0")
+    check_env(env, skip_render_check=True)  # (spaces, seeded reset and step determinism, close)
+    twin = env.spec.make()
+    assert isinstance(twin, ResidualEnv) and twin.base is not env.base
+    assert twin.base.config() == env.base.config() and twin.base.env_id == env.base.env_id
+    a, _ = twin.reset(seed=3)
+    b, _ = env.reset(seed=3)
+    np.testing.assert_array_equal(a, b)
