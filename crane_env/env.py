@@ -205,8 +205,11 @@ class SlewCraneEnv(gym.Env[np.ndarray, np.ndarray]):
       :class:`~crane_env.params.CraneParams` of each state (``K`` of them: an episode that starts
       from a state runs its plant; per-plant demonstrations on a randomised env). For training from
       states a good start passes through (:mod:`agents.demo_starts`); evaluation starts from rest.
-    * ``task``: the task (:mod:`crane_env.tasks`; the start-up here; :class:`SlewCraneStopEnv` and
-      :class:`SlewCraneMoveEnv` are this env with the stop and the move).
+    * ``task``: the task, a name of :data:`crane_env.tasks.TASKS` (``"start"``, the default here;
+      ``"stop"``, ``"move"``: every registered id is this env with its task's name) or a
+      :class:`~crane_env.tasks.base.Task`; the task's own arguments are further keyword arguments
+      (the move's ``target_angle``, ``target_angle_range``, ``overspeed_trip``; unknown ones raise
+      ``ValueError`` naming them).
     * ``sensors``: ``"ideal"`` (default), ``"realistic"``, or a dict of
       :class:`~crane_env.sensors.SensorConfig` fields; ``informed``: append the measured plant
       (see *Sensors and the informed observation*).
