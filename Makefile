@@ -10,11 +10,15 @@ ARGS   ?=
 .PHONY: install lint test train evaluate paper bench figures clean
 
 $(STAMP): requirements.lock pyproject.toml
-	test -x $(PY) || $(PYTHON) -m venv $(VENV)
+	@test -x $(PY) || { echo "creating $(VENV) with $(PYTHON)..."; $(PYTHON) -m venv $(VENV); }
+	@echo "upgrading pip in $(VENV)..."
 	$(PY) -m pip install --quiet --upgrade pip
+	@echo "installing requirements.lock into $(VENV) (about 1-2 min on a fresh machine)..."
 	$(PY) -m pip install --quiet -r requirements.lock
+	@echo "installing the project into $(VENV) (editable)..."
 	$(PY) -m pip install --quiet --no-deps --no-build-isolation -e .
 	touch $(STAMP)
+	@echo "set-up done: $(VENV) is ready"
 
 install: $(STAMP)
 
