@@ -2,7 +2,10 @@
 configuration (:func:`resumed_config`).
 
 * A lock file (``.train.lock``, :mod:`filelock`: released by the OS when the process dies) keeps
-  a second ``train.py`` out of a folder a run is writing.
+  a second ``train.py`` out of a folder a run is writing. A run that ends (finished, interrupted
+  by Ctrl-C after its checkpoint, or failed) removes it, still holding the lock (filelock never
+  counts the lock of an unlinked file as held); a killed run's file is left, but holds no lock
+  (the OS released it), so it never blocks the next run or ``--resume``.
 * A new run refuses a folder that already holds a run (its ``config.yml``), so that it never
   reports another run's best model; ``overwrite=True`` clears that run's files first.
 * ``--resume RUN_DIR`` takes the algorithm, env, flags and hyperparameters from the run's
@@ -12,6 +15,7 @@ configuration (:func:`resumed_config`).
 from __future__ import annotations
 
 import contextlib
+import os
 import shutil
 from collections.abc import Iterator
 from pathlib import Path
@@ -104,14 +108,36 @@ def clear_run(run_dir: Path) -> None:
         shutil.rmtree(run_dir / name, ignore_errors=True)
 
 
+def held_run_message(run_dir: Path, default_folder: bool = False) -> str:
+    """Why a new run is refused ``run_dir`` (it holds a run) and the ways to run again; ``--seed N``
+    is among them when ``run_dir`` is the default folder (``--out`` not given)."""
+    ways = ["--out DIR for a new folder"]
+    if default_folder:
+        ways.append("--seed N for another seed's folder")
+    ways += [
+        f"--resume {run_dir} to continue it (with a larger -n if it finished)",
+        "or --overwrite to replace it",
+    ]
+    message = f"{run_dir} already holds a run ({CONFIG_NAME}): pass {', '.join(ways)}"
+    if os.environ.get("MAKELEVEL"):  # (run by make: the flags go into ARGS)
+        message += ' (with make: make train ARGS="--out DIR")'
+    return message
+
+
 @contextlib.contextmanager
 def own_run_dir(
-    run_dir: Path, resume: bool = False, overwrite: bool = False, resumed_from: Path | None = None
+    run_dir: Path,
+    resume: bool = False,
+    overwrite: bool = False,
+    resumed_from: Path | None = None,
+    default_folder: bool = False,
 ) -> Iterator[Path]:
     """Hold ``run_dir`` for one run (create it, lock it); refuse it if another run holds it, or,
-    for a new run, if it holds a finished one (unless ``overwrite``: then its files are removed).
+    for a new run, if it holds a finished one (unless ``overwrite``: then its files are removed;
+    the message, :func:`held_run_message`, names ``--seed`` when ``default_folder``).
     A run resumed from another folder's checkpoint (``resumed_from``, its ``--resume``) is refused
     a ``run_dir`` that holds a run of its own (it would replace that run's model and config.yml).
+    When the run ends, however it ends, the lock file is removed (before the lock is released).
 
     Raises:
         ValueError: saying why the folder cannot be used and what to do.
@@ -139,11 +165,12 @@ def own_run_dir(
                 )
         if not resume and (run_dir / CONFIG_NAME).exists():
             if not overwrite:
-                raise ValueError(
-                    f"{run_dir} already holds a run ({CONFIG_NAME}); continue it with "
-                    f"--resume {run_dir}, choose another --out, or pass --overwrite to replace it"
-                )
+                raise ValueError(held_run_message(run_dir, default_folder))
             clear_run(run_dir)
         yield run_dir
     finally:
+        # unlinked while held: a run that opened the file in the meantime and then gets its lock
+        # holds an unlinked file, which filelock never counts as held (st_nlink 0): no two owners
+        with contextlib.suppress(OSError):  # (Windows: filelock removes it on release)
+            (run_dir / LOCK_NAME).unlink()
         lock.release()

@@ -245,6 +245,7 @@ def test_ctrl_c_saves_a_checkpoint_and_exits_cleanly(tmp_path):
     _, err = proc.communicate(timeout=120)
     assert proc.returncode == 130, err
     assert "Traceback" not in err and "resume with" in err
+    assert not (out / ".train.lock").exists()  # (removed once the checkpoint is saved)
     ckpts = list((out / "checkpoints").glob("ckpt_*.zip"))
     assert len(ckpts) == 1 and (out / "checkpoints" / (ckpts[0].stem + "_vecnormalize.pkl")).is_file()
     steps = int(ckpts[0].stem.split("_")[1])

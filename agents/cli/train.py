@@ -29,6 +29,10 @@ RESUME_FLAGS = (
     "verbose",
 )
 
+#: Plain progress lines when the output is not a terminal: every 10 % of the steps, at least this
+#: many seconds apart (agents.rl.callbacks.progress_line).
+PROGRESS_LOG_INTERVAL = 30.0
+
 
 def build_parser() -> argparse.ArgumentParser:
     from agents.cli import horizon, integer, positive_int, seed
@@ -103,7 +107,8 @@ def build_parser() -> argparse.ArgumentParser:
         "--progress-bar",
         action=argparse.BooleanOptionalAction,
         default=None,
-        help="show a progress bar (default: on in a terminal)",
+        help="show a progress bar (default: on in a terminal; elsewhere, without it, a plain "
+        "progress line every 10%% of the steps, at least 30 s apart)",
     )
     ap.add_argument("--tensorboard", type=Path, default=None, help="TensorBoard log folder")
     ap.add_argument(
@@ -183,9 +188,12 @@ def _main(args: argparse.Namespace) -> int:
     from agents.runs import resumed_config
 
     progress = sys.stdout.isatty() if args.progress_bar is None else args.progress_bar
+    # not a terminal (make train > train.log) and no bar: plain progress lines instead
+    log_every = PROGRESS_LOG_INTERVAL if not progress and not sys.stdout.isatty() else None
     if args.resume is not None:
         changes = {
             "progress_bar": progress,
+            "progress_log": log_every,
             "final_evaluation": not args.no_final_eval,
             "verbose": args.verbose,
             "device": args.device,
@@ -211,6 +219,7 @@ def _main(args: argparse.Namespace) -> int:
             out=args.out,
             device=args.device,
             progress_bar=progress,
+            progress_log=log_every,
             tensorboard=args.tensorboard,
             hyperparams=parse_overrides(args.hyperparams),
             torch_threads=args.torch_threads,

@@ -10,7 +10,7 @@
                                     (``ckpt_<N>_vecnormalize.pkl``, ``ckpt_<N>_replay_buffer.pkl``)
 ``evaluations.npz``                 EvalCallback's log, plus ``eval_yardsticks.csv``
 ``metrics.json``, ``metrics.md``    the final evaluation against the baselines, and plots
-``.train.lock``                     held while a run writes the folder (:mod:`agents.runs`)
+``.train.lock``                     only while a run writes the folder (:mod:`agents.runs`)
 ==================================  ==========================================================
 
 The package, from the bottom up (each module imports only those above it in this list):

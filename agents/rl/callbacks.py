@@ -1,13 +1,17 @@
 """The callbacks of a run: periodic checkpoints, and the evaluation that keeps the best model by
-the yardsticks (spec §4) rather than by the reward; the best-model order itself.
+the yardsticks (spec §4) rather than by the reward; the best-model order itself; the plain
+progress lines of a run whose output is not a terminal (:func:`_progress_log`, :func:`progress_line`).
 
-The SB3 classes are made by :func:`_callbacks` (SB3 is imported only when a run is built).
+The SB3 classes are made by :func:`_callbacks` and :func:`_progress_log` (SB3 is imported only
+when a run is built).
 """
 
 from __future__ import annotations
 
 import csv
 import math
+import sys
+import time
 from pathlib import Path
 from typing import Any
 
@@ -91,6 +95,7 @@ def _callbacks():
             self.residual = residual  # (a residual policy's base: agents.residual.ResidualBase)
             self.best_score: tuple = (-math.inf,)
             self.best_summary: dict[str, Any] = {}
+            self.last_summary: dict[str, Any] = {}  # (the latest evaluation's: the progress lines')
             self._csv = run_dir / "eval_yardsticks.csv"
             self.references: list[tuple[dict[str, Any], float]] = []
             if resumed:
@@ -152,6 +157,7 @@ def _callbacks():
                 for k, v in summary.items():
                     self.logger.record(f"eval/{k}", v)
                 self._append_csv(summary)
+                self.last_summary = summary
                 if score > self.best_score:
                     self.best_score, self.best_summary = score, summary
                     save_model(self.model, self.run_dir / "best_model")
@@ -204,6 +210,86 @@ def _callbacks():
                 w.writerow(row)
 
     return CheckpointSaver, YardstickEvalCallback
+
+
+#: The plain progress lines: one every this fraction of the run's steps, at least ``min_interval`` s apart.
+PROGRESS_FRACTION = 0.1
+
+
+def _progress_log():
+    from stable_baselines3.common.callbacks import BaseCallback
+
+    class ProgressLog(BaseCallback):
+        """Plain progress lines (:func:`progress_line`) for a run whose output is not a terminal
+        (``make train > train.log``), where the progress bar is off: one when training starts, one
+        every :data:`PROGRESS_FRACTION` of the steps but at least ``min_interval`` s after the last
+        (whichever comes later), and one when it ends. ``evaluation`` (the yardstick callback) gives
+        the last evaluation's headline. Flushed, so that a log shows them as they come."""
+
+        def __init__(self, total: int, min_interval: float = 30.0, evaluation=None, stream=None):
+            super().__init__()
+            self.total, self.min_interval, self.evaluation = int(total), float(min_interval), evaluation
+            self.stream = stream
+            self._step = max(1, int(self.total * PROGRESS_FRACTION))
+            self._start_steps, self._t0, self._next, self._last_t = 0, 0.0, 0, 0.0
+
+        def _print(self, line: str) -> None:
+            print(line, file=self.stream or sys.stdout, flush=True)
+
+        def _on_training_start(self) -> None:
+            self._start_steps, self._t0 = self.num_timesteps, time.monotonic()
+            self._last_t, self._next = self._t0, self.num_timesteps + self._step
+            self._print(
+                f"progress: {self.num_timesteps}/{self.total} steps; a line every "
+                f"{PROGRESS_FRACTION:.0%} of them (at least {self.min_interval:g} s apart)"
+            )
+
+        def _line(self) -> str:
+            summary = getattr(self.evaluation, "last_summary", None) or None
+            elapsed = time.monotonic() - self._t0
+            return progress_line(
+                self.num_timesteps, self.total, self.num_timesteps - self._start_steps, elapsed, summary
+            )
+
+        def _on_step(self) -> bool:
+            if self.num_timesteps >= self._next:
+                now = time.monotonic()
+                if now - self._last_t >= self.min_interval:
+                    self._last_t = now
+                    self._next = self.num_timesteps + self._step
+                    self._print(self._line())
+            return True
+
+        def _on_training_end(self) -> None:
+            self._print(self._line())
+
+    return ProgressLog
+
+
+def _clock(seconds: float) -> str:
+    """``h:mm:ss`` of a duration."""
+    s = max(0, round(seconds))
+    return f"{s // 3600}:{s // 60 % 60:02d}:{s % 60:02d}"
+
+
+def progress_line(done: int, total: int, steps: int, elapsed: float, summary: dict[str, Any] | None) -> str:
+    """One plain progress line: ``done``/``total`` env steps, the env steps/s of this session's ``steps``
+    over ``elapsed`` s (evaluations included), the elapsed and estimated remaining time, and the
+    headline of the last evaluation (``summary``, :class:`YardstickEvalCallback`'s), if any."""
+    rate = steps / elapsed if elapsed > 0 else 0.0
+    left = max(0, total - done)
+    eta = _clock(left / rate) if rate > 0 else "?"
+    line = (
+        f"progress: {done}/{total} steps ({min(done / max(total, 1), 1.0):.0%}), {rate:.0f} steps/s, "
+        f"elapsed {_clock(elapsed)}, remaining ~{eta}"
+    )
+    if summary:
+        line += (
+            f"; last eval at {int(summary['timesteps'])}: usable {summary['usable_fraction']:.0%}, "
+            f"on target {summary['within_target']:.0%}, time to usable {summary['time_to_usable']:.1f} s, "
+            f"reward {summary['mean_reward']:.1f}"
+        )
+    return line
 
 
 def on_target_case(yardsticks: dict[str, Any], target: float, task, omega: float) -> bool:

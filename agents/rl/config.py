@@ -156,6 +156,9 @@ class TrainConfig:
     resume: Path | None = None
     device: str = "cpu"
     progress_bar: bool = False
+    # plain progress lines (every 10 % of the steps, at least this many s apart; agents.rl.callbacks'
+    # progress_line), for an output that is not a terminal; None: none
+    progress_log: float | None = None
     tensorboard: Path | None = None
     hyperparams: dict[str, Any] = field(default_factory=dict)
     torch_threads: int = 1

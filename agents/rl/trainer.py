@@ -24,7 +24,7 @@ from agents.residual import (
     zero_action_head,
 )
 from agents.rl.algos import algorithms
-from agents.rl.callbacks import _callbacks
+from agents.rl.callbacks import _callbacks, _progress_log
 from agents.rl.config import (
     EVAL_NOISE_SEED,
     SPECIAL_KEYS,
@@ -173,6 +173,8 @@ def build(cfg: TrainConfig, trial=None):
     ]
     if residual is not None and residual["warmup"]:
         callbacks.append(critic_warmup(residual["warmup"]))
+    if cfg.progress_log is not None and trial is None:  # (after the evaluation: its latest headline)
+        callbacks.append(_progress_log()(n_timesteps, cfg.progress_log, evaluation=callbacks[1]))
     resolved = {
         "algo": cfg.algo,
         "env_id": cfg.env_id,
@@ -213,7 +215,11 @@ def train(cfg: TrainConfig, trial=None) -> dict[str, Any]:
     writable_dir(run_dir, "--out")
     try:
         with own_run_dir(
-            run_dir, resume=cfg.resume is not None, overwrite=cfg.overwrite, resumed_from=cfg.resume
+            run_dir,
+            resume=cfg.resume is not None,
+            overwrite=cfg.overwrite,
+            resumed_from=cfg.resume,
+            default_folder=not cfg.out and not cfg.resume,
         ):
             return _train_in(cfg, trial)
     except BaseException:
