@@ -3,10 +3,12 @@
 ``agents/hyperparams/<algo>.yml`` is in the Zoo's layout but holds keys only ``train.py`` knows
 and writes ``activation_fn: tanh``; :func:`zoo_hyperparams` turns it into what
 ``python -m rl_zoo3.train`` reads, and ``python -m agents.zoo`` rewrites the shipped files
-``agents/hyperparams/zoo/<algo>.yml`` (a test checks they are up to date)::
+``agents/hyperparams/zoo/<algo>.yml`` (a test checks they are up to date). They are package data:
+``python -m agents.zoo path <algo>`` prints the installed file's absolute path, so the Zoo runs
+from any folder::
 
     python -m rl_zoo3.train --algo ppo --env SlewCrane-v0 --gym-packages crane_env \\
-        -conf agents/hyperparams/zoo/ppo.yml
+        -conf "$(python -m agents.zoo path ppo)"
 """
 
 from __future__ import annotations
@@ -84,7 +86,8 @@ def zoo_yaml(algo: str) -> str:
         f"# RL Baselines3 Zoo hyperparameters for {algo}, generated from agents/hyperparams/{algo}.yml by\n"
         "# `python -m agents.zoo` (do not edit; a test checks it is up to date). Use:\n"
         f"#   python -m rl_zoo3.train --algo {algo} --env SlewCrane-v0 --gym-packages crane_env -conf "
-        f"agents/hyperparams/zoo/{algo}.yml\n"
+        f'"$(python -m agents.zoo path {algo})"\n'
+        "# (`python -m agents.zoo path ALGO` prints this file's installed path: it runs from any folder)\n"
         "# Dropped (train.py only), and so lost under the Zoo:\n"
         f"{lost}\n"
         "# The Zoo also selects its best model by the evaluation reward, not by train.py's yardsticks.\n"
@@ -108,15 +111,44 @@ def write_zoo_configs(out_dir: Path = ZOO_DIR, algos: list[str] | None = None) -
     return paths
 
 
+def zoo_config_path(algo: str) -> Path:
+    """The absolute path of the shipped ``agents/hyperparams/zoo/<algo>.yml`` (package data, so the
+    installed copy's), what ``-conf`` of ``python -m rl_zoo3.train`` names from any folder.
+
+    Raises:
+        ValueError: for an unknown ``algo`` (or a file missing from the installation).
+    """
+    if algo not in algorithms():
+        raise ValueError(f"unknown algo {algo!r}; choose from {sorted(algorithms())}")
+    path = ZOO_DIR / f"{algo}.yml"
+    if not path.is_file():
+        raise ValueError(f"{path} is missing (regenerate it: python -m agents.zoo)")
+    return path
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(
-        description="Write the RL Zoo configurations agents/hyperparams/zoo/<algo>.yml"
+        prog="python -m agents.zoo",
+        description="Write the RL Zoo configurations agents/hyperparams/zoo/<algo>.yml (no command or "
+        "'write'), or print one's absolute path ('path ALGO': -conf \"$(python -m agents.zoo path ppo)\")",
     )
+    ap.add_argument("command", nargs="?", choices=["write", "path"], default="write")
+    ap.add_argument("algo", nargs="?", help="with 'path': the algorithm whose file to print")
     ap.add_argument(
-        "--out", type=Path, default=ZOO_DIR, help="output folder (default: agents/hyperparams/zoo)"
+        "--out", type=Path, default=None, help="with 'write': output folder (default: agents/hyperparams/zoo)"
     )
     args = ap.parse_args(argv)
-    for path in write_zoo_configs(args.out):
+    if args.command == "path":
+        if args.algo is None or args.out is not None:
+            ap.error("path takes one ALGO and no --out: python -m agents.zoo path ppo")
+        try:
+            print(zoo_config_path(args.algo))
+        except ValueError as e:
+            ap.error(str(e))
+        return 0
+    if args.algo is not None:
+        ap.error(f"write takes no ALGO (got {args.algo!r}); a file's path: python -m agents.zoo path ALGO")
+    for path in write_zoo_configs(args.out or ZOO_DIR):
         print(f"wrote {path}")
     return 0
 

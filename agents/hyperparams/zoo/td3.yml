@@ -1,6 +1,7 @@
 # RL Baselines3 Zoo hyperparameters for td3, generated from agents/hyperparams/td3.yml by
 # `python -m agents.zoo` (do not edit; a test checks it is up to date). Use:
-#   python -m rl_zoo3.train --algo td3 --env SlewCrane-v0 --gym-packages crane_env -conf agents/hyperparams/zoo/td3.yml
+#   python -m rl_zoo3.train --algo td3 --env SlewCrane-v0 --gym-packages crane_env -conf "$(python -m agents.zoo path td3)"
+# (`python -m agents.zoo path ALGO` prints this file's installed path: it runs from any folder)
 # Dropped (train.py only), and so lost under the Zoo:
 #   hold_load_init: the fresh policy's mean action does not start at the torque that holds the load (spec §6)
 #   demo_starts: every training episode starts from rest (none part-way through the LP plan)

@@ -1,6 +1,7 @@
 # RL Baselines3 Zoo hyperparameters for trpo, generated from agents/hyperparams/trpo.yml by
 # `python -m agents.zoo` (do not edit; a test checks it is up to date). Use:
-#   python -m rl_zoo3.train --algo trpo --env SlewCrane-v0 --gym-packages crane_env -conf agents/hyperparams/zoo/trpo.yml
+#   python -m rl_zoo3.train --algo trpo --env SlewCrane-v0 --gym-packages crane_env -conf "$(python -m agents.zoo path trpo)"
+# (`python -m agents.zoo path ALGO` prints this file's installed path: it runs from any folder)
 # Dropped (train.py only), and so lost under the Zoo:
 #   hold_load_init: the fresh policy's mean action does not start at the torque that holds the load (spec §6)
 #   demo_starts: every training episode starts from rest (none part-way through the LP plan)
