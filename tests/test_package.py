@@ -21,7 +21,7 @@ import pytest
 ROOT = Path(__file__).resolve().parents[1]
 #: What a copy of the checkout to build from leaves out (build products and local state).
 _NOT_SOURCE = shutil.ignore_patterns(
-    ".venv", ".git", "runs", "out", "build", "*.egg-info", "__pycache__", ".pytest_cache"
+    ".venv", ".venv-zoo", ".git", "runs", "out", "build", "*.egg-info", "__pycache__", ".pytest_cache"
 )
 
 
@@ -90,6 +90,9 @@ def test_wheel_installs_and_runs_outside_the_checkout(tmp_path):
     out = _run([python, "-c", code], work, env).stdout.split()
     installed = tmp_path / "venv"
     assert all(Path(p).is_relative_to(installed) for p in out), out  # the wheel's files, not the checkout's
+    # the RL Zoo's -conf "$(python -m agents.zoo path ppo)": the wheel's package data, from any folder
+    (conf,) = _run([python, "-m", "agents.zoo", "path", "ppo"], work, env).stdout.split()
+    assert Path(conf).is_relative_to(installed) and Path(conf).name == "ppo.yml" and Path(conf).is_file()
 
     _run(
         [
