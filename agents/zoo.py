@@ -20,7 +20,7 @@ from typing import Any
 
 import yaml
 
-from agents.rl.algos import algorithms
+from agents.rl.algos import TRAINABLE, algorithms
 from agents.rl.config import HYPERPARAMS_DIR
 from agents.rl.model import _activation
 
@@ -115,11 +115,14 @@ def zoo_config_path(algo: str) -> Path:
     """The absolute path of the shipped ``agents/hyperparams/zoo/<algo>.yml`` (package data, so the
     installed copy's), what ``-conf`` of ``python -m rl_zoo3.train`` names from any folder.
 
+    Checked against the algorithms' names (:data:`~agents.rl.algos.TRAINABLE`), without loading their
+    classes: the command's ``$(...)`` stays quick (no torch).
+
     Raises:
         ValueError: for an unknown ``algo`` (or a file missing from the installation).
     """
-    if algo not in algorithms():
-        raise ValueError(f"unknown algo {algo!r}; choose from {sorted(algorithms())}")
+    if algo not in TRAINABLE:
+        raise ValueError(f"unknown algo {algo!r}; choose from {sorted(TRAINABLE)}")
     path = ZOO_DIR / f"{algo}.yml"
     if not path.is_file():
         raise ValueError(f"{path} is missing (regenerate it: python -m agents.zoo)")
