@@ -506,35 +506,20 @@ class SlewCraneVectorEnv(VectorEnv):
         return self._ring.rollout(s, self._P[i], self._maps[i], self.task, self._theta[i], self.config.dt)
 
     def _add_yardsticks(self, info: dict[str, Any], idx: np.ndarray) -> dict[str, Any]:
-        """``info["yardsticks"]``: the task's yardsticks of the finished envs ``idx`` (NaN: undefined)."""
-        table = {name: np.zeros(self.num_envs) for name in metrics.metric_units(self.task)}  # (0: masked out)
+        """``info["yardsticks"]``: the task's yardsticks of the finished envs ``idx`` (one not reached:
+        inf, as the single env's, :func:`~crane_env.metrics.to_info`; the other envs': 0, masked out)."""
+        table = {name: np.zeros(self.num_envs) for name in metrics.metric_units(self.task)}
+        args = (self.task, self._theta, self.config.dt)
         if self._shared:  # one batched computation per episode length
-            self._ring.shared_yardsticks(
-                table,
-                idx,
-                self._steps,
-                self._t,
-                self._P[0],
-                self._maps[0],
-                self.task,
-                self._theta,
-                self.config.dt,
-            )
+            self._ring.shared_yardsticks(table, idx, self._steps, self._t, self._P[0], self._maps[0], *args)
         else:
             for i in idx.tolist():
-                maps = self._maps[i]
-                m = metrics.rollout_metrics(
-                    self.episode_rollout(i),
-                    maps.params,
-                    maps.target_speed,
-                    task=self.task,
-                    theta=self._theta[i],
-                )
+                maps, theta = self._maps[i], self._theta[i]
+                roll = self.episode_rollout(i)
+                m = metrics.rollout_metrics(roll, maps.params, maps.target_speed, task=self.task, theta=theta)
                 for name, v in m.items():
                     table[name][i] = v
-        for (
-            col
-        ) in table.values():  # a yardstick not reached: inf (never), as the single env's (metrics.to_info)
+        for col in table.values():
             np.copyto(col, np.inf, where=np.isnan(col))
         mask = np.zeros(self.num_envs, dtype=bool)
         mask[idx] = True
