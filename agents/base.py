@@ -118,8 +118,8 @@ class Controller:
         """Plant states ``(n, 9)`` from observations ``(n, obs_dim)`` (the env's reconstruction; an
         informed env's plant entries after the task's, :mod:`crane_env.sensors`, are not used: the
         controller is designed for its ``params``)."""
+        from crane_env.core.layout import obs_dim
         from crane_env.env import state_from_observation
-        from crane_env.task import obs_dim
 
         obs = observation[:, : obs_dim(self.task)]
         return np.asarray(

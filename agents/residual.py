@@ -154,7 +154,7 @@ class ResidualBase:
         bound: str = DEFAULTS["bound"],
     ):
         from crane_env import DEFAULT_PARAMS
-        from crane_env.task import obs_dim
+        from crane_env.core.layout import obs_dim
 
         cfg = residual_config(
             {
@@ -205,8 +205,8 @@ class ResidualBase:
         distance over the design plant's ``rho``, 90 degrees for ``None``), cached. A measured plant that
         cannot be read or designed for is replaced by the nominal one (counted in
         :attr:`design_failures`), with the target the same reading gives on it."""
+        from crane_env.core.layout import OBS_DIM
         from crane_env.sensors import PLANT_ENTRIES, plant_from_entries
-        from crane_env.task import OBS_DIM
 
         p = self.nominal
         if self.informed and observation is not None:

@@ -98,10 +98,10 @@ class SlewCraneEnv(gym.Env[np.ndarray, np.ndarray]):
 
     ## Rewards
 
-    In ``[0, 1]`` per step (weights in :class:`~crane_env.task.RewardConfig`). With
+    In ``[0, 1]`` per step (weights in :class:`~crane_env.core.reward.RewardConfig`). With
     ``z_s = (beta'/w - 1)/0.02`` (1 = the speed band's edge), ``e = |beta'/w - 1|``,
     ``z_o = sqrt(E_osc/E_ref)`` the oscillation left in the ropes and the transmission relative
-    to the quasi-static accelerating state (:func:`~crane_env.task.oscillation_coordinates`;
+    to the quasi-static accelerating state (:func:`~crane_env.core.layout.oscillation_coordinates`;
     ``z_o = 1`` is a 5 cm payload swing) and ``L(z) = log(1 + |z|) / log(51)``:
 
         cost  = min(3, 0.5 L(z_s) + 1.0 e + 1.0 L(z_o) + 0.5 z_o/20 + 0.2 |dM|/M_max)
@@ -198,7 +198,7 @@ class SlewCraneEnv(gym.Env[np.ndarray, np.ndarray]):
     * ``render_mode``: ``"rgb_array"`` (top view + bars, headless) or ``"human"`` (a window, where a
       display is).
     * ``record_substeps``: record every RK4 substep for :meth:`rollout` (else every control step).
-    * ``reward_config``: :class:`~crane_env.task.RewardConfig` or a dict of its fields.
+    * ``reward_config``: :class:`~crane_env.core.reward.RewardConfig` or a dict of its fields.
     * ``start_states``: plant states ``(K, 9)`` in the task frame (:attr:`frame_state`: the move's
       angles from its target); each reset starts from one of them (drawn with ``np_random``) with
       probability ``start_fraction`` (1), else from the task's start; ``start_plants``: the
@@ -388,7 +388,7 @@ class SlewCraneEnv(gym.Env[np.ndarray, np.ndarray]):
             self._X[(k - 1) * self._n_rec + 1 : k * self._n_rec] = self._maps.plant.affine.substeps(
                 z[:_N], u
             )[:-1]
-        y = self._G.dot(z)  # (x_next, outputs(x_next)) in one product (crane_env.task.task_maps)
+        y = self._G.dot(z)  # (x_next, outputs(x_next)) in one product (crane_env.core.maps.task_maps)
         z[:_N] = self._X[k * self._n_rec] = y[:_N]
         self._cmd[k - 1] = u
         self._k = k

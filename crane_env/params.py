@@ -133,7 +133,8 @@ class CraneParams:
         bad = [name for name, v in derived.items() if not math.isfinite(v)]
         if bad:
             raise ValueError(
-                f"CraneParams give no finite model: {', '.join(bad)} overflow (rho={self.rho!r})"
+                f"CraneParams give no finite model: {', '.join(bad)} overflow "
+                f"(m={self.m:g}, m1={self.m1:g}, l={self.l:g}, l1={self.l1:g}, rho={self.rho:g})"
             )
 
     # ------------------------------------------------------------------ derived

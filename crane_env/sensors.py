@@ -260,7 +260,7 @@ def plant_from_entries(entries: np.ndarray, design: CraneParams = DEFAULT_PARAMS
 class Sensors:
     """Realistic sensing of ``n`` envs: measured output rows from the true ones (batched).
 
-    The envs' output rows (:func:`crane_env.task.outputs`, rows on the first axis, envs on the
+    The envs' output rows (:func:`crane_env.core.layout.outputs`, rows on the first axis, envs on the
     second) go in; the same layout comes out, with the observation's rows (0-10 and the task's
     extra observation rows ``extra``) replaced by their measurement ``delay`` steps ago. Holds the
     per-env noise scales (:meth:`set_plants`), the rate filters' states and the delay line.

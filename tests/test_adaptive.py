@@ -158,7 +158,7 @@ def test_the_executed_command_replaces_its_own_in_the_fit_and_the_filter():
 
 
 def test_observed_outputs_are_the_outputs_first_rows():
-    from crane_env.task import OBS_DIM, observed_outputs, outputs
+    from crane_env.core.layout import OBS_DIM, observed_outputs, outputs
 
     x = np.random.default_rng(0).normal(size=(5, 9)) * 0.1
     for task in ("start", "stop", "move"):

@@ -29,8 +29,9 @@ from agents.baselines.shapers import (
 from agents.evaluation import evaluate_controller
 from crane_env import DEFAULT_PARAMS, metrics, simulate_commands, torque_drive_plant
 from crane_env import dynamics as dyn
+from crane_env.core.layout import outputs
+from crane_env.core.observation import observation
 from crane_env.env import state_from_observation
-from crane_env.task import observation, outputs
 
 P = DEFAULT_PARAMS
 W = P.omega_star

@@ -16,8 +16,9 @@ from agents.baselines.observer import KalmanObserver, ProcessNoise, measurement_
 from agents.evaluation import evaluate_controller
 from crane_env import DEFAULT_PARAMS
 from crane_env import dynamics as dyn
+from crane_env.core.layout import outputs
+from crane_env.core.observation import observation
 from crane_env.sensors import REALISTIC, make_sensors, rate_noise_gain
-from crane_env.task import observation, outputs
 from crane_env.tasks import make_task
 
 P = DEFAULT_PARAMS

@@ -21,7 +21,7 @@ from hypothesis import strategies as st
 from hypothesis.extra import numpy as hnp
 
 from crane_env import DEFAULT_PARAMS, CraneParams, SlewCraneEnv, SlewCraneVectorEnv
-from crane_env.task import DEFAULT_PARAM_RANGES
+from crane_env.core.episode import DEFAULT_PARAM_RANGES
 
 FAST = settings(max_examples=25, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 FIELDS = [f.name for f in dataclasses.fields(CraneParams)]
@@ -104,7 +104,8 @@ def test_param_ranges_are_refused_up_front_or_every_draw_is_valid(name, lo, widt
         env = SlewCraneEnv(randomize=True, param_ranges=ranges)
     except ValueError as exc:
         assert "param_ranges" in str(exc) or "n_substeps" in str(exc) or "no finite model" in str(exc)
-        assert ranges[name][0] <= 0 or "param_ranges" not in str(exc)
+        # ("param_ranges" only for a non-positive low, or a corner whose model is not finite)
+        assert ranges[name][0] <= 0 or "param_ranges" not in str(exc) or "no finite model" in str(exc)
         return
     assert ranges[name][0] > 0
     for seed in range(3):  # a draw never fails (constructor checked the ranges)

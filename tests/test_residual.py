@@ -156,7 +156,7 @@ def test_a_measured_plant_the_base_cannot_be_designed_for_falls_back_to_the_nomi
     env = gym.make("SlewCraneMoveInformed-v0")
     obs, _ = env.reset(seed=0, options={"target_angle": 35.0})
     ctrl = base.design(obs)
-    from crane_env.task import OBS_DIM
+    from crane_env.core.layout import OBS_DIM
     from crane_env.tasks.move import REMAINING_SCALE
 
     to_go = float(obs[OBS_DIM]) * REMAINING_SCALE  # (the remaining arc length at rest, rho theta [m])

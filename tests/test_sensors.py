@@ -13,6 +13,7 @@ import pytest
 import crane_env  # noqa: F401  (registers the envs)
 from agents.evaluation import env_task
 from crane_env import DEFAULT_PARAMS
+from crane_env.core.layout import NU_RATE_SCALE, NU_SCALE
 from crane_env.sensors import (
     PLANT_ENTRIES,
     REALISTIC,
@@ -21,7 +22,6 @@ from crane_env.sensors import (
     plant_entries,
     rate_noise_gain,
 )
-from crane_env.task import NU_RATE_SCALE, NU_SCALE
 from crane_env.vector_env import SlewCraneMoveVectorEnv, SlewCraneVectorEnv
 
 ENV_IDS = ["SlewCrane-v0", "SlewCraneRandom-v0", "SlewCraneStop-v0", "SlewCraneMoveRandom-v0"]

@@ -14,7 +14,7 @@ This is certainty-equivalence adaptive control, in three parts:
    entries 0-5. The model is the linear plant (eq. 16 with the torque drive, RK4's map, from the
    task's start), fed the commands the controller sent and read with the sensors' delay. The
    residuals are weighted by the readings' noise, and the fit is bounded to spec §9's spread
-   (:func:`crane_env.task.default_param_ranges`, starting from the last fit).
+   (:func:`crane_env.core.episode.default_param_ranges`, starting from the last fit).
 3. **Re-plan and track.** From the state estimate on the fitted plant, the LP's time-optimal
    zero-residual plan to the task's end (:func:`~agents.baselines.optimal.replan`) is tracked by the
    LQR of the fitted plant (:func:`~agents.baselines.lqr.track_law`). The state estimate is the
@@ -53,8 +53,9 @@ import numpy as np
 from scipy.optimize import least_squares
 
 from crane_env import CONTROL_DT, DEFAULT_PARAMS, CraneParams, torque_drive_plant
+from crane_env.core.episode import default_param_ranges
+from crane_env.core.layout import observed_outputs
 from crane_env.sensors import SensorConfig, make_sensors, reading_sigmas
-from crane_env.task import default_param_ranges, observed_outputs
 
 from ..base import Controller
 from .lqr import TASK_LOG_WEIGHTS, Reference, lqr_gain, track_law
@@ -97,8 +98,8 @@ def predicted_readings(
 
 
 def spread_box() -> dict[str, tuple[float, float]]:
-    """spec §9's spread of :data:`IDENTIFIED` (:func:`crane_env.task.default_param_ranges`): a blind fit's
-    bounds."""
+    """spec §9's spread of :data:`IDENTIFIED` (:func:`crane_env.core.episode.default_param_ranges`):
+    a blind fit's bounds."""
     ranges = default_param_ranges(DEFAULT_PARAMS)
     return {n: ranges[n] for n in IDENTIFIED}
 

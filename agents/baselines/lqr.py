@@ -26,7 +26,7 @@ with every error in units of its spec §4 tolerance (speeds 2 % of ``omega*``, o
   reference does (:func:`track_law`).
 
 With ideal sensors it reads the state off the observation with its *design* parameters
-(:func:`~crane_env.task.state_from_observation`); with non-ideal ones (``sensors=``, spec §9) a
+(:func:`~crane_env.core.observation.state_from_observation`); with non-ideal ones (``sensors=``, spec §9) a
 steady-state Kalman filter of the same design model estimates it (LQG,
 :mod:`~agents.baselines.observer`). Either way the state is in the design's units: the move's observation
 gives the remaining arc length ``rho (theta - beta)``, so a plant whose outreach ``rho`` differs from the

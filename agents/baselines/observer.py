@@ -1,7 +1,7 @@
 """A steady-state Kalman filter in front of the full-state baselines (LQG) for non-ideal sensors (spec §9).
 
 With ideal sensors the full-state baselines (``lqr``, ``tracking``) read the state straight off
-the observation (:func:`crane_env.task.state_from_observation`). Realistic readings are noisy,
+the observation (:func:`crane_env.core.observation.state_from_observation`). Realistic readings are noisy,
 their rope rates a filtered derivative of noisy angles, and all of them one control period late:
 fed to the LQR gain as they are, the noise becomes torque chatter (a torque-rate integral of
 ~5e7 N m against 1e6 with ideal sensors) and the start-up is usable only now and then. A classical
@@ -18,7 +18,7 @@ first-order lag is its state ``M``) driven by the commands the controller applie
 the env applies them).
 
 **Measurements** ``y = C s + y0 + v``, in the observation's units (the task's affine outputs,
-:func:`crane_env.task.task_maps`'s ``H``): entries 0-5 -- the crane's and the motor's speeds
+:func:`crane_env.core.maps.task_maps`'s ``H``): entries 0-5 -- the crane's and the motor's speeds
 (white noise ``speed_noise omega* / w``), the drive and elastic torques (``torque_noise``), the rope
 angles (``rope_noise / (l1 NU_SCALE)``, ``rope_noise / (l NU_SCALE)``) -- and the task's linear
 extra entries (the move's remaining arc length: exact). A float32 floor :data:`FLOAT32_NOISE`
@@ -34,7 +34,7 @@ are measured too.
 readings) and predicts it ``d`` steps forward with the last ``d`` commands it applied (kept in
 its memory) to the current state ``s_k`` that the gain acts on. The first ``d + 1`` observations
 of an episode are the same reading of the start (:mod:`crane_env.sensors`): the estimate starts
-from it (:func:`~crane_env.task.state_from_observation`: noisy angles and speeds, the exact rates
+from it (:func:`~crane_env.core.observation.state_from_observation`: noisy angles and speeds, the exact rates
 of the start) and the repeats are not used again.
 
 **Process noise** (the design knob, :class:`ProcessNoise`): the design model is exact on the
@@ -81,11 +81,12 @@ import numpy as np
 from scipy.linalg import solve_discrete_are
 
 from crane_env import N_SUBSTEPS, CraneParams
+from crane_env.core.layout import N_OUT, O_NU, O_NUD, O_SPEED, OBS_DIM
+from crane_env.core.maps import task_maps
 from crane_env.dynamics import linear_torque_drive_system
 from crane_env.integrators import rk4_affine_map
 from crane_env.metrics import OFFSET_TOL
 from crane_env.sensors import SensorConfig, reading_sigmas
-from crane_env.task import N_OUT, O_NU, O_NUD, O_SPEED, OBS_DIM, task_maps
 from crane_env.tasks import Task
 
 from ..options import mapping_option
@@ -174,9 +175,9 @@ def measurement_noise(
 
 
 def measured_entries(task: Task, rates: bool = False) -> tuple[np.ndarray, np.ndarray]:
-    """The observation entries the filter measures and their output rows (:func:`crane_env.task.outputs`):
-    the speeds, torques and rope angles (0-5), the rope rates (6-7) with ``rates``, then the task's
-    linear extra entries (the move's remaining arc length)."""
+    """The observation entries the filter measures and their output rows
+    (:func:`crane_env.core.layout.outputs`): the speeds, torques and rope angles (0-5), the rope
+    rates (6-7) with ``rates``, then the task's linear extra entries (the move's remaining arc length)."""
     last = O_NUD if rates else O_NU
     obs = list(range(O_SPEED, last + 1))
     rows = list(obs)  # (observation entries 0-7 are output rows 0-7)

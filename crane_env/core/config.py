@@ -144,7 +144,7 @@ class EnvConfig:
         return self.start_states[i], None if self.start_plants is None else self.start_plants[i]
 
     def observation_high(self) -> np.ndarray:
-        """The observation's bounds (float32): the task's (:func:`~crane_env.task.obs_high`), then the
+        """The observation's bounds (float32): the task's (:func:`~crane_env.core.layout.obs_high`), then the
         plant entries' if ``informed`` (:data:`~crane_env.sensors.PLANT_ENTRIES`)."""
         high = obs_high(self.task)
         if self.informed:
@@ -190,5 +190,5 @@ class EnvConfig:
         return round(self.episode_seconds / self.dt)
 
     def maps(self, params: CraneParams, target_speed: float) -> TaskMaps:
-        """The cached :func:`~crane_env.task.task_maps` of an episode."""
+        """The cached :func:`~crane_env.core.maps.task_maps` of an episode."""
         return task_maps(params, target_speed, self.dt, self.n_substeps, self.task)

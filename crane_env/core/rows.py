@@ -57,7 +57,7 @@ _OSC = 1 + O_OSC  # the oscillation rows in a step map's rows (beta, outputs)
 def state_map(maps: TaskMaps) -> np.ndarray:
     """``P`` ``(9, 10)``: the plant state ``x = P[:, :9] @ s + P[:, 9]`` of the vector env's state
     ``s = (beta, outputs 0-7)`` (``s = S x + s0`` with ``S`` invertible: the observation's linear
-    entries determine the relative state, :func:`~crane_env.task.state_from_observation`)."""
+    entries determine the relative state, :func:`~crane_env.core.observation.state_from_observation`)."""
     S = np.zeros((_S, _N))
     S[0, _BETA] = 1.0
     S[1:] = maps.H[:N_LINEAR]

@@ -10,7 +10,7 @@ contributes only *definitions*, never a loop of its own, so that the single env
 * the episode's start (:meth:`Task.episode_angle`, :meth:`Task.initial_state`);
 * the speed the crane ends at, as a fraction of the task's reference speed ``w``
   (:attr:`Task.final_speed`: the start-up's ``omega*``, 0 for the stop and the move), which the
-  shared outputs (:func:`crane_env.task.outputs`) measure the speed error from;
+  shared outputs (:func:`crane_env.core.layout.outputs`) measure the speed error from;
 * extra affine outputs (:meth:`Task.extra_outputs`, appended to the shared ones), the extra
   observation entries among them (:attr:`Task.extra_obs`) and their roles in the shared reward
   (:class:`TaskRows`);
@@ -91,7 +91,7 @@ class Task:
         option_keys: the ``reset(options=...)`` keys the task reads.
         episode_seconds: the default episode length [s] (training).
         reward_defaults: the task's default reward weights (overrides of
-            :class:`~crane_env.task.RewardConfig`'s defaults).
+            :class:`~crane_env.core.reward.RewardConfig`'s defaults).
         env_id: the registered id of its env (``SlewCrane<Name>-v0``; ``<Name>Random`` draws the plant).
     """
 

@@ -42,7 +42,7 @@ the target, so one policy serves every target angle.
 
 ## Rewards
 
-In ``[0, 1]`` per step (:class:`~crane_env.task.RewardConfig`; the move's default weights):
+In ``[0, 1]`` per step (:class:`~crane_env.core.reward.RewardConfig`; the move's default weights):
 with ``z_j = rho (beta - theta)/0.05 m`` and ``L(z) = log(1 + |z|)/log(51)``::
 
     cost  = min(3, 0.5 L(z_j) + 1.0 |theta - beta|/pi + 1.0 L(z_o) + 0.5 z_o/20

@@ -35,7 +35,7 @@ crane stops is reported (``stopping_angle``), not a target.
 
 ## Rewards
 
-``SlewCrane-v0``'s reward (:class:`~crane_env.task.RewardConfig`, same default weights) with
+``SlewCrane-v0``'s reward (:class:`~crane_env.core.reward.RewardConfig`, same default weights) with
 the speed error from rest: ``z_s = beta'/(0.02 w)``, ``e = |beta'|/w``; the usable bonus
 while ``|beta'| <= 2 % w`` and ``|d_g|, |d_p| <= 5 cm``. In ``[0, 1]`` per step.
 
