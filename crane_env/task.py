@@ -6,6 +6,8 @@ modules (``layout``, ``observation``, ``reward``, ``maps``, ``episode``).
 
 from __future__ import annotations
 
+import numpy as np
+
 from .core.episode import (  # noqa: F401
     C_SPREAD,
     DEFAULT_PARAM_RANGES,
@@ -56,5 +58,14 @@ from .core.layout import (  # noqa: F401
 )
 from .core.maps import TaskMaps, task_maps  # noqa: F401
 from .core.observation import observation, state_from_observation  # noqa: F401
+from .core.ops import ROWS as _ROWS
 from .core.reward import RewardConfig, reward, reward_from_outputs, reward_rows_read  # noqa: F401
-from .core.step import sway_exceeded  # noqa: F401
+from .core.step import sway_exceeded as _sway_exceeded
+
+
+def sway_exceeded(y):
+    """Whether ``|nu1|`` or ``|nu|`` of outputs ``y`` ``(..., n_outputs)`` is past the sway limit
+    (batched, as the old ``crane_env.task.sway_exceeded``; :func:`crane_env.core.step.sway_exceeded`
+    on their rows)."""
+    y = np.asarray(y, dtype=np.float64)
+    return np.asarray(_sway_exceeded(output_rows(y[..., : O_NU + 1]), _ROWS)).reshape(y.shape[:-1])
