@@ -23,9 +23,9 @@ from .episode import (
 )
 from .layout import N_OUT, OBS_DIM, obs_high
 from .maps import TaskMaps, task_maps
+from .observation import ObservationSpec
 from .ops import SCALAR
 from .reward import RewardConfig
-from .step import ObservationSpec
 
 #: The longest episode an env accepts [control steps] (its recording is allocated per episode).
 MAX_EPISODE_STEPS = 10_000_000

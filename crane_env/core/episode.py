@@ -11,6 +11,7 @@ import numpy as np
 
 from .. import dynamics as dyn
 from ..params import CraneParams
+from ..sensors import PLANT_ENTRIES, Sensors, measure_plant, plant_entries
 from ..tasks import START, Task
 
 N_STATE = dyn.N_TORQUE  # the plant state's entries
@@ -284,8 +285,6 @@ class Episodes:
     """
 
     def __init__(self, config: Any, n: int, bases: list[CraneParams] | None = None) -> None:
-        from ..sensors import PLANT_ENTRIES, Sensors
-
         self.config = config
         self.bases = bases or [config.params] * n
         self.shareable = bases is None and not config.randomize and config.start_plants is None
@@ -356,8 +355,6 @@ class Episodes:
     def sense(self, idx: np.ndarray, maps: list[Any]) -> None:
         """Start the sensing of new episodes of envs ``idx`` running ``maps``: the sensors' noise scales
         (their plants) and, when informed, the measured plants (:func:`~crane_env.sensors.measure_plant`)."""
-        from ..sensors import measure_plant, plant_entries
-
         cfg = self.config
         if self.sensors is None and not cfg.informed:
             return

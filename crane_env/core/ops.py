@@ -29,8 +29,6 @@ class ScalarOps:
     flag = staticmethod(np.bool_)
 
     abs = staticmethod(abs)
-    log1p = staticmethod(math.log1p)
-    tanh = staticmethod(math.tanh)
     minimum = staticmethod(min)
     maximum = staticmethod(max)
 
@@ -45,11 +43,15 @@ class ScalarOps:
     @staticmethod
     def scaled(y: list[float], a: int, b: int, scale: float) -> list[float]:
         """Rows ``a..b-1`` of ``y`` times ``scale``."""
+        if b - a == 2:  # (the pairs the info reads: no slice)
+            return [y[a] * scale, y[a + 1] * scale]
         return [v * scale for v in y[a:b]]
 
     @staticmethod
     def max_abs(y: list[float], a: int, b: int) -> float:
         """The largest ``|y[i]|`` of rows ``a..b-1``."""
+        if b - a == 2:  # (the pairs the step reads: no slice)
+            return max(abs(y[a]), abs(y[a + 1]))
         return max(map(abs, y[a:b]))
 
     @staticmethod
@@ -84,8 +86,6 @@ class RowsOps:
     flag = staticmethod(_same)
 
     abs = staticmethod(np.absolute)
-    log1p = staticmethod(np.log1p)
-    tanh = staticmethod(np.tanh)
     minimum = staticmethod(np.minimum)
     maximum = staticmethod(np.maximum)
 

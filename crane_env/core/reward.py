@@ -214,23 +214,17 @@ def _reward_function(cfg: RewardConfig, task: Task) -> Callable[[Any, Any, Any],
         if w_os:
             cost = cost + w_os * xp.maximum(y[O_SPEED] - over, 0.0)
         r = cap - xp.minimum(cost, cap)
-        if b_usable and not (b_speed or b_still):  # (the default: one band check, the largest |z| <= 1)
-            band = xp.maximum(xp.maximum(a_s, xp.abs(y[O_ZG])), xp.abs(y[O_ZP]))
-            for i in bands:
-                band = xp.maximum(band, xp.abs(y[i]))
-            return (r + b_usable * (band <= 1.0)) / scale
-        speed_ok = a_s <= 1.0
         if b_speed:
-            r = r + b_speed * speed_ok
+            r = r + b_speed * (a_s <= 1.0)
         if b_still or b_usable:
-            still = (xp.abs(y[O_ZG]) <= 1.0) & (xp.abs(y[O_ZP]) <= 1.0)
+            offsets = xp.max_abs(y, O_ZG, O_ZP + 1)  # (both offsets in their band: the largest <= 1)
             if b_still:
-                r = r + b_still * still * (1.0 - xp.minimum(e, 1.0))
-            if b_usable:
-                usable = speed_ok & still
+                r = r + b_still * (offsets <= 1.0) * (1.0 - xp.minimum(e, 1.0))
+            if b_usable:  # speed, offsets and the task's bands: the largest |z| <= 1
+                band = xp.maximum(a_s, offsets)
                 for i in bands:
-                    usable = usable & (xp.abs(y[i]) <= 1.0)
-                r = r + b_usable * usable
+                    band = xp.maximum(band, xp.abs(y[i]))
+                r = r + b_usable * (band <= 1.0)
         return r / scale
 
     return fn

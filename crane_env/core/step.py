@@ -20,7 +20,6 @@ from typing import Any
 
 from ..metrics import OFFSET_TOL
 from .layout import NU_SCALE, O_M, O_MC, O_NU, O_NU1, O_SPEED, O_ZG, O_ZP, SWAY_LIMIT
-from .observation import ObservationSpec, observe
 from .ops import SCALAR
 
 #: Keys of every step's info, in order (:func:`step_info`).
@@ -61,4 +60,4 @@ def step_info(
     }
 
 
-__all__ = ["INFO_KEYS", "ObservationSpec", "observe", "step_info", "sway_exceeded", "tripped"]
+__all__ = ["INFO_KEYS", "step_info", "sway_exceeded", "tripped"]
