@@ -210,7 +210,7 @@ class SlewCraneVectorEnv(VectorEnv):
         """The calls bound to the buffers: per buffer c (the step's input), the reward's bound calls
         and the chunks of the state rows it writes (finite check); the shared products (:meth:`_share`)."""
         self._state_chunks = [chunks(self._W[1 - c][_X:_Z].ravel()) for c in (0, 1)]
-        self._reward = reward_function(self._reward_cfg, self.task)
+        self._reward = reward_function(self._reward_cfg, self.task, ROWS)
         if getattr(self, "_shared", False):
             self._share(self._maps[0])
 
@@ -401,7 +401,7 @@ class SlewCraneVectorEnv(VectorEnv):
             if resetting is not None:
                 k[resetting] = 0
             R[self._n_out :] = self._ep.signal_rows(R, range(self.num_envs), k, ROWS)
-        r = self._reward(R, W_in[_Y + O_M], ROWS)  # (resetting envs: set to 0 below)
+        r = self._reward(R, W_in[_Y + O_M])  # (resetting envs: set to 0 below)
         sway = sway_exceeded(R, ROWS)
         obs = observe(self._ep.sensed(None, R[: self._n_sensed]), self._spec, ROWS)
         if (

@@ -148,25 +148,26 @@ def reward(y: Any, m_prev: Any, cfg: RewardConfig, task: Task = START, xp: Any =
     to the target), ``o = max(beta'/w - 1, 0) / SPEED_TOL`` the overspeed. Terms of zero weight
     are not computed.
     """
-    return reward_function(cfg, task)(y, m_prev, xp)
+    return reward_function(cfg, task, xp)(y, m_prev)
 
 
-def reward_function(cfg: RewardConfig, task: Task = START) -> Callable[[Any, Any, Any], Any]:
-    """:func:`reward` for the weights ``cfg`` and ``task`` as a function ``(y, m_prev, xp)`` (cached):
-    the weights bound once, the terms of zero weight left out (the envs call it every step)."""
-    key = (cfg, task)
+def reward_function(cfg: RewardConfig, task: Task = START, xp: Any = SCALAR) -> Callable[[Any, Any], Any]:
+    """:func:`reward` for the weights ``cfg``, ``task`` and the evaluation ``xp`` as a function
+    ``(y, m_prev)`` (cached): the weights and ``xp``'s operations bound once, the terms of zero
+    weight left out (the envs call it every step)."""
+    key = (cfg, task, id(xp))
     fn = _FUNCTIONS.get(key)
     if fn is None:
         if len(_FUNCTIONS) > 256:
             _FUNCTIONS.clear()
-        fn = _FUNCTIONS[key] = _reward_function(cfg, task)
+        fn = _FUNCTIONS[key] = _reward_function(cfg, task, xp)
     return fn
 
 
-_FUNCTIONS: dict[tuple[RewardConfig, Task], Callable[[Any, Any, Any], Any]] = {}
+_FUNCTIONS: dict[tuple[RewardConfig, Task, int], Callable[[Any, Any], Any]] = {}
 
 
-def _reward_function(cfg: RewardConfig, task: Task) -> Callable[[Any, Any, Any], Any]:
+def _reward_function(cfg: RewardConfig, task: Task, xp: Any) -> Callable[[Any, Any], Any]:
     c, rows, norm = cfg, task.rows, cfg.log_norm
     # the L terms' weights over log_norm; the linear terms' weights
     w_s, w_g, w_o, w_j = (
@@ -184,46 +185,48 @@ def _reward_function(cfg: RewardConfig, task: Task) -> Callable[[Any, Any, Any],
     r_j = None if rows.position_log is None else N_OUT + rows.position_log
     r_lin = None if rows.position_lin is None else N_OUT + rows.position_lin
     bands = tuple(N_OUT + i for i in rows.bands)
+    absolute, minimum, maximum, max_abs = xp.abs, xp.minimum, xp.maximum, xp.max_abs
+    norm_of, weighted_log1p = xp.norm, xp.weighted_log1p
 
-    def fn(y: Any, m_prev: Any, xp: Any = SCALAR) -> Any:
-        a_s = xp.abs(y[O_ZS])
+    def fn(y: Any, m_prev: Any) -> Any:
+        a_s = absolute(y[O_ZS])
         logs = [(w_s, a_s)] if w_s else []
         if w_g:
-            logs += [(w_g, xp.abs(y[O_ZG])), (w_g, xp.abs(y[O_ZP]))]
+            logs += [(w_g, absolute(y[O_ZG])), (w_g, absolute(y[O_ZP]))]
         if osc:
-            z_o = xp.norm(y[O_OSC : O_OSC + N_OSC])
+            z_o = norm_of(y[O_OSC : O_OSC + N_OSC])
             if w_o:
                 logs.append((w_o, z_o))
         if w_j:
-            logs.append((w_j, xp.abs(y[r_j])))
-        cost = xp.weighted_log1p(logs) if logs else 0.0
+            logs.append((w_j, absolute(y[r_j])))
+        cost = weighted_log1p(logs) if logs else 0.0
         if need_e:
-            e = xp.abs(y[O_SPEED])
+            e = absolute(y[O_SPEED])
             if w_e:
                 cost = cost + w_e * e
         if w_ol:
             cost = cost + w_ol * z_o
         if w_dm:
-            cost = cost + w_dm * xp.abs(y[O_M] - m_prev)
+            cost = cost + w_dm * absolute(y[O_M] - m_prev)
         if w_c:
             cost = cost + w_c * y[O_ZC] * y[O_ZC]
         if w_tr:
-            cost = cost + w_tr * xp.maximum(xp.abs(y[O_M]) - level, 0.0)
+            cost = cost + w_tr * maximum(absolute(y[O_M]) - level, 0.0)
         if w_lin:
-            cost = cost + w_lin * xp.abs(y[r_lin])
+            cost = cost + w_lin * absolute(y[r_lin])
         if w_os:
-            cost = cost + w_os * xp.maximum(y[O_SPEED] - over, 0.0)
-        r = cap - xp.minimum(cost, cap)
+            cost = cost + w_os * maximum(y[O_SPEED] - over, 0.0)
+        r = cap - minimum(cost, cap)
         if b_speed:
             r = r + b_speed * (a_s <= 1.0)
         if b_still or b_usable:
-            offsets = xp.max_abs(y, O_ZG, O_ZP + 1)  # (both offsets in their band: the largest <= 1)
+            offsets = max_abs(y, O_ZG, O_ZP + 1)  # (both offsets in their band: the largest <= 1)
             if b_still:
-                r = r + b_still * (offsets <= 1.0) * (1.0 - xp.minimum(e, 1.0))
+                r = r + b_still * (offsets <= 1.0) * (1.0 - minimum(e, 1.0))
             if b_usable:  # speed, offsets and the task's bands: the largest |z| <= 1
-                band = xp.maximum(a_s, offsets)
+                band = maximum(a_s, offsets)
                 for i in bands:
-                    band = xp.maximum(band, xp.abs(y[i]))
+                    band = maximum(band, absolute(y[i]))
                 r = r + b_usable * (band <= 1.0)
         return r / scale
 
