@@ -26,7 +26,7 @@ class ScalarOps:
 
     #: An info value: a numpy scalar (a float that has a ``dtype``: torchrl's info reader needs one).
     number = staticmethod(np.float64)
-    flag = staticmethod(np.bool_)
+    flag = staticmethod({False: np.False_, True: np.True_}.__getitem__)  # (the two numpy bools)
 
     abs = staticmethod(abs)
     minimum = staticmethod(min)
@@ -41,16 +41,9 @@ class ScalarOps:
         return total
 
     @staticmethod
-    def scaled(y: list[float], a: int, b: int, scale: float) -> list[float]:
-        """Rows ``a..b-1`` of ``y`` times ``scale``."""
-        if b - a == 2:  # (the pairs the info reads: no slice)
-            return [y[a] * scale, y[a + 1] * scale]
-        return [v * scale for v in y[a:b]]
-
-    @staticmethod
     def max_abs(y: list[float], a: int, b: int) -> float:
         """The largest ``|y[i]|`` of rows ``a..b-1``."""
-        if b - a == 2:  # (the pairs the step reads: no slice)
+        if b - a == 2:  # (the pair the sway check reads: no slice)
             return max(abs(y[a]), abs(y[a + 1]))
         return max(map(abs, y[a:b]))
 
@@ -109,11 +102,6 @@ class RowsOps:
             term = base * np.log(prod)
             total = term if total is None else np.add(total, term, out=total)
         return total
-
-    @staticmethod
-    def scaled(y: np.ndarray, a: int, b: int, scale: Any) -> np.ndarray:
-        """Rows ``a..b-1`` of ``y`` times ``scale`` (a scalar or one value per env): one new block."""
-        return y[a:b] * scale
 
     @staticmethod
     def max_abs(y: np.ndarray, a: int, b: int) -> np.ndarray:

@@ -45,14 +45,12 @@ def step_info(
     ``d_p`` [m], ``M``, ``Mc`` [N m], ``crane_speed`` [rad/s] (``w (f + speed error)``), ``time`` [s]
     and the termination flags. One env's are numpy scalars (``np.float64``, ``np.bool_``: values
     with a ``dtype``, as torchrl's info reader needs), ``N`` envs' arrays."""
-    d_g, d_p = xp.scaled(y, O_ZG, O_ZP + 1, OFFSET_TOL)
-    M, Mc = xp.scaled(y, O_M, O_MC + 1, m_max)
     num, flag = xp.number, xp.flag
     return {
-        "d_g": num(d_g),
-        "d_p": num(d_p),
-        "M": num(M),
-        "Mc": num(Mc),
+        "d_g": num(y[O_ZG] * OFFSET_TOL),
+        "d_p": num(y[O_ZP] * OFFSET_TOL),
+        "M": num(y[O_M] * m_max),
+        "Mc": num(y[O_MC] * m_max),
         "crane_speed": num((y[O_SPEED] + final_speed) * w),
         "time": num(t),
         "sway_limit": flag(sway),
