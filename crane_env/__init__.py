@@ -65,23 +65,26 @@ def __getattr__(name: str):
 
 def _register_envs() -> None:
     """Register each task's variants with Gymnasium (once), one entry each, all :class:`SlewCraneEnv`
-    (and :class:`SlewCraneVectorEnv`) with the task's name in their arguments: ``SlewCrane-v0``,
-    ``SlewCraneRandom-v0``, ``SlewCraneInformed-v0``, ``SlewCraneStop-v0``, ..."""
+    (and :class:`SlewCraneVectorEnv`) with the task's name in their arguments: ``SlewCrane-v1``,
+    ``SlewCraneRandom-v1``, ``SlewCraneInformed-v1``, ``SlewCraneStop-v1``, ... (the aligned reward,
+    spec §11) and their ``-v0`` (deprecated: the first reward, ``reward="v0"``)."""
     import gymnasium
 
     from .core.config import EnvConfig
 
     for name, task in TASKS.items():
         steps = EnvConfig(task=name).n_steps  # episode_seconds / dt (400 steps for the start-up)
-        for env_id, kwargs in task.env_variants().items():
-            if env_id not in gymnasium.registry:
-                gymnasium.register(
-                    id=env_id,
-                    entry_point="crane_env.env:SlewCraneEnv",
-                    vector_entry_point="crane_env.vector_env:SlewCraneVectorEnv",
-                    max_episode_steps=steps,
-                    kwargs={"task": name, **kwargs},
-                )
+        for version, version_kwargs in task.env_versions().items():
+            for env_id, kwargs in task.env_variants().items():
+                env_id = env_id.replace("-v0", f"-{version}")
+                if env_id not in gymnasium.registry:
+                    gymnasium.register(
+                        id=env_id,
+                        entry_point="crane_env.env:SlewCraneEnv",
+                        vector_entry_point="crane_env.vector_env:SlewCraneVectorEnv",
+                        max_episode_steps=steps,
+                        kwargs={"task": name, **version_kwargs, **kwargs},
+                    )
 
 
 _register_envs()

@@ -98,23 +98,31 @@ class SlewCraneEnv(gym.Env[np.ndarray, np.ndarray]):
 
     ## Rewards
 
-    In ``[0, 1]`` per step (weights in :class:`~crane_env.core.reward.RewardConfig`). With
-    ``z_s = (beta'/w - 1)/0.02`` (1 = the speed band's edge), ``e = |beta'/w - 1|``,
-    ``z_o = sqrt(E_osc/E_ref)`` the oscillation left in the ropes and the transmission relative
-    to the quasi-static accelerating state (:func:`~crane_env.core.layout.oscillation_coordinates`;
-    ``z_o = 1`` is a 5 cm payload swing) and ``L(z) = log(1 + |z|) / log(51)``:
+    ``-v1`` (``reward="aligned"``, the default; spec §11, :mod:`crane_env.core.account`): the return
+    is the task's yardstick. A control step that starts outside the usable band (``|beta'/w - 1| <=
+    2 %``, ``|d_g|, |d_p| <= 5 cm``) costs ``dt``; a potential ``Phi <= 0`` (the speed error and the
+    oscillation left, 0 inside the band, ``tau = 1 s``) shapes it, ``r = -dt [outside] + Phi(s') -
+    Phi(s)``; the last step settles the account. So, undiscounted:
+
+        usable:        return = -time_to_usable            (the LP plan: -3.75; lqr -5.0; ramp -7.5)
+        never usable:  return <= -20 (the horizon)         (the direct start: -40.6)
+        cut short:     at least what staying outside to the horizon costs (the sway limit: -42)
+
+    and every controller ranks as its ``time_to_usable`` does. ``reward_config`` overrides fields of
+    :class:`~crane_env.core.reward.RewardConfig` (``{"potential": 0.0}``: no shaping; ``{"gamma":
+    0.99}``: the learner's discount in the shaping, exactly policy-invariant).
+
+    ``-v0`` (``reward="v0"``, deprecated): in ``[0, 1]`` per step. With ``z_s = (beta'/w - 1)/0.02``
+    (1 = the speed band's edge), ``e = |beta'/w - 1|``, ``z_o = sqrt(E_osc/E_ref)`` the oscillation
+    left in the ropes and the transmission relative to the quasi-static accelerating state
+    (:func:`~crane_env.core.layout.oscillation_coordinates`; ``z_o = 1`` is a 5 cm payload swing)
+    and ``L(z) = log(1 + |z|) / log(51)``:
 
         cost  = min(3, 0.5 L(z_s) + 1.0 e + 1.0 L(z_o) + 0.5 z_o/20 + 0.2 |dM|/M_max)
         bonus = 1.0 [usable: |beta'/w - 1| <= 2 %, |d_g| <= 5 cm, |d_p| <= 5 cm]
         r     = (3 - cost + bonus) / 4
 
-    ``dM`` is the drive torque's change over the step (smooth torque; no chatter). The speed
-    terms pull all the way to ``w`` (log: steep near the band; linear: no stalling short); the
-    oscillation terms charge what is left to swing, not the deflection an acceleration needs
-    (``E_osc`` is zero for a rigid, swing-free acceleration at any torque), so the return is
-    highest for the fastest start that ends still, with a quiet transmission, inside the band.
-    At rest the reward is 0.375; usable, still and steady, 1. It ranks starts as the yardsticks
-    do (a zero-residual start > the direct start's torque replayed > holding ``M0``).
+    It ranks slow controllers above the limit on some tasks (``docs/alignment.md``): use ``-v1``.
 
     ## Starting State
 
@@ -181,11 +189,11 @@ class SlewCraneEnv(gym.Env[np.ndarray, np.ndarray]):
 
     ```python
     import gymnasium as gym, crane_env
-    env = gym.make("SlewCrane-v0", render_mode="rgb_array")
-    env = gym.make("SlewCrane-v0", episode_seconds=40, max_episode_steps=800, record_substeps=True)
-    env = gym.make("SlewCraneRandom-v0", param_ranges={"m": (1500, 2500), "c": None})
-    env = gym.make("SlewCraneInformed-v0", sensors="realistic")   # spec §9: unknown plant, real sensors
-    envs = gym.make_vec("SlewCrane-v0", num_envs=1024, vectorization_mode="vector_entry_point")
+    env = gym.make("SlewCrane-v1", render_mode="rgb_array")
+    env = gym.make("SlewCrane-v1", episode_seconds=40, max_episode_steps=800, record_substeps=True)
+    env = gym.make("SlewCraneRandom-v1", param_ranges={"m": (1500, 2500), "c": None})
+    env = gym.make("SlewCraneInformed-v1", sensors="realistic")   # spec §9: unknown plant, real sensors
+    envs = gym.make_vec("SlewCrane-v1", num_envs=1024, vectorization_mode="vector_entry_point")
     ```
 
     * ``params``: :class:`~crane_env.params.CraneParams` (nominal by default).
@@ -210,6 +218,7 @@ class SlewCraneEnv(gym.Env[np.ndarray, np.ndarray]):
       :class:`~crane_env.tasks.base.Task`; the task's own arguments are further keyword arguments
       (the move's ``target_angle``, ``target_angle_range``, ``overspeed_trip``; unknown ones raise
       ``ValueError`` naming them).
+    * ``reward``: ``"aligned"`` (``-v1``, the default) or ``"v0"`` (the first reward, deprecated).
     * ``sensors``: ``"ideal"`` (default), ``"realistic"``, or a dict of
       :class:`~crane_env.sensors.SensorConfig` fields; ``informed``: append the measured plant
       (see *Sensors and the informed observation*).
@@ -222,7 +231,8 @@ class SlewCraneEnv(gym.Env[np.ndarray, np.ndarray]):
 
     ## Version History
 
-    * v0: initial version.
+    * v1: the aligned reward (spec §11); the move trips past ``1.02 w`` (``overspeed_trip=0.02``).
+    * v0: initial version (deprecated: its reward ranks slow controllers above the limit).
     """
 
     metadata: ClassVar[dict[str, Any]] = {"render_modes": list(RENDER_MODES), "render_fps": 20}
@@ -245,6 +255,7 @@ class SlewCraneEnv(gym.Env[np.ndarray, np.ndarray]):
         sensors: SensorConfig | str | Mapping[str, Any] | None = None,
         informed: bool = False,
         start_plants: Any = None,
+        reward: str = "aligned",
         **task_kwargs: Any,
     ) -> None:
         self.config = EnvConfig(
@@ -265,6 +276,7 @@ class SlewCraneEnv(gym.Env[np.ndarray, np.ndarray]):
             informed,
             start_plants,
             task_kwargs,
+            reward,
         )
         self.task: Task = self.config.task
         self.render_mode = render_mode
@@ -281,6 +293,7 @@ class SlewCraneEnv(gym.Env[np.ndarray, np.ndarray]):
         self._spec = cfg.observation_spec
         self._reward_cfg = self.config.reward_config
         self._reward = reward_function(self._reward_cfg, self.task)
+        self._account = cfg.account(SCALAR)  # the aligned reward's part (spec §11), or None
         self._final_speed = float(self.task.final_speed)
         self._signals = bool(self.task.signal_names)  # (the task's signal rows follow the outputs)
         self._n_steps, self._dt = self.config.n_steps, self.config.dt
@@ -294,14 +307,16 @@ class SlewCraneEnv(gym.Env[np.ndarray, np.ndarray]):
         )
 
     def __getstate__(self) -> dict[str, Any]:
-        """The state without the bound reward function (a copy binds its own)."""
+        """The state without the bound reward functions (a copy binds its own)."""
         state = self.__dict__.copy()
         state.pop("_reward", None)
+        state.pop("_account", None)
         return state
 
     def __setstate__(self, state: dict[str, Any]) -> None:
         self.__dict__.update(state)
         self._reward = reward_function(self._reward_cfg, self.task)
+        self._account = self.config.account(SCALAR)
 
     # ------------------------------------------------------------------ episode
     def _begin(self, maps: TaskMaps, theta: float = 0.0) -> None:
@@ -330,6 +345,8 @@ class SlewCraneEnv(gym.Env[np.ndarray, np.ndarray]):
         self._z[:_N] = self._X[0] = y[:_N]
         self._m = float(y[_N + O_M])
         self._y0 = y
+        if self._account is not None:
+            self._carry = self._account.begin(y[_N:].tolist())
 
     def _alloc(self, n_steps: int) -> None:
         X = np.empty((n_steps * self._n_rec + 1, _N))
@@ -407,6 +424,13 @@ class SlewCraneEnv(gym.Env[np.ndarray, np.ndarray]):
             r, obs = 0.0, np.zeros(self.observation_space.shape, np.float32)
         terminated = sway or trip or not finite
         truncated = k >= self._n_steps
+        acct = self._account
+        if acct is not None:  # the aligned reward: the step's charge and shaping, the end's settlement
+            if finite:
+                a, self._carry = acct.step(f, self._carry, k)
+                r += a
+            if terminated or truncated:
+                r += acct.settle(self._carry, k, terminated, k == self._n_steps)
         info = step_info(f, self._M_max, self.target_speed, self._final_speed, k * self._dt, sway, not finite)
         if terminated or truncated:
             info["yardsticks"] = metrics.to_info(self.yardsticks())  # numeric: NaN, not None
@@ -464,7 +488,7 @@ class SlewCraneEnv(gym.Env[np.ndarray, np.ndarray]):
             gym.logger.warn(
                 "You are calling render method without specifying any render mode. "
                 "You can specify the render_mode at initialization, "
-                'e.g. gym.make("SlewCrane-v0", render_mode="rgb_array")'
+                'e.g. gym.make("SlewCrane-v1", render_mode="rgb_array")'
             )
             return None
         from .render import HumanViewer, episode_frame

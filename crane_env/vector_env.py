@@ -28,7 +28,8 @@ from .core.layout import N_OSC, O_M, O_OSC, O_SPEED, n_outputs
 from .core.maps import TaskMaps
 from .core.observation import observe
 from .core.ops import ROWS
-from .core.reward import reward_function, reward_rows_read
+from .core.account import Accounts
+from .core.reward import reward_function
 from .core.rows import (
     _BIAS,
     _BLAS_SINGLE_THREAD,
@@ -172,7 +173,7 @@ class SlewCraneVectorEnv(VectorEnv):
         self._P = np.empty((n, _N, _S + 1))  # the state maps (_state_map) of the envs
         self._reward_cfg = self.config.reward_config
         # the output rows a step computes: the observation's, the reward's (the info's are among them)
-        read = set(self._spec.rows) | set(reward_rows_read(self._reward_cfg, self.task))
+        read = set(self._spec.rows) | set(self.config.reward_rows())
         out_rows = sorted(i for i in read if i < self._n_out)  # (the signal rows are not the map's)
         out_rows = [i for i in out_rows if not O_OSC + _OSC_RANK <= i < O_OSC + N_OSC]
         self._blocks = row_blocks(list(range(_X, _Z)) + [_Y + i for i in out_rows])
@@ -189,6 +190,7 @@ class SlewCraneVectorEnv(VectorEnv):
         self._cur = 0
         self._theta = self._ep.theta  # the episodes' target angles [rad] (the task frame's origins)
         self._finite_actions = np.empty(n, dtype=bool)  # (the actions' finite check)
+        self._accounts = None if self.config.account(ROWS) is None else Accounts(n)  # (bound by _bind)
         self._bind()
         self._steps = np.zeros(n)  # (float: the info's time is steps * dt)
         self._max_steps = np.array(float(self.max_episode_steps))
@@ -211,6 +213,8 @@ class SlewCraneVectorEnv(VectorEnv):
         and the chunks of the state rows it writes (finite check); the shared products (:meth:`_share`)."""
         self._state_chunks = [chunks(self._W[1 - c][_X:_Z].ravel()) for c in (0, 1)]
         self._reward = reward_function(self._reward_cfg, self.task, ROWS)
+        if self._accounts is not None:  # the aligned reward's part (spec §11)
+            self._accounts.account = self.config.account(ROWS)
         if getattr(self, "_shared", False):
             self._share(self._maps[0])
 
@@ -346,6 +350,8 @@ class SlewCraneVectorEnv(VectorEnv):
         W[_X : _Y + self._n_out, idx] = y0.T  # (the reward's m_prev is the buffer's row O_M)
         if self._n_sig:  # the signals at the episodes' start
             W[_Y + self._n_out :, idx] = self._ep.signal_rows(W[_Y:, idx], idx, np.zeros(len(idx)), ROWS)
+        if self._accounts is not None:
+            self._accounts.open(idx, W[_Y:, idx])
         self._steps[idx] = 0
         self._start[idx] = self._t
         self._min_start = int(self._start.min())
@@ -423,6 +429,9 @@ class SlewCraneVectorEnv(VectorEnv):
             terminated = sway | non_finite
         if self._trip is not None:
             np.logical_or(terminated, tripped, out=terminated)
+        accounts = self._accounts
+        if accounts is not None:  # the aligned reward: the step's charge and shaping (spec §11)
+            r = r + accounts.step(R, steps, resetting, non_finite)
         may_truncate = self._t - self._min_start >= self.max_episode_steps
         if may_truncate:
             truncated = np.greater_equal(steps, self._max_steps)
@@ -442,6 +451,8 @@ class SlewCraneVectorEnv(VectorEnv):
             return obs, r, terminated, truncated, info
         done = terminated | truncated
         if np.count_nonzero(done):
+            if accounts is not None:  # the ends' settlement (before a same-step reset opens new accounts)
+                r += accounts.settle(steps, terminated, truncated)
             idx = np.flatnonzero(done)
             if self._ring is not None:
                 info = self._add_yardsticks(info, idx)

@@ -37,7 +37,12 @@ def run(env, actions, n: int | None = None):
 
 # --------------------------------------------------------------------------- registration, checkers
 def test_registered_specs():
-    for env_id, randomize in (("SlewCrane-v0", False), ("SlewCraneRandom-v0", True)):
+    for env_id, randomize in (
+        ("SlewCrane-v1", False),
+        ("SlewCraneRandom-v1", True),
+        ("SlewCrane-v0", False),
+        ("SlewCraneRandom-v0", True),
+    ):
         spec = gym.spec(env_id)
         assert spec.entry_point == "crane_env.env:SlewCraneEnv"
         assert spec.vector_entry_point == "crane_env.vector_env:SlewCraneVectorEnv"
@@ -45,26 +50,38 @@ def test_registered_specs():
         assert spec.kwargs.get("randomize", False) is randomize
 
 
-@pytest.mark.parametrize("env_id", ["SlewCrane-v0", "SlewCraneRandom-v0"])
+@pytest.mark.parametrize("env_id", ["SlewCrane-v1", "SlewCraneRandom-v1", "SlewCrane-v0"])
 @pytest.mark.parametrize("render_mode", [None, "rgb_array"])
 def test_gymnasium_check_env_without_warnings(env_id, render_mode):
     from gymnasium.utils.env_checker import check_env
 
     with warnings.catch_warnings():
         warnings.simplefilter("error")
-        env = gym.make(env_id, render_mode=render_mode)
+        with deprecated(env_id):
+            env = gym.make(env_id, render_mode=render_mode)
         check_env(env.unwrapped)  # includes the render checks of every declared mode (human: headless)
         env.close()
 
 
-@pytest.mark.parametrize("env_id", ["SlewCrane-v0", "SlewCraneRandom-v0"])
+@pytest.mark.parametrize("env_id", ["SlewCrane-v1", "SlewCraneRandom-v1", "SlewCrane-v0"])
 def test_sb3_check_env_without_warnings(env_id):
     from stable_baselines3.common.env_checker import check_env
 
     with warnings.catch_warnings():
         warnings.simplefilter("error")
-        check_env(gym.make(env_id), warn=True)
-        check_env(gym.make(env_id, render_mode="rgb_array").unwrapped, warn=True, skip_render_check=False)
+        with deprecated(env_id):
+            env, rendering = gym.make(env_id), gym.make(env_id, render_mode="rgb_array")
+        check_env(env, warn=True)
+        check_env(rendering.unwrapped, warn=True, skip_render_check=False)
+
+
+def deprecated(env_id: str):
+    """The one warning a ``-v0`` id gives at ``gym.make`` (Gymnasium's: a newer version exists)."""
+    import contextlib
+
+    if env_id.endswith("-v0"):
+        return pytest.warns(DeprecationWarning, match="out of date")
+    return contextlib.nullcontext()
 
 
 def test_spaces():
@@ -98,6 +115,12 @@ def test_start_state_and_holding_the_load_keeps_the_crane_at_rest():
     }
     rewards, _ = run(env, [HOLD] * 100)
     np.testing.assert_allclose(env.state, x0, atol=1e-12)  # M0 holds the pre-strained transmission
+    # the aligned reward at rest: dt outside the band per step, and the first step's potential (standing
+    # still: the speed's terms at 1, no oscillation: -tau) from Phi(y_0) := 0
+    np.testing.assert_allclose(rewards, [-1.05] + [-0.05] * 99, atol=1e-9)
+    env = SlewCraneEnv(reward="v0")
+    env.reset(seed=0)
+    rewards, _ = run(env, [HOLD] * 100)
     cfg = task.RewardConfig()
     rest = (cfg.cost_cap - cfg.w_speed_log - cfg.w_speed_lin) / cfg.scale  # at rest: L(z_s) = e = 1, no bonus
     np.testing.assert_allclose(rewards, rest, atol=1e-9)
@@ -120,7 +143,7 @@ def test_control_step_equals_the_plants_rk4_substeps():
 
 
 def test_observation_reward_and_info_follow_the_batched_definitions():
-    env = SlewCraneEnv()
+    env = SlewCraneEnv(reward="v0")  # (the v0 reward's batched definition: reward_from_outputs)
     env.reset(seed=3)
     rng = np.random.default_rng(3)
     states, obs_list, rewards, infos = [env.state], [], [], []
@@ -208,7 +231,8 @@ def test_non_finite_state_terminates_with_a_valid_observation():
     env.reset()
     env._z[5] = np.nan  # (white box: a blown-up state cannot be reached with valid parameters)
     obs, r, terminated, _truncated, info = env.step(act(0.5))
-    assert terminated and info["non_finite"] and r == 0.0
+    # the aligned reward: an early end costs the rest of the horizon outside the band, never usable
+    assert terminated and info["non_finite"] and r == pytest.approx(-0.05 * 399 - 20.0 - 2.0)
     assert obs in env.observation_space
 
 
@@ -252,7 +276,7 @@ def test_info_yardsticks_are_numeric_inf_where_not_reached():
 
 
 def test_long_episodes_with_substeps_through_make():
-    env = gym.make("SlewCrane-v0", episode_seconds=40, max_episode_steps=800, record_substeps=True)
+    env = gym.make("SlewCrane-v1", episode_seconds=40, max_episode_steps=800, record_substeps=True)
     ref = SlewCraneEnv(episode_seconds=40.0)
     env.reset(seed=0)
     ref.reset(seed=0)
@@ -325,13 +349,14 @@ def test_randomised_parameters_within_ranges_and_overridable():
 
 
 def test_initial_state_option_continues_the_trajectory():
-    """A reset to the state an episode reached continues it exactly (observation, reward, state)."""
-    env = SlewCraneEnv()
+    """A reset to the state an episode reached continues it exactly (observation, reward, state; the
+    v0 reward: the aligned one's potential starts at 0 in each episode)."""
+    env = SlewCraneEnv(reward="v0")
     env.reset(seed=0)
     run(env, [0.8] * 30)
     x = env.state
     expected = env.step(act(0.3))
-    env2 = SlewCraneEnv()
+    env2 = SlewCraneEnv(reward="v0")
     obs, info = env2.reset(seed=0, options={"initial_state": x, "m": P.m})
     np.testing.assert_allclose(state_from_observation(obs, P), x, rtol=0, atol=1e-3 * np.abs(x).max())
     assert info["time"] == 0.0 and info["crane_speed"] == x[5]
@@ -340,7 +365,7 @@ def test_initial_state_option_continues_the_trajectory():
     assert got[1] == expected[1]
     np.testing.assert_array_equal(env2.state, env.state)
     env2.reset()  # the next reset starts from rest again
-    rest = SlewCraneEnv()
+    rest = SlewCraneEnv(reward="v0")
     rest.reset(seed=0)
     np.testing.assert_array_equal(env2.state, rest.state)
 
@@ -471,9 +496,12 @@ def zero_residual_plan(p, K: int, dt: float = 0.05) -> np.ndarray | None:
     return res.x[:K] if res.status == 0 else None
 
 
-def test_reward_ranks_starts_like_the_yardsticks():
+def test_v0_reward_ranks_these_starts_like_the_yardsticks():
+    """The v0 reward ranks four start-ups right (it fails elsewhere: ``docs/alignment.md``; the aligned
+    reward's tests: ``tests/test_reward_aligned.py``)."""
+
     def episode(actions):
-        env = SlewCraneEnv()
+        env = SlewCraneEnv(reward="v0")
         env.reset()
         rewards, info = run(env, actions, 400)
         return rewards.sum(), info["yardsticks"]

@@ -2,7 +2,7 @@
 
 Random parameters inside and outside their valid ranges, actions of every dtype and shape,
 reset options and seeds. Invariants: a valid input steps to a finite observation inside the
-observation space and a reward in ``[0, 1]``; an invalid one raises ``ValueError`` naming what
+observation space and a reward within its bounds (``[0, 1]`` for ``-v0``'s); an invalid one raises ``ValueError`` naming what
 is wrong; the same seed gives the same trajectory; a copy or a pickle continues exactly as the
 original. Examples are few and small so that the suite stays quick.
 """
@@ -50,8 +50,20 @@ def _step_ok(env, obs_space, action, vector: bool):
     obs, r, term, trunc, _info = env.step(action)
     assert np.isfinite(obs).all() and obs_space.contains(obs)
     r = np.atleast_1d(r)
-    assert np.isfinite(r).all() and (r >= 0.0).all() and (r <= 1.0).all()
+    cfg = env.unwrapped.config if hasattr(env, "unwrapped") else env.config
+    low, high = reward_bounds(cfg)
+    assert np.isfinite(r).all() and (r >= low).all() and (r <= high).all()
     return obs, r, term, trunc
+
+
+def reward_bounds(cfg) -> tuple[float, float]:
+    """The per-step reward's bounds: ``[0, 1]`` for the ``v0`` reward; for the aligned one (spec §11)
+    a step's charge ``dt`` and potential change ``+-2 tau``, and an end's settlement (the rest of the
+    horizon and the never-usable charge, ``2 T``, and the potential's drop)."""
+    if cfg.reward == "v0":
+        return 0.0, 1.0
+    c, tau, T = cfg.reward_config.w_outside, cfg.reward_config.potential, cfg.episode_seconds
+    return -(2.0 * T + cfg.dt) * c - 4.0 * tau - 1e-9, 2.0 * tau + 1e-9
 
 
 #: Every task (crane_env.tasks): the properties hold for each.

@@ -199,7 +199,7 @@ def test_realistic_is_spec_section_9():
 
 
 @pytest.mark.parametrize(
-    "env_id", ["SlewCraneInformed-v0", "SlewCraneStopInformed-v0", "SlewCraneMoveInformed-v0"]
+    "env_id", ["SlewCraneInformed-v1", "SlewCraneStopInformed-v1", "SlewCraneMoveInformed-v1"]
 )
 @pytest.mark.parametrize("sensors", ["ideal", "realistic"])
 def test_informed_and_realistic_envs_pass_both_checkers(env_id, sensors):
@@ -215,4 +215,6 @@ def test_informed_and_realistic_envs_pass_both_checkers(env_id, sensors):
     vec = gym.make_vec(env_id, num_envs=2, vectorization_mode="vector_entry_point", sensors=sensors)
     obs, _ = vec.reset(seed=0)
     assert vec.observation_space.contains(obs)
-    assert gym.spec(env_id).kwargs == {"task": env_task(env_id).name, "randomize": True, "informed": True}
+    task = env_task(env_id)
+    expected = {"task": task.name, **task.v1_kwargs, "randomize": True, "informed": True}
+    assert gym.spec(env_id).kwargs == expected

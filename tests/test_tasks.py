@@ -23,7 +23,7 @@ from crane_env.vector_env import SlewCraneMoveVectorEnv, SlewCraneStopVectorEnv
 
 P = DEFAULT_PARAMS
 W = P.omega_star
-NEW_IDS = ["SlewCraneStop-v0", "SlewCraneStopRandom-v0", "SlewCraneMove-v0", "SlewCraneMoveRandom-v0"]
+NEW_IDS = ["SlewCraneStop-v1", "SlewCraneStopRandom-v1", "SlewCraneMove-v1", "SlewCraneMoveRandom-v1"]
 
 
 # --------------------------------------------------------------------------- registration, checkers
@@ -101,7 +101,9 @@ def test_move_observes_what_is_left_to_go_in_the_task_frame():
     assert min(angles) >= 20 and max(angles) <= 40 and len(set(np.round(angles, 6))) == 20
 
 
-@pytest.mark.parametrize("make", [lambda: SlewCraneStopEnv(), lambda: SlewCraneMoveEnv(target_angle=45)])
+@pytest.mark.parametrize(
+    "make", [lambda: SlewCraneStopEnv(reward="v0"), lambda: SlewCraneMoveEnv(target_angle=45, reward="v0")]
+)
 def test_observation_reward_and_yardsticks_follow_the_batched_definitions(make):
     env = make()
     t = env.task

@@ -207,7 +207,9 @@ def test_non_finite_state_terminates_with_a_valid_observation_and_restarts():
     a = np.full((3, 1), 0.5, np.float32)
     obs, r, term, _trunc, info = vec.step(a)
     assert term.tolist() == [False, True, False] and info["non_finite"].tolist() == [False, True, False]
-    assert r[1] == 0.0 and not obs[1].any() and not info["sway_limit"].any() and np.isfinite(r).all()
+    # the aligned reward: an early end costs the rest of the horizon outside the band, never usable
+    assert r[1] == pytest.approx(-0.05 * 399 - 20.0 - 2.0) and not obs[1].any()
+    assert not info["sway_limit"].any() and np.isfinite(r).all()
     assert obs in vec.observation_space
     obs, r, term, _trunc, info = vec.step(a)  # NEXT_STEP: env 1 restarts, the others go on
     np.testing.assert_array_equal(obs[1], obs0[1])
@@ -267,13 +269,13 @@ def test_bad_constructor_arguments_raise(kwargs, match):
 def test_inconsistent_episode_length_warns():
     with pytest.warns(UserWarning, match="max_episode_steps"):
         envs = gym.make_vec(
-            "SlewCrane-v0", num_envs=2, vectorization_mode="vector_entry_point", episode_seconds=40
+            "SlewCrane-v1", num_envs=2, vectorization_mode="vector_entry_point", episode_seconds=40
         )
     assert envs.unwrapped.max_episode_steps == 400
     with warnings.catch_warnings():
         warnings.simplefilter("error")
         envs = gym.make_vec(
-            "SlewCrane-v0",
+            "SlewCrane-v1",
             num_envs=2,
             vectorization_mode="vector_entry_point",
             episode_seconds=40,

@@ -25,10 +25,15 @@ from .layout import N_OUT, OBS_DIM, obs_high
 from .maps import TaskMaps, task_maps
 from .observation import ObservationSpec
 from .ops import SCALAR
-from .reward import RewardConfig
+from .account import Account
+from .reward import RewardConfig, reward_rows_read
 
 #: The longest episode an env accepts [control steps] (its recording is allocated per episode).
 MAX_EPISODE_STEPS = 10_000_000
+#: The rewards an env can have (its ``reward`` argument): the aligned one of spec §11 (the ``-v1``
+#: envs', :mod:`crane_env.core.account`) and the ``-v0`` envs' (deprecated; the task's weights of
+#: :func:`crane_env.core.reward.reward`). ``reward_config`` overrides the chosen one's fields.
+REWARDS = ("aligned", "v0")
 #: The render modes of the envs.
 RENDER_MODES = ("human", "rgb_array")
 
@@ -63,6 +68,7 @@ class EnvConfig:
     informed: bool = False
     start_plants: Any = None
     task_kwargs: Mapping[str, Any] = field(default_factory=dict)
+    reward: str = "aligned"
 
     def __post_init__(self) -> None:
         fix = lambda name, value: object.__setattr__(self, name, value)  # noqa: E731 (frozen)
@@ -105,7 +111,10 @@ class EnvConfig:
             raise ValueError(
                 f"render_mode must be one of {list(RENDER_MODES)} or None, got {self.render_mode!r}"
             )
-        fix("reward_config", RewardConfig.coerce(self.reward_config, RewardConfig(**task.reward_defaults)))
+        if self.reward not in REWARDS:
+            raise ValueError(f"reward must be one of {list(REWARDS)}, got {self.reward!r}")
+        base = RewardConfig.aligned() if self.reward == "aligned" else RewardConfig(**task.reward_defaults)
+        fix("reward_config", RewardConfig.coerce(self.reward_config, base))
         self.reward_config.check(task)
         if self.start_states is not None:
             fix("start_states", start_states_value(self.start_states))
@@ -183,6 +192,18 @@ class EnvConfig:
         if seed is not None:
             return np.random.default_rng([int(seed), NOISE_STREAM])
         return current if current is not None else np.random.default_rng()
+
+    def account(self, xp: Any) -> Account | None:
+        """The aligned part of the reward evaluated with ``xp`` (:class:`~crane_env.core.account.Account`),
+        ``None`` if ``reward_config`` has none."""
+        if not Account.active(self.reward_config):
+            return None
+        return Account(self.reward_config, self.task, self.dt, self.n_steps, xp)
+
+    def reward_rows(self) -> tuple[int, ...]:
+        """The output rows the reward reads (its ``v0`` terms' and its aligned part's)."""
+        cfg = self.reward_config
+        return tuple(sorted(set(reward_rows_read(cfg, self.task)) | set(Account.rows_read(cfg, self.task))))
 
     @property
     def n_steps(self) -> int:

@@ -31,6 +31,7 @@ class ScalarOps:
     abs = staticmethod(abs)
     minimum = staticmethod(min)
     maximum = staticmethod(max)
+    log1p = staticmethod(math.log1p)
 
     @staticmethod
     def weighted_log1p(terms: list[tuple[float, Any]]) -> float:
@@ -81,6 +82,9 @@ class RowsOps:
     abs = staticmethod(np.absolute)
     minimum = staticmethod(np.minimum)
     maximum = staticmethod(np.maximum)
+    log1p = staticmethod(np.log1p)
+    where = staticmethod(np.where)
+    zeros = staticmethod(np.zeros)
 
     def weighted_log1p(self, terms: list[tuple[float, np.ndarray]]) -> np.ndarray:
         """``sum(w log(1 + x))`` over the ``(w, x)`` of ``terms`` (``x >= 0``), with one logarithm per

@@ -20,6 +20,7 @@ from ..metrics import SPEED_TOL
 from ..tasks import START, Task
 from .layout import N_OSC, N_OUT, O_M, O_OSC, O_SPEED, O_ZC, O_ZG, O_ZP, O_ZS, OSC_LIN_SCALE, output_rows
 from .ops import ROWS, SCALAR
+from .step import band_function
 
 
 @dataclass(frozen=True)
@@ -55,6 +56,16 @@ class RewardConfig:
         bonus_usable: extra bonus while usable (speed and offsets, spec §4).
         cost_cap: the cost is capped at this value (keeps the reward bounded).
         log_norm: normaliser of ``L``: ``log(1 + 1/SPEED_TOL)``, so ``L = 1`` at standstill.
+        w_outside: the aligned reward's cost of a second outside the usable band (spec §11,
+            :mod:`crane_env.core.account`; 0 in the ``v0`` reward, 1 in the aligned one).
+        potential: the aligned reward's potential scale ``tau`` [s] (the shaping; 0: none).
+        gamma: the shaping's discount (1: the return is exactly ``-time_to_usable``; the learner's
+            own ``gamma``: the shaping is exactly policy-invariant), in ``(0, 1]``.
+        settle: whether the last step settles the account (:class:`~crane_env.core.account.Account`:
+            the return is ``-w_outside time_to_usable``, an early end costs the rest of the horizon).
+
+    The presets: :meth:`aligned` (the ``-v1`` envs' default) and ``RewardConfig(**task.reward_defaults)``
+    (the ``-v0`` reward, deprecated, kept as this configuration).
     """
 
     w_speed_log: float = 0.5
@@ -74,9 +85,18 @@ class RewardConfig:
     bonus_usable: float = 1.0
     cost_cap: float = 3.0
     log_norm: float = math.log1p(1.0 / SPEED_TOL)
+    w_outside: float = 0.0
+    potential: float = 0.0
+    gamma: float = 1.0
+    settle: bool = False
 
     def __post_init__(self) -> None:
+        if not isinstance(self.settle, (bool, np.bool_)):
+            raise ValueError(f"RewardConfig.settle must be a bool, got {self.settle!r}")
+        object.__setattr__(self, "settle", bool(self.settle))
         for f in dataclasses.fields(self):
+            if f.name == "settle":
+                continue
             v = getattr(self, f.name)
             if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v) or v < 0:
                 raise ValueError(f"RewardConfig.{f.name} must be a finite number >= 0, got {v!r}")
@@ -84,8 +104,23 @@ class RewardConfig:
         for name in ("cost_cap", "log_norm"):
             if getattr(self, name) <= 0:
                 raise ValueError(f"RewardConfig.{name} must be positive, got {getattr(self, name)!r}")
+        if not 0.0 < self.gamma <= 1.0:
+            raise ValueError(f"RewardConfig.gamma must be in (0, 1], got {self.gamma!r}")
         if not 0.0 < self.torque_reserve < 1.0:
             raise ValueError(f"RewardConfig.torque_reserve must be in (0, 1), got {self.torque_reserve!r}")
+
+    @classmethod
+    def aligned(cls, **overrides: float) -> RewardConfig:
+        """The aligned reward (spec §11, :mod:`crane_env.core.account`): a second outside the usable
+        band costs 1, a potential of ``tau = 1 s`` shapes it, the last step settles the account; none
+        of the ``v0`` terms. ``overrides``: fields to change."""
+        off = dict.fromkeys(LEGACY_TERMS, 0.0)
+        return dataclasses.replace(cls(**off, w_outside=1.0, potential=1.0, settle=True), **overrides)
+
+    @property
+    def legacy(self) -> bool:
+        """Whether the ``v0`` reward's part (:func:`reward`) has a term of nonzero weight."""
+        return any(getattr(self, name) for name in LEGACY_TERMS)
 
     @property
     def scale(self) -> float:
@@ -121,6 +156,25 @@ class RewardConfig:
                 raise ValueError(
                     f"RewardConfig.{name} needs a task with a target position (the move), not {task.name!r}"
                 )
+
+
+#: The weights of the ``v0`` reward's terms (:func:`reward`).
+LEGACY_TERMS = (
+    "w_speed_log",
+    "w_speed_lin",
+    "w_oscillation",
+    "w_oscillation_lin",
+    "w_offset",
+    "w_torque_rate",
+    "w_elastic",
+    "w_torque_reserve",
+    "w_position_log",
+    "w_position_lin",
+    "w_overspeed",
+    "bonus_speed",
+    "bonus_still",
+    "bonus_usable",
+)
 
 
 def reward(y: Any, m_prev: Any, cfg: RewardConfig, task: Task = START, xp: Any = SCALAR) -> Any:
@@ -168,6 +222,10 @@ _FUNCTIONS: dict[tuple[RewardConfig, Task, int], Callable[[Any, Any], Any]] = {}
 
 
 def _reward_function(cfg: RewardConfig, task: Task, xp: Any) -> Callable[[Any, Any], Any]:
+    if not cfg.legacy:  # (the aligned reward alone: crane_env.core.account)
+        if xp is SCALAR:
+            return lambda y, m_prev: 0.0
+        return lambda y, m_prev: np.zeros(y.shape[1])
     c, rows, norm = cfg, task.rows, cfg.log_norm
     # the L terms' weights over log_norm; the linear terms' weights
     w_s, w_g, w_o, w_j = (
@@ -184,7 +242,7 @@ def _reward_function(cfg: RewardConfig, task: Task, xp: Any) -> Callable[[Any, A
     need_e = w_e or b_still
     r_j = None if rows.position_log is None else N_OUT + rows.position_log
     r_lin = None if rows.position_lin is None else N_OUT + rows.position_lin
-    bands = tuple(N_OUT + i for i in rows.bands)
+    band_of = band_function(task, xp)
     absolute, minimum, maximum, max_abs = xp.abs, xp.minimum, xp.maximum, xp.max_abs
     norm_of, weighted_log1p = xp.norm, xp.weighted_log1p
 
@@ -219,22 +277,20 @@ def _reward_function(cfg: RewardConfig, task: Task, xp: Any) -> Callable[[Any, A
         r = cap - minimum(cost, cap)
         if b_speed:
             r = r + b_speed * (a_s <= 1.0)
-        if b_still or b_usable:
-            offsets = max_abs(y, O_ZG, O_ZP + 1)  # (both offsets in their band: the largest <= 1)
-            if b_still:
-                r = r + b_still * (offsets <= 1.0) * (1.0 - minimum(e, 1.0))
-            if b_usable:  # speed, offsets and the task's bands: the largest |z| <= 1
-                band = maximum(a_s, offsets)
-                for i in bands:
-                    band = maximum(band, absolute(y[i]))
-                r = r + b_usable * (band <= 1.0)
+        if b_still:  # (both offsets in their band: the largest <= 1)
+            r = r + b_still * (max_abs(y, O_ZG, O_ZP + 1) <= 1.0) * (1.0 - minimum(e, 1.0))
+        if b_usable:  # speed, offsets and the task's bands: the largest |z| <= 1
+            r = r + b_usable * (band_of(y) <= 1.0)
         return r / scale
 
     return fn
 
 
 def reward_rows_read(cfg: RewardConfig, task: Task = START) -> tuple[int, ...]:
-    """The output rows :func:`reward` reads with the weights ``cfg`` (the vector env computes these)."""
+    """The output rows :func:`reward` reads with the weights ``cfg`` (the vector env computes these;
+    the aligned part's: :meth:`~crane_env.core.account.Account.rows_read`)."""
+    if not cfg.legacy:
+        return ()
     rows = {O_ZS}
     if cfg.w_offset or cfg.bonus_still or cfg.bonus_usable:
         rows |= {O_ZG, O_ZP}

@@ -9,6 +9,8 @@ evaluate the same formulas:
 * :func:`~crane_env.core.observation.observe`: the observation (its own module), from the
   outputs as the sensors report them;
 * :func:`~crane_env.core.reward.reward`: the reward (its own module);
+* :func:`band_function`: the usable band (spec §4, §8): the largest of the band's errors in band
+  units, ``<= 1`` inside it (the reward's usable bonus and the aligned reward's account read it);
 * :func:`sway_exceeded`, :func:`tripped`: the terminations (the small-angle model's limit, the
   move's overspeed trip; a non-finite state is the third);
 * :func:`step_info`: the physical quantities of every step's info (:data:`INFO_KEYS`).
@@ -16,15 +18,39 @@ evaluate the same formulas:
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from typing import Any
 
 from ..metrics import OFFSET_TOL
-from .layout import NU_SCALE, O_M, O_MC, O_NU, O_NU1, O_SPEED, O_ZG, O_ZP, SWAY_LIMIT
+from ..tasks import Task
+from .layout import N_OUT, NU_SCALE, O_M, O_MC, O_NU, O_NU1, O_SPEED, O_ZG, O_ZP, O_ZS, SWAY_LIMIT
 from .ops import SCALAR
 
 #: Keys of every step's info, in order (:func:`step_info`).
 INFO_KEYS = ("d_g", "d_p", "M", "Mc", "crane_speed", "time", "sway_limit", "non_finite")
 _SWAY_BOUND = SWAY_LIMIT / NU_SCALE  # in the observation's units of the rope angles (rows O_NU1, O_NU)
+
+
+def band_function(task: Task, xp: Any = SCALAR) -> Callable[[Any], Any]:
+    """The usable band of ``task`` as a function of the outputs ``y``: the largest of ``|z_s|`` (the
+    speed error over 2 % of ``w``), ``|z_g|``, ``|z_p|`` (the offsets over 5 cm) and the task's band rows
+    (the move's distances to the target over 5 cm): ``<= 1`` inside the band (spec §4, §8; the same
+    band as :func:`crane_env.metrics.in_band` of the task's :meth:`~crane_env.tasks.base.Task.band`)."""
+    bands = tuple(N_OUT + i for i in task.rows.bands)
+    absolute, maximum, max_abs = xp.abs, xp.maximum, xp.max_abs
+
+    def band(y: Any) -> Any:
+        level = maximum(absolute(y[O_ZS]), max_abs(y, O_ZG, O_ZP + 1))
+        for i in bands:
+            level = maximum(level, absolute(y[i]))
+        return level
+
+    return band
+
+
+def band_rows(task: Task) -> tuple[int, ...]:
+    """The output rows :func:`band_function` reads."""
+    return (O_ZS, O_ZG, O_ZP, *(N_OUT + i for i in task.rows.bands))
 
 
 def sway_exceeded(y: Any, xp: Any = SCALAR) -> Any:
@@ -58,4 +84,4 @@ def step_info(
     }
 
 
-__all__ = ["INFO_KEYS", "step_info", "sway_exceeded", "tripped"]
+__all__ = ["INFO_KEYS", "band_function", "band_rows", "step_info", "sway_exceeded", "tripped"]

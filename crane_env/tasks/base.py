@@ -148,6 +148,15 @@ class Task:
         (``...Informed-v0``, spec §9)."""
         return cls.env_id.replace("-v0", "Informed-v0")
 
+    #: The ``-v1`` ids' arguments besides the aligned reward (spec §11; the move's overspeed trip).
+    v1_kwargs: ClassVar[dict[str, Any]] = {}
+
+    @classmethod
+    def env_versions(cls) -> dict[str, dict[str, Any]]:
+        """The registered versions of the task's ids and their arguments: ``v1`` (the aligned reward
+        of spec §11, :mod:`crane_env.core.account`) and ``v0`` (deprecated: the first reward)."""
+        return {"v0": {"reward": "v0"}, "v1": dict(cls.v1_kwargs)}
+
     @classmethod
     def env_variants(cls) -> dict[str, dict[str, bool]]:
         """The registered env ids of the task and their constructor arguments: nominal, random, informed."""

@@ -143,6 +143,8 @@ class MoveTask(Task):
 
     name: ClassVar[str] = "move"
     env_id: ClassVar[str] = "SlewCraneMove-v0"
+    #: The ``-v1`` moves trip past ``1.02 w`` (spec §11: a faster move is never usable).
+    v1_kwargs: ClassVar[dict[str, Any]] = {"overspeed_trip": 0.02}
     reported_only: ClassVar[tuple[str, ...]] = ()
     reward_defaults: ClassVar[dict[str, float]] = {
         "w_speed_log": 0.0,

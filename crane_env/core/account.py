@@ -1,0 +1,199 @@
+"""The aligned reward (spec §11): time outside the usable band, shaped by a potential, settled at the end.
+
+The task is to be usable as early as possible: its yardstick is ``time_to_usable``, the start of
+the final run inside the usable band (spec §4, §8), and never usable when that run is shorter than
+the last 10 s. The reward charges that time, step by step, and the episode's last step settles the
+account, so that the undiscounted return *is* the yardstick:
+
+* **per step** ``k`` (from the outputs ``y_(k-1)`` before it and ``y_k`` after it)::
+
+      r_k = -c dt [y_(k-1) outside the band] + gamma Phi(y_k) - Phi(y_(k-1)),   Phi(y_0) := 0
+
+  with ``c = w_outside`` (1: a second outside costs 1) and the potential (potential-based
+  shaping: Ng, Harada and Russell 1999; it changes no optimal policy)::
+
+      Phi(y) = -tau (min(p_lin, 1) / 2 + min(L(p_log), 1) / 2 + min(L(z_o), 1))  in [-2 tau, 0]
+
+  ``tau = potential`` [s], ``p_lin`` the progress left on a linear scale (``|beta'/w - f|``; the
+  move: ``|theta - beta| / pi``), ``p_log`` the same in band units (the speed error over 2 %; the
+  move: the jib head's distance over 5 cm), ``z_o`` the oscillation amplitude over a 5 cm payload
+  swing (:func:`~crane_env.core.layout.oscillation_coordinates`), ``L(z) = log(1 + max(z - 1, 0)) /
+  log(50)`` (0 inside the band, 1 at standstill of the start-up).
+* **the end** (``settle``): an episode cut short (the sway limit, an overspeed trip, a non-finite
+  state) is charged as if it stayed outside the band to the horizon and were never usable, its
+  potential dropped to ``-2 tau``; at the horizon a usable episode is charged the time it spent
+  inside the band before its final entry and its last potential is refunded, so its return is
+  exactly ``-c time_to_usable``; an episode that is not usable is charged ``c T`` (``T`` the
+  horizon). Hence (with ``gamma = 1``, the default)::
+
+      usable:        return = -c time_to_usable                 in [-c (T - 10 s), 0]
+      never usable:  return = -c (time outside) + Phi(y_T) - c T  <= -c T
+      cut short:     return <= what staying outside to the horizon returns
+
+  so the returns rank every controller as ``time_to_usable`` does, the never usable ones below.
+  With ``gamma < 1`` (the learner's own discount: the shaping is then exactly policy-invariant
+  for the discounted objective) the return differs from that by ``(gamma - 1) sum Phi``.
+
+:class:`Account` evaluates it on one env's floats (:data:`~crane_env.core.ops.SCALAR`) and on rows
+of ``N`` envs (:data:`~crane_env.core.ops.ROWS`), with a carry per env: the previous step's
+inside flag and potential, the steps charged and the last step outside the band.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import numpy as np
+
+from ..metrics import TAIL
+from ..tasks import Task
+from .layout import N_OSC, N_OUT, O_OSC, O_SPEED, O_ZS
+from .ops import ROWS, SCALAR
+from .reward import RewardConfig
+from .step import band_function, band_rows
+
+#: ``L``'s normaliser: ``log(1 + 49)``, 1 for the start-up's speed error at standstill (50 band units).
+_LOG_NORM = math.log(50.0)
+
+
+class Account:
+    """The aligned part of the reward of weights ``cfg`` (module docstring) for ``task``, episodes of
+    ``n_steps`` control steps of ``dt`` seconds, evaluated with ``xp``.
+
+    The carry of an env is ``(inside, phi, charged, last_out)``: whether the last outputs were inside
+    the band, their potential, the steps charged so far and the last step index outside the band
+    (python floats for one env, arrays of ``N`` for ``N`` envs).
+    """
+
+    def __init__(self, cfg: RewardConfig, task: Task, dt: float, n_steps: int, xp: Any = SCALAR) -> None:
+        self.xp = xp
+        self.charge = cfg.w_outside * dt
+        self.tau = cfg.potential
+        self.gamma = cfg.gamma
+        self.settles = cfg.settle
+        self.n_steps = n_steps
+        self.never = cfg.w_outside * n_steps * dt  # the never-usable charge: the horizon
+        self.phi_min = -2.0 * cfg.potential
+        # the final run must start at or before this step to last the last TAIL seconds (metrics.usable_from)
+        self.last_start = math.floor((n_steps * dt - TAIL) / dt + 1e-9)
+        self.band = band_function(task, xp)
+        rows = task.rows
+        self._lin = O_SPEED if rows.position_lin is None else N_OUT + rows.position_lin
+        self._log = O_ZS if rows.position_log is None else N_OUT + rows.position_log
+
+    @staticmethod
+    def active(cfg: RewardConfig) -> bool:
+        """Whether ``cfg`` has an aligned part at all."""
+        return bool(cfg.w_outside or cfg.potential or cfg.settle)
+
+    @staticmethod
+    def rows_read(cfg: RewardConfig, task: Task) -> tuple[int, ...]:
+        """The output rows the account of ``cfg`` reads."""
+        if not Account.active(cfg):
+            return ()
+        rows = set(band_rows(task))
+        if cfg.potential:
+            rows |= {O_SPEED, O_ZS, *range(O_OSC, O_OSC + N_OSC)}
+            for r in (task.rows.position_lin, task.rows.position_log):
+                if r is not None:
+                    rows.add(N_OUT + r)
+        return tuple(sorted(rows))
+
+    def potential(self, y: Any) -> Any:
+        """``Phi(y)`` (module docstring), ``0`` without a ``potential`` weight."""
+        if not self.tau:
+            return 0.0
+        xp = self.xp
+        lin = xp.minimum(xp.abs(y[self._lin]), 1.0)
+        log = xp.minimum(xp.log1p(xp.maximum(xp.abs(y[self._log]) - 1.0, 0.0)) * (1.0 / _LOG_NORM), 1.0)
+        z_o = xp.norm(y[O_OSC : O_OSC + N_OSC])
+        osc = xp.minimum(xp.log1p(xp.maximum(z_o - 1.0, 0.0)) * (1.0 / _LOG_NORM), 1.0)
+        return (lin * 0.5 + log * 0.5 + osc) * -self.tau
+
+    def begin(self, y: Any) -> tuple[Any, Any, Any, Any]:
+        """The carry at an episode's start (outputs ``y``): ``Phi(y_0) := 0`` (the return is the
+        yardstick, not the yardstick plus the start's potential)."""
+        inside = self.band(y) <= 1.0
+        if self.xp is SCALAR:
+            return bool(inside), 0.0, 0.0, -1.0 if inside else 0.0
+        n = inside.shape[0]
+        return inside, self.xp.zeros(n), self.xp.zeros(n), ROWS.where(inside, -1.0, 0.0)
+
+    def step(self, y: Any, carry: tuple[Any, Any, Any, Any], k: Any) -> tuple[Any, tuple[Any, Any, Any, Any]]:
+        """The aligned reward of step ``k`` (1 on the episode's first) that ended at outputs ``y``, and
+        the new carry."""
+        inside_prev, phi_prev, charged, last_out = carry
+        inside = self.band(y) <= 1.0
+        phi = self.potential(y)
+        if self.xp is SCALAR:
+            out = 0.0 if inside_prev else 1.0
+            r = self.gamma * phi - phi_prev - self.charge * out
+            return r, (inside, phi, charged + out, last_out if inside else float(k))
+        out = 1.0 - inside_prev
+        r = phi * self.gamma - phi_prev - out * self.charge
+        return r, (inside, phi, charged + out, ROWS.where(inside, last_out, k))
+
+    def settle(self, carry: tuple[Any, Any, Any, Any], k: Any, cut: Any, at_horizon: Any) -> Any:
+        """What the last step adds (``0`` unless ``settle``): for an episode cut short at step ``k``
+        (``cut``) the rest of the horizon outside the band, the never-usable charge and the potential
+        dropped to its lowest; at the horizon (``at_horizon``, not ``cut``) the in-band time before the
+        final entry and the last potential's refund if usable, else the never-usable charge."""
+        if not self.settles:
+            return 0.0
+        _, phi, charged, last_out = carry
+        c, g = self.charge, self.gamma
+        if self.xp is SCALAR:
+            if cut:
+                return -c * (self.n_steps - k) - self.never + g * (self.phi_min - phi)
+            if not at_horizon:
+                return 0.0
+            start = last_out + 1.0
+            if start <= self.last_start:
+                return -c * (start - charged) - g * phi
+            return -self.never
+        where = ROWS.where
+        start = last_out + 1.0
+        ended = where(start <= self.last_start, -c * (start - charged) - g * phi, -self.never)
+        crashed = -c * (self.n_steps - k) - self.never + g * (self.phi_min - phi)
+        return where(cut, crashed, where(at_horizon, ended, 0.0))
+
+
+class Accounts:
+    """The accounts of ``n`` envs (the vector env's): an :class:`Account` on rows (``account``, set by
+    the env) and its carry arrays."""
+
+    def __init__(self, n: int) -> None:
+        self.account: Account | None = None
+        self.carry = tuple(np.zeros(n) for _ in range(4))
+
+    def __getstate__(self) -> dict[str, Any]:  # (the account's band function is a closure)
+        return {"carry": self.carry}
+
+    def __setstate__(self, state: dict[str, Any]) -> None:
+        self.carry = state["carry"]  # (the env binds its account again)
+
+    def open(self, idx: np.ndarray, R: np.ndarray) -> None:
+        """Open the accounts of envs ``idx`` at their start rows ``R`` ``(rows, len(idx))``."""
+        for part, value in zip(self.carry, self.account.begin(R), strict=True):
+            part[idx] = value
+
+    def step(self, R: np.ndarray, steps: np.ndarray, restarting: Any, non_finite: np.ndarray) -> np.ndarray:
+        """The step's aligned rewards at rows ``R`` after ``steps``; a blown-up env's account stays at its
+        last finite step (its reward here 0, as the single env's), ``restarting`` envs' open anew."""
+        a, carry = self.account.step(R, self.carry, steps)
+        bad = non_finite if non_finite.any() else None
+        for part, value in zip(self.carry, carry, strict=True):
+            np.copyto(part, value, where=True if bad is None else ~bad)
+        if bad is not None:
+            a[bad] = 0.0
+        if restarting is not None:
+            self.open(restarting, R[:, restarting])
+        return a
+
+    def settle(self, steps: np.ndarray, cut: np.ndarray, at_horizon: np.ndarray) -> np.ndarray:
+        """:meth:`Account.settle` of every env."""
+        return self.account.settle(self.carry, steps, cut, at_horizon)
+
+
+__all__ = ["Account", "Accounts"]
