@@ -22,13 +22,13 @@ from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 
 from . import metrics
+from .core.account import Accounts
 from .core.config import EnvConfig
 from .core.episode import Episodes, actions_into
 from .core.layout import N_OSC, O_M, O_OSC, O_SPEED, n_outputs
 from .core.maps import TaskMaps
 from .core.observation import observe
 from .core.ops import ROWS
-from .core.account import Accounts
 from .core.reward import reward_function
 from .core.rows import (
     _BIAS,

@@ -2,9 +2,9 @@
 
 Random parameters inside and outside their valid ranges, actions of every dtype and shape,
 reset options and seeds. Invariants: a valid input steps to a finite observation inside the
-observation space and a reward within its bounds (``[0, 1]`` for ``-v0``'s); an invalid one raises ``ValueError`` naming what
-is wrong; the same seed gives the same trajectory; a copy or a pickle continues exactly as the
-original. Examples are few and small so that the suite stays quick.
+observation space and a reward within its bounds (``[0, 1]`` for ``-v0``'s); an invalid one raises
+``ValueError`` naming what is wrong; the same seed gives the same trajectory; a copy or a pickle
+continues exactly as the original. Examples are few and small so that the suite stays quick.
 """
 
 from __future__ import annotations

@@ -107,7 +107,7 @@ def test_an_early_end_costs_at_least_the_rest_of_the_horizon_outside_the_band():
     y[0] = -1.0  # standing still: speed error -1 (50 band units)
     y[8] = -50.0
     carry = acct.begin(y)
-    r, carry = acct.step(y, carry, 1)
+    _, carry = acct.step(y, carry, 1)
     cut = acct.settle(carry, 1, True, False)
     # staying outside to the horizon, never usable, with the lowest potential at the end
     stay = -0.05 * 399 - 20.0 + (acct.phi_min - carry[1])
@@ -131,18 +131,17 @@ def test_the_single_env_equals_the_vector_env():
     for i in range(n):
         env = SlewCraneEnv()
         env.reset(seed=0)
-        R, first = [0.0], True
+        R, done = [0.0], False
         for a in actions[:, i]:
-            if not first and done:  # NEXT_STEP: the vector env ignores the action after an end
+            if done:  # NEXT_STEP: the vector env ignores the action after an end, and restarts
                 env.reset()
                 R.append(0.0)
                 done = False
                 continue
-            first = False
             _, r, te, tr, _ = env.step(np.array([a], np.float32))
             R[-1] += float(r)
             done = te or tr
-        assert np.allclose(R, R_vec[i], atol=1e-9)
+        assert len(R) >= 2 and np.allclose(R, R_vec[i], atol=1e-9)  # (an end and a restart each)
 
 
 def test_rows_and_scalar_evaluations_agree():

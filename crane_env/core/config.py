@@ -12,6 +12,7 @@ import numpy as np
 from ..params import DEFAULT_PARAMS, CraneParams
 from ..sensors import PLANT_BOUND, PLANT_ENTRIES, SensorConfig, make_sensors
 from ..tasks import Task, make_task
+from .account import Account
 from .episode import (
     NOISE_STREAM,
     check_param_ranges,
@@ -25,7 +26,6 @@ from .layout import N_OUT, OBS_DIM, obs_high
 from .maps import TaskMaps, task_maps
 from .observation import ObservationSpec
 from .ops import SCALAR
-from .account import Account
 from .reward import RewardConfig, reward_rows_read
 
 #: The longest episode an env accepts [control steps] (its recording is allocated per episode).
