@@ -124,17 +124,33 @@ def test_no_module_is_over_600_lines(package):
 
 
 def test_crane_env_data_flows_one_way():
-    """Nothing below imports anything above it: crane_env never imports agents; the tasks never import
-    the core or the shells; the core never imports a shell (env, vector_env, sb3_vec_env)."""
+    """Nothing below imports anything above it (physics -> tasks -> limit -> core -> shells):
+    crane_env never imports agents; the tasks never import the LP limit, the core or the shells; the
+    LP limit (``crane_env.limit``) never imports the core or a shell; the core never imports a shell
+    (env, vector_env, sb3_vec_env)."""
     graph = import_graph("crane_env")
     shells = {"crane_env.env", "crane_env.vector_env", "crane_env.sb3_vec_env"}
+    within = lambda targets, package: {t for t in targets if t == package or t.startswith(package + ".")}  # noqa: E731
     for name, targets in graph.items():
         text = module_files("crane_env")[name].read_text()
         assert "import agents" not in text and "from agents" not in text, name
         if name.startswith("crane_env.tasks"):
-            assert not {t for t in targets if t.startswith("crane_env.core")} | (targets & shells), name
+            above = (
+                within(targets, "crane_env.limit") | within(targets, "crane_env.core") | (targets & shells)
+            )
+            assert not above, (name, above)
+        if name.startswith("crane_env.limit"):
+            assert not within(targets, "crane_env.core") | (targets & shells), name
         if name.startswith("crane_env.core"):
             assert not targets & shells, (name, targets & shells)
+
+
+def test_the_graph_sees_the_lp_limit():
+    """The rule above reads crane_env.limit's imports (relative ones, of physics and tasks)."""
+    graph = import_graph("crane_env")
+    assert "crane_env.tasks" in graph["crane_env.limit.lp"]
+    assert "crane_env.simulate" in graph["crane_env.limit.linear"]
+    assert "crane_env.limit.lp" in graph["crane_env.limit.search"]
 
 
 def test_every_module_of_agents_imports_first_in_a_fresh_interpreter():
