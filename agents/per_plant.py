@@ -35,10 +35,10 @@ from typing import Any
 
 import numpy as np
 
-from crane_env import CONTROL_DT, DEFAULT_PARAMS, CraneParams
+from crane_env import DEFAULT_PARAMS, CraneParams
+from crane_env.limit import episode_limit
 
 from .baselines import ALL_BASELINES, PER_PLANT_BASELINES, design_kwargs, make_baseline, supports
-from .baselines.optimal import lp_steps
 from .reporting import RATIO_KEYS, json_row, ratio_summary
 
 #: The plant parameters the random envs draw (spec §9), written to ``plants.csv``.
@@ -107,9 +107,9 @@ class Plant:
 
 def plant_limit(p: CraneParams, target_speed: float | None = None, task=None, theta: float = 0.0) -> float:
     """The LP limit of ``task`` on the plant ``p`` [s] (spec §4, §8: the length of the shortest
-    zero-residual plan, :func:`~agents.baselines.optimal.lp_steps`, cached; ``theta`` the move's
+    zero-residual plan, :func:`crane_env.limit.episode_limit`, cached; ``theta`` the move's
     target angle [rad])."""
-    return lp_steps(p, target_speed, task=task, theta=theta) * CONTROL_DT
+    return episode_limit(p, task, target_speed, theta)
 
 
 def draw_plants(

@@ -1,7 +1,7 @@
 """The LP limit of a task (spec §4, §8): the fewest control periods of a zero-residual plan, by
 bisection on the LP of :mod:`crane_env.limit.lp` (:func:`lp_steps`), the smoothest plan of that length
-(:func:`lp_plan`) and a plan from a given state (:func:`replan`). Every result is cached per plant,
-speed, task kind and target angle.
+(:func:`lp_plan`), a plan from a given state (:func:`replan`) and an episode's limit in seconds
+(:func:`episode_limit`). Every result is cached per plant, speed, task kind and target angle.
 """
 
 from __future__ import annotations
@@ -197,3 +197,34 @@ def lp_limit(
     its commands ``(K,)`` [N m] (cached)."""
     plan = lp_plan(p, omega, dt, task=task, theta=theta)
     return plan.seconds, plan.commands.copy()
+
+
+def episode_limit(
+    params: CraneParams,
+    task: Task | str | None = None,
+    target_speed: float | None = None,
+    theta: float = 0.0,
+    *,
+    dt: float = CONTROL_DT,
+    n_sub: int = N_SUBSTEPS,
+) -> float:
+    """The LP limit [s] of one episode (spec §4, §8): the length of the shortest zero-residual plan
+    of ``task`` (its kind; the start-up by default) on the plant ``params`` at ``target_speed``
+    [rad/s] (``None``: ``params.omega_star``) to the target angle ``theta`` [rad] (the move's; ignored
+    by the tasks without one), with the env's control period ``dt`` and RK4 substeps ``n_sub``:
+    :func:`lp_steps` ``* dt``, its cache shared (256 entries: a plan of :func:`lp_plan` for the same
+    arguments reuses the length).
+
+    What it costs: a cached call 3 us (start-up, stop) to 7 us (move); a first call for a plant,
+    speed and angle the plant's map and the bisection's feasibility LPs, in one process per case on
+    a 2-core machine shared with other jobs (``docs/tasks.md``): start-up and stop 0.02 s on the
+    nominal plant, 0.02-0.04 s on plants drawn from ``SlewCraneRandom-v0``'s spread; the move on the
+    nominal plant 0.09 s at 15, 0.32 s at 45, 1.0-1.5 s at 90, 3.2 s at 135 and 6.5-7.5 s at 180
+    degrees (a drawn plant: 0.2-0.5 s at 45, 0.8-1.1 s at 90, 6.6 s at 180 degrees; up to 2-3x that
+    under load). A drawn plant or a drawn target is a new entry: every episode pays the first call.
+    The first ``import crane_env.limit`` loads SciPy's ``optimize`` (0.3 s).
+
+    Raises:
+        ValueError: if no plan of at most :data:`~crane_env.limit.lp.MAX_PLAN_SECONDS` exists.
+    """
+    return lp_steps(params, target_speed, dt, n_sub, task=task, theta=theta) * dt
