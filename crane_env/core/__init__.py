@@ -14,8 +14,8 @@ module             what it defines
 ``config``         :class:`~.config.EnvConfig`, the arguments both shells share
 =================  =====================================================================================
 
-Data flows one way: physics (``params``, ``dynamics``, ``integrators``, ``simulate``) -> tasks ->
-``core`` -> the shells (:mod:`crane_env.env`, :mod:`crane_env.vector_env`) -> ``agents``. Nothing here
-imports a shell. (This package's ``__init__`` imports nothing, so that :mod:`crane_env.sensors`
-can read the layout without a circle.)
+Data flows one way: physics (``params``, ``dynamics``, ``integrators``, ``simulate``) -> tasks -> the
+LP limit (:mod:`crane_env.limit`) -> ``core`` -> the shells (:mod:`crane_env.env`,
+:mod:`crane_env.vector_env`) -> ``agents``. Nothing here imports a shell. (This package's ``__init__``
+imports nothing, so that :mod:`crane_env.sensors` can read the layout without a circle.)
 """
