@@ -98,14 +98,14 @@ def demo_library(
     ``start_plants``: an episode that starts from a state runs its plant)."""
     import gymnasium as gym
 
-    from agents.evaluation import env_task
+    from agents.evaluation import nominal_env_id
 
     kwargs = {
         k: v
         for k, v in env_kwargs_of(env_id, env_kwargs).items()
         if k not in ("randomize", "param_ranges", "sensors", "informed")
     }
-    nominal_id = env_task(env_id).env_id
+    nominal_id = nominal_env_id(env_id)
     env = gym.make(nominal_id, **kwargs).unwrapped  # the teacher's episodes (true states: no sensors needed)
     if teacher == RANDOM:
         env.reset(seed=0)

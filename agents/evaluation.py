@@ -39,7 +39,7 @@ PLOT_CHANNELS = (
     ("M", "drive torque M [kN m]", 1e-3, "drive_torque"),
     ("Mc", "elastic torque Mc [kN m]", 1e-3, "elastic_torque"),
 )
-DEFAULT_ENV_ID = "SlewCrane-v0"
+DEFAULT_ENV_ID = "SlewCrane-v1"
 
 
 def env_task(env_id: str):
@@ -58,11 +58,19 @@ def env_task(env_id: str):
     return make_task(spec.kwargs.get("task", "start"))
 
 
+def nominal_env_id(env_id: str) -> str:
+    """The nominal env of ``env_id``'s task in ``env_id``'s version (``SlewCraneRandom-v1`` ->
+    ``SlewCrane-v1``: the env that runs a given plant)."""
+    version = env_id.rsplit("-", 1)[-1]
+    return env_task(env_id).env_id.replace("-v0", f"-{version}")
+
+
 def env_ids() -> list[str]:
-    """The registered SlewCrane env ids (each task's, its ``Random`` and its ``Informed`` version)."""
+    """The registered SlewCrane env ids (each task's, its ``Random`` and its ``Informed`` version):
+    the ``-v1`` ids (the aligned reward, spec §11), then the deprecated ``-v0`` ones."""
     from crane_env.tasks import TASKS
 
-    return [i for t in TASKS.values() for i in t.env_variants()]
+    return [i.replace("-v0", f"-{v}") for v in ("v1", "v0") for t in TASKS.values() for i in t.env_variants()]
 
 
 # --------------------------------------------------------------------------- one rollout

@@ -30,7 +30,7 @@ from .core.maps import TaskMaps
 from .core.observation import check_observable, observe, state_from_observation
 from .core.ops import SCALAR
 from .core.reward import RewardConfig, reward_function
-from .core.step import step_info, sway_exceeded, tripped
+from .core.step import gap_info, step_info, sway_exceeded, tripped
 from .params import CraneParams
 from .sensors import SensorConfig
 from .simulate import Rollout
@@ -147,6 +147,10 @@ class SlewCraneEnv(gym.Env[np.ndarray, np.ndarray]):
     ``time_to_usable``: not usable to the end), never ``None``, so that libraries that stack infos
     into arrays (tianshou, whose NaN guard refuses NaN; torchrl) can store them.
     ``env.unwrapped.yardsticks()`` and the JSON reports give ``None`` (``null``) for these instead.
+    With ``limit`` (on by default here), also the optimality gap (spec §11): ``info["limit_s"]``, the
+    episode's LP limit (the shortest zero-residual plan: 3.95 s on the nominal start-up), and
+    ``info["ratio"]``, ``time_to_usable / limit_s`` (``inf`` when never usable; the LP plan's own
+    0.95: it is usable a little before its plan ends).
 
     ## Sensors and the informed observation
 
@@ -219,6 +223,9 @@ class SlewCraneEnv(gym.Env[np.ndarray, np.ndarray]):
       (the move's ``target_angle``, ``target_angle_range``, ``overspeed_trip``; unknown ones raise
       ``ValueError`` naming them).
     * ``reward``: ``"aligned"`` (``-v1``, the default) or ``"v0"`` (the first reward, deprecated).
+    * ``limit``: whether an episode's end reports its LP limit and ratio (``None``: when neither
+      the plant nor the target is drawn per episode; ``True`` for evaluation on drawn plants: an LP
+      per new plant or target, ``docs/tasks.md``).
     * ``sensors``: ``"ideal"`` (default), ``"realistic"``, or a dict of
       :class:`~crane_env.sensors.SensorConfig` fields; ``informed``: append the measured plant
       (see *Sensors and the informed observation*).
@@ -256,6 +263,7 @@ class SlewCraneEnv(gym.Env[np.ndarray, np.ndarray]):
         informed: bool = False,
         start_plants: Any = None,
         reward: str = "aligned",
+        limit: bool | None = None,
         **task_kwargs: Any,
     ) -> None:
         self.config = EnvConfig(
@@ -277,6 +285,7 @@ class SlewCraneEnv(gym.Env[np.ndarray, np.ndarray]):
             start_plants,
             task_kwargs,
             reward,
+            limit,
         )
         self.task: Task = self.config.task
         self.render_mode = render_mode
@@ -433,7 +442,18 @@ class SlewCraneEnv(gym.Env[np.ndarray, np.ndarray]):
                 r += acct.settle(self._carry, k, terminated, k == self._n_steps)
         info = step_info(f, self._M_max, self.target_speed, self._final_speed, k * self._dt, sway, not finite)
         if terminated or truncated:
-            info["yardsticks"] = metrics.to_info(self.yardsticks())  # numeric: NaN, not None
+            info["yardsticks"] = ys = metrics.to_info(self.yardsticks())  # numeric: NaN, not None
+            if self.config.limit:  # the optimality gap (spec §11)
+                info.update(
+                    gap_info(
+                        ys["time_to_usable"],
+                        self.params,
+                        self.task,
+                        self.target_speed,
+                        self.target_angle,
+                        self.config,
+                    )
+                )
         if self.render_mode == "human":
             self.render()
         return obs, r, terminated, truncated, info

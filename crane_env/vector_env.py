@@ -47,7 +47,7 @@ from .core.rows import (
     row_blocks,
     step_map,
 )
-from .core.step import INFO_KEYS, step_info, sway_exceeded
+from .core.step import INFO_KEYS, gap_rows, step_info, sway_exceeded
 from .params import CraneParams
 from .simulate import Rollout
 from .tasks import Task
@@ -78,8 +78,9 @@ class SlewCraneVectorEnv(VectorEnv):
             reset on the next ``step``, whose action it ignores, returning reward 0) or
             ``SAME_STEP`` (reset at once; ``info["final_obs"]``, ``info["final_info"]``).
         episode_yardsticks: record the episodes and put their spec §4 yardsticks in
-            ``info["yardsticks"]`` (NaN where undefined) when they end (off by default: it
-            costs about as much as the stepping; evaluation uses the single env).
+            ``info["yardsticks"]`` (inf where not reached) when they end, and the optimality gap
+            ``info["limit_s"]``, ``info["ratio"]`` as the single env's ``limit`` says (off by default:
+            it costs about as much as the stepping; evaluation uses the single env).
         The other arguments as :class:`~crane_env.env.SlewCraneEnv` (``render_mode`` only
         ``"rgb_array"``, ``record_substeps`` only ``False``).
 
@@ -190,7 +191,7 @@ class SlewCraneVectorEnv(VectorEnv):
         self._cur = 0
         self._theta = self._ep.theta  # the episodes' target angles [rad] (the task frame's origins)
         self._finite_actions = np.empty(n, dtype=bool)  # (the actions' finite check)
-        self._accounts = None if self.config.account(ROWS) is None else Accounts(n)  # (bound by _bind)
+        self._accounts = Accounts.of(self.config, n)  # the aligned reward's part (spec §11), or None
         self._bind()
         self._steps = np.zeros(n)  # (float: the info's time is steps * dt)
         self._max_steps = np.array(float(self.max_episode_steps))
@@ -213,8 +214,6 @@ class SlewCraneVectorEnv(VectorEnv):
         and the chunks of the state rows it writes (finite check); the shared products (:meth:`_share`)."""
         self._state_chunks = [chunks(self._W[1 - c][_X:_Z].ravel()) for c in (0, 1)]
         self._reward = reward_function(self._reward_cfg, self.task, ROWS)
-        if self._accounts is not None:  # the aligned reward's part (spec §11)
-            self._accounts.account = self.config.account(ROWS)
         if getattr(self, "_shared", False):
             self._share(self._maps[0])
 
@@ -429,8 +428,7 @@ class SlewCraneVectorEnv(VectorEnv):
             terminated = sway | non_finite
         if self._trip is not None:
             np.logical_or(terminated, tripped, out=terminated)
-        accounts = self._accounts
-        if accounts is not None:  # the aligned reward: the step's charge and shaping (spec §11)
+        if (accounts := self._accounts) is not None:  # the aligned reward's charge and shaping (spec §11)
             r = r + accounts.step(R, steps, resetting, non_finite)
         may_truncate = self._t - self._min_start >= self.max_episode_steps
         if may_truncate:
@@ -536,6 +534,10 @@ class SlewCraneVectorEnv(VectorEnv):
         mask[idx] = True
         info["yardsticks"] = {**table, **{"_" + name: mask.copy() for name in table}}
         info["_yardsticks"] = mask
+        if self.config.limit:  # the optimality gap (spec §11), masked as the yardsticks
+            info.update(
+                gap_rows(table["time_to_usable"], idx, self._maps, self._theta, self.task, self.config)
+            )
         return info
 
     # ------------------------------------------------------------------ views

@@ -174,3 +174,33 @@ def test_the_reward_argument_and_the_versions():
         RewardConfig(settle=1)
     env = SlewCraneEnv(reward_config={"potential": 0.0})  # a field of the aligned reward overridden
     assert env.config.reward_config == RewardConfig.aligned(potential=0.0)
+
+
+def test_the_last_step_reports_the_episodes_limit_and_ratio():
+    from crane_env.limit import episode_limit
+
+    _, info, _, _ = baseline("SlewCrane-v1", "optimal")
+    assert info["limit_s"] == pytest.approx(3.95) and info["limit_s"].dtype == np.float64
+    assert info["ratio"] == pytest.approx(info["yardsticks"]["time_to_usable"] / 3.95)  # about 0.95
+    assert 0.9 < info["ratio"] < 1.0
+    _, info, _, _ = episode("SlewCrane-v1", lambda k, o: HOLD)  # never usable
+    assert info["ratio"] == math.inf
+    # a drawn plant: off by default (an LP per episode), on for evaluation
+    _, info, _, _ = episode("SlewCraneRandom-v1", lambda k, o: HOLD)
+    assert "limit_s" not in info
+    env = gym.make("SlewCraneRandom-v1", limit=True)
+    env.reset(seed=3)
+    p = env.unwrapped.params
+    for _ in range(400):
+        *_, info = env.step(np.array([HOLD], np.float32))
+    assert info["limit_s"] == pytest.approx(episode_limit(p, "start"))
+    vec = gym.make_vec(
+        "SlewCrane-v1", num_envs=2, vectorization_mode="vector_entry_point", episode_yardsticks=True
+    )
+    vec.reset(seed=0)
+    for _ in range(400):
+        *_, info = vec.step(np.full((2, 1), HOLD, np.float32))
+    assert info["limit_s"].tolist() == pytest.approx([3.95, 3.95]) and info["_ratio"].all()
+    assert info["ratio"].tolist() == [math.inf, math.inf]
+    with pytest.raises(ValueError, match="limit must be"):
+        SlewCraneEnv(limit="yes")

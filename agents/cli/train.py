@@ -1,11 +1,11 @@
 """Train a Stable-Baselines3 agent that starts, stops or moves the slewing crane without sway
 (``slewcrane-train``, or ``python train.py`` in a checkout).
 
-    python train.py --algo ppo                      # the default PPO run (runs/ppo_SlewCrane-v0_0)
+    python train.py --algo ppo                      # the default PPO run (runs/ppo_SlewCrane-v1_0)
     python train.py --algo sac -n 200000 --seed 1
     python train.py --algo ppo --hyperparams learning_rate:1e-4 \\
         policy_kwargs.net_arch:"{pi: [128,128], vf: [128,128]}"
-    python train.py --resume runs/ppo_SlewCrane-v0_0                   # continue from the latest checkpoint
+    python train.py --resume runs/ppo_SlewCrane-v1_0                   # continue from the latest checkpoint
     python train.py --algo ppo --optimize --n-trials 20 --storage sqlite:///tune.db -n 1000000
 
 A thin CLI over :mod:`agents.rl`; see the README for what a run folder holds.

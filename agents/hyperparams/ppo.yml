@@ -2,6 +2,43 @@
 # Special keys (not PPO arguments): n_envs, n_timesteps, policy, normalize, hold_load_init,
 # env_kwargs, demo_starts, kickstart, frame_stack, residual (agents/rl/config.py SPECIAL_KEYS).
 # Override any of them with `python train.py --algo ppo --hyperparams key:value ...`.
+
+# The -v1 envs (the aligned reward, spec §11), trained from scratch: the algorithm and the env
+# alone, no residual base, demonstration starts, kick-start or teacher, and the env's own reward
+# (no reward_config). The algorithm's own set-up (spec §11): normalised observations and rewards,
+# the initial action bias (hold_load_init: the mean action holds M0).
+SlewCrane-v1: &v1
+  n_envs: 16
+  n_timesteps: !!float 5e6
+  policy: MlpPolicy
+  normalize: {norm_obs: true, norm_reward: true}
+  hold_load_init: true
+  n_steps: 256
+  batch_size: 1024
+  n_epochs: 10
+  gamma: 0.995
+  gae_lambda: 0.95
+  learning_rate: !!float 3e-4
+  clip_range: 0.2
+  ent_coef: 0.0
+  max_grad_norm: 0.5
+  policy_kwargs:
+    net_arch: {pi: [64, 64], vf: [64, 64]}
+    activation_fn: tanh
+    log_std_init: -1.0
+
+SlewCraneStop-v1:
+  <<: *v1
+
+# The move: one policy for every target angle (drawn per episode, 15-180 degrees); the env trips
+# past 1.02 omega* (its -v1 default).
+SlewCraneMove-v1:
+  <<: *v1
+  n_timesteps: !!float 1e7
+  n_steps: 512
+  gamma: 0.998
+
+# The -v0 envs (the first reward; deprecated): the configurations shipped with teachers.
 SlewCrane-v0: &slewcrane
   n_envs: 16
   n_timesteps: !!float 5e6

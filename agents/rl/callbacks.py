@@ -78,17 +78,17 @@ def _callbacks():
             horizon: float,
             trial=None,
             resumed: bool = False,
-            env_id: str = "SlewCrane-v0",
+            env_id: str = "SlewCrane-v1",
             sensing: dict[str, Any] | None = None,
             residual=None,
             **kwargs,
         ):
             super().__init__(eval_env, best_model_save_path=None, log_path=str(run_dir), **kwargs)
             self.run_dir, self.cases, self.horizon, self.trial = run_dir, cases, horizon, trial
-            from agents.evaluation import env_task
+            from agents.evaluation import env_task, nominal_env_id
 
             self.task = env_task(env_id)
-            self.env_id = self.task.env_id  # (the plants of the cases are given: the nominal env's id)
+            self.env_id = nominal_env_id(env_id)  # (the plants of the cases are given: the nominal env)
             # the training env's sensors and plant measurement (sensing_kwargs)
             self.sensing = dict(sensing or {})
             self.resumed = resumed

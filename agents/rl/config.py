@@ -143,7 +143,7 @@ class TrainConfig:
     """Everything a training run needs; ``train.py``'s flags map one-to-one onto it."""
 
     algo: str = "ppo"
-    env_id: str = "SlewCrane-v0"
+    env_id: str = "SlewCrane-v1"
     n_timesteps: int | None = None  # None: from the hyperparameter file
     seed: int = 0
     n_envs: int | None = None  # None: from the hyperparameter file

@@ -294,7 +294,7 @@ def final_evaluation(run_dir: Path, cfg: TrainConfig) -> dict[str, dict]:
     """The run's best model against every baseline of its task (metrics.json, metrics.md, plots in
     ``run_dir``; the move at 90 degrees)."""
     from agents.baselines import make_baselines
-    from agents.evaluation import env_task, run_evaluation
+    from agents.evaluation import env_task, nominal_env_id, run_evaluation
 
     task = env_task(cfg.env_id)
     case = EvalCase(eval_plants(cfg.env_id, 1, cfg.seed)[0], 90.0 if task.target_position else None)
@@ -309,7 +309,7 @@ def final_evaluation(run_dir: Path, cfg: TrainConfig) -> dict[str, dict]:
         case.plant,
         run_dir,
         horizon=eval_horizon(cfg, [case]),
-        env_id=task.env_id,
+        env_id=nominal_env_id(cfg.env_id),
         options=case.options,
         seed=EVAL_NOISE_SEED,
         **sensing,

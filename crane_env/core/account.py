@@ -160,18 +160,25 @@ class Account:
 
 
 class Accounts:
-    """The accounts of ``n`` envs (the vector env's): an :class:`Account` on rows (``account``, set by
-    the env) and its carry arrays."""
+    """The accounts of a vector env's ``n`` envs: the :class:`Account` of its ``config`` (an
+    :class:`~crane_env.core.config.EnvConfig`) on rows, and the carry arrays."""
 
-    def __init__(self, n: int) -> None:
-        self.account: Account | None = None
+    def __init__(self, config: Any, n: int) -> None:
+        self.config = config
+        self.account: Account = config.account(ROWS)
         self.carry = tuple(np.zeros(n) for _ in range(4))
 
+    @classmethod
+    def of(cls, config: Any, n: int) -> Accounts | None:
+        """The accounts, or ``None`` if ``config``'s reward has no aligned part."""
+        return None if config.account(ROWS) is None else cls(config, n)
+
     def __getstate__(self) -> dict[str, Any]:  # (the account's band function is a closure)
-        return {"carry": self.carry}
+        return {"config": self.config, "carry": self.carry}
 
     def __setstate__(self, state: dict[str, Any]) -> None:
-        self.carry = state["carry"]  # (the env binds its account again)
+        self.config, self.carry = state["config"], state["carry"]
+        self.account = self.config.account(ROWS)
 
     def open(self, idx: np.ndarray, R: np.ndarray) -> None:
         """Open the accounts of envs ``idx`` at their start rows ``R`` ``(rows, len(idx))``."""

@@ -45,7 +45,9 @@ class EnvConfig:
     ``param_ranges`` holds the ranges actually drawn (the defaults updated with the given
     ones) when ``randomize``, else ``None``; ``reward_config`` is always a :class:`RewardConfig`
     (a mapping overrides the task's default weights); ``task`` a :class:`~crane_env.tasks.base.Task`;
-    ``episode_seconds`` ``None`` is the task's default.
+    ``episode_seconds`` ``None`` is the task's default; ``limit`` whether an episode's end reports its
+    LP limit and ratio (``None``, auto: when neither the plant nor the target angle is drawn per
+    episode; a bool after validation).
 
     Raises:
         ValueError: naming the argument, for a bad value.
@@ -69,6 +71,7 @@ class EnvConfig:
     start_plants: Any = None
     task_kwargs: Mapping[str, Any] = field(default_factory=dict)
     reward: str = "aligned"
+    limit: bool | None = None
 
     def __post_init__(self) -> None:
         fix = lambda name, value: object.__setattr__(self, name, value)  # noqa: E731 (frozen)
@@ -130,6 +133,12 @@ class EnvConfig:
                     "start_plants must be a sequence of CraneParams, one per row of start_states"
                 )
             fix("start_plants", plants)
+        if self.limit is not None and not isinstance(self.limit, (bool, np.bool_)):
+            raise ValueError(f"limit must be True, False or None (auto), got {self.limit!r}")
+        fix(
+            "limit",
+            (not self.randomize and not task.draws_target) if self.limit is None else bool(self.limit),
+        )
         f = self.start_fraction
         if isinstance(f, bool) or not isinstance(f, (int, float)) or not 0.0 <= f <= 1.0:
             raise ValueError(f"start_fraction must be a number in [0, 1], got {f!r}")

@@ -13,13 +13,16 @@ evaluate the same formulas:
   units, ``<= 1`` inside it (the reward's usable bonus and the aligned reward's account read it);
 * :func:`sway_exceeded`, :func:`tripped`: the terminations (the small-angle model's limit, the
   move's overspeed trip; a non-finite state is the third);
-* :func:`step_info`: the physical quantities of every step's info (:data:`INFO_KEYS`).
+* :func:`step_info`: the physical quantities of every step's info (:data:`INFO_KEYS`);
+* :func:`gap_info`: an episode's LP limit and its ratio, in its last step's info (spec §11).
 """
 
 from __future__ import annotations
 
 from collections.abc import Callable
 from typing import Any
+
+import numpy as np
 
 from ..metrics import OFFSET_TOL
 from ..tasks import Task
@@ -53,6 +56,34 @@ def band_rows(task: Task) -> tuple[int, ...]:
     return (O_ZS, O_ZG, O_ZP, *(N_OUT + i for i in task.rows.bands))
 
 
+def gap_info(
+    time_to_usable: float, params: Any, task: Task, w: float, theta: float, cfg: Any
+) -> dict[str, Any]:
+    """The optimality gap of one finished episode (spec §11): ``limit_s``, its LP limit [s] (the
+    shortest zero-residual plan of its plant, task, speed and target, :func:`crane_env.limit.episode_limit`;
+    cached, a first call per plant and target costs an LP: ``docs/tasks.md``), and ``ratio``,
+    ``time_to_usable / limit_s`` (``inf`` when never usable), as numpy scalars; ``cfg``: the env's
+    :class:`~crane_env.core.config.EnvConfig` (its ``dt`` and ``n_substeps``)."""
+    from ..limit import episode_limit  # (SciPy's optimize: loaded by the first episode that reports it)
+
+    limit = episode_limit(params, task, w, theta, dt=cfg.dt, n_sub=cfg.n_substeps)
+    return {"limit_s": np.float64(limit), "ratio": np.float64(time_to_usable / limit)}
+
+
+def gap_rows(time_to_usable: np.ndarray, idx: np.ndarray, maps: Any, theta: np.ndarray, task: Task, cfg: Any):
+    """:func:`gap_info` of the finished envs ``idx`` of a vector env (their maps ``maps[i]``, target
+    angles ``theta[i]``): arrays of all envs, 0 and masked out (``_limit_s``, ``_ratio``) for the others."""
+    n = len(time_to_usable)
+    gap = {k: np.zeros(n) for k in ("limit_s", "ratio")}
+    for i in idx.tolist():
+        m = maps[i]
+        for k, v in gap_info(time_to_usable[i], m.params, task, m.target_speed, theta[i], cfg).items():
+            gap[k][i] = v
+    mask = np.zeros(n, dtype=bool)
+    mask[idx] = True
+    return {**gap, "_limit_s": mask, "_ratio": mask.copy()}
+
+
 def sway_exceeded(y: Any, xp: Any = SCALAR) -> Any:
     """Whether ``|nu1|`` or ``|nu|`` is past :data:`~crane_env.core.layout.SWAY_LIMIT` (the small-angle
     model no longer holds: the episode ends)."""
@@ -84,4 +115,13 @@ def step_info(
     }
 
 
-__all__ = ["INFO_KEYS", "band_function", "band_rows", "step_info", "sway_exceeded", "tripped"]
+__all__ = [
+    "INFO_KEYS",
+    "band_function",
+    "band_rows",
+    "gap_info",
+    "gap_rows",
+    "step_info",
+    "sway_exceeded",
+    "tripped",
+]

@@ -166,6 +166,11 @@ class Task:
             cls.informed_env_id(): {"randomize": True, "informed": True},
         }
 
+    @property
+    def draws_target(self) -> bool:
+        """Whether each episode draws its target angle (the move without a fixed ``target_angle``)."""
+        return False
+
     # ------------------------------------------------------------------ the episode
     def episode_angle(self, options: Mapping[str, Any], rng: np.random.Generator) -> float:
         """The target angle of an episode [rad] (the task frame's origin; 0 without one).

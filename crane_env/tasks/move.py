@@ -195,6 +195,10 @@ class MoveTask(Task):
                 )
             object.__setattr__(self, "overspeed_trip", float(trip))
 
+    @property
+    def draws_target(self) -> bool:
+        return self.target_angle is None
+
     def trip_level(self) -> float | None:
         return None if self.overspeed_trip is None else 1.0 + self.overspeed_trip  # (row 0 is beta'/w)
 
