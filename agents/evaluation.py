@@ -40,6 +40,8 @@ PLOT_CHANNELS = (
     ("Mc", "elastic torque Mc [kN m]", 1e-3, "elastic_torque"),
 )
 DEFAULT_ENV_ID = "SlewCrane-v0"
+#: The last ``info``'s keys an env may state its optimality gap by (spec §11: the ``-v1`` ids).
+OWN_GAP_KEYS = ("limit_s", "ratio")
 
 
 def env_task(env_id: str):
@@ -104,9 +106,11 @@ def evaluate_controller(
         env_id: ``SlewCrane-v0`` or ``SlewCraneRandom-v0`` (whose reset draws the plant from ``seed``).
 
     Returns:
-        the rollout (every RK4 substep) and :func:`crane_env.metrics.yardsticks` of it.
+        the rollout (every RK4 substep) and :func:`crane_env.metrics.yardsticks` of it, with the
+        episode's ``limit_s`` and ``ratio`` when the env's last ``info`` states them (the ``-v1`` ids).
     """
     env = make_env(params, horizon, env_id, **env_kwargs)
+    info: Mapping[str, Any] = {}
     try:
         obs, _ = env.reset(seed=seed, options=None if options is None else dict(options))
         base = env.unwrapped
@@ -118,7 +122,7 @@ def evaluate_controller(
             done = False
             while not done:
                 action, state = controller.predict(obs, state=state, episode_start=start, deterministic=True)
-                obs, _, terminated, truncated, _ = env.step(
+                obs, _, terminated, truncated, info = env.step(
                     np.asarray(action, dtype=np.float32).reshape(env.action_space.shape)
                 )
                 start = np.zeros((1,), dtype=bool)
@@ -126,7 +130,9 @@ def evaluate_controller(
             rollout = base.rollout()
     finally:
         env.close()
-    return rollout, mt.yardsticks(rollout, plant, target, task=base.task, theta=base.target_angle)
+    m = mt.yardsticks(rollout, plant, target, task=base.task, theta=base.target_angle)
+    m.update({k: info[k] for k in OWN_GAP_KEYS if k in info})
+    return rollout, m
 
 
 def _mean_metrics(runs: Sequence[dict[str, float | None]]) -> dict[str, float | None]:

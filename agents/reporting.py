@@ -13,6 +13,10 @@ as larger than any number and never turns it into NaN:
 * :func:`bootstrap_ci` -- a statistic (the IQM by default) over per-seed scores with its
   percentile-bootstrap 95 % confidence interval (``scipy.stats.bootstrap``; the rliable protocol
   for few runs without the rliable package and its dependencies);
+* :func:`episode_ratio` -- one episode's ratio ``time_to_usable / limit`` (the env's own ``ratio``
+  when its last step's ``info`` gave one);
+* :func:`stratified_bootstrap_ci` -- the IQM of the runs of several tasks with its stratified
+  bootstrap interval (rliable's aggregate: each task's runs resampled on their own);
 * :func:`json_value`, :func:`json_row` -- numbers for a JSON report: ``None`` (``null``) for ``inf``
   or NaN, the infinite ones listed.
 """
@@ -139,6 +143,56 @@ def bootstrap_ci(
         tail = 100.0 * (1.0 - confidence) / 2.0
         lo, hi = percentile(dist, tail), percentile(dist, 100.0 - tail)
     return {"value": value, "ci_low": lo, "ci_high": hi, "n": int(x.size)}
+
+
+def episode_ratio(yardsticks: Mapping[str, Any], limit: float) -> float:
+    """One episode's ratio ``time_to_usable / limit`` (``inf`` when never usable).
+
+    An env that states its own (the ``-v1`` ids' last ``info``: ``ratio``, kept in the yardsticks by
+    :func:`agents.evaluation.evaluate_controller`) is taken as it is; else it is computed from the
+    yardsticks' ``time_to_usable`` and ``limit``, the episode's LP limit [s]
+    (:func:`agents.baselines.lp_limit`).
+    """
+    own = yardsticks.get("ratio")
+    if own is not None:
+        return float(own)
+    t = yardsticks.get("time_to_usable")
+    return math.inf if t is None else float(t) / float(limit)
+
+
+def stratified_bootstrap_ci(
+    groups: Sequence[Sequence[float | None]],
+    confidence: float = CONFIDENCE,
+    n_resamples: int = N_RESAMPLES,
+    seed: int = 0,
+) -> dict[str, float]:
+    """The IQM of the pooled scores of several tasks (``groups``: each task's per-seed scores) and its
+    stratified percentile-bootstrap confidence interval: each resample draws every task's runs with
+    replacement from that task's own, so each task keeps its number of runs (rliable's protocol for
+    an aggregate over tasks). One group is the plain bootstrap of :func:`bootstrap_ci`. ``inf``
+    scores are allowed; the interval's ends are :func:`percentile` of the bootstrap distribution.
+
+    Returns:
+        ``{"value", "ci_low", "ci_high", "n"}`` (floats; ``inf`` possible, never NaN).
+    """
+    xs = [_scores(g, "scores") for g in groups]
+    if not xs:
+        raise ValueError("groups: no group")
+    if not 0.0 < confidence < 1.0:
+        raise ValueError(f"confidence must be in (0, 1), got {confidence!r}")
+    pooled = np.concatenate(xs)
+    value = iqm(pooled)
+    rng = np.random.default_rng(seed)
+    draws = [x[rng.integers(0, x.size, size=(n_resamples, x.size))] for x in xs]
+    with np.errstate(invalid="ignore"):
+        dist = iqm(np.concatenate(draws, axis=1), axis=1)
+    tail = 100.0 * (1.0 - confidence) / 2.0
+    return {
+        "value": value,
+        "ci_low": percentile(dist, tail),
+        "ci_high": percentile(dist, 100.0 - tail),
+        "n": int(pooled.size),
+    }
 
 
 def json_value(v: Any) -> Any:

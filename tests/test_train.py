@@ -28,6 +28,7 @@ SMOKE = {
     "ppo": {"n_steps": 64, "batch_size": 128, "n_epochs": 2},
     "a2c": {"n_steps": 8},
     "trpo": {"n_steps": 64, "batch_size": 128},
+    "recurrentppo": {"n_steps": 32, "batch_size": 64, "n_epochs": 1},
     "sac": {
         "learning_starts": 256,
         "buffer_size": 4096,
@@ -71,7 +72,8 @@ def test_every_algorithm_has_hyperparameters_for_both_envs():
     for algo in rl.algorithms():
         for env_id in ("SlewCrane-v0", "SlewCraneRandom-v0"):
             hp = rl.load_hyperparams(algo, env_id)
-            assert hp["n_timesteps"] > 0 and hp["n_envs"] >= 1 and hp["policy"] == "MlpPolicy"
+            assert hp["n_timesteps"] > 0 and hp["n_envs"] >= 1
+            assert hp["policy"] == ("MlpLstmPolicy" if algo == "recurrentppo" else "MlpPolicy")
 
 
 def test_overrides_parse_numbers_lists_and_nested_keys():
@@ -113,6 +115,7 @@ def test_smoke_training_saves_a_model_that_evaluate_loads(algo, tmp_path):
     assert sorted(p.name for p in (run / "checkpoints").glob("*.zip")) == ["ckpt_1024.zip", "ckpt_2048.zip"]
     header = (run / "eval_yardsticks.csv").read_text().splitlines()[0].split(",")
     assert {"usable_fraction", "within_target", "beats_direct", "time_to_usable"} <= set(header)
+    assert {"ratio", "wall_time_s"} <= set(header)  # (the learning curve of bench/bench_algorithms.py)
     cfg = yaml.safe_load((run / "config.yml").read_text())
     assert cfg["algo"] == algo and cfg["n_timesteps"] == 2048 and cfg["hyperparams"]["n_envs"] >= 1
     # evaluate.py takes the model as the `policy` controller
@@ -298,7 +301,7 @@ def test_the_algorithm_table_gives_the_trainer_the_load_order_and_the_search_spa
 
     assert ALGO_ORDER == tuple(s.name for s in ALGORITHM_TABLE)
     assert ALGO_ORDER == ("ppo", "sac", "td3", "tqc", "a2c", "trpo", "ddpg", "ars", "recurrentppo", "crossq")
-    assert sorted(rl.algorithms()) == ["a2c", "ppo", "sac", "td3", "tqc", "trpo"]
+    assert sorted(rl.algorithms()) == ["a2c", "ppo", "recurrentppo", "sac", "td3", "tqc", "trpo"]
     assert all((rl.HYPERPARAMS_DIR / f"{algo}.yml").is_file() for algo in rl.algorithms())
 
     class FirstChoice:  # an Optuna trial that takes the lowest value of every range

@@ -24,3 +24,15 @@ SlewCrane-v0: &slewcrane
 
 SlewCraneRandom-v0:
   <<: *slewcrane
+
+# The stop and the 90-degree move (spec §8) from scratch (bench/bench_algorithms.py): the start-up's
+# configuration on the env's own reward, every episode from the env's own start (no hold-load bias:
+# the stop starts at speed, the move's torque to hold differs with the phase).
+SlewCraneStop-v0: &stop
+  <<: *slewcrane
+  hold_load_init: false
+  demo_starts: null
+  env_kwargs: {}
+
+SlewCraneMove-v0:
+  <<: *stop

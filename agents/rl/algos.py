@@ -133,7 +133,9 @@ ALGORITHM_TABLE: tuple[AlgoSpec, ...] = (
     AlgoSpec("trpo", "sb3_contrib", "TRPO", on_policy=True, search=ON_POLICY_SEARCH + ROLLOUT_BATCH),
     AlgoSpec("ddpg", "stable_baselines3", "DDPG", trainable=False),
     AlgoSpec("ars", "sb3_contrib", "ARS", trainable=False),
-    AlgoSpec("recurrentppo", "sb3_contrib", "RecurrentPPO", trainable=False, on_policy=True),
+    AlgoSpec(
+        "recurrentppo", "sb3_contrib", "RecurrentPPO", on_policy=True, search=ON_POLICY_SEARCH + ROLLOUT_BATCH
+    ),
     AlgoSpec("crossq", "sb3_contrib", "CrossQ", trainable=False),
 )
 #: The table by name.

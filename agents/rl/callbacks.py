@@ -17,6 +17,7 @@ from typing import Any
 
 import numpy as np
 
+from agents.reporting import episode_ratio, iqm
 from agents.rl.config import EVAL_NOISE_SEED
 from agents.rl.model import save_model
 from crane_env.metrics import SPEED_TOL, beats
@@ -64,8 +65,11 @@ def _callbacks():
            but gentle start never outranks a fast one);
         4. the smallest mean ``time_to_usable``; 5. the highest mean reward.
 
-        It is saved as ``best_model.zip`` with its statistics. A ``resumed`` run starts from the
-        best score in its folder's ``eval_yardsticks.csv`` (and reports that evaluation as its
+        Each summary also has the ``ratio`` of ``time_to_usable`` to the case's LP limit (the IQM
+        over the cases, :func:`agents.reporting.episode_ratio`; ``inf`` never usable) and the
+        ``wall_time_s`` since training started (evaluations included): a learning curve against env
+        steps and wall time. It is saved as ``best_model.zip`` with its statistics. A ``resumed`` run
+        starts from the best score in its folder's ``eval_yardsticks.csv`` (and reports that evaluation as its
         best until a better one), and continues its folder's ``evaluations.npz`` (the history is
         loaded and appended to); a new run starts from none.
         """
@@ -97,7 +101,9 @@ def _callbacks():
             self.best_summary: dict[str, Any] = {}
             self.last_summary: dict[str, Any] = {}  # (the latest evaluation's: the progress lines')
             self._csv = run_dir / "eval_yardsticks.csv"
-            self.references: list[tuple[dict[str, Any], float]] = []
+            # per case: the direct start's yardsticks, the time_to_usable target and the LP limit [s]
+            self.references: list[tuple[dict[str, Any], float, float]] = []
+            self._t0 = time.perf_counter()
             if resumed:
                 self._load_history()
                 # a resumed run's best so far is the bar to beat (and its best evaluation until beaten)
@@ -133,20 +139,21 @@ def _callbacks():
             from agents.baselines import lp_limit, make_baseline
             from agents.evaluation import evaluate_controller
 
-            # per case: the direct baseline's yardsticks and the time_to_usable target
-            self.references = [
-                (
-                    evaluate_controller(
-                        make_baseline("direct", c.plant, task=self.task, theta=c.theta),
-                        c.plant,
-                        horizon=self.horizon,
-                        env_id=self.env_id,
-                        options=c.options,
-                    )[1],
-                    TARGET_OVER_LP * lp_limit(c.plant, task=self.task, theta=c.theta)[0],
+            self.references = []
+            for c in self.cases:
+                _, direct = evaluate_controller(
+                    make_baseline("direct", c.plant, task=self.task, theta=c.theta),
+                    c.plant,
+                    horizon=self.horizon,
+                    env_id=self.env_id,
+                    options=c.options,
                 )
-                for c in self.cases
-            ]
+                limit = lp_limit(c.plant, task=self.task, theta=c.theta)[0]
+                self.references.append((direct, TARGET_OVER_LP * limit, limit))
+
+        def _on_training_start(self) -> None:
+            super()._on_training_start()
+            self._t0 = time.perf_counter()
 
         def _on_step(self) -> bool:
             eval_now = self.eval_freq > 0 and self.n_calls % self.eval_freq == 0
@@ -174,8 +181,8 @@ def _callbacks():
             from agents.policy import SB3Policy
 
             policy = SB3Policy(self.model, self.model.get_vec_normalize_env(), residual=self.residual)
-            ttu, reached, on_target, beaten, resid = [], [], [], [], []
-            for k, (c, (direct, target)) in enumerate(zip(self.cases, self.references, strict=True)):
+            ttu, reached, on_target, beaten, resid, ratios = [], [], [], [], [], []
+            for k, (c, (direct, target, limit)) in enumerate(zip(self.cases, self.references, strict=True)):
                 _, m = evaluate_controller(
                     policy,
                     c.plant,
@@ -191,6 +198,7 @@ def _callbacks():
                 on_target.append(on_target_case(m, target, self.task, c.plant.omega_star))
                 beaten.append(sum(beats(m, direct, self.task).values()) if on_target[-1] else 0)
                 resid.append(max(m["residual_d_g"], m["residual_d_p"]))
+                ratios.append(episode_ratio(m, limit))
             return {
                 "timesteps": float(self.num_timesteps),
                 "usable_fraction": float(np.mean(reached)),
@@ -199,12 +207,18 @@ def _callbacks():
                 "time_to_usable": float(np.mean(ttu)),
                 "residual_offset": float(np.mean(resid)),
                 "mean_reward": float(self.last_mean_reward),
+                "ratio": iqm(ratios),
+                "wall_time_s": time.perf_counter() - self._t0,
             }
 
         def _append_csv(self, row: dict[str, float]) -> None:
-            new = not self._csv.exists()
+            new = not self._csv.exists() or self._csv.stat().st_size == 0
+            fields = list(row)
+            if not new:  # (a resumed run's log of an older format keeps its columns)
+                with self._csv.open(newline="") as fh:
+                    fields = next(csv.reader(fh), None) or fields
             with self._csv.open("a", newline="") as fh:
-                w = csv.DictWriter(fh, fieldnames=list(row))
+                w = csv.DictWriter(fh, fieldnames=fields, extrasaction="ignore")
                 if new:
                     w.writeheader()
                 w.writerow(row)

@@ -215,12 +215,15 @@ def default_eval_episodes(env_id: str) -> int:
     return RANDOM_EVAL_PLANTS if env_kwargs_of(env_id).get("randomize") else 1
 
 
-def eval_cases(env_id: str, episodes: int, seed: int) -> list[EvalCase]:
+def eval_cases(
+    env_id: str, episodes: int, seed: int, env_kwargs: dict[str, Any] | None = None
+) -> list[EvalCase]:
     """The evaluation episodes: every plant of :func:`eval_plants`, for the move at each of
-    :data:`EVAL_ANGLES`."""
+    :data:`EVAL_ANGLES` (at the training env's own ``target_angle`` when ``env_kwargs`` fix one)."""
     from agents.evaluation import env_task
 
-    angles = EVAL_ANGLES if env_task(env_id).target_position else (None,)
+    fixed = (env_kwargs or {}).get("target_angle")
+    angles = (None,) if not env_task(env_id).target_position else EVAL_ANGLES if fixed is None else (fixed,)
     return [EvalCase(p, a) for p in eval_plants(env_id, episodes, seed) for a in angles]
 
 

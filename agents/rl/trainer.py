@@ -152,7 +152,7 @@ def build(cfg: TrainConfig, trial=None):
     if n_stack > 1:
         eval_env = VecFrameStack(eval_env, n_stack)
     eval_episodes = cfg.eval_episodes or default_eval_episodes(cfg.env_id)
-    cases = eval_cases(cfg.env_id, eval_episodes, cfg.seed)
+    cases = eval_cases(cfg.env_id, eval_episodes, cfg.seed, env_kwargs)
     callbacks = [
         CheckpointSaver(run_dir / "checkpoints", cfg.save_freq),
         YardstickEvalCallback(

@@ -1,0 +1,44 @@
+# RL Baselines3 Zoo hyperparameters for recurrentppo, generated from agents/hyperparams/recurrentppo.yml by
+# `python -m agents.zoo` (do not edit; a test checks it is up to date). Use:
+#   python -m rl_zoo3.train --algo recurrentppo --env SlewCrane-v0 --gym-packages crane_env -conf "$(python -m agents.zoo path recurrentppo)"
+# (`python -m agents.zoo path ALGO` prints this file's installed path: it runs from any folder)
+# Dropped (train.py only), and so lost under the Zoo:
+#   hold_load_init: the fresh policy's mean action does not start at the torque that holds the load (spec §6)
+#   demo_starts: every training episode starts from rest (none part-way through the LP plan)
+#   kickstart: no imitation of a baseline before RL
+# The Zoo also selects its best model by the evaluation reward, not by train.py's yardsticks.
+SlewCrane-v0:
+  n_envs: 16
+  n_timesteps: 2000000.0
+  policy: MlpLstmPolicy
+  normalize: {norm_obs: true, norm_reward: false}
+  env_kwargs:
+    reward_config: {w_speed_lin: 0.5, w_oscillation_lin: 1.0, cost_cap: 2.0, bonus_usable: 3.0, w_torque_reserve: 1.0}
+  n_steps: 128
+  batch_size: 512
+  n_epochs: 10
+  gamma: 0.995
+  gae_lambda: 0.95
+  learning_rate: 0.0003
+  clip_range: 0.2
+  ent_coef: 0.0
+  max_grad_norm: 0.5
+  policy_kwargs: dict(net_arch=dict(pi=[64], vf=[64]), lstm_hidden_size=64, activation_fn=nn.Tanh, log_std_init=-1.0)
+SlewCraneRandom-v0:
+  n_envs: 16
+  n_timesteps: 2000000.0
+  policy: MlpLstmPolicy
+  normalize: {norm_obs: true, norm_reward: false}
+  env_kwargs:
+    reward_config: {w_speed_lin: 0.5, w_oscillation_lin: 1.0, cost_cap: 2.0, bonus_usable: 3.0, w_torque_reserve: 1.0}
+    sensors: realistic
+  n_steps: 128
+  batch_size: 512
+  n_epochs: 10
+  gamma: 0.995
+  gae_lambda: 0.95
+  learning_rate: 0.0003
+  clip_range: 0.2
+  ent_coef: 0.0
+  max_grad_norm: 0.5
+  policy_kwargs: dict(net_arch=dict(pi=[64], vf=[64]), lstm_hidden_size=64, activation_fn=nn.Tanh, log_std_init=-1.0)
