@@ -100,16 +100,17 @@ class SlewCraneEnv(gym.Env[np.ndarray, np.ndarray]):
 
     ``-v1`` (``reward="aligned"``, the default; spec §11, :mod:`crane_env.core.account`): the return
     is the task's yardstick. A control step that starts outside the usable band (``|beta'/w - 1| <=
-    2 %``, ``|d_g|, |d_p| <= 5 cm``) costs ``dt``; a potential ``Phi <= 0`` (the speed error and the
-    oscillation left, 0 inside the band, ``tau = 1 s``) shapes it, ``r = -dt [outside] + Phi(s') -
-    Phi(s)``; the last step settles the account. So, undiscounted:
+    2 %``, ``|d_g|, |d_p| <= 5 cm``) costs ``dt``; a potential ``Phi <= 0`` (minus a lower bound on the
+    time to go: the rigid crane's time for the speed error left, 0.5 s each for the band's last part
+    and the oscillation) shapes it, ``r = -dt [outside] + Phi(s') - Phi(s)``; the last step settles
+    the account. So, undiscounted:
 
         usable:        return = -time_to_usable            (the LP plan: -3.75; lqr -5.0; ramp -7.5)
-        never usable:  return <= -20 (the horizon)         (the direct start: -40.6)
-        cut short:     at least what staying outside to the horizon costs (the sway limit: -42)
+        never usable:  return <= -20 (the horizon)         (the direct start: -40.3)
+        cut short:     at least what staying outside to the horizon costs (the sway limit: -43.1)
 
     and every controller ranks as its ``time_to_usable`` does. ``reward_config`` overrides fields of
-    :class:`~crane_env.core.reward.RewardConfig` (``{"potential": 0.0}``: no shaping; ``{"gamma":
+    :class:`~crane_env.core.reward.RewardConfig` (``{"potential": 2.0}``: twice the progress term; ``{"gamma":
     0.99}``: the learner's discount in the shaping, exactly policy-invariant).
 
     ``-v0`` (``reward="v0"``, deprecated): in ``[0, 1]`` per step. With ``z_s = (beta'/w - 1)/0.02``
@@ -354,8 +355,8 @@ class SlewCraneEnv(gym.Env[np.ndarray, np.ndarray]):
         self._z[:_N] = self._X[0] = y[:_N]
         self._m = float(y[_N + O_M])
         self._y0 = y
-        if self._account is not None:
-            self._carry = self._account.begin(y[_N:].tolist())
+        if (acct := self._account) is not None:
+            self._carry = acct.begin(y[_N:].tolist(), acct.time_scale(self.params, self.target_speed))
 
     def _alloc(self, n_steps: int) -> None:
         X = np.empty((n_steps * self._n_rec + 1, _N))

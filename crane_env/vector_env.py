@@ -350,7 +350,7 @@ class SlewCraneVectorEnv(VectorEnv):
         if self._n_sig:  # the signals at the episodes' start
             W[_Y + self._n_out :, idx] = self._ep.signal_rows(W[_Y:, idx], idx, np.zeros(len(idx)), ROWS)
         if self._accounts is not None:
-            self._accounts.open(idx, W[_Y:, idx])
+            self._accounts.open(idx, W[_Y:, idx], self._maps)
         self._steps[idx] = 0
         self._start[idx] = self._t
         self._min_start = int(self._start.min())
@@ -429,7 +429,7 @@ class SlewCraneVectorEnv(VectorEnv):
         if self._trip is not None:
             np.logical_or(terminated, tripped, out=terminated)
         if (accounts := self._accounts) is not None:  # the aligned reward's charge and shaping (spec §11)
-            r = r + accounts.step(R, steps, resetting, non_finite)
+            r = r + accounts.step(R, steps, resetting, non_finite, self._maps)
         may_truncate = self._t - self._min_start >= self.max_episode_steps
         if may_truncate:
             truncated = np.greater_equal(steps, self._max_steps)

@@ -116,8 +116,9 @@ def test_start_state_and_holding_the_load_keeps_the_crane_at_rest():
     rewards, _ = run(env, [HOLD] * 100)
     np.testing.assert_allclose(env.state, x0, atol=1e-12)  # M0 holds the pre-strained transmission
     # the aligned reward at rest: dt outside the band per step, and the first step's potential (standing
-    # still: the speed's terms at 1, no oscillation: -tau) from Phi(y_0) := 0
-    np.testing.assert_allclose(rewards, [-1.05] + [-0.05] * 99, atol=1e-9)
+    # still: the progress and band terms at 1, no oscillation) from Phi(y_0) := 0
+    t_rigid, t_band = env._carry[4], env._account.t_band
+    np.testing.assert_allclose(rewards, [-0.05 - t_rigid - t_band] + [-0.05] * 99, atol=1e-9)
     env = SlewCraneEnv(reward="v0")
     env.reset(seed=0)
     rewards, _ = run(env, [HOLD] * 100)
@@ -232,7 +233,11 @@ def test_non_finite_state_terminates_with_a_valid_observation():
     env._z[5] = np.nan  # (white box: a blown-up state cannot be reached with valid parameters)
     obs, r, terminated, _truncated, info = env.step(act(0.5))
     # the aligned reward: an early end costs the rest of the horizon outside the band, never usable
-    assert terminated and info["non_finite"] and r == pytest.approx(-0.05 * 399 - 20.0 - 2.0)
+    assert (
+        terminated
+        and info["non_finite"]
+        and r == pytest.approx(-0.05 * 399 - 20.0 + env._account.lowest(env._carry[4]))
+    )
     assert obs in env.observation_space
 
 

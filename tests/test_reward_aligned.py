@@ -106,11 +106,12 @@ def test_an_early_end_costs_at_least_the_rest_of_the_horizon_outside_the_band():
     y = [0.0] * 40
     y[0] = -1.0  # standing still: speed error -1 (50 band units)
     y[8] = -50.0
-    carry = acct.begin(y)
+    t_r = acct.time_scale(DEFAULT_PARAMS, DEFAULT_PARAMS.omega_star)
+    carry = acct.begin(y, t_r)
     _, carry = acct.step(y, carry, 1)
     cut = acct.settle(carry, 1, True, False)
     # staying outside to the horizon, never usable, with the lowest potential at the end
-    stay = -0.05 * 399 - 20.0 + (acct.phi_min - carry[1])
+    stay = -0.05 * 399 - 20.0 + (acct.lowest(t_r) - carry[1])
     assert cut <= stay + 1e-12
 
 
@@ -151,13 +152,16 @@ def test_rows_and_scalar_evaluations_agree():
     rng = np.random.default_rng(1)
     Y = rng.normal(0, 3, (40, 5))
     Y[8:11] *= 0.3  # some inside the band
-    c_rows = an.begin(Y)
+    t_r = a1.time_scale(DEFAULT_PARAMS, DEFAULT_PARAMS.omega_star)
+    c_rows = an.begin(Y, np.full(5, t_r))
     r_rows, c_rows = an.step(Y, c_rows, np.full(5, 1.0))
     for j in range(5):
-        c = a1.begin(Y[:, j].tolist())
+        c = a1.begin(Y[:, j].tolist(), t_r)
         r, c = a1.step(Y[:, j].tolist(), c, 1)
         assert r == pytest.approx(r_rows[j], abs=1e-12)
-        assert a1.potential(Y[:, j].tolist()) == pytest.approx(an.potential(Y)[j], abs=1e-12)
+        assert a1.potential(Y[:, j].tolist(), t_r) == pytest.approx(
+            an.potential(Y, np.full(5, t_r))[j], abs=1e-12
+        )
 
 
 def test_the_reward_argument_and_the_versions():

@@ -208,7 +208,10 @@ def test_non_finite_state_terminates_with_a_valid_observation_and_restarts():
     obs, r, term, _trunc, info = vec.step(a)
     assert term.tolist() == [False, True, False] and info["non_finite"].tolist() == [False, True, False]
     # the aligned reward: an early end costs the rest of the horizon outside the band, never usable
-    assert r[1] == pytest.approx(-0.05 * 399 - 20.0 - 2.0) and not obs[1].any()
+    assert (
+        r[1] == pytest.approx(-0.05 * 399 - 20.0 + vec._accounts.account.lowest(vec._accounts.carry[4][1]))
+        and not obs[1].any()
+    )
     assert not info["sway_limit"].any() and np.isfinite(r).all()
     assert obs in vec.observation_space
     obs, r, term, _trunc, info = vec.step(a)  # NEXT_STEP: env 1 restarts, the others go on

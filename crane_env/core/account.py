@@ -10,18 +10,22 @@ account, so that the undiscounted return *is* the yardstick:
       r_k = -c dt [y_(k-1) outside the band] + gamma Phi(y_k) - Phi(y_(k-1)),   Phi(y_0) := 0
 
   with ``c = w_outside`` (1: a second outside costs 1) and the potential (potential-based
-  shaping: Ng, Harada and Russell 1999; it changes no optimal policy)::
+  shaping: Ng, Harada and Russell 1999; it changes no optimal policy), in seconds, minus a
+  lower bound on the time still to go (the usual choice of a potential: a heuristic's estimate)::
 
-      Phi(y) = -tau (min(p_lin, 1) / 2 + min(L(p_log), 1) / 2 + min(L(z_o), 1))  in [-2 tau, 0]
+      Phi(y) = -(T_r min(p_lin, 1) + tau_b min(L(p_log), 1) + tau_o min(L(z_o), 1))
 
-  ``tau = potential`` [s], ``p_lin`` the progress left on a linear scale (``|beta'/w - f|``; the
-  move: ``|theta - beta| / pi``), ``p_log`` the same in band units (the speed error over 2 %; the
-  move: the jib head's distance over 5 cm), ``z_o`` the oscillation amplitude over a 5 cm payload
-  swing (:func:`~crane_env.core.layout.oscillation_coordinates`), ``L(z) = log(1 + max(z - 1, 0)) /
-  log(50)`` (0 inside the band, 1 at standstill of the start-up).
+  ``T_r`` the rigid crane's shortest time for the whole task (:meth:`~crane_env.tasks.base.Task.min_time`
+  at full torque on the env's plant: 2.0 s for the nominal start-up; the move's for half a turn),
+  ``p_lin`` the progress left as a fraction (``|beta'/w - f|``; the move: ``|theta - beta| / pi``),
+  ``p_log`` the same in band units (the speed error over 2 %; the move: the jib head's distance over
+  5 cm), ``z_o`` the oscillation amplitude over a 5 cm payload swing
+  (:func:`~crane_env.core.layout.oscillation_coordinates`), ``L(z) = log(1 + max(z - 1, 0)) / log(50)``
+  (0 inside the band), ``tau_b = potential_band`` and ``tau_o = potential_oscillation`` [s] (0.5);
+  ``potential`` (1) scales ``T_r``.
 * **the end** (``settle``): an episode cut short (the sway limit, an overspeed trip, a non-finite
   state) is charged as if it stayed outside the band to the horizon and were never usable, its
-  potential dropped to ``-2 tau``; at the horizon a usable episode is charged the time it spent
+  potential dropped to its lowest; at the horizon a usable episode is charged the time it spent
   inside the band before its final entry and its last potential is refunded, so its return is
   exactly ``-c time_to_usable``; an episode that is not usable is charged ``c T`` (``T`` the
   horizon). Hence (with ``gamma = 1``, the default)::
@@ -47,6 +51,7 @@ from typing import Any
 import numpy as np
 
 from ..metrics import TAIL
+from ..params import CraneParams
 from ..tasks import Task
 from .layout import N_OSC, N_OUT, O_OSC, O_SPEED, O_ZS
 from .ops import ROWS, SCALAR
@@ -61,20 +66,21 @@ class Account:
     """The aligned part of the reward of weights ``cfg`` (module docstring) for ``task``, episodes of
     ``n_steps`` control steps of ``dt`` seconds, evaluated with ``xp``.
 
-    The carry of an env is ``(inside, phi, charged, last_out)``: whether the last outputs were inside
-    the band, their potential, the steps charged so far and the last step index outside the band
-    (python floats for one env, arrays of ``N`` for ``N`` envs).
+    The carry of an env is ``(inside, phi, charged, last_out, t_r)``: whether the last outputs were
+    inside the band, their potential, the steps charged so far, the last step index outside the band
+    and the episode's progress scale ``T_r`` (:meth:`time_scale` of its plant) (python floats for
+    one env, arrays of ``N`` for ``N`` envs).
     """
 
     def __init__(self, cfg: RewardConfig, task: Task, dt: float, n_steps: int, xp: Any = SCALAR) -> None:
         self.xp = xp
+        self.task = task
         self.charge = cfg.w_outside * dt
-        self.tau = cfg.potential
+        self.progress, self.t_band, self.t_osc = cfg.potential, cfg.potential_band, cfg.potential_oscillation
         self.gamma = cfg.gamma
         self.settles = cfg.settle
         self.n_steps = n_steps
         self.never = cfg.w_outside * n_steps * dt  # the never-usable charge: the horizon
-        self.phi_min = -2.0 * cfg.potential
         # the final run must start at or before this step to last the last TAIL seconds (metrics.usable_from)
         self.last_start = math.floor((n_steps * dt - TAIL) / dt + 1e-9)
         self.band = band_function(task, xp)
@@ -85,7 +91,12 @@ class Account:
     @staticmethod
     def active(cfg: RewardConfig) -> bool:
         """Whether ``cfg`` has an aligned part at all."""
-        return bool(cfg.w_outside or cfg.potential or cfg.settle)
+        return bool(cfg.w_outside or cfg.settle or Account.shaped(cfg))
+
+    @staticmethod
+    def shaped(cfg: RewardConfig) -> bool:
+        """Whether ``cfg`` has a potential."""
+        return bool(cfg.potential or cfg.potential_band or cfg.potential_oscillation)
 
     @staticmethod
     def rows_read(cfg: RewardConfig, task: Task) -> tuple[int, ...]:
@@ -93,69 +104,76 @@ class Account:
         if not Account.active(cfg):
             return ()
         rows = set(band_rows(task))
-        if cfg.potential:
+        if Account.shaped(cfg):
             rows |= {O_SPEED, O_ZS, *range(O_OSC, O_OSC + N_OSC)}
             for r in (task.rows.position_lin, task.rows.position_log):
                 if r is not None:
                     rows.add(N_OUT + r)
         return tuple(sorted(rows))
 
-    def potential(self, y: Any) -> Any:
-        """``Phi(y)`` (module docstring), ``0`` without a ``potential`` weight."""
-        if not self.tau:
+    def time_scale(self, p: CraneParams, w: float) -> float:
+        """``T_r`` of a plant ``p`` at the speed ``w``: ``potential`` times the rigid crane's shortest
+        time for the whole task at full torque (the move's: half a turn) [s]."""
+        if not self.progress:
             return 0.0
+        theta = math.pi if self.task.target_position else 0.0
+        return self.progress * self.task.min_time(p, w, theta, p.M_max)
+
+    def lowest(self, t_r: Any) -> Any:
+        """The lowest potential of an episode of progress scale ``t_r``."""
+        return -(t_r + self.t_band + self.t_osc)
+
+    def potential(self, y: Any, t_r: Any) -> Any:
+        """``Phi(y)`` (module docstring) of an episode of progress scale ``t_r``."""
         xp = self.xp
         lin = xp.minimum(xp.abs(y[self._lin]), 1.0)
         log = xp.minimum(xp.log1p(xp.maximum(xp.abs(y[self._log]) - 1.0, 0.0)) * (1.0 / _LOG_NORM), 1.0)
         z_o = xp.norm(y[O_OSC : O_OSC + N_OSC])
         osc = xp.minimum(xp.log1p(xp.maximum(z_o - 1.0, 0.0)) * (1.0 / _LOG_NORM), 1.0)
-        return (lin * 0.5 + log * 0.5 + osc) * -self.tau
+        return (lin * t_r + log * self.t_band + osc * self.t_osc) * -1.0
 
-    def begin(self, y: Any) -> tuple[Any, Any, Any, Any]:
-        """The carry at an episode's start (outputs ``y``): ``Phi(y_0) := 0`` (the return is the
-        yardstick, not the yardstick plus the start's potential)."""
+    def begin(self, y: Any, t_r: Any) -> tuple[Any, ...]:
+        """The carry at an episode's start (outputs ``y``, progress scale ``t_r``): ``Phi(y_0) := 0`` (the
+        return is the yardstick, not the yardstick plus the start's potential)."""
         inside = self.band(y) <= 1.0
         if self.xp is SCALAR:
-            return bool(inside), 0.0, 0.0, -1.0 if inside else 0.0
+            return bool(inside), 0.0, 0.0, -1.0 if inside else 0.0, t_r
         n = inside.shape[0]
-        return inside, self.xp.zeros(n), self.xp.zeros(n), ROWS.where(inside, -1.0, 0.0)
+        return inside, self.xp.zeros(n), self.xp.zeros(n), ROWS.where(inside, -1.0, 0.0), t_r
 
-    def step(self, y: Any, carry: tuple[Any, Any, Any, Any], k: Any) -> tuple[Any, tuple[Any, Any, Any, Any]]:
+    def step(self, y: Any, carry: tuple[Any, ...], k: Any) -> tuple[Any, tuple[Any, ...]]:
         """The aligned reward of step ``k`` (1 on the episode's first) that ended at outputs ``y``, and
         the new carry."""
-        inside_prev, phi_prev, charged, last_out = carry
+        inside_prev, phi_prev, charged, last_out, t_r = carry
         inside = self.band(y) <= 1.0
-        phi = self.potential(y)
+        phi = self.potential(y, t_r)
         if self.xp is SCALAR:
             out = 0.0 if inside_prev else 1.0
             r = self.gamma * phi - phi_prev - self.charge * out
-            return r, (inside, phi, charged + out, last_out if inside else float(k))
+            return r, (inside, phi, charged + out, last_out if inside else float(k), t_r)
         out = 1.0 - inside_prev
         r = phi * self.gamma - phi_prev - out * self.charge
-        return r, (inside, phi, charged + out, ROWS.where(inside, last_out, k))
+        return r, (inside, phi, charged + out, ROWS.where(inside, last_out, k), t_r)
 
-    def settle(self, carry: tuple[Any, Any, Any, Any], k: Any, cut: Any, at_horizon: Any) -> Any:
+    def settle(self, carry: tuple[Any, ...], k: Any, cut: Any, at_horizon: Any) -> Any:
         """What the last step adds (``0`` unless ``settle``): for an episode cut short at step ``k``
         (``cut``) the rest of the horizon outside the band, the never-usable charge and the potential
         dropped to its lowest; at the horizon (``at_horizon``, not ``cut``) the in-band time before the
         final entry and the last potential's refund if usable, else the never-usable charge."""
         if not self.settles:
             return 0.0
-        _, phi, charged, last_out = carry
+        _, phi, charged, last_out, t_r = carry
         c, g = self.charge, self.gamma
+        crashed = -c * (self.n_steps - k) - self.never + g * (self.lowest(t_r) - phi)
+        start = last_out + 1.0
         if self.xp is SCALAR:
             if cut:
-                return -c * (self.n_steps - k) - self.never + g * (self.phi_min - phi)
+                return crashed
             if not at_horizon:
                 return 0.0
-            start = last_out + 1.0
-            if start <= self.last_start:
-                return -c * (start - charged) - g * phi
-            return -self.never
+            return -c * (start - charged) - g * phi if start <= self.last_start else -self.never
         where = ROWS.where
-        start = last_out + 1.0
         ended = where(start <= self.last_start, -c * (start - charged) - g * phi, -self.never)
-        crashed = -c * (self.n_steps - k) - self.never + g * (self.phi_min - phi)
         return where(cut, crashed, where(at_horizon, ended, 0.0))
 
 
@@ -166,7 +184,8 @@ class Accounts:
     def __init__(self, config: Any, n: int) -> None:
         self.config = config
         self.account: Account = config.account(ROWS)
-        self.carry = tuple(np.zeros(n) for _ in range(4))
+        self.carry = tuple(np.zeros(n) for _ in range(5))
+        self._scales: dict[tuple[Any, float], float] = {}
 
     @classmethod
     def of(cls, config: Any, n: int) -> Accounts | None:
@@ -177,15 +196,27 @@ class Accounts:
         return {"config": self.config, "carry": self.carry}
 
     def __setstate__(self, state: dict[str, Any]) -> None:
-        self.config, self.carry = state["config"], state["carry"]
+        self.config, self.carry, self._scales = state["config"], state["carry"], {}
         self.account = self.config.account(ROWS)
 
-    def open(self, idx: np.ndarray, R: np.ndarray) -> None:
-        """Open the accounts of envs ``idx`` at their start rows ``R`` ``(rows, len(idx))``."""
-        for part, value in zip(self.carry, self.account.begin(R), strict=True):
+    def open(self, idx: np.ndarray, R: np.ndarray, maps: Any) -> None:
+        """Open the accounts of envs ``idx`` at their start rows ``R`` ``(rows, len(idx))``; ``maps[i]``:
+        env ``i``'s :class:`~crane_env.core.maps.TaskMaps` (its plant and speed give its progress scale)."""
+        t_r = np.array([self._scale(maps[i]) for i in idx.tolist()])
+        for part, value in zip(self.carry, self.account.begin(R, t_r), strict=True):
             part[idx] = value
 
-    def step(self, R: np.ndarray, steps: np.ndarray, restarting: Any, non_finite: np.ndarray) -> np.ndarray:
+    def _scale(self, m: Any) -> float:
+        key = (m.params, m.target_speed)
+        if key not in self._scales:
+            if len(self._scales) > 4096:
+                self._scales.clear()
+            self._scales[key] = self.account.time_scale(*key)
+        return self._scales[key]
+
+    def step(
+        self, R: np.ndarray, steps: np.ndarray, restarting: Any, non_finite: np.ndarray, maps: Any
+    ) -> np.ndarray:
         """The step's aligned rewards at rows ``R`` after ``steps``; a blown-up env's account stays at its
         last finite step (its reward here 0, as the single env's), ``restarting`` envs' open anew."""
         a, carry = self.account.step(R, self.carry, steps)
@@ -195,7 +226,7 @@ class Accounts:
         if bad is not None:
             a[bad] = 0.0
         if restarting is not None:
-            self.open(restarting, R[:, restarting])
+            self.open(restarting, R[:, restarting], maps)
         return a
 
     def settle(self, steps: np.ndarray, cut: np.ndarray, at_horizon: np.ndarray) -> np.ndarray:

@@ -58,7 +58,10 @@ class RewardConfig:
         log_norm: normaliser of ``L``: ``log(1 + 1/SPEED_TOL)``, so ``L = 1`` at standstill.
         w_outside: the aligned reward's cost of a second outside the usable band (spec §11,
             :mod:`crane_env.core.account`; 0 in the ``v0`` reward, 1 in the aligned one).
-        potential: the aligned reward's potential scale ``tau`` [s] (the shaping; 0: none).
+        potential: the weight of the aligned reward's potential's progress term, in units of the
+            rigid crane's shortest time for the task (:mod:`crane_env.core.account`; 0: none).
+        potential_band: the potential's band term [s] (the last of the progress, in band units).
+        potential_oscillation: the potential's oscillation term [s].
         gamma: the shaping's discount (1: the return is exactly ``-time_to_usable``; the learner's
             own ``gamma``: the shaping is exactly policy-invariant), in ``(0, 1]``.
         settle: whether the last step settles the account (:class:`~crane_env.core.account.Account`:
@@ -87,6 +90,8 @@ class RewardConfig:
     log_norm: float = math.log1p(1.0 / SPEED_TOL)
     w_outside: float = 0.0
     potential: float = 0.0
+    potential_band: float = 0.0
+    potential_oscillation: float = 0.0
     gamma: float = 1.0
     settle: bool = False
 
@@ -112,10 +117,14 @@ class RewardConfig:
     @classmethod
     def aligned(cls, **overrides: float) -> RewardConfig:
         """The aligned reward (spec §11, :mod:`crane_env.core.account`): a second outside the usable
-        band costs 1, a potential of ``tau = 1 s`` shapes it, the last step settles the account; none
-        of the ``v0`` terms. ``overrides``: fields to change."""
+        band costs 1, a potential (minus a lower bound on the time to go, and 0.5 s each for the
+        band's last part and the oscillation) shapes it, the last step settles the account; none of
+        the ``v0`` terms. ``overrides``: fields to change."""
         off = dict.fromkeys(LEGACY_TERMS, 0.0)
-        return dataclasses.replace(cls(**off, w_outside=1.0, potential=1.0, settle=True), **overrides)
+        aligned = cls(
+            **off, w_outside=1.0, potential=1.0, potential_band=0.5, potential_oscillation=0.5, settle=True
+        )
+        return dataclasses.replace(aligned, **overrides)
 
     @property
     def legacy(self) -> bool:
