@@ -13,7 +13,7 @@ account, so that the undiscounted return *is* the yardstick:
   shaping: Ng, Harada and Russell 1999; it changes no optimal policy), in seconds, minus a
   lower bound on the time still to go (the usual choice of a potential: a heuristic's estimate)::
 
-      Phi(y) = -(T_r min(p_lin, 1) + tau_b min(L(p_log), 1) + tau_o min(L(z_o), 1))
+      Phi(y) = -(T_r min(p_lin, 2) + tau_b min(L(p_log), 2) + tau_o min(L(z_o), 2))
 
   ``T_r`` the rigid crane's shortest time for the whole task (:meth:`~crane_env.tasks.base.Task.min_time`
   at full torque on the env's plant: 2.0 s for the nominal start-up; the move's for half a turn),
@@ -58,6 +58,9 @@ from .ops import ROWS, SCALAR
 from .reward import RewardConfig
 from .step import band_function, band_rows
 
+#: The cap of each of the potential's terms: twice their value at the start's standstill (a cap
+#: reached at rest would leave a learner there with no gradient).
+_CAP = 2.0
 #: ``L``'s normaliser: ``log(1 + 49)``, 1 for the start-up's speed error at standstill (50 band units).
 _LOG_NORM = math.log(50.0)
 
@@ -121,15 +124,15 @@ class Account:
 
     def lowest(self, t_r: Any) -> Any:
         """The lowest potential of an episode of progress scale ``t_r``."""
-        return -(t_r + self.t_band + self.t_osc)
+        return -_CAP * (t_r + self.t_band + self.t_osc)
 
     def potential(self, y: Any, t_r: Any) -> Any:
         """``Phi(y)`` (module docstring) of an episode of progress scale ``t_r``."""
         xp = self.xp
-        lin = xp.minimum(xp.abs(y[self._lin]), 1.0)
-        log = xp.minimum(xp.log1p(xp.maximum(xp.abs(y[self._log]) - 1.0, 0.0)) * (1.0 / _LOG_NORM), 1.0)
+        lin = xp.minimum(xp.abs(y[self._lin]), _CAP)
+        log = xp.minimum(xp.log1p(xp.maximum(xp.abs(y[self._log]) - 1.0, 0.0)) * (1.0 / _LOG_NORM), _CAP)
         z_o = xp.norm(y[O_OSC : O_OSC + N_OSC])
-        osc = xp.minimum(xp.log1p(xp.maximum(z_o - 1.0, 0.0)) * (1.0 / _LOG_NORM), 1.0)
+        osc = xp.minimum(xp.log1p(xp.maximum(z_o - 1.0, 0.0)) * (1.0 / _LOG_NORM), _CAP)
         return (lin * t_r + log * self.t_band + osc * self.t_osc) * -1.0
 
     def begin(self, y: Any, t_r: Any) -> tuple[Any, ...]:
