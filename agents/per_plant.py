@@ -286,7 +286,9 @@ def evaluate_plants(
         for name in rows:
             t0 = time.perf_counter()
             ctrl = (
-                policies[name] if name in policies else _design(name, plant, task, nominal, designs, sensors)
+                policies[name]
+                if name in policies
+                else design_baseline(name, plant, task, nominal, designs, sensors)
             )
             if isinstance(ctrl, ValueError):  # no design for this plant: never usable on it
                 result.design_failures.setdefault(name, []).append(plant.index)
@@ -304,7 +306,7 @@ def evaluate_plants(
     return result
 
 
-def _design(name: str, plant: Plant, task, nominal: CraneParams, designs: dict, sensors=None):
+def design_baseline(name: str, plant: Plant, task, nominal: CraneParams, designs: dict, sensors=None):
     """Baseline ``name`` designed for ``plant`` (:func:`design_params`) and the ``sensors`` it will see
     (one per design, kept in ``designs``), or the ``ValueError`` of a design that fails."""
     key = (name, design_params(plant, nominal), plant.target_speed, plant.target_angle)
@@ -529,6 +531,7 @@ __all__ = [
     "PerPlantResult",
     "Plant",
     "check_policy",
+    "design_baseline",
     "design_params",
     "draw_plants",
     "evaluate_plants",
