@@ -147,6 +147,18 @@ def unit_table(unit: Mapping[str, Any]) -> str:
     )
 
 
+def _failures(units: Sequence[Mapping[str, Any]]) -> str:
+    """One line: the controllers without a design on a plant (left out of its ranking)."""
+    seen: dict[tuple[str, str], tuple[list[str], str]] = {}
+    for u in units:
+        for name, reason in u["design_failures"].items():
+            seen.setdefault((name, u["plant"]), ([], reason))[0].append(u["case"])
+    if not seen:
+        return "Every controller had a design on every plant."
+    parts = [f"{n} on {plant} ({', '.join(cases)}: {why})" for (n, plant), (cases, why) in seen.items()]
+    return "No design, so left out of that plant's ranking: " + "; ".join(parts) + "."
+
+
 def markdown(version: str, units: Sequence[Mapping[str, Any]], meta: Mapping[str, Any]) -> str:
     """The version's section of ``docs/alignment.md``: the run, the summary, every case's nominal table."""
     summary = summarise(units)
@@ -159,6 +171,7 @@ def markdown(version: str, units: Sequence[Mapping[str, Any]], meta: Mapping[str
         f"Tie: {meta.get('tie', TIE):g} s. **{'Aligned' if ok else 'Not aligned'}** "
         f"({sum(bool(u['score']['aligned']) for u in units)}/{len(units)} units meet the bar).",
         summary_table(summary),
+        _failures(units),
         "Each case on the nominal plant, controllers by return (adversaries \\*, the LP plan in bold):",
     ]
     for u in units:

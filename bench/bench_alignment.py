@@ -16,8 +16,9 @@ Usage::
 ``--version``: ``v1`` by default once ``SlewCrane-v1``, ``SlewCraneStop-v1`` and ``SlewCraneMove-v1``
 are registered, else ``v0``. ``--fast`` writes no file unless ``--out`` / ``--doc`` are given.
 Exit status: 0 whether aligned or not (``--check``: 1 if not); a bad argument: a one-line
-message and 2. The full run takes about 10 minutes on 2 workers (the move's LP at 180 degrees
-costs seconds per plant).
+message and 2. The full run (88 units) took 36 min on 2 workers with the machine's 2 cores shared
+(load average 6-8): the move's 135 and 180 degree units dominate (their LP
+plans, the overspeed plan's and ``robust``'s multi-model LP, seconds to tens of seconds each).
 """
 
 from __future__ import annotations
