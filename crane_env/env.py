@@ -25,8 +25,8 @@ from . import dynamics as dyn
 from . import metrics
 from .core.config import RENDER_MODES, EnvConfig
 from .core.episode import INITIAL_STATE, Episodes, action_value, initial_state_value
-from .core.layout import O_M
-from .core.maps import TaskMaps
+from .core.layout import O_M, n_outputs
+from .core.maps import TaskMaps, observation_checks, record_map
 from .core.observation import check_observable, observe, state_from_observation
 from .core.ops import SCALAR
 from .core.reward import RewardConfig, reward_function
@@ -46,6 +46,7 @@ __all__ = [
 ]
 
 _N = dyn.N_TORQUE  # 9 state entries; the step map's input is (x, M_cmd, 1)
+_dot = np.dot  # (into the recording: np.dot(G, z, row))
 _ONE_ENV = np.zeros(1, np.intp)  # (the env's index among the episodes' one)
 _ONE_ENV.setflags(write=False)
 
@@ -286,6 +287,14 @@ class SlewCraneEnv(gym.Env[np.ndarray, np.ndarray]):
         self._n_steps, self._dt = self.config.n_steps, self.config.dt
         self._n_rec = self.config.n_substeps if self.config.record_substeps else 1  # recorded rows per step
         self._viewer = None
+        # the recording's rows (core.maps.record_map): the observation's checks, x, M_cmd, 1, the outputs
+        self._checks = observation_checks(self._spec, n_outputs(self.task)) if self._ideal else ()
+        self._x_col = 2 * len(self._checks)
+        self._f_col = self._x_col + _N + 2
+        self._obs_cols = slice(self._f_col, self._f_col + self._spec.dim)  # (the observation's rows)
+        self._maps: TaskMaps | None = None
+        self._k = 0
+        self._alloc(self._n_steps)
         p = self.config.params
         self._begin(
             self.config.maps(
@@ -294,30 +303,28 @@ class SlewCraneEnv(gym.Env[np.ndarray, np.ndarray]):
         )
 
     def __getstate__(self) -> dict[str, Any]:
-        """The state without the bound reward function (a copy binds its own)."""
+        """The state without the bound reward function and the recording's views (a copy binds its own)."""
         state = self.__dict__.copy()
-        state.pop("_reward", None)
+        for key in ("_reward", "_rows", "_inputs", "_z"):
+            state.pop(key, None)
         return state
 
     def __setstate__(self, state: dict[str, Any]) -> None:
         self.__dict__.update(state)
         self._reward = reward_function(self._reward_cfg, self.task)
+        self._views()
 
     # ------------------------------------------------------------------ episode
     def _begin(self, maps: TaskMaps, theta: float = 0.0) -> None:
-        """Start an episode at the task's start with the given (cached) maps and target angle;
-        allocate the recording."""
+        """Start an episode at the task's start with the given (cached) maps and target angle."""
+        if maps is not self._maps:
+            self._G = record_map(maps, self._checks)
         self._maps = maps
         self.params: CraneParams = maps.params
         self.target_speed: float = maps.target_speed
         self.target_angle: float = theta  # [rad] (the move's; 0 for the tasks without one)
-        self._G = maps.G
         self._M_max = maps.params.M_max
-        self._z = np.empty(_N + 2)
-        self._z[_N] = 0.0
-        self._z[_N + 1] = 1.0
         self._k = 0
-        self._alloc(self._n_steps)
         y0 = (
             maps.y0
             if theta == 0.0
@@ -327,18 +334,29 @@ class SlewCraneEnv(gym.Env[np.ndarray, np.ndarray]):
 
     def _set_state(self, y: np.ndarray) -> None:
         """Put the episode at the (task-frame) rows ``y = (x, outputs(x))``; returns nothing."""
-        self._z[:_N] = self._X[0] = y[:_N]
+        self._z = self._inputs[0]
+        self._z[:_N] = y[:_N]  # (the recording's first row: the start's state; the step reads no more)
         self._m = float(y[_N + O_M])
         self._y0 = y
 
     def _alloc(self, n_steps: int) -> None:
-        X = np.empty((n_steps * self._n_rec + 1, _N))
-        cmd = np.empty(n_steps)
-        if self._k:  # growing (stepping past the episode's end): keep what is recorded
+        """The recording for ``n_steps`` steps (allocated once, grown by stepping past the episode's end):
+        :func:`~crane_env.core.maps.record_map`'s rows, every RK4 substep's with ``record_substeps`` (only
+        their state entries)."""
+        Y = np.zeros((n_steps * self._n_rec + 1, self._f_col + n_outputs(self.task)))
+        Y[:, self._x_col + _N + 1] = 1.0  # (the input's 1)
+        if self._k:  # growing: keep what is recorded
             rows = self._k * self._n_rec + 1
-            X[:rows] = self._X[:rows]
-            cmd[: self._k] = self._cmd[: self._k]
-        self._X, self._cmd, self._cap = X, cmd, n_steps
+            Y[:rows] = self._Y[:rows]
+        self._Y, self._cap = Y, n_steps
+        self._views()
+
+    def _views(self) -> None:
+        """The recording's views: each step's row and its input ``(x, M_cmd, 1)``."""
+        a = self._x_col
+        self._rows = list(self._Y[:: self._n_rec])
+        self._inputs = [row[a : a + _N + 2] for row in self._rows]
+        self._z = self._inputs[self._k]
 
     def reset(
         self, *, seed: int | None = None, options: dict[str, Any] | None = None
@@ -379,21 +397,22 @@ class SlewCraneEnv(gym.Env[np.ndarray, np.ndarray]):
     def step(self, action: np.ndarray) -> tuple[np.ndarray, SupportsFloat, bool, bool, dict[str, Any]]:
         """Hold ``M_cmd = action * M_max`` for one control period (RK4 affine map, spec §3)."""
         u = action_value(action) * self._M_max
-        z = self._z
-        z[_N] = u
         k = self._k + 1
         if k > self._cap:
             self._alloc(2 * self._cap)
+        z = self._z  # the input (x, M_cmd, 1): a view of the recording's last row
+        z[_N] = u
         if self._n_rec > 1:  # record_substeps: every RK4 substep but the last (the step map gives it)
-            self._X[(k - 1) * self._n_rec + 1 : k * self._n_rec] = self._maps.plant.affine.substeps(
-                z[:_N], u
-            )[:-1]
-        y = self._G.dot(z)  # (x_next, outputs(x_next)) in one product (crane_env.core.maps.task_maps)
-        z[:_N] = self._X[k * self._n_rec] = y[:_N]
-        self._cmd[k - 1] = u
+            a = self._x_col
+            self._Y[(k - 1) * self._n_rec + 1 : k * self._n_rec, a : a + _N] = (
+                self._maps.plant.affine.substeps(z[:_N], u)[:-1]
+            )
+        y = self._rows[k]
+        _dot(self._G, z, y)  # the next row: (checks, x_next, 0, 1, outputs(x_next)) (core.maps.record_map)
+        self._z = self._inputs[k]
         self._k = k
         yl = y.tolist()
-        f = yl[_N:]
+        f = yl[self._f_col :]
         if self._signals:
             f += self._ep.signal_rows(f, 0, k, SCALAR)
         m_prev, self._m = self._m, f[O_M]
@@ -402,7 +421,11 @@ class SlewCraneEnv(gym.Env[np.ndarray, np.ndarray]):
         trip = self._trip is not None and tripped(f, self._trip)
         if finite:
             r = self._reward(f, m_prev)
-            obs = SCALAR.observation(f, self._spec) if self._ideal else self._sense(f)
+            if self._ideal:  # (no entry clipped: the largest of the checks and their negatives <= 1)
+                within = self._x_col > 0 and max(yl[: self._x_col]) <= 1.0
+                obs = SCALAR.observation(f, self._spec, within, y[self._obs_cols])
+            else:
+                obs = self._sense(f)
         else:  # the state blew up: a valid observation, the lowest reward
             r, obs = 0.0, np.zeros(self.observation_space.shape, np.float32)
         terminated = sway or trip or not finite
@@ -439,16 +462,15 @@ class SlewCraneEnv(gym.Env[np.ndarray, np.ndarray]):
     @property
     def commands(self) -> np.ndarray:
         """The clipped torque commands ``M_cmd`` of the episode so far, one per step [N m]."""
-        return self._cmd[: self._k].copy()
+        return self._Y[: self._k * self._n_rec : self._n_rec, self._x_col + _N].copy()
 
     def rollout(self) -> Rollout:
         """The episode so far as a :class:`~crane_env.simulate.Rollout` (every RK4 substep if
         ``record_substeps``, else every control step)."""
-        rows = self._k * self._n_rec + 1
+        rows, a = self._k * self._n_rec + 1, self._x_col
         t = np.arange(rows) * (self._dt / self._n_rec)
-        return Rollout.from_states(
-            t, self.task.to_absolute(self._X[:rows].copy(), self.target_angle), self.params
-        )
+        x = self._Y[:rows, a : a + _N].copy()
+        return Rollout.from_states(t, self.task.to_absolute(x, self.target_angle), self.params)
 
     def yardsticks(self) -> dict[str, float | None]:
         """The task's yardsticks of the episode so far (:func:`crane_env.metrics.yardsticks`, spec §4

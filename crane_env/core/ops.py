@@ -53,16 +53,24 @@ class ScalarOps:
         return math.hypot(*block)
 
     @staticmethod
-    def observation(y: list[float], spec: Any) -> np.ndarray:
-        """An :class:`~crane_env.core.observation.ObservationSpec`'s entries of one env's outputs."""
-        v = y[: spec.dim] if spec.contiguous else [y[r] for r in spec.rows]
-        for i, h in spec.clipped:
-            x = v[i]
-            if x > h:
-                v[i] = h
-            elif x < -h:
-                v[i] = -h
+    def observation(y: list[float], spec: Any, within: bool = False, array: Any = None) -> np.ndarray:
+        """An :class:`~crane_env.core.observation.ObservationSpec`'s entries of one env's outputs
+        (``within``: the clipped entries are known to be within their bounds; ``array``: ``y[:spec.dim]``
+        as a float64 array, converted in one call then, if the entries are those rows)."""
         tanh = math.tanh
+        if within and array is not None and spec.contiguous:
+            o = array.astype(np.float32)
+            for i in spec.zoomed:
+                o[i] = tanh(y[i])
+            return o
+        v = y[: spec.dim] if spec.contiguous else [y[r] for r in spec.rows]
+        if not within:
+            for i, h in spec.clipped:
+                x = v[i]
+                if x > h:
+                    v[i] = h
+                elif x < -h:
+                    v[i] = -h
         for i in spec.zoomed:
             v[i] = tanh(v[i])
         return np.array(v, dtype=np.float32)
