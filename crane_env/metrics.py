@@ -178,7 +178,7 @@ def to_json(values: dict[str, Any]) -> dict[str, float | None]:
     out: dict[str, float | None] = {}
     for k, v in values.items():
         v = float(v)
-        out[k] = None if not np.isfinite(v) else v
+        out[k] = v if math.isfinite(v) else None
     return out
 
 

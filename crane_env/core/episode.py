@@ -228,6 +228,8 @@ def action_value(action: Any) -> float:
     """
     if type(action) is np.ndarray and action.shape == (1,) and action.dtype.kind == "f":
         v = action.item()
+        if -1.0 <= v <= 1.0:  # (the usual action: finite, nothing to clip; NaN fails the test)
+            return v
     else:
         arr = real_array(action, "action", "(1,)")
         if arr.shape != (1,):
