@@ -139,7 +139,8 @@ def evaluate_controller(
     finally:
         env.close()
     m = mt.yardsticks(rollout, plant, target, task=base.task, theta=base.target_angle)
-    m.update({k: info[k] for k in OWN_GAP_KEYS if k in info})
+    # the env's optimality gap (spec §11), JSON-ready as the yardsticks (never usable: None)
+    m.update({k: float(info[k]) if math.isfinite(info[k]) else None for k in OWN_GAP_KEYS if k in info})
     return rollout, m
 
 

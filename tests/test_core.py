@@ -123,6 +123,6 @@ def test_a_task_signal_per_step_reaches_the_observation_of_both_shells_alike():
 def test_the_deprecated_task_module_keeps_its_batched_sway_check():
     from crane_env import task
 
-    y = np.zeros((2, 3, 23))
+    y = np.zeros((2, 3, 24))
     y[1, 2, 5] = 6.0  # payload rope at 0.6 rad: past the 0.5 rad limit
     np.testing.assert_array_equal(task.sway_exceeded(y), [[False] * 3, [False, False, True]])

@@ -21,13 +21,15 @@ def test_the_loop_scores_with_the_same_yardsticks_as_the_env():
     c = LQRController()
     r, m = evaluate_controller(c, P, horizon=20.0)
     assert r.t[-1] == pytest.approx(20.0) and r.t[1] == pytest.approx(0.005)  # every RK4 substep
-    env = gym.make("SlewCrane-v0", episode_seconds=20.0, max_episode_steps=400, record_substeps=True)
+    env = gym.make("SlewCrane-v1", episode_seconds=20.0, max_episode_steps=400, record_substeps=True)
     obs, _ = env.reset()
     state, done = None, False
     while not done:
         a, state = c.predict(obs, state)
         obs, _, term, trunc, info = env.step(a)
         done = term or trunc
+    gap = {k: m.pop(k) for k in ("limit_s", "ratio")}  # (the env's optimality gap, spec §11)
+    assert gap == pytest.approx({"limit_s": 3.95, "ratio": m["time_to_usable"] / 3.95})
     assert info["yardsticks"] == pytest.approx(metrics.to_info(m), nan_ok=True)
     assert m == metrics.yardsticks(env.unwrapped.rollout(), P)
 
@@ -43,10 +45,11 @@ def test_run_evaluation_writes_json_markdown_and_plots(tmp_path):
     res = run_evaluation(ctrls, P, tmp_path, horizon=20.0)
     data = json.loads((tmp_path / "metrics.json").read_text())
     assert data == res and list(data) == ["lqr", "optimal"]
-    for row in data.values():
-        assert list(row) == list(metrics.METRIC_UNITS)
+    for row in data.values():  # the yardsticks, then the optimality gap (spec §11)
+        assert list(row) == [*metrics.METRIC_UNITS, "limit_s", "ratio"]
+        assert row["limit_s"] == pytest.approx(3.95) and row["ratio"] < 1.3
     md = (tmp_path / "metrics.md").read_text()
-    assert "| lqr |" in md and "| optimal |" in md and "time_to_usable [s]" in md
+    assert "| lqr |" in md and "| optimal |" in md and "time_to_usable [s]" in md and "ratio" in md
     for stem in ("speed", "nu1", "nu", "d_p", "drive_torque", "elastic_torque", "overview"):
         assert (tmp_path / f"{stem}.png").stat().st_size > 1000
 
@@ -187,7 +190,7 @@ def test_load_policy_normalises_like_training(saved_model):
     b, _ = model.predict(venv.normalize_obs(obs), deterministic=True)
     np.testing.assert_allclose(a, b, atol=1e-6)
     r, m = evaluate_controller(policy, P, horizon=12.0)
-    assert r.t[-1] == pytest.approx(12.0) and set(m) == set(metrics.METRIC_UNITS)
+    assert r.t[-1] == pytest.approx(12.0) and set(m) == {*metrics.METRIC_UNITS, "limit_s", "ratio"}
 
 
 def test_load_policy_errors_name_the_file(saved_model, tmp_path):

@@ -15,11 +15,12 @@ account, so that the undiscounted return *is* the yardstick:
 
       Phi(y) = -(T_r min(p_lin, 2) + tau_b min(L(p_log), 2) + tau_o min(L(z_o), 2))
 
-  ``T_r`` the rigid crane's shortest time for the whole task (:meth:`~crane_env.tasks.base.Task.min_time`
-  at full torque on the env's plant: 2.0 s for the nominal start-up; the move's for half a turn),
-  ``p_lin`` the progress left as a fraction (``|beta'/w - f|``; the move: ``|theta - beta| / pi``),
-  ``p_log`` the same in band units (the speed error over 2 %; the move: the jib head's distance over
-  5 cm), ``z_o`` the oscillation amplitude over a 5 cm payload swing
+  ``T_r`` the rigid crane's shortest time for the whole task at full torque on the episode's plant
+  (:meth:`~crane_env.tasks.base.Task.min_time`: 2.1 s for the nominal start-up; the move's for half
+  a turn), ``p_lin`` the progress left as a fraction (``|v_cm/w - f|``, the speed error of the
+  centre of momentum: the crane's own speed swings with the load; the move: ``|theta - beta| / pi``),
+  ``p_log`` the same in band units (over 2 %; the move: the jib head's distance over 5 cm), ``z_o``
+  the oscillation amplitude over a 5 cm payload swing
   (:func:`~crane_env.core.layout.oscillation_coordinates`), ``L(z) = log(1 + max(z - 1, 0)) / log(50)``
   (0 inside the band), ``tau_b = potential_band`` and ``tau_o = potential_oscillation`` [s] (0.5);
   ``potential`` (1) scales ``T_r``.
@@ -50,10 +51,10 @@ from typing import Any
 
 import numpy as np
 
-from ..metrics import TAIL
+from ..metrics import SPEED_TOL, TAIL
 from ..params import CraneParams
 from ..tasks import Task
-from .layout import N_OSC, N_OUT, O_OSC, O_SPEED, O_ZS
+from .layout import N_OSC, N_OUT, O_OSC, O_VCM
 from .ops import ROWS, SCALAR
 from .reward import RewardConfig
 from .step import band_function, band_rows
@@ -88,8 +89,10 @@ class Account:
         self.last_start = math.floor((n_steps * dt - TAIL) / dt + 1e-9)
         self.band = band_function(task, xp)
         rows = task.rows
-        self._lin = O_SPEED if rows.position_lin is None else N_OUT + rows.position_lin
-        self._log = O_ZS if rows.position_log is None else N_OUT + rows.position_log
+        # the progress: the centre-of-momentum speed's error (the crane's own speed swings with the load),
+        # in band units for the log term; the move's distance to go
+        self._lin = O_VCM if rows.position_lin is None else N_OUT + rows.position_lin
+        self._log = None if rows.position_log is None else N_OUT + rows.position_log
 
     @staticmethod
     def active(cfg: RewardConfig) -> bool:
@@ -108,7 +111,7 @@ class Account:
             return ()
         rows = set(band_rows(task))
         if Account.shaped(cfg):
-            rows |= {O_SPEED, O_ZS, *range(O_OSC, O_OSC + N_OSC)}
+            rows |= {O_VCM, *range(O_OSC, O_OSC + N_OSC)}
             for r in (task.rows.position_lin, task.rows.position_log):
                 if r is not None:
                     rows.add(N_OUT + r)
@@ -129,8 +132,10 @@ class Account:
     def potential(self, y: Any, t_r: Any) -> Any:
         """``Phi(y)`` (module docstring) of an episode of progress scale ``t_r``."""
         xp = self.xp
-        lin = xp.minimum(xp.abs(y[self._lin]), _CAP)
-        log = xp.minimum(xp.log1p(xp.maximum(xp.abs(y[self._log]) - 1.0, 0.0)) * (1.0 / _LOG_NORM), _CAP)
+        a_lin = xp.abs(y[self._lin])
+        lin = xp.minimum(a_lin, _CAP)
+        z = a_lin * (1.0 / SPEED_TOL) if self._log is None else xp.abs(y[self._log])
+        log = xp.minimum(xp.log1p(xp.maximum(z - 1.0, 0.0)) * (1.0 / _LOG_NORM), _CAP)
         z_o = xp.norm(y[O_OSC : O_OSC + N_OSC])
         osc = xp.minimum(xp.log1p(xp.maximum(z_o - 1.0, 0.0)) * (1.0 / _LOG_NORM), _CAP)
         return (lin * t_r + log * self.t_band + osc * self.t_osc) * -1.0

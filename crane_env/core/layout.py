@@ -93,12 +93,13 @@ N_OSC = 8
     O_DG,
     O_DP,
     O_MCN,
-) = range(O_OSC + N_OSC, O_OSC + N_OSC + 4)  # d_g [m], d_p [m], Mc [N m] (info)
-N_OUT = O_MCN + 1
+    O_VCM,
+) = range(O_OSC + N_OSC, O_OSC + N_OSC + 5)  # d_g [m], d_p [m], Mc [N m] (info); v_cm / w - f (reward)
+N_OUT = O_VCM + 1
 #: Scale of the reward's linear oscillation term: ``z_o = 20`` is a 1 m payload swing.
 OSC_LIN_SCALE = 20.0
 assert (O_ZS, O_ZG, O_ZP) == tuple(range(N_LINEAR, OBS_DIM))  # output rows 0-10 = observation entries
-assert O_OSC == OBS_DIM and N_OUT == 23
+assert O_OSC == OBS_DIM and N_OUT == 24
 assert (
     O_NU == O_NU1 + 1 and O_MC == O_M + 1 and O_ZP == O_ZG + 1
 )  # (pairs read as blocks: crane_env.core.step)
@@ -173,12 +174,15 @@ def outputs(x: np.ndarray, p: CraneParams, target_speed: float, task: Task = STA
 
     Affine in ``x``; see the module table for rows 0-7, then ``(beta'/w - f)/SPEED_TOL``,
     ``d_g/OFFSET_TOL``, ``d_p/OFFSET_TOL``, the 8 oscillation coordinates of
-    :func:`oscillation_coordinates`, ``(Mc - M0)/M_max``, ``d_g``, ``d_p``, ``Mc`` (rows ``O_*``), then
+    :func:`oscillation_coordinates`, ``(Mc - M0)/M_max``, ``d_g``, ``d_p``, ``Mc``, ``v_cm/w - f`` (the
+    centre-of-momentum rate's speed error: the speed without the swing) (rows ``O_*``), then
     the task's :meth:`~crane_env.tasks.base.Task.extra_outputs`.
     """
     x = np.asarray(x, dtype=np.float64)
     y, (d_g, d_p, Mc) = _observed_outputs(x, p, target_speed, task)
-    info = np.stack([(Mc - p.M0) / p.M_max, d_g, d_p, Mc], axis=-1)
+    inertia = np.diag(p.matrices()[0])
+    v_cm = (x[..., dyn.QD] @ inertia) / inertia.sum()  # the centre-of-momentum rate (oscillation_coordinates)
+    info = np.stack([(Mc - p.M0) / p.M_max, d_g, d_p, Mc, v_cm / target_speed - task.final_speed], axis=-1)
     return np.concatenate(
         [y, oscillation_coordinates(x, p), info, task.extra_outputs(x, p, target_speed)], axis=-1
     )

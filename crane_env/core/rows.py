@@ -25,7 +25,7 @@ from .maps import TaskMaps
 
 _N = dyn.N_TORQUE
 _BETA = dyn.Q.start + 1  # the slew angle's index in the plant state
-#: Rows of a step buffer: the command ``M_cmd / M_max``, 1, ``beta``, the outputs (23). The state
+#: Rows of a step buffer: the command ``M_cmd / M_max``, 1, ``beta``, the outputs (24). The state
 #: ``s = (beta, outputs 0-7)`` is rows 2-10 (``_X`` to ``_X + _S``); rows 0-10 are the step's
 #: input ``z``; the map writes rows 2-25 (``beta``, outputs) of the other buffer.
 _U, _BIAS, _X, _Y = 0, 1, 2, 3
