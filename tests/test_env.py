@@ -185,7 +185,11 @@ def test_torque_reserve_term_charges_only_the_torque_above_the_reserve():
 def test_reward_is_bounded_and_the_scalar_path_equals_the_batched_one():
     rng = np.random.default_rng(0)
     cfg = task.RewardConfig()
-    scale = np.array([2, 2, 1, 2, 5, 5, 5, 5, 3, 3, 3, 3, 1, 1, 1] + [2] * task.N_OSC)
+    scale = np.array(
+        [2, 2, 1, 2, 5, 5, 5, 5, 3, 3, 3, 3, 1, 1, 1]
+        + [2] * task.N_OSC
+        + [1] * (task.N_OUT - 15 - task.N_OSC)
+    )
     y = rng.normal(size=(5000, task.N_OUT)) * scale
     y[::7, [task.O_ZS, task.O_ZG, task.O_ZP]] *= 0.1  # visit the band too
     y[::7, task.O_OSC : task.O_OSC + task.N_OSC] *= 0.1

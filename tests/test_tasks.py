@@ -336,7 +336,9 @@ def test_direct_baselines_leave_the_load_swinging_and_the_plan_does_not(name, de
     assert out["direct"]["time_to_usable"] is None and out["direct"]["residual_d_p"] > 1.0  # metres of swing
     assert out["optimal"]["time_to_usable"] is not None and out["optimal"]["residual_d_p"] < 1e-6
     assert "t95" not in out["direct"] and ("stopping_angle" in out["direct"]) == (name == "stop")
-    assert list(out["direct"]) == list(metrics.metric_units(t))
+    # the yardsticks, then the env's optimality gap where it reports one (spec §11: not for a drawn target)
+    gap = ["limit_s", "ratio"] if deg is None else []
+    assert list(out["direct"]) == [*metrics.metric_units(t), *gap]
 
 
 def test_baselines_refuse_a_task_they_have_no_design_for_and_the_direct_baseline_fits_each():

@@ -193,7 +193,11 @@ def test_step_map_in_observation_coordinates():
         got = np.column_stack([u, np.ones(50), s]) @ G.T  # (beta_next, outputs, rotated)
         osc = slice(1 + task.O_OSC, 1 + task.O_OSC + task.N_OSC)
         keep = [0, *range(1, 1 + task.O_OSC), *range(osc.stop, G.shape[0])]
-        same = [1, *range(9, 9 + task.O_OSC), *range(8 + osc.stop, 32)]  # beta, outputs but the oscillation's
+        same = [
+            1,
+            *range(9, 9 + task.O_OSC),
+            *range(8 + osc.stop, 9 + task.N_OUT),
+        ]  # beta, outputs but the oscillation's
         np.testing.assert_allclose(got[:, keep], want[:, same], rtol=1e-9, atol=1e-7)
         norm = np.linalg.norm(want[:, 8 + osc.start : 8 + osc.stop], axis=1)
         np.testing.assert_allclose(np.linalg.norm(got[:, osc], axis=1), norm, rtol=1e-9)

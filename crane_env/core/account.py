@@ -87,7 +87,7 @@ class Account:
         self.never = cfg.w_outside * n_steps * dt  # the never-usable charge: the horizon
         # the final run must start at or before this step to last the last TAIL seconds (metrics.usable_from)
         self.last_start = math.floor((n_steps * dt - TAIL) / dt + 1e-9)
-        self.band = band_function(task, xp)
+        self.band = band_function(task, xp, yardstick=True)
         rows = task.rows
         # the progress: the centre-of-momentum speed's error (the crane's own speed swings with the load),
         # in band units for the log term; the move's distance to go
@@ -109,7 +109,7 @@ class Account:
         """The output rows the account of ``cfg`` reads."""
         if not Account.active(cfg):
             return ()
-        rows = set(band_rows(task))
+        rows = set(band_rows(task, yardstick=True))
         if Account.shaped(cfg):
             rows |= {O_VCM, *range(O_OSC, O_OSC + N_OSC)}
             for r in (task.rows.position_lin, task.rows.position_log):

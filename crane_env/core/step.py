@@ -34,26 +34,32 @@ INFO_KEYS = ("d_g", "d_p", "M", "Mc", "crane_speed", "time", "sway_limit", "non_
 _SWAY_BOUND = SWAY_LIMIT / NU_SCALE  # in the observation's units of the rope angles (rows O_NU1, O_NU)
 
 
-def band_function(task: Task, xp: Any = SCALAR) -> Callable[[Any], Any]:
+def band_function(task: Task, xp: Any = SCALAR, yardstick: bool = False) -> Callable[[Any], Any]:
     """The usable band of ``task`` as a function of the outputs ``y``: the largest of ``|z_s|`` (the
     speed error over 2 % of ``w``), ``|z_g|``, ``|z_p|`` (the offsets over 5 cm) and the task's band rows
-    (the move's distances to the target over 5 cm): ``<= 1`` inside the band (spec §4, §8; the same
-    band as :func:`crane_env.metrics.in_band` of the task's :meth:`~crane_env.tasks.base.Task.band`)."""
-    bands = tuple(N_OUT + i for i in task.rows.bands)
+    (the move's distances to the target over 5 cm): ``<= 1`` inside the band. ``yardstick``: exactly
+    the band of the task's ``time_to_usable`` (:func:`crane_env.metrics.in_band` of its
+    :meth:`~crane_env.tasks.base.Task.band`, spec §4, §8: the move's holds no offsets); else the
+    ``v0`` reward's usable bonus (always the offsets too)."""
+    offsets = not yardstick or task.rows.offsets_usable
+    extra = tuple(N_OUT + i for i in task.rows.bands)
     absolute, maximum, max_abs = xp.abs, xp.maximum, xp.max_abs
 
     def band(y: Any) -> Any:
-        level = maximum(absolute(y[O_ZS]), max_abs(y, O_ZG, O_ZP + 1))
-        for i in bands:
+        level = absolute(y[O_ZS])
+        if offsets:  # (the offsets' pair read as a block)
+            level = maximum(level, max_abs(y, O_ZG, O_ZP + 1))
+        for i in extra:
             level = maximum(level, absolute(y[i]))
         return level
 
     return band
 
 
-def band_rows(task: Task) -> tuple[int, ...]:
+def band_rows(task: Task, yardstick: bool = False) -> tuple[int, ...]:
     """The output rows :func:`band_function` reads."""
-    return (O_ZS, O_ZG, O_ZP, *(N_OUT + i for i in task.rows.bands))
+    offsets = (O_ZG, O_ZP) if not yardstick or task.rows.offsets_usable else ()
+    return (O_ZS, *offsets, *(N_OUT + i for i in task.rows.bands))
 
 
 def gap_info(

@@ -69,11 +69,14 @@ class TaskRows:
         position_lin: the row whose ``|.|`` is the linear position term (1 = half a turn).
         bands: extra rows (in band units) that must all be within ``[-1, 1]`` for the usable
             bonus, besides the shared speed and offset bands (contiguous, in order).
+        offsets_usable: whether the offsets ``d_g``, ``d_p`` are in the task's usable band (its
+            yardstick's, :meth:`Task.band`; the move's band holds the positions instead).
     """
 
     position_log: int | None = None
     position_lin: int | None = None
     bands: tuple[int, ...] = ()
+    offsets_usable: bool = True
 
 
 NO_ROWS = TaskRows()

@@ -164,7 +164,7 @@ class MoveTask(Task):
     )
     #: extra rows: remaining, the jib head's, gripper's and payload's distance to the target in band
     #: units, the remaining angle over half a turn
-    rows: ClassVar[TaskRows] = TaskRows(position_log=1, position_lin=4, bands=(1, 2, 3))
+    rows: ClassVar[TaskRows] = TaskRows(position_log=1, position_lin=4, bands=(1, 2, 3), offsets_usable=False)
     report_units: ClassVar[dict[str, str]] = {"peak_speed": "rad/s"}
 
     def __post_init__(self) -> None:
