@@ -1,6 +1,7 @@
 """Benchmark of the environments against Gymnasium's own (not a test), all in one run.
 
-* single env through ``gymnasium.make`` (wrappers included): ``SlewCrane-v0`` vs ``Acrobot-v1``
+* single env through ``gymnasium.make`` (wrappers included): ``SlewCrane-v0`` (the issue's bars) and
+  ``SlewCrane-v1`` (the aligned reward's account) vs ``Acrobot-v1``
   (RK4 too) and ``CartPole-v1``, steps/s including the resets;
 * native vector env through ``gymnasium.make_vec(..., vectorization_mode="vector_entry_point")``:
   ``SlewCrane-v0`` vs ``CartPole-v1``'s vector env at 1024 and 4096 envs, env-steps/s including
@@ -36,7 +37,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 import crane_env  # noqa: F401  (registers the envs)
 
-SINGLE = ("SlewCrane-v0", "Acrobot-v1", "CartPole-v1")
+SINGLE = ("SlewCrane-v0", "SlewCrane-v1", "Acrobot-v1", "CartPole-v1")
 VECTOR_SIZES = (1024, 4096)
 
 
@@ -108,7 +109,9 @@ def run(steps: int, vec_steps: int, repeats: int, burst: int = 50) -> dict:
     single = {env_id: single_rate(env_id, steps, repeats) for env_id in SINGLE}
     vector = {}
     for n in VECTOR_SIZES:
-        vector[n] = vector_rates(("SlewCrane-v0", "CartPole-v1"), n, vec_steps, repeats, burst)
+        vector[n] = vector_rates(
+            ("SlewCrane-v0", "SlewCrane-v1", "CartPole-v1"), n, vec_steps, repeats, burst
+        )
         vector[n].update(vector_rates(("SlewCraneRandom-v0",), n, max(vec_steps // 4, burst), repeats, burst))
     sb3 = {n: sb3_rate(n, max(vec_steps // 4, 100), repeats) for n in (16, 1024)}
     s = single["SlewCrane-v0"]
@@ -116,6 +119,8 @@ def run(steps: int, vec_steps: int, repeats: int, burst: int = 50) -> dict:
         "single_vs_acrobot": s / single["Acrobot-v1"],
         "single_vs_cartpole": s / single["CartPole-v1"],
         **{f"vector_{n}_vs_cartpole": v["SlewCrane-v0"] / v["CartPole-v1"] for n, v in vector.items()},
+        "single_v1_vs_cartpole": single["SlewCrane-v1"] / single["CartPole-v1"],
+        **{f"vector_{n}_v1_vs_cartpole": v["SlewCrane-v1"] / v["CartPole-v1"] for n, v in vector.items()},
     }
     targets = {
         "single >= 2x Acrobot-v1": ratios["single_vs_acrobot"] >= 2.0,

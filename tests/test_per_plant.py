@@ -159,11 +159,12 @@ def test_every_controller_sees_the_same_plant_and_the_same_noise():
 def test_baselines_read_an_informed_observation():
     """On the nominal plant with ideal sensors, the informed env's observation carries the same
     state: a nominal design does exactly what it does on SlewCrane-v0."""
-    _, ref = evaluate_controller(LQRController(), P, 20.0)
+    _, ref = evaluate_controller(LQRController(), P, 20.0, env_id="SlewCrane-v0")
     _, got = evaluate_controller(
         LQRController(), None, 20.0, env_id="SlewCraneInformed-v0", seed=0, options=NOMINAL
     )
-    assert got == ref
+    # (the nominal env also reports its optimality gap; the drawn-plant env does so with limit=True)
+    assert got == {k: v for k, v in ref.items() if k not in ("limit_s", "ratio")}
 
 
 def test_per_plant_env_ids_are_every_tasks_random_and_informed_env():

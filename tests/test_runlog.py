@@ -224,15 +224,15 @@ def test_a_second_run_says_how_to_run_again(finished_run, capsys, monkeypatch):
 def test_a_second_run_in_the_default_folder_names_seed_and_make_args(
     finished_run, tmp_path, capsys, monkeypatch
 ):
-    default = tmp_path / "runs" / "ppo_SlewCrane-v0_0"
+    default = tmp_path / "runs" / "ppo_SlewCrane-v1_0"
     default.parent.mkdir()
     shutil.copytree(finished_run, default)
     monkeypatch.chdir(tmp_path)
     monkeypatch.setenv("MAKELEVEL", "1")  # (what make sets for the commands of make train)
     assert train.main(_tiny_run(None)) == 2
     assert _error(capsys) == (
-        "runs/ppo_SlewCrane-v0_0 already holds a run (config.yml): pass --out DIR for "
-        "a new folder, --seed N for another seed's folder, --resume runs/ppo_SlewCrane-v0_0 to continue "
+        "runs/ppo_SlewCrane-v1_0 already holds a run (config.yml): pass --out DIR for "
+        "a new folder, --seed N for another seed's folder, --resume runs/ppo_SlewCrane-v1_0 to continue "
         "it (with a larger -n if it finished), or --overwrite to replace it (with make: make train "
         'ARGS="--out DIR")\n'
     )

@@ -42,7 +42,13 @@ def test_zoo_file_has_only_what_the_zoo_reads():
         "SlewCraneMove-v0",
         "SlewCraneMoveRandom-v0",
     }  # (residual policies)
-    assert {"SlewCrane-v0", "SlewCraneStopRandom-v0"} <= set(table)
+    assert {
+        "SlewCrane-v1",
+        "SlewCraneStop-v1",
+        "SlewCraneMove-v1",
+        "SlewCrane-v0",
+        "SlewCraneStopRandom-v0",
+    } <= set(table)
     for hp in table.values():
         assert not set(hp) & set(zoo.DROPPED)
         pk = eval(hp["policy_kwargs"], {"nn": nn})  # what rl_zoo3's ExperimentManager does
@@ -51,7 +57,7 @@ def test_zoo_file_has_only_what_the_zoo_reads():
             "activation_fn": nn.Tanh,
             "log_std_init": -1.0,
         }
-        assert hp["learning_rate"] == 3e-4 and hp["normalize"] == {"norm_obs": True, "norm_reward": False}
+        assert hp["learning_rate"] == 3e-4 and hp["normalize"]["norm_obs"] is True
     with pytest.raises(ValueError, match="activation_fn"):
         zoo.policy_kwargs_code({"activation_fn": "sigmoid"})
 

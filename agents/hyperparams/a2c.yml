@@ -25,3 +25,11 @@ SlewCrane-v0: &slewcrane
 
 SlewCraneRandom-v0:
   <<: *slewcrane
+
+# The -v1 start-up (the aligned reward, spec §11), from scratch: the -v0 settings without the
+# demonstration starts and the reward override, rewards normalised (not tuned for -v1 yet).
+SlewCrane-v1:
+  <<: *slewcrane
+  env_kwargs: {}
+  demo_starts: null
+  normalize: {norm_obs: true, norm_reward: true}

@@ -31,3 +31,11 @@ SlewCraneRandom-v0:
   env_kwargs:
     reward_config: {w_speed_lin: 0.5, w_oscillation_lin: 1.0, cost_cap: 2.0, bonus_usable: 3.0, w_torque_reserve: 1.0}
     sensors: realistic
+
+# The -v1 start-up (the aligned reward, spec §11), from scratch: the -v0 settings without the
+# demonstration starts and the reward override, rewards normalised (not tuned for -v1 yet).
+SlewCrane-v1:
+  <<: *slewcrane
+  env_kwargs: {}
+  demo_starts: null
+  normalize: {norm_obs: true, norm_reward: true}

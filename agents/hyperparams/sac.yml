@@ -36,3 +36,11 @@ SlewCraneStop-v0: &stop
 
 SlewCraneMove-v0:
   <<: *stop
+
+# The -v1 start-up (the aligned reward, spec §11), from scratch: the -v0 settings without the
+# demonstration starts and the reward override, rewards normalised (not tuned for -v1 yet).
+SlewCrane-v1:
+  <<: *slewcrane
+  env_kwargs: {}
+  demo_starts: null
+  normalize: {norm_obs: true, norm_reward: true}

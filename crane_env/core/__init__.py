@@ -8,8 +8,9 @@ module             what it defines
 ``plant``          the plant interface, batched ``step(x, u)``, and its folded affine implementation
 ``ops``            the two evaluations: one env on python floats, ``N`` envs on rows
 ``observation``    the observation and its inverse (:func:`~.observation.state_from_observation`)
-``reward``         :class:`~.reward.RewardConfig` and :func:`~.reward.reward`
-``step``           the terminations and the info of a step
+``reward``         :class:`~.reward.RewardConfig` and :func:`~.reward.reward` (the ``-v0`` reward's terms)
+``account``        the aligned reward (spec §11, the ``-v1`` ids): the charge, the potential, the settlement
+``step``           the usable band, the terminations, the info of a step and an episode's optimality gap
 ``episode``        an episode's set-up: the plant spread, ``reset`` options, argument checks
 ``config``         :class:`~.config.EnvConfig`, the arguments both shells share
 =================  =====================================================================================

@@ -37,3 +37,17 @@ SlewCraneRandom-v0:
   use_rms_prop: true
   normalize_advantage: false
   policy_kwargs: dict(net_arch=dict(pi=[64, 64], vf=[64, 64]), activation_fn=nn.Tanh, log_std_init=-1.0)
+SlewCrane-v1:
+  n_envs: 16
+  n_timesteps: 4000000.0
+  policy: MlpPolicy
+  normalize: {norm_obs: true, norm_reward: true}
+  env_kwargs: {}
+  n_steps: 16
+  gamma: 0.995
+  gae_lambda: 0.95
+  learning_rate: 0.0007
+  ent_coef: 0.0
+  use_rms_prop: true
+  normalize_advantage: false
+  policy_kwargs: dict(net_arch=dict(pi=[64, 64], vf=[64, 64]), activation_fn=nn.Tanh, log_std_init=-1.0)

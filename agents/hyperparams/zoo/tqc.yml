@@ -41,3 +41,19 @@ SlewCraneRandom-v0:
   learning_starts: 2000
   top_quantiles_to_drop_per_net: 2
   policy_kwargs: dict(net_arch=[128, 128], n_critics=2)
+SlewCrane-v1:
+  n_envs: 4
+  n_timesteps: 100000.0
+  policy: MlpPolicy
+  normalize: {norm_obs: true, norm_reward: true}
+  env_kwargs: {}
+  learning_rate: 0.00073
+  buffer_size: 300000
+  batch_size: 256
+  gamma: 0.995
+  tau: 0.01
+  train_freq: 8
+  gradient_steps: 8
+  learning_starts: 2000
+  top_quantiles_to_drop_per_net: 2
+  policy_kwargs: dict(net_arch=[128, 128], n_critics=2)
