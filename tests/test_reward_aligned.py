@@ -208,3 +208,15 @@ def test_the_last_step_reports_the_episodes_limit_and_ratio():
     assert info["ratio"].tolist() == [math.inf, math.inf]
     with pytest.raises(ValueError, match="limit must be"):
         SlewCraneEnv(limit="yes")
+
+
+def test_a_graded_charge_keeps_the_return_exact():
+    """``graded``: a step just outside the band costs less than one far from it; the settlement still
+    makes a usable episode's return ``-time_to_usable`` and a never-usable one's at most ``-T``."""
+    for name in ("optimal", "ramp"):
+        R, info, _, _ = baseline("SlewCrane-v1", name, reward_config={"graded": True})
+        assert R == pytest.approx(-info["yardsticks"]["time_to_usable"], abs=1e-9)
+    R_hold, _, _, _ = episode("SlewCrane-v1", lambda k, o: HOLD, reward_config={"graded": True})
+    assert R_hold <= -20.0
+    with pytest.raises(ValueError, match="graded"):
+        RewardConfig(graded=1)

@@ -70,8 +70,8 @@ class Account:
     """The aligned part of the reward of weights ``cfg`` (module docstring) for ``task``, episodes of
     ``n_steps`` control steps of ``dt`` seconds, evaluated with ``xp``.
 
-    The carry of an env is ``(inside, phi, charged, last_out, t_r)``: whether the last outputs were
-    inside the band, their potential, the steps charged so far, the last step index outside the band
+    The carry of an env is ``(out, phi, charged, last_out, t_r)``: the charge of a step from the last
+    outputs (:meth:`outside`), their potential, the steps charged so far, the last step index outside the band
     and the episode's progress scale ``T_r`` (:meth:`time_scale` of its plant) (python floats for
     one env, arrays of ``N`` for ``N`` envs).
     """
@@ -83,6 +83,7 @@ class Account:
         self.progress, self.t_band, self.t_osc = cfg.potential, cfg.potential_band, cfg.potential_oscillation
         self.gamma = cfg.gamma
         self.settles = cfg.settle
+        self.graded = cfg.graded
         self.n_steps = n_steps
         self.never = cfg.w_outside * n_steps * dt  # the never-usable charge: the horizon
         # the final run must start at or before this step to last the last TAIL seconds (metrics.usable_from)
@@ -140,28 +141,43 @@ class Account:
         osc = xp.minimum(xp.log1p(xp.maximum(z_o - 1.0, 0.0)) * (1.0 / _LOG_NORM), _CAP)
         return (lin * t_r + log * self.t_band + osc * self.t_osc) * -1.0
 
+    def outside(self, level: Any) -> Any:
+        """The charge, in steps, of a step that starts at the band level ``level`` (the largest error in
+        band units): 1 outside the band, 0 inside; ``graded``: ``min(L(level), 1)`` (a step just outside
+        the band costs little of it; the settlement still makes the return ``-time_to_usable``)."""
+        xp = self.xp
+        if self.graded:
+            return xp.minimum(xp.log1p(xp.maximum(level - 1.0, 0.0)) * (1.0 / _LOG_NORM), 1.0)
+        if xp is SCALAR:
+            return 0.0 if level <= 1.0 else 1.0
+        return (level > 1.0) * 1.0
+
     def begin(self, y: Any, t_r: Any) -> tuple[Any, ...]:
         """The carry at an episode's start (outputs ``y``, progress scale ``t_r``): ``Phi(y_0) := 0`` (the
         return is the yardstick, not the yardstick plus the start's potential)."""
-        inside = self.band(y) <= 1.0
+        level = self.band(y)
+        out = self.outside(level)
         if self.xp is SCALAR:
-            return bool(inside), 0.0, 0.0, -1.0 if inside else 0.0, t_r
-        n = inside.shape[0]
-        return inside, self.xp.zeros(n), self.xp.zeros(n), ROWS.where(inside, -1.0, 0.0), t_r
+            return out, 0.0, 0.0, -1.0 if level <= 1.0 else 0.0, t_r
+        n = level.shape[0]
+        return out, self.xp.zeros(n), self.xp.zeros(n), ROWS.where(level <= 1.0, -1.0, 0.0), t_r
 
     def step(self, y: Any, carry: tuple[Any, ...], k: Any) -> tuple[Any, tuple[Any, ...]]:
         """The aligned reward of step ``k`` (1 on the episode's first) that ended at outputs ``y``, and
         the new carry."""
-        inside_prev, phi_prev, charged, last_out, t_r = carry
-        inside = self.band(y) <= 1.0
+        out_prev, phi_prev, charged, last_out, t_r = carry
+        level = self.band(y)
         phi = self.potential(y, t_r)
+        r = phi * self.gamma - phi_prev - out_prev * self.charge
         if self.xp is SCALAR:
-            out = 0.0 if inside_prev else 1.0
-            r = self.gamma * phi - phi_prev - self.charge * out
-            return r, (inside, phi, charged + out, last_out if inside else float(k), t_r)
-        out = 1.0 - inside_prev
-        r = phi * self.gamma - phi_prev - out * self.charge
-        return r, (inside, phi, charged + out, ROWS.where(inside, last_out, k), t_r)
+            return r, (
+                self.outside(level),
+                phi,
+                charged + out_prev,
+                last_out if level <= 1.0 else float(k),
+                t_r,
+            )
+        return r, (self.outside(level), phi, charged + out_prev, ROWS.where(level <= 1.0, last_out, k), t_r)
 
     def settle(self, carry: tuple[Any, ...], k: Any, cut: Any, at_horizon: Any) -> Any:
         """What the last step adds (``0`` unless ``settle``): for an episode cut short at step ``k``

@@ -64,6 +64,8 @@ class RewardConfig:
         potential_oscillation: the potential's oscillation term [s].
         gamma: the shaping's discount (1: the return is exactly ``-time_to_usable``; the learner's
             own ``gamma``: the shaping is exactly policy-invariant), in ``(0, 1]``.
+        graded: whether a step's charge grows with the distance to the band (``log``-graded, full 1
+            step at 50 band units) rather than 1 outside it (the settlement keeps the return exact).
         settle: whether the last step settles the account (:class:`~crane_env.core.account.Account`:
             the return is ``-w_outside time_to_usable``, an early end costs the rest of the horizon).
 
@@ -94,13 +96,15 @@ class RewardConfig:
     potential_oscillation: float = 0.0
     gamma: float = 1.0
     settle: bool = False
+    graded: bool = False
 
     def __post_init__(self) -> None:
-        if not isinstance(self.settle, (bool, np.bool_)):
-            raise ValueError(f"RewardConfig.settle must be a bool, got {self.settle!r}")
-        object.__setattr__(self, "settle", bool(self.settle))
+        for name in ("settle", "graded"):
+            if not isinstance(getattr(self, name), (bool, np.bool_)):
+                raise ValueError(f"RewardConfig.{name} must be a bool, got {getattr(self, name)!r}")
+            object.__setattr__(self, name, bool(getattr(self, name)))
         for f in dataclasses.fields(self):
-            if f.name == "settle":
+            if f.name in ("settle", "graded"):
                 continue
             v = getattr(self, f.name)
             if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v) or v < 0:
