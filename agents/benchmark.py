@@ -53,10 +53,10 @@ DEFAULT_BUDGETS = {
 BEST_OFF_POLICY = "sac"
 #: The default plan's envs: the start-up, the stop, the 90-degree move, the blind start-up.
 START, STOP, MOVE_90, BLIND = (
-    "SlewCrane-v0",
-    "SlewCraneStop-v0",
-    "SlewCraneMove-v0:target_angle=90",
-    "SlewCraneRandom-v0:sensors=realistic",
+    "SlewCrane-v1",
+    "SlewCraneStop-v1",
+    "SlewCraneMove-v1:target_angle=90",
+    "SlewCraneRandom-v1:sensors=realistic",
 )
 #: The classical baselines reported next to the default plan's envs.
 DEFAULT_BASELINES = {BLIND: ("adaptive",)}

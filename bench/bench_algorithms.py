@@ -9,9 +9,9 @@ training from scratch at a fixed budget of env steps, scored by ``time_to_usable
     python bench/bench_algorithms.py --algos ppo sac --envs SlewCrane-v1 --budget sac=100000
     python bench/bench_algorithms.py --list                   # print the run list only
 
-The default plan: every trainable algorithm on the start-up (``SlewCrane-v0``); PPO and SAC on the
-stop (``SlewCraneStop-v0``) and the 90-degree move (``SlewCraneMove-v0:target_angle=90``);
-RecurrentPPO on the blind start-up with realistic sensors (``SlewCraneRandom-v0:sensors=realistic``)
+The default plan: every trainable algorithm on the start-up (``SlewCrane-v1``); PPO and SAC on the
+stop (``SlewCraneStop-v1``) and the 90-degree move (``SlewCraneMove-v1:target_angle=90``);
+RecurrentPPO on the blind start-up with realistic sensors (``SlewCraneRandom-v1:sensors=realistic``)
 next to the classical ``adaptive`` baseline. ``--algos`` / ``--envs`` replace it by their product.
 Budgets (env steps): ppo, a2c, trpo, recurrentppo 1e6; sac, td3, tqc 2e5 (``--budget ALGO=STEPS``).
 

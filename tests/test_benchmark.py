@@ -242,16 +242,16 @@ def ray_cluster():
 
 def test_the_script_on_a_ray_cluster(ray_cluster, tmp_path):
     address, env = ray_cluster
-    res = _script(["--ray", address, "--algos", "a2c", "sac", "--envs", "SlewCrane-v0", *TINY], tmp_path, env)
+    res = _script(["--ray", address, "--algos", "a2c", "sac", "--envs", "SlewCrane-v1", *TINY], tmp_path, env)
     assert res.returncode == 0, res.stderr[-3000:]
-    results = _check_outputs(tmp_path, ["a2c|SlewCrane-v0|0|300", "sac|SlewCrane-v0|0|300"])
+    results = _check_outputs(tmp_path, ["a2c|SlewCrane-v1|0|300", "sac|SlewCrane-v1|0|300"])
     assert {Path(r["run_dir"]).parent for r in results["runs"].values()} == {tmp_path / "runs"}
 
 
 def test_the_script_in_a_local_pool_resumes(tmp_path):
     res = _script(["--workers", "1", "--algos", "a2c", *TINY], tmp_path)
     assert res.returncode == 0, res.stderr[-3000:]
-    first = _check_outputs(tmp_path, ["a2c|SlewCrane-v0|0|300"])
+    first = _check_outputs(tmp_path, ["a2c|SlewCrane-v1|0|300"])
     again = _script(["--resume", "--algos", "a2c", *TINY], tmp_path)
     assert again.returncode == 0 and "1 runs, 1 done before; training 0" in again.stdout
     assert json.loads((tmp_path / "results.json").read_text()) == first

@@ -39,3 +39,9 @@ SlewCrane-v1:
   env_kwargs: {}
   demo_starts: null
   normalize: {norm_obs: true, norm_reward: true}
+
+SlewCraneRandom-v1:
+  <<: *slewcrane
+  env_kwargs:
+    sensors: realistic
+  normalize: {norm_obs: true, norm_reward: true}

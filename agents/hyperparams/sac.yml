@@ -44,3 +44,16 @@ SlewCrane-v1:
   env_kwargs: {}
   demo_starts: null
   normalize: {norm_obs: true, norm_reward: true}
+
+SlewCraneStop-v1:
+  <<: *slewcrane
+  env_kwargs: {}
+  demo_starts: null
+  normalize: {norm_obs: true, norm_reward: true}
+
+SlewCraneMove-v1:
+  <<: *slewcrane
+  env_kwargs: {}
+  demo_starts: null
+  normalize: {norm_obs: true, norm_reward: true}
+  gamma: 0.998

@@ -58,3 +58,19 @@ SlewCrane-v1:
   ent_coef: 0.0
   max_grad_norm: 0.5
   policy_kwargs: dict(net_arch=dict(pi=[64], vf=[64]), lstm_hidden_size=64, activation_fn=nn.Tanh, log_std_init=-1.0)
+SlewCraneRandom-v1:
+  n_envs: 16
+  n_timesteps: 2000000.0
+  policy: MlpLstmPolicy
+  normalize: {norm_obs: true, norm_reward: true}
+  env_kwargs: {sensors: realistic}
+  n_steps: 128
+  batch_size: 512
+  n_epochs: 10
+  gamma: 0.995
+  gae_lambda: 0.95
+  learning_rate: 0.0003
+  clip_range: 0.2
+  ent_coef: 0.0
+  max_grad_norm: 0.5
+  policy_kwargs: dict(net_arch=dict(pi=[64], vf=[64]), lstm_hidden_size=64, activation_fn=nn.Tanh, log_std_init=-1.0)

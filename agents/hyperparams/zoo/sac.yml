@@ -84,3 +84,33 @@ SlewCrane-v1:
   gradient_steps: 8
   learning_starts: 2000
   policy_kwargs: dict(net_arch=[128, 128])
+SlewCraneStop-v1:
+  n_envs: 4
+  n_timesteps: 220000.0
+  policy: MlpPolicy
+  normalize: {norm_obs: true, norm_reward: true}
+  env_kwargs: {}
+  learning_rate: 0.00073
+  buffer_size: 300000
+  batch_size: 256
+  gamma: 0.995
+  tau: 0.01
+  train_freq: 8
+  gradient_steps: 8
+  learning_starts: 2000
+  policy_kwargs: dict(net_arch=[128, 128])
+SlewCraneMove-v1:
+  n_envs: 4
+  n_timesteps: 220000.0
+  policy: MlpPolicy
+  normalize: {norm_obs: true, norm_reward: true}
+  env_kwargs: {}
+  learning_rate: 0.00073
+  buffer_size: 300000
+  batch_size: 256
+  gamma: 0.998
+  tau: 0.01
+  train_freq: 8
+  gradient_steps: 8
+  learning_starts: 2000
+  policy_kwargs: dict(net_arch=[128, 128])
