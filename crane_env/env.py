@@ -107,8 +107,8 @@ class SlewCraneEnv(gym.Env[np.ndarray, np.ndarray]):
     the account. So, undiscounted:
 
         usable:        return = -time_to_usable            (the LP plan: -3.75; lqr -5.0; ramp -7.5)
-        never usable:  return <= -20 (the horizon)         (the direct start: -40.3)
-        cut short:     at least what staying outside to the horizon costs (the sway limit: -43.1)
+        never usable:  return <= -20 (the horizon)         (the direct start: -40.7)
+        cut short:     at least what staying outside to the horizon costs (the sway limit: -46.2)
 
     and every controller ranks as its ``time_to_usable`` does. ``reward_config`` overrides fields of
     :class:`~crane_env.core.reward.RewardConfig` (``{"potential": 2.0}``: twice the progress term; ``{"gamma":
