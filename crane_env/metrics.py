@@ -211,34 +211,12 @@ def rollout_metrics(
     """
     r = rollout
     w = params.omega_star if omega_star is None else omega_star
-    if task is None:
-        return compute(
-            r.t,
-            beta_d=r.beta_d,
-            d_g=r.d_g,
-            d_p=r.d_p,
-            nu1=r.nu1,
-            nu=r.nu,
-            Mc=r.Mc,
-            M=r.M,
-            alpha_d=r.alpha_d,
-            omega_star=w,
-            M0=params.M0,
-            tail=tail,
-        )
-    speed_error, positions = task.band(r, params, w, theta)
-    common = shared(
-        r.t,
-        in_band(speed_error, positions, w),
-        d_g=r.d_g,
-        d_p=r.d_p,
-        nu1=r.nu1,
-        nu=r.nu,
-        Mc=r.Mc,
-        M=r.M,
-        alpha_d=r.alpha_d,
-        M0=params.M0,
-        tail=tail,
+    series = dict(
+        d_g=r.d_g, d_p=r.d_p, nu1=r.nu1, nu=r.nu, Mc=r.Mc, M=r.M, alpha_d=r.alpha_d, M0=params.M0, tail=tail
     )
+    if task is None:
+        return compute(r.t, beta_d=r.beta_d, omega_star=w, **series)
+    speed_error, positions = task.band(r, params, w, theta)
+    common = shared(r.t, in_band(speed_error, positions, w), **series)
     extra = task.report(r, params, w, theta)
     return {**extra, **common} if task.report_first else {**common, **extra}

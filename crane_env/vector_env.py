@@ -429,7 +429,7 @@ class SlewCraneVectorEnv(VectorEnv):
         if self._trip is not None:
             np.logical_or(terminated, tripped, out=terminated)
         if (accounts := self._accounts) is not None:  # the aligned reward's charge and shaping (spec §11)
-            r = r + accounts.step(R, steps, resetting, non_finite, self._maps)
+            r += accounts.step(R, steps, resetting, non_finite, self._maps)  # (in place: r is fresh)
         may_truncate = self._t - self._min_start >= self.max_episode_steps
         if may_truncate:
             truncated = np.greater_equal(steps, self._max_steps)

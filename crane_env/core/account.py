@@ -214,7 +214,7 @@ class Accounts:
     @classmethod
     def of(cls, config: Any, n: int) -> Accounts | None:
         """The accounts, or ``None`` if ``config``'s reward has no aligned part."""
-        return None if config.account(ROWS) is None else cls(config, n)
+        return cls(config, n) if Account.active(config.reward_config) else None
 
     def __getstate__(self) -> dict[str, Any]:  # (the account's band function is a closure)
         return {"config": self.config, "carry": self.carry}
