@@ -30,38 +30,15 @@ from typing import Any
 
 import numpy as np
 
+from crane_env.metrics import percentile  # (the one definition: the env's segment ratios use it)
+from crane_env.metrics import scores as _scores
+
 #: The confidence level of :func:`bootstrap_ci`.
 CONFIDENCE = 0.95
 #: Bootstrap resamples of :func:`bootstrap_ci`.
 N_RESAMPLES = 10_000
 #: The keys of :func:`ratio_summary`, in reporting order.
 RATIO_KEYS = ("ratio_median", "ratio_p90", "ratio_iqm", "usable_fraction")
-
-
-def _scores(values: Iterable[float | None], name: str = "values") -> np.ndarray:
-    """``values`` as a float64 array, ``None`` as ``inf``; ``ValueError`` for NaN, ``-inf`` or no value."""
-    x = np.array([math.inf if v is None else float(v) for v in values], dtype=np.float64)
-    if x.size == 0:
-        raise ValueError(f"{name}: no value")
-    if np.isnan(x).any() or np.isneginf(x).any():
-        raise ValueError(f"{name}: NaN or -inf among the values (an undefined score is None or inf)")
-    return x
-
-
-def percentile(values: Iterable[float | None], q: float) -> float:
-    """The ``q``-th percentile (0-100) of ``values`` by numpy's default linear interpolation,
-    with ``inf`` (or ``None``) larger than any number: ``inf`` as soon as an infinite sample
-    has a weight in the interpolation (where ``numpy.percentile`` may give NaN)."""
-    if not 0.0 <= q <= 100.0:
-        raise ValueError(f"q must be in [0, 100], got {q!r}")
-    x = np.sort(_scores(values))
-    h = (x.size - 1) * q / 100.0
-    lo = math.floor(h)
-    frac = h - lo
-    if frac == 0.0 or lo + 1 >= x.size:
-        return float(x[lo])
-    a, b = x[lo], x[lo + 1]
-    return math.inf if math.isinf(b) else float(a + (b - a) * frac)
 
 
 def iqm(values: Iterable[float | None], axis: int | None = None) -> float | np.ndarray:

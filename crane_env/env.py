@@ -308,6 +308,7 @@ class SlewCraneEnv(gym.Env[np.ndarray, np.ndarray]):
         self._final_speed = float(self.task.final_speed)
         self._signals = bool(self.task.signal_names)  # (the task's signal rows follow the outputs)
         self._n_steps, self._dt = self.config.n_steps, self.config.dt
+        self._horizon = self._n_steps  # (the episode's length: the task's for its signals, else n_steps)
         self._n_rec = self.config.n_substeps if self.config.record_substeps else 1  # recorded rows per step
         self._viewer = None
         # the recording's rows (core.maps.record_map): the observation's checks, x, M_cmd, 1, the outputs
@@ -362,8 +363,13 @@ class SlewCraneEnv(gym.Env[np.ndarray, np.ndarray]):
         self._z[:_N] = y[:_N]  # (the recording's first row: the start's state; the step reads no more)
         self._m = float(y[_N + O_M])
         self._y0 = y
+        if not self._signals:  # (a task with signals opens its account at the reset, with their rows)
+            self._open(y[_N:].tolist())
+
+    def _open(self, f: list[float]) -> None:
+        """Open the aligned reward's account at the episode's first outputs ``f`` (with the signal rows)."""
         if (acct := self._account) is not None:
-            self._carry = acct.begin(y[_N:].tolist(), acct.time_scale(self.params, self.target_speed))
+            self._carry = acct.begin(f, acct.time_scale(self.params, self.target_speed))
 
     def _alloc(self, n_steps: int) -> None:
         """The recording for ``n_steps`` steps (allocated once, grown by stepping past the episode's end):
@@ -411,9 +417,11 @@ class SlewCraneEnv(gym.Env[np.ndarray, np.ndarray]):
                 self._set_state(m.rows(x))
         ep.sense(idx, [self._maps])
         self.measured_params = ep.measured[0]
+        self._horizon = int(ep.horizons[0])
         f = self._y0.tolist()[_N:]
         if self._signals:
             f += ep.signal_rows(f, 0, 0, SCALAR)
+            self._open(f)
         obs = observe(f, self._spec) if self._ideal else self._sense(f, start=True)
         info = step_info(f, self._M_max, self.target_speed, self._final_speed, 0.0, False, False)
         if self.render_mode == "human":
@@ -455,28 +463,25 @@ class SlewCraneEnv(gym.Env[np.ndarray, np.ndarray]):
         else:  # the state blew up: a valid observation, the lowest reward
             r, obs = 0.0, np.zeros(self.observation_space.shape, np.float32)
         terminated = sway or trip or not finite
-        truncated = k >= self._n_steps
+        truncated = k >= self._horizon
         acct = self._account
         if acct is not None:  # the aligned reward: the step's charge and shaping, the end's settlement
             if finite:
                 a, self._carry = acct.step(f, self._carry, k)
                 r += a
             if terminated or truncated:
-                r += acct.settle(self._carry, k, terminated, k == self._n_steps)
+                r += acct.settle(self._carry, k, terminated, k == self._horizon)
         info = step_info(f, self._M_max, self.target_speed, self._final_speed, k * self._dt, sway, not finite)
         if terminated or truncated:
-            info["yardsticks"] = ys = metrics.to_info(self.yardsticks())  # numeric: NaN, not None
+            task, rollout = self.task.for_episode(self._ep.courses[0]), self.rollout()
+            p, w, theta = self.params, self.target_speed, self.target_angle
+            ys = metrics.to_info(
+                metrics.yardsticks(rollout, p, w, task=task, theta=theta)
+            )  # numeric: NaN, not None
+            info["yardsticks"] = ys
             if self.config.limit:  # the optimality gap (spec §11)
-                info.update(
-                    gap_info(
-                        ys["time_to_usable"],
-                        self.params,
-                        self.task,
-                        self.target_speed,
-                        self.target_angle,
-                        self.config,
-                    )
-                )
+                segments = task.segments(rollout, p, w, theta)
+                info.update(gap_info(ys["time_to_usable"], p, task, w, theta, self.config, segments))
         if self.render_mode == "human":
             self.render()
         return obs, r, terminated, truncated, info
@@ -519,8 +524,9 @@ class SlewCraneEnv(gym.Env[np.ndarray, np.ndarray]):
     def yardsticks(self) -> dict[str, float | None]:
         """The task's yardsticks of the episode so far (:func:`crane_env.metrics.yardsticks`, spec §4
         / §8)."""
+        task = self.task.for_episode(self._ep.courses[0])
         return metrics.yardsticks(
-            self.rollout(), self.params, self.target_speed, task=self.task, theta=self.target_angle
+            self.rollout(), self.params, self.target_speed, task=task, theta=self.target_angle
         )
 
     # ------------------------------------------------------------------ rendering

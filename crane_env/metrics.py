@@ -15,6 +15,7 @@ step's ``info`` (:func:`to_info`), and ``None`` in :func:`yardsticks`' JSON-read
 from __future__ import annotations
 
 import math
+from collections.abc import Iterable
 from typing import Any
 
 import numpy as np
@@ -173,6 +174,32 @@ def shared(
     }
 
 
+def scores(values: Iterable[float | None], name: str = "values") -> np.ndarray:
+    """``values`` as a float64 array, ``None`` as ``inf``; ``ValueError`` for NaN, ``-inf`` or no value."""
+    x = np.array([math.inf if v is None else float(v) for v in values], dtype=np.float64)
+    if x.size == 0:
+        raise ValueError(f"{name}: no value")
+    if np.isnan(x).any() or np.isneginf(x).any():
+        raise ValueError(f"{name}: NaN or -inf among the values (an undefined score is None or inf)")
+    return x
+
+
+def percentile(values: Iterable[float | None], q: float) -> float:
+    """The ``q``-th percentile (0-100) of ``values`` by numpy's default linear interpolation,
+    with ``inf`` (or ``None``) larger than any number: ``inf`` as soon as an infinite sample
+    has a weight in the interpolation (where ``numpy.percentile`` may give NaN)."""
+    if not 0.0 <= q <= 100.0:
+        raise ValueError(f"q must be in [0, 100], got {q!r}")
+    x = np.sort(scores(values))
+    h = (x.size - 1) * q / 100.0
+    lo = math.floor(h)
+    frac = h - lo
+    if frac == 0.0 or lo + 1 >= x.size:
+        return float(x[lo])
+    a, b = x[lo], x[lo + 1]
+    return math.inf if math.isinf(b) else float(a + (b - a) * frac)
+
+
 def to_json(values: dict[str, Any]) -> dict[str, float | None]:
     """Scalar yardsticks as JSON-ready floats, NaN as ``None``."""
     out: dict[str, float | None] = {}
@@ -216,7 +243,9 @@ def rollout_metrics(
     )
     if task is None:
         return compute(r.t, beta_d=r.beta_d, omega_star=w, **series)
+    if task.tail is not None:
+        series["tail"] = task.tail
     speed_error, positions = task.band(r, params, w, theta)
-    common = shared(r.t, in_band(speed_error, positions, w), **series)
+    common = shared(r.t, in_band(speed_error, positions, w), **series)  # (tail: the task's)
     extra = task.report(r, params, w, theta)
     return {**extra, **common} if task.report_first else {**common, **extra}

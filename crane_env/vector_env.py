@@ -194,13 +194,15 @@ class SlewCraneVectorEnv(VectorEnv):
         self._accounts = Accounts.of(self.config, n)  # the aligned reward's part (spec §11), or None
         self._bind()
         self._steps = np.zeros(n)  # (float: the info's time is steps * dt)
-        self._max_steps = np.array(float(self.max_episode_steps))
+        self._max_steps = np.full(
+            n, float(self.max_episode_steps)
+        )  # (each episode's: the task's for its signals)
         self._dt = np.array(self.config.dt)
         self._prev_done = np.zeros(n, dtype=bool)
         self._pending = False  # NEXT_STEP: some envs ended on the last step
         self._t = 0  # global step counter (the ring's clock)
         self._start = np.zeros(n, dtype=np.int64)
-        self._min_start = 0  # (no env is truncated before t = min_start + max_episode_steps)
+        self._next_end = self.max_episode_steps  # (no env is truncated before this global step)
         # the recording (touched now, so that no page faults slow the first episode down)
         self._ring = EpisodeRing(self.max_episode_steps, n) if self.episode_yardsticks else None
         self._n_sensed = self.config.sensor_rows()[0]
@@ -244,15 +246,11 @@ class SlewCraneVectorEnv(VectorEnv):
             y0 = np.array(y0)
             for j, x, m in drawn:
                 i = int(idx[j])
-                if (
-                    m is not maps[j]
-                ):  # (a state of another plant's demonstration: the episode runs that plant)
+                if m is not maps[j]:  # (a state of another plant's demonstration: it runs that plant)
                     self._assign(i, m)
                 y0[j] = m.rows(x)[self._rows_kept]  # (start states are in the task frame)
         y0 = np.array(y0)
-        y0[:, 1 + O_OSC + _OSC_RANK : 1 + O_OSC + N_OSC] = (
-            0.0  # (rows the step does not compute: see _OSC_RANK)
-        )
+        y0[:, 1 + O_OSC + _OSC_RANK : 1 + O_OSC + N_OSC] = 0.0  # (rows the step does not compute: _OSC_RANK)
         ep.sense(idx, [self._maps[i] for i in idx.tolist()])
         return y0
 
@@ -353,7 +351,8 @@ class SlewCraneVectorEnv(VectorEnv):
             self._accounts.open(idx, W[_Y:, idx], self._maps)
         self._steps[idx] = 0
         self._start[idx] = self._t
-        self._min_start = int(self._start.min())
+        self._max_steps[idx] = np.minimum(self._ep.horizons[idx], self.max_episode_steps)
+        self._next_end = int((self._start + self._max_steps).min())
         if self._ring is not None:
             self._ring.write(self._t, y0[:, :_S].T, idx)
 
@@ -430,7 +429,7 @@ class SlewCraneVectorEnv(VectorEnv):
             np.logical_or(terminated, tripped, out=terminated)
         if (accounts := self._accounts) is not None:  # the aligned reward's charge and shaping (spec §11)
             r += accounts.step(R, steps, resetting, non_finite, self._maps)  # (in place: r is fresh)
-        may_truncate = self._t - self._min_start >= self.max_episode_steps
+        may_truncate = self._t >= self._next_end
         if may_truncate:
             truncated = np.greater_equal(steps, self._max_steps)
         else:
@@ -440,7 +439,7 @@ class SlewCraneVectorEnv(VectorEnv):
             terminated[resetting] = truncated[resetting] = False
             steps[resetting] = 0
             self._start[resetting] = self._t
-            self._min_start = int(self._start.min())
+            self._next_end = int((self._start + self._max_steps).min())
         if self._ring is not None:
             self._ring.write(self._t, W[_X:_Z])
         info = self._info(R, steps, sway, non_finite, self._M_max, self._w)
@@ -518,16 +517,17 @@ class SlewCraneVectorEnv(VectorEnv):
         """``info["yardsticks"]``: the task's yardsticks of the finished envs ``idx`` (one not reached:
         inf, as the single env's, :func:`~crane_env.metrics.to_info`; the other envs': 0, masked out)."""
         table = {name: np.zeros(self.num_envs) for name in metrics.metric_units(self.task)}
-        args = (self.task, self._theta, self.config.dt)
-        if self._shared:  # one batched computation per episode length
-            self._ring.shared_yardsticks(table, idx, self._steps, self._t, self._P[0], self._maps[0], *args)
-        else:
-            for i in idx.tolist():
-                maps, theta = self._maps[i], self._theta[i]
-                roll = self.episode_rollout(i)
-                m = metrics.rollout_metrics(roll, maps.params, maps.target_speed, task=self.task, theta=theta)
-                for name, v in m.items():
-                    table[name][i] = v
+        segments = [None] * self.num_envs if self.task.signal_names else None  # (each reads its course)
+        if self._shared and segments is None:  # one batched computation per episode length
+            args = (self._P[0], self._maps[0], self.task, self._theta, self.config.dt)
+            self._ring.shared_yardsticks(table, idx, self._steps, self._t, *args)
+        for i in idx.tolist() if not self._shared or segments is not None else ():
+            maps, theta, task = self._maps[i], self._theta[i], self.task.for_episode(self._ep.courses[i])
+            roll, p, w = self.episode_rollout(i), maps.params, maps.target_speed
+            for name, v in metrics.rollout_metrics(roll, p, w, task=task, theta=theta).items():
+                table[name][i] = v
+            if segments is not None:
+                segments[i] = task.segments(roll, p, w, theta)
         for col in table.values():
             np.copyto(col, np.inf, where=np.isnan(col))
         mask = np.zeros(self.num_envs, dtype=bool)
@@ -535,9 +535,8 @@ class SlewCraneVectorEnv(VectorEnv):
         info["yardsticks"] = {**table, **{"_" + name: mask.copy() for name in table}}
         info["_yardsticks"] = mask
         if self.config.limit:  # the optimality gap (spec §11), masked as the yardsticks
-            info.update(
-                gap_rows(table["time_to_usable"], idx, self._maps, self._theta, self.task, self.config)
-            )
+            ttu = table["time_to_usable"]
+            info.update(gap_rows(ttu, idx, self._maps, self._theta, self.task, self.config, segments))
         return info
 
     # ------------------------------------------------------------------ views

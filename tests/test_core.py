@@ -88,7 +88,7 @@ class _SetPointStart(StartTask):
         ObsEntry("speed_error_to_set_point", 50.0, row=1),
     )
 
-    def start_signals(self, options, rng):
+    def start_signals(self, options, rng, dt):
         return float(rng.uniform(0.4, 0.6))
 
     def signals(self, course, k):

@@ -35,6 +35,8 @@ from .tracking import RobustTracking, TrackingPlan
 REPORTS = ("default", "per_plant", "extra")
 #: The tasks of :mod:`crane_env.tasks` by name.
 ALL_TASKS = tuple(TASKS)
+#: The automatic cycles (spec §4, §8): a controller's tasks by default (manual mode's controllers say so).
+CYCLE_TASKS = ("start", "stop", "move")
 
 
 @dataclass(frozen=True)
@@ -56,7 +58,7 @@ class ControllerSpec:
 
     name: str
     factory: Callable[..., Controller]
-    tasks: tuple[str, ...] = ALL_TASKS
+    tasks: tuple[str, ...] = CYCLE_TASKS
     report: str = "default"
     teaches: bool = True
     feedback: bool = True

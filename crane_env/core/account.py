@@ -116,6 +116,7 @@ class Account:
             for r in (task.rows.position_lin, task.rows.position_log):
                 if r is not None:
                     rows.add(N_OUT + r)
+        rows |= {N_OUT + r for r in (task.rows.segment_end, task.rows.horizon) if r is not None}
         return tuple(sorted(rows))
 
     def time_scale(self, p: CraneParams, w: float) -> float:
@@ -201,6 +202,82 @@ class Account:
         return where(cut, crashed, where(at_horizon, ended, 0.0))
 
 
+class SegmentAccount(Account):
+    """The aligned reward of a task whose episode is a run of segments (manual mode, spec §10): each
+    segment is settled as :class:`Account` settles an episode, at the step where it ends (the task's
+    ``segment_end`` signal row), with its ``settle_time`` in place of ``time_to_usable`` and no tail:
+    usable at its last sample, a segment has cost exactly ``c settle_time``; not usable, the time it
+    spent outside the band plus its duration. The potential is 0 at every segment's start (the
+    shaping telescopes within each segment). An episode cut short is charged the rest of its horizon
+    outside the band, every segment left as never settled, and the potential dropped to its lowest.
+
+    The carry adds to :class:`Account`'s the step the current segment started at and the episode's
+    length [steps] (the task's ``horizon`` signal row); ``charged`` counts from the segment's start.
+    """
+
+    def __init__(self, cfg: RewardConfig, task: Task, dt: float, n_steps: int, xp: Any = SCALAR) -> None:
+        super().__init__(cfg, task, dt, n_steps, xp)
+        self._end = N_OUT + task.rows.segment_end
+        self._horizon = N_OUT + task.rows.horizon
+
+    def begin(self, y: Any, t_r: Any) -> tuple[Any, ...]:
+        zero = 0.0 if self.xp is SCALAR else self.xp.zeros(len(t_r))
+        return (*super().begin(y, t_r), zero, y[self._horizon] * 1.0)
+
+    def step(self, y: Any, carry: tuple[Any, ...], k: Any) -> tuple[Any, tuple[Any, ...]]:
+        out_prev, phi_prev, charged, last_out, t_r, seg, horizon = carry
+        level = self.band(y)
+        phi = self.potential(y, t_r)
+        charged = charged + out_prev
+        c, g = self.charge, self.gamma
+        # the segment that ends here (samples seg .. k-1): usable at its last sample, or never settled
+        settled = last_out < k - 1.0
+        ended = -c * (last_out + 1.0 - seg - charged) if self.settles else 0.0
+        never = -c * (k - seg) if self.settles else 0.0
+        inside = level <= 1.0
+        out = self.outside(level)
+        if self.xp is SCALAR:
+            if y[self._end] > 0.5:  # a new segment starts at sample k: settle the last, potential 0
+                r = -phi_prev - out_prev * c + (ended if settled else never)
+                return r, (out, 0.0, 0.0, k - 1.0 if inside else float(k), t_r, float(k), horizon)
+            r = phi * g - phi_prev - out_prev * c
+            return r, (out, phi, charged, last_out if inside else float(k), t_r, seg, horizon)
+        where = ROWS.where
+        end = y[self._end] > 0.5
+        r = where(
+            end, -phi_prev - out_prev * c + where(settled, ended, never), phi * g - phi_prev - out_prev * c
+        )
+        last = where(inside, where(end, k - 1.0, last_out), k)
+        return r, (
+            out,
+            where(end, 0.0, phi),
+            where(end, 0.0, charged),
+            last,
+            t_r,
+            where(end, k, seg),
+            horizon,
+        )
+
+    def settle(self, carry: tuple[Any, ...], k: Any, cut: Any, at_horizon: Any) -> Any:
+        """What the last step adds: for an episode cut short at step ``k`` the rest of its horizon
+        outside the band, every segment from the current one on never settled, the potential dropped
+        to its lowest; else 0 (each segment was settled where it ended)."""
+        if not self.settles:
+            return 0.0
+        _, phi, _, _, t_r, seg, horizon = carry
+        c = self.charge
+        crashed = -c * (horizon - k) - c * (horizon - seg) + self.gamma * (self.lowest(t_r) - phi)
+        if self.xp is SCALAR:
+            return crashed if cut else 0.0
+        return ROWS.where(cut, crashed, 0.0)
+
+
+def make_account(cfg: RewardConfig, task: Task, dt: float, n_steps: int, xp: Any = SCALAR) -> Account:
+    """The :class:`Account` of ``task`` (a :class:`SegmentAccount` if its episodes are runs of segments)."""
+    cls = SegmentAccount if task.rows.segment_end is not None else Account
+    return cls(cfg, task, dt, n_steps, xp)
+
+
 class Accounts:
     """The accounts of a vector env's ``n`` envs: the :class:`Account` of its ``config`` (an
     :class:`~crane_env.core.config.EnvConfig`) on rows, and the carry arrays."""
@@ -208,7 +285,7 @@ class Accounts:
     def __init__(self, config: Any, n: int) -> None:
         self.config = config
         self.account: Account = config.account(ROWS)
-        self.carry = tuple(np.zeros(n) for _ in range(5))
+        self.carry = tuple(np.zeros(n) for _ in range(7 if config.task.rows.segment_end is not None else 5))
         self._scales: dict[tuple[Any, float], float] = {}
 
     @classmethod
@@ -258,4 +335,4 @@ class Accounts:
         return self.account.settle(self.carry, steps, cut, at_horizon)
 
 
-__all__ = ["Account", "Accounts"]
+__all__ = ["Account", "Accounts", "SegmentAccount", "make_account"]

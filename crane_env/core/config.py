@@ -12,7 +12,7 @@ import numpy as np
 from ..params import DEFAULT_PARAMS, CraneParams
 from ..sensors import PLANT_BOUND, PLANT_ENTRIES, SensorConfig, make_sensors
 from ..tasks import Task, make_task
-from .account import Account
+from .account import Account, make_account
 from .episode import (
     NOISE_STREAM,
     check_param_ranges,
@@ -207,7 +207,7 @@ class EnvConfig:
         ``None`` if ``reward_config`` has none."""
         if not Account.active(self.reward_config):
             return None
-        return Account(self.reward_config, self.task, self.dt, self.n_steps, xp)
+        return make_account(self.reward_config, self.task, self.dt, self.n_steps, xp)
 
     def reward_rows(self) -> tuple[int, ...]:
         """The output rows the reward reads (its ``v0`` terms' and its aligned part's)."""

@@ -280,6 +280,8 @@ class Episodes:
         theta: each env's target angle [rad] (0 for the tasks without one).
         courses: each env's signals' course (:meth:`~crane_env.tasks.base.Task.start_signals`), for
             tasks with signals.
+        horizons: each env's episode length [control steps]: the config's, or the task's for the
+            course (:meth:`~crane_env.tasks.base.Task.episode_steps`).
         measured: each env's measured plant (informed envs), else ``None``.
         plant_obs: each env's measured-plant observation entries ``(n, 5)`` (``(n, 0)`` if blind).
         sensors: the :class:`~crane_env.sensors.Sensors` of the ``n`` envs, ``None`` for ideal ones.
@@ -292,6 +294,7 @@ class Episodes:
         self.shareable = bases is None and not config.randomize and config.start_plants is None
         self.theta = np.zeros(n)
         self.courses: list[Any] = [None] * n  # the signals' course of each env's episode (tasks with signals)
+        self.horizons = np.full(n, config.n_steps, dtype=np.int64)  # each episode's length [steps]
         self.measured: list[CraneParams | None] = [None] * n
         self.plant_obs = np.zeros((n, len(PLANT_ENTRIES) if config.informed else 0), np.float32)
         n_rows, extra = config.sensor_rows()
@@ -326,7 +329,14 @@ class Episodes:
                 maps.append(cfg.maps(p, w))
         if task.signal_names:  # (after the plants and targets: the draws of tasks without signals unchanged)
             for i in idx.tolist():
-                self.courses[i] = task.start_signals(options or {}, rng)
+                self.courses[i] = course = task.start_signals(options or {}, rng, cfg.dt)
+                n = task.episode_steps(course)
+                if n is not None and n > cfg.n_steps:
+                    raise ValueError(
+                        f"the episode's signals last {n * cfg.dt:g} s, longer than episode_seconds="
+                        f"{cfg.episode_seconds:g} s: pass a longer episode_seconds"
+                    )
+                self.horizons[i] = cfg.n_steps if n is None else n
         return maps
 
     def signal_rows(self, y: Any, idx: Any, k: Any, xp: Any) -> list[Any]:

@@ -24,7 +24,7 @@ from typing import Any
 
 import numpy as np
 
-from ..metrics import OFFSET_TOL
+from ..metrics import OFFSET_TOL, percentile
 from ..tasks import Task
 from .layout import N_OUT, NU_SCALE, O_M, O_MC, O_NU, O_NU1, O_SPEED, O_ZG, O_ZP, O_ZS, SWAY_LIMIT
 from .ops import SCALAR
@@ -36,17 +36,19 @@ _SWAY_BOUND = SWAY_LIMIT / NU_SCALE  # in the observation's units of the rope an
 
 def band_function(task: Task, xp: Any = SCALAR, yardstick: bool = False) -> Callable[[Any], Any]:
     """The usable band of ``task`` as a function of the outputs ``y``: the largest of ``|z_s|`` (the
-    speed error over 2 % of ``w``), ``|z_g|``, ``|z_p|`` (the offsets over 5 cm) and the task's band rows
-    (the move's distances to the target over 5 cm): ``<= 1`` inside the band. ``yardstick``: exactly
-    the band of the task's ``time_to_usable`` (:func:`crane_env.metrics.in_band` of its
+    speed error over 2 % of ``w``; the task's ``speed_band`` row if it has one), ``|z_g|``, ``|z_p|``
+    (the offsets over 5 cm) and the task's band rows (the move's distances to the target over 5 cm):
+    ``<= 1`` inside the band. ``yardstick``: exactly the band of the task's ``time_to_usable``
+    (:func:`crane_env.metrics.in_band` of its
     :meth:`~crane_env.tasks.base.Task.band`, spec §4, §8: the move's holds no offsets); else the
     ``v0`` reward's usable bonus (always the offsets too)."""
     offsets = not yardstick or task.rows.offsets_usable
     extra = tuple(N_OUT + i for i in task.rows.bands)
+    speed = O_ZS if task.rows.speed_band is None else N_OUT + task.rows.speed_band
     absolute, maximum, max_abs = xp.abs, xp.maximum, xp.max_abs
 
     def band(y: Any) -> Any:
-        level = absolute(y[O_ZS])
+        level = absolute(y[speed])
         if offsets:  # (the offsets' pair read as a block)
             level = maximum(level, max_abs(y, O_ZG, O_ZP + 1))
         for i in extra:
@@ -59,35 +61,69 @@ def band_function(task: Task, xp: Any = SCALAR, yardstick: bool = False) -> Call
 def band_rows(task: Task, yardstick: bool = False) -> tuple[int, ...]:
     """The output rows :func:`band_function` reads."""
     offsets = (O_ZG, O_ZP) if not yardstick or task.rows.offsets_usable else ()
-    return (O_ZS, *offsets, *(N_OUT + i for i in task.rows.bands))
+    speed = O_ZS if task.rows.speed_band is None else N_OUT + task.rows.speed_band
+    return (speed, *offsets, *(N_OUT + i for i in task.rows.bands))
 
 
 def gap_info(
-    time_to_usable: float, params: Any, task: Task, w: float, theta: float, cfg: Any
+    time_to_usable: float, params: Any, task: Task, w: float, theta: float, cfg: Any, segments: Any = None
 ) -> dict[str, Any]:
     """The optimality gap of one finished episode (spec §11): ``limit_s``, its LP limit [s] (the
     shortest zero-residual plan of its plant, task, speed and target, :func:`crane_env.limit.episode_limit`;
     cached, a first call per plant and target costs an LP: ``docs/tasks.md``), and ``ratio``,
     ``time_to_usable / limit_s`` (``inf`` when never usable), as numpy scalars; ``cfg``: the env's
-    :class:`~crane_env.core.config.EnvConfig` (its ``dt`` and ``n_substeps``)."""
-    from ..limit import episode_limit  # (SciPy's optimize: loaded by the first episode that reports it)
+    :class:`~crane_env.core.config.EnvConfig` (its ``dt`` and ``n_substeps``).
 
-    limit = episode_limit(params, task, w, theta, dt=cfg.dt, n_sub=cfg.n_substeps)
-    return {"limit_s": np.float64(limit), "ratio": np.float64(time_to_usable / limit)}
+    An episode of segments (``segments``: :meth:`~crane_env.tasks.base.Task.segments`, manual mode,
+    spec §10): ``limit_s`` the sum of the segments' limits (:func:`crane_env.limit.segment_limit`),
+    ``ratio`` the sum of their settle times over it, and ``settle_ratio_median``, ``settle_ratio_p90``
+    of ``settle_time / limit`` over the segments (``inf`` for one never settled, NaN for one cut short)."""
+    from ..limit import (
+        episode_limit,
+        segment_limit,
+    )  # (SciPy's optimize: loaded by the first episode that reports it)
+
+    if segments is None:
+        limit = episode_limit(params, task, w, theta, dt=cfg.dt, n_sub=cfg.n_substeps)
+        return {"limit_s": np.float64(limit), "ratio": np.float64(time_to_usable / limit)}
+    limits = np.array(
+        [
+            segment_limit(params, s["level_from"], s["level_to"], w, dt=cfg.dt, n_sub=cfg.n_substeps)
+            for s in segments
+        ]
+    )
+    settle = np.array([s["settle_time_s"] for s in segments])
+    ratios = np.where(np.isnan(settle), np.inf, settle) / limits
+    return {
+        "limit_s": np.float64(limits.sum()),
+        "ratio": np.float64(ratios.dot(limits) / limits.sum()),
+        "settle_ratio_median": np.float64(percentile(ratios, 50.0)),
+        "settle_ratio_p90": np.float64(percentile(ratios, 90.0)),
+    }
 
 
-def gap_rows(time_to_usable: np.ndarray, idx: np.ndarray, maps: Any, theta: np.ndarray, task: Task, cfg: Any):
+#: The keys :func:`gap_info` reports for an episode, of one segment and of several.
+GAP_KEYS = ("limit_s", "ratio")
+SEGMENT_GAP_KEYS = (*GAP_KEYS, "settle_ratio_median", "settle_ratio_p90")
+
+
+def gap_rows(
+    yardsticks: Any, idx: np.ndarray, maps: Any, theta: np.ndarray, task: Task, cfg: Any, segments: Any = None
+):
     """:func:`gap_info` of the finished envs ``idx`` of a vector env (their maps ``maps[i]``, target
-    angles ``theta[i]``): arrays of all envs, 0 and masked out (``_limit_s``, ``_ratio``) for the others."""
-    n = len(time_to_usable)
-    gap = {k: np.zeros(n) for k in ("limit_s", "ratio")}
+    angles ``theta[i]``, ``time_to_usable`` ``yardsticks[i]``; ``segments[i]`` their segments for an
+    episode of segments): arrays of all envs, 0 and masked out (``_limit_s``, ...) for the others."""
+    n = len(yardsticks)
+    keys = GAP_KEYS if segments is None else SEGMENT_GAP_KEYS
+    gap = {k: np.zeros(n) for k in keys}
     for i in idx.tolist():
         m = maps[i]
-        for k, v in gap_info(time_to_usable[i], m.params, task, m.target_speed, theta[i], cfg).items():
+        segs = None if segments is None else segments[i]
+        for k, v in gap_info(yardsticks[i], m.params, task, m.target_speed, theta[i], cfg, segs).items():
             gap[k][i] = v
     mask = np.zeros(n, dtype=bool)
     mask[idx] = True
-    return {**gap, "_limit_s": mask, "_ratio": mask.copy()}
+    return {**gap, **{"_" + k: mask.copy() for k in keys}}
 
 
 def sway_exceeded(y: Any, xp: Any = SCALAR) -> Any:
@@ -122,7 +158,9 @@ def step_info(
 
 
 __all__ = [
+    "GAP_KEYS",
     "INFO_KEYS",
+    "SEGMENT_GAP_KEYS",
     "band_function",
     "band_rows",
     "gap_info",

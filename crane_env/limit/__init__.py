@@ -34,7 +34,8 @@ module         what it defines
 ``plan``       :class:`PlanLimits` (the limits besides the terminal state), :class:`LPPlan` (a plan)
 ``lp``         the LP of a plan of ``K`` periods, solved by HiGHS; the move's table of farthest targets
 ``search``     the bisection on ``K``: :func:`lp_steps`, :func:`lp_plan`, :func:`replan`,
-               :func:`lp_limit`, :func:`episode_limit`
+               :func:`lp_limit`, :func:`episode_limit`,
+               :func:`segment_limit` (manual mode)
 =============  ======================================================================================
 
 Its place in the layering: physics and tasks -> ``limit`` -> ``core`` -> the shells
@@ -44,7 +45,16 @@ Its place in the layering: physics and tasks -> ``limit`` -> ``core`` -> the she
 """
 
 from .plan import NO_LIMITS, STIFFNESS_POINTS, LPPlan, PlanLimits
-from .search import MAX_PLAN_SECONDS, episode_limit, from_state, lp_limit, lp_plan, lp_steps, replan
+from .search import (
+    MAX_PLAN_SECONDS,
+    episode_limit,
+    from_state,
+    lp_limit,
+    lp_plan,
+    lp_steps,
+    replan,
+    segment_limit,
+)
 
 __all__ = [
     "MAX_PLAN_SECONDS",
@@ -58,4 +68,5 @@ __all__ = [
     "lp_plan",
     "lp_steps",
     "replan",
+    "segment_limit",
 ]

@@ -228,3 +228,25 @@ def episode_limit(
         ValueError: if no plan of at most :data:`~crane_env.limit.lp.MAX_PLAN_SECONDS` exists.
     """
     return lp_steps(params, target_speed, dt, n_sub, task=task, theta=theta) * dt
+
+
+def segment_limit(
+    params: CraneParams,
+    level_from: float,
+    level_to: float,
+    target_speed: float | None = None,
+    *,
+    dt: float = CONTROL_DT,
+    n_sub: int = N_SUBSTEPS,
+) -> float:
+    """The LP limit [s] of one segment of manual mode (spec §10): the shortest zero-residual plan from
+    the steady state at ``level_from`` to the steady state at ``level_to`` (levels in units of
+    ``target_speed``, ``omega*`` by default). Steady slewing at any speed holds ``M0`` with the same
+    command bounds, and eq. 16 is linear: in the deviation from the new steady state the plan is the
+    start-up's to ``(level_to - level_from) w`` on the way up, the stop's from ``(level_from - level_to)
+    w`` on the way down (:func:`episode_limit`, cached alike); 0 for equal levels."""
+    w = params.omega_star if target_speed is None else float(target_speed)
+    step = float(level_to) - float(level_from)
+    if step == 0.0:
+        return 0.0
+    return episode_limit(params, "start" if step > 0 else "stop", abs(step) * w, dt=dt, n_sub=n_sub)

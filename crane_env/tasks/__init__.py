@@ -6,6 +6,7 @@ name       env ids                     task
 start      ``SlewCrane-v0``            the anti-sway start-up, :class:`~.start.StartTask`
 stop       ``SlewCraneStop-v0``        braking to rest, :class:`~.stop.StopTask`
 move       ``SlewCraneMove-v0``        the point-to-point slew, :class:`~.move.MoveTask`
+manual     ``SlewCraneManual-v0``      manual mode: an operator's set-point, :class:`~.manual.ManualTask`
 =========  ==========================  ======================================================
 """
 
@@ -15,12 +16,13 @@ import dataclasses
 from typing import Any
 
 from .base import ObsEntry, Task, TaskRows
+from .manual import ManualTask
 from .move import MoveTask
 from .start import StartTask
 from .stop import StopTask
 
 #: The tasks by name.
-TASKS: dict[str, type[Task]] = {"start": StartTask, "stop": StopTask, "move": MoveTask}
+TASKS: dict[str, type[Task]] = {"start": StartTask, "stop": StopTask, "move": MoveTask, "manual": ManualTask}
 START = StartTask()
 
 
@@ -44,4 +46,15 @@ def make_task(task: Task | str | None = None, **kwargs: Any) -> Task:
     return cls(**kwargs)
 
 
-__all__ = ["START", "TASKS", "MoveTask", "ObsEntry", "StartTask", "StopTask", "Task", "TaskRows", "make_task"]
+__all__ = [
+    "START",
+    "TASKS",
+    "ManualTask",
+    "MoveTask",
+    "ObsEntry",
+    "StartTask",
+    "StopTask",
+    "Task",
+    "TaskRows",
+    "make_task",
+]

@@ -71,12 +71,20 @@ class TaskRows:
             bonus, besides the shared speed and offset bands (contiguous, in order).
         offsets_usable: whether the offsets ``d_g``, ``d_p`` are in the task's usable band (its
             yardstick's, :meth:`Task.band`; the move's band holds the positions instead).
+        speed_band: the row (in band units) whose ``|.|`` replaces the shared speed error's in the band
+            (manual mode's speed error to the operator's set-point), or ``None``.
+        segment_end: a signal row that is 1 at a control step where a segment of the episode ends
+            (the aligned reward settles each segment there: manual mode), or ``None`` (one segment).
+        horizon: with ``segment_end``, the signal row holding the episode's length [steps].
     """
 
     position_log: int | None = None
     position_lin: int | None = None
     bands: tuple[int, ...] = ()
     offsets_usable: bool = True
+    speed_band: int | None = None
+    segment_end: int | None = None
+    horizon: int | None = None
 
 
 NO_ROWS = TaskRows()
@@ -118,10 +126,20 @@ class Task:
     #: follow the extra output rows (the observation and the reward read them as any other row).
     signal_names: ClassVar[tuple[str, ...]] = ()
 
-    def start_signals(self, options: Mapping[str, Any], rng: np.random.Generator) -> Any:
-        """The course of an episode's signals (drawn with ``rng`` after the plant and the target, or
-        given by ``options``: :attr:`option_keys`), ``None`` without signals."""
+    def start_signals(self, options: Mapping[str, Any], rng: np.random.Generator, dt: float) -> Any:
+        """The course of an episode's signals on the control grid ``dt`` [s] (drawn with ``rng`` after
+        the plant and the target, or given by ``options``: :attr:`option_keys`), ``None`` without
+        signals."""
         return None
+
+    def episode_steps(self, course: Any) -> int | None:
+        """The length [control steps] of the episode whose signals' course is ``course`` (manual mode:
+        its profile's), or ``None``: the env's ``episode_seconds``."""
+        return None
+
+    def for_episode(self, course: Any) -> Task:
+        """The task bound to one episode's signals' course (its yardsticks read it): itself by default."""
+        return self
 
     def signals(self, course: Any, k: int) -> tuple[float, ...]:
         """The signals' values after ``k`` control steps of the episode whose course is ``course``."""
@@ -218,6 +236,15 @@ class Task:
     def report(self, rollout, p: CraneParams, w: float, theta: float) -> dict[str, np.ndarray]:
         """The task's reported extras (``t95``, the stopping angle, the peak speed), as arrays."""
         return {}
+
+    def segments(self, rollout, p: CraneParams, w: float, theta: float) -> list[dict[str, float]] | None:
+        """Per segment of an episode whose course is bound (:meth:`for_episode`), its ``level_from``,
+        ``level_to`` and ``settle_time_s`` (manual mode, spec §10), or ``None``: one segment, the episode."""
+        return None
+
+    #: The tail [s] the shared yardsticks read (``time_to_usable``'s final run, the residual sway), or
+    #: ``None``: spec §4's 10 s (manual mode: its segments' last second).
+    tail: ClassVar[float | None] = None
 
     #: Units of :meth:`report`'s entries, in reporting order; ``first``: reported before the shared ones.
     report_units: ClassVar[dict[str, str]] = {}
