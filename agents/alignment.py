@@ -58,6 +58,10 @@ DEFAULT_SEED = 1_000_000
 
 
 # --------------------------------------------------------------------------- cases and versions
+#: The tasks whose ids come in the two reward versions (``-v0``: the first reward, ``-v1``: the aligned one).
+VERSIONED_TASKS = ("start", "stop", "move")
+
+
 @dataclass(frozen=True)
 class Case:
     """One task of the check: ``task`` (``"start"``, ``"stop"``, ``"move"``), the move's ``angle``
@@ -103,9 +107,8 @@ def is_registered(version: str) -> bool:
     import gymnasium as gym
 
     import crane_env  # noqa: F401  (registers the envs)
-    from crane_env.tasks import TASKS
 
-    return all(env_id(t, version) in gym.registry for t in TASKS)
+    return all(env_id(t, version) in gym.registry for t in VERSIONED_TASKS)
 
 
 def default_version() -> str:
@@ -117,11 +120,9 @@ def check_version(version: str) -> str:
     """``version`` if its ids are registered, else ``ValueError`` naming the missing ids."""
     import gymnasium as gym
 
-    from crane_env.tasks import TASKS
-
     if not isinstance(version, str) or not version.startswith("v") or not version[1:].isdigit():
         raise ValueError(f"version must be v0, v1, ..., got {version!r}")
-    missing = [env_id(t, version) for t in TASKS if env_id(t, version) not in gym.registry]
+    missing = [env_id(t, version) for t in VERSIONED_TASKS if env_id(t, version) not in gym.registry]
     if missing:
         raise ValueError(f"version {version}: not registered: {', '.join(missing)}")
     return version

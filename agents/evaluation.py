@@ -69,10 +69,12 @@ def nominal_env_id(env_id: str) -> str:
 
 def env_ids() -> list[str]:
     """The registered SlewCrane env ids (each task's, its ``Random`` and its ``Informed`` version):
-    the ``-v1`` ids (the aligned reward, spec §11), then the deprecated ``-v0`` ones."""
+    those with the aligned reward (spec §11: the ``-v1`` ids, manual mode's ``-v0``), then the
+    deprecated ``-v0`` ones."""
     from crane_env.tasks import TASKS
 
-    return [i.replace("-v0", f"-{v}") for v in ("v1", "v0") for t in TASKS.values() for i in t.env_variants()]
+    ids = {i: kw for t in TASKS.values() for v in t.env_versions() for i, kw in t.versioned_ids(v).items()}
+    return sorted(ids, key=lambda i: ids[i].get("reward") == "v0")  # (stable: the aligned ones first)
 
 
 # --------------------------------------------------------------------------- one rollout

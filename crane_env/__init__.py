@@ -74,16 +74,15 @@ def _register_envs() -> None:
 
     for name, task in TASKS.items():
         steps = EnvConfig(task=name).n_steps  # episode_seconds / dt (400 steps for the start-up)
-        for version, version_kwargs in task.env_versions().items():
-            for env_id, kwargs in task.env_variants().items():
-                env_id = env_id.replace("-v0", f"-{version}")
+        for version in task.env_versions():
+            for env_id, kwargs in task.versioned_ids(version).items():
                 if env_id not in gymnasium.registry:
                     gymnasium.register(
                         id=env_id,
                         entry_point="crane_env.env:SlewCraneEnv",
                         vector_entry_point="crane_env.vector_env:SlewCraneVectorEnv",
                         max_episode_steps=steps,
-                        kwargs={"task": name, **version_kwargs, **kwargs},
+                        kwargs={"task": name, **kwargs},
                     )
 
 

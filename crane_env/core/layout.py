@@ -41,6 +41,7 @@ from .. import dynamics as dyn
 from ..metrics import OFFSET_TOL, SPEED_TOL
 from ..params import CraneParams
 from ..tasks import START, Task
+from ..tasks.base import SPEED_ROW, VCM_ROW
 
 #: Scale of the rope angles ``nu1``, ``nu`` in the observation [rad].
 NU_SCALE = 0.1
@@ -100,6 +101,7 @@ N_OUT = O_VCM + 1
 OSC_LIN_SCALE = 20.0
 assert (O_ZS, O_ZG, O_ZP) == tuple(range(N_LINEAR, OBS_DIM))  # output rows 0-10 = observation entries
 assert O_OSC == OBS_DIM and N_OUT == 24
+assert (SPEED_ROW, VCM_ROW) == (O_SPEED, O_VCM)  # (the rows a task's signal rows may read)
 assert (
     O_NU == O_NU1 + 1 and O_MC == O_M + 1 and O_ZP == O_ZG + 1
 )  # (pairs read as blocks: crane_env.core.step)

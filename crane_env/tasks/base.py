@@ -43,6 +43,12 @@ _ANGLES[dyn.Q] = 1.0  # a rotation of the whole crane (every angle by the same a
 _ANGLES.setflags(write=False)
 
 
+#: The shared output rows a task's signal rows may read (:meth:`Task.signal_rows`; the layout of every
+#: row is :mod:`crane_env.core.layout`'s, which checks these): the speed error ``beta'/w - f`` and the
+#: centre-of-momentum speed's ``v_cm/w - f``.
+SPEED_ROW, VCM_ROW = 0, 23
+
+
 @dataclass(frozen=True)
 class ObsEntry:
     """An observation entry a task appends to the shared eleven: its name, bound and kind.
@@ -177,6 +183,15 @@ class Task:
         """The registered versions of the task's ids and their arguments: ``v1`` (the aligned reward
         of spec §11, :mod:`crane_env.core.account`) and ``v0`` (deprecated: the first reward)."""
         return {"v0": {"reward": "v0"}, "v1": dict(cls.v1_kwargs)}
+
+    @classmethod
+    def versioned_ids(cls, version: str) -> dict[str, dict[str, Any]]:
+        """The registered ids of ``version`` (``"v1"``, ...) with their constructor arguments (the
+        version's and the variant's; the task's name aside), ``{}`` if the task has no such version."""
+        if version not in cls.env_versions():
+            return {}
+        extra = cls.env_versions()[version]
+        return {i.replace("-v0", f"-{version}"): {**extra, **kw} for i, kw in cls.env_variants().items()}
 
     @classmethod
     def env_variants(cls) -> dict[str, dict[str, bool]]:

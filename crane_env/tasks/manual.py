@@ -106,7 +106,7 @@ import numpy as np
 from .. import dynamics as dyn
 from ..metrics import OFFSET_TOL, SPEED_TOL, percentile
 from ..params import CraneParams
-from .base import ObsEntry, Task, TaskRows, rigid_inertia
+from .base import SPEED_ROW, VCM_ROW, ObsEntry, Task, TaskRows, rigid_inertia
 
 #: The key of ``reset(options=...)`` (and the constructor argument) that gives the profile.
 PROFILE = "profile"
@@ -362,11 +362,9 @@ class ManualTask(Task):
         return course.level(k), 1.0 if course.ends(k) else 0.0, float(course.n_steps)
 
     def signal_rows(self, y: Any, s: Any, xp: Any) -> list[Any]:
-        from ..core.layout import O_SPEED, O_VCM  # (the layout imports the tasks)
-
         level = s[0]
-        e = y[O_SPEED] - level  # (row O_SPEED is beta'/w: final_speed 0)
-        return [level, e, e * (1.0 / SPEED_TOL), s[1], s[2], y[O_VCM] - level]
+        e = y[SPEED_ROW] - level  # (the speed error row is beta'/w: final_speed 0)
+        return [level, e, e * (1.0 / SPEED_TOL), s[1], s[2], y[VCM_ROW] - level]
 
     def episode_steps(self, course: Profile) -> int:
         return course.n_steps
