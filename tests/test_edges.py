@@ -7,6 +7,7 @@ arguments, horizons too long for memory, overflowing plants) and poor or missing
 
 from __future__ import annotations
 
+import functools
 import shutil
 from pathlib import Path
 
@@ -17,36 +18,11 @@ import yaml
 import evaluate
 import train
 from agents.cli import MAX_HORIZON
+from tiny_runs import one_line_error, tiny_run
 
-PPO_SMOKE = ["n_steps:64", "batch_size:64", "n_epochs:1"]
 SHIPPED = Path(__file__).resolve().parents[1] / "agents" / "models"
 
-
-def _tiny_run(out: Path, *extra: str, n: int = 128, hyperparams: tuple[str, ...] = ()) -> list[str]:
-    return [
-        "--algo",
-        "ppo",
-        "-n",
-        str(n),
-        "--n-envs",
-        "2",
-        "--save-freq",
-        "64",
-        "--no-final-eval",
-        "--no-progress-bar",
-        "--out",
-        str(out),
-        *extra,
-        "--hyperparams",
-        *PPO_SMOKE,
-        *hyperparams,
-    ]
-
-
-def _one_line_error(capsys) -> str:
-    err = capsys.readouterr().err.strip()
-    assert len(err.splitlines()) == 1 and "Traceback" not in err, err
-    return err
+_tiny_run = functools.partial(tiny_run, eval_freq=None)  # (the evaluation as each test says)
 
 
 @pytest.fixture(scope="module")
@@ -63,7 +39,7 @@ def test_resume_into_a_folder_holding_another_run_is_refused(two_runs, tmp_path,
     a, b = two_runs
     before = {p: (b / p).read_bytes() for p in ("model.zip", "config.yml")}
     assert train.main(["--resume", str(a / "checkpoints" / "ckpt_128.zip"), "--out", str(b)]) == 2
-    err = _one_line_error(capsys)
+    err = one_line_error(capsys)
     assert f"--out {b} already holds another run" in err
     assert {p: (b / p).read_bytes() for p in before} == before  # B untouched
     # into its own folder (given as --out) and into a new folder: fine
@@ -122,7 +98,7 @@ def test_distinct_target_angles_get_distinct_report_folders(tmp_path, capsys):
     out = capsys.readouterr().out
     assert "## target angle 90 degrees" in out and "## target angle 90.0000001 degrees" in out
     assert evaluate.main([*args, "--target-angle", "90", "90"]) == 2
-    assert "--target-angle 90 is given twice" in _one_line_error(capsys)
+    assert "--target-angle 90 is given twice" in one_line_error(capsys)
 
 
 def test_angle_labels():
@@ -149,7 +125,7 @@ def test_a_model_is_evaluated_on_its_cards_env(tmp_path, capsys):
     # another task than the card's: refused (case 8: the move's model on the start-up)
     for model, env in ((stop, "SlewCrane-v0"), (SHIPPED / "ppo_SlewCraneMove-v0.zip", "SlewCrane-v0")):
         assert evaluate.main(["--model", str(model), "--env", env, *args]) == 2
-        err = _one_line_error(capsys)
+        err = one_line_error(capsys)
         assert f"--model {model} was trained on" in err and f"not --env {env}" in err
     # the same task on another plant / sensing: the observation check decides
     assert (
@@ -166,11 +142,11 @@ def test_a_model_that_observes_another_env_is_refused_before_the_rollout(tmp_pat
     args = ["--controllers", "direct", "--horizon", "2", "--no-plots", "--out", str(tmp_path / "o")]
     # no card: the shapes
     assert evaluate.main(["--model", str(tmp_path / "ppo_SlewCraneInformed-v0.zip"), *args]) == 2
-    assert "the policy observes (68,), SlewCrane-v0 gives (11,)" in _one_line_error(capsys)
+    assert "the policy observes (68,), SlewCrane-v0 gives (11,)" in one_line_error(capsys)
     # with its card: which env it was trained on
     model = SHIPPED / "ppo_SlewCraneInformed-v0.zip"
     assert evaluate.main(["--model", str(model), "--env", "SlewCrane-v0", *args]) == 2
-    err = _one_line_error(capsys)
+    err = one_line_error(capsys)
     assert "the policy observes (68,)" in err and "trained on SlewCraneInformed-v0" in err
 
 
@@ -205,24 +181,31 @@ def test_parallel_optuna_workers_with_one_seed_draw_different_trials():
         (["policy_kwargs.net_arch:[0]"], "layer widths must be integers >= 1"),
         (["policy_kwargs.net_arch:{pi: [64], vf: [-1]}"], "layer widths must be integers >= 1"),
         (["batch_size:1024"], "batch_size 1024 is larger than a rollout (n_steps x n_envs = 64 x 2 = 128)"),
+        (["gamma:2"], "gamma must be in (0.0, 1.0]"),
+        (["gama:0.9"], "unknown hyperparameter 'gama'"),
+        (["n_steps:abc"], "n_steps must be an integer"),
+        (["learning_rate:-1"], "learning_rate must be in"),
+        (["seed:3"], "set it with --seed"),
+        (["normalize:yes please"], "normalize must be a mapping"),
+        (["policy_kwargs.bogus:1"], "rejects the hyperparameters"),
     ],
 )
 def test_bad_hyperparameters_are_one_line_errors(bad, msg, tmp_path, capsys):
     out = tmp_path / "run"
     assert train.main(_tiny_run(out, "--eval-freq", "0", hyperparams=tuple(bad))) == 2
-    assert msg in _one_line_error(capsys)
+    assert msg in one_line_error(capsys)
     assert not out.exists()
 
 
 def test_unknown_env_arguments_are_refused_for_every_task(tmp_path, capsys):
     argv = ["--env", "SlewCraneMove-v0", "-n", "64", "--out", str(tmp_path / "r")]
     assert train.main([*argv, "--hyperparams", "env_kwargs.foo:1"]) == 2
-    assert "env_kwargs.foo" in _one_line_error(capsys)
+    assert "env_kwargs.foo" in one_line_error(capsys)
 
 
 def test_resume_of_a_missing_path_says_so(capsys):
     assert train.main(["--resume", "/missing/dir"]) == 2
-    assert _one_line_error(capsys).endswith(" error: --resume /missing/dir: no such file or folder")
+    assert one_line_error(capsys).endswith(" error: --resume /missing/dir: no such file or folder")
 
 
 def test_a_device_that_is_not_there_is_refused(tmp_path, capsys):
@@ -230,9 +213,9 @@ def test_a_device_that_is_not_there_is_refused(tmp_path, capsys):
 
     if not torch.cuda.is_available():
         assert train.main(_tiny_run(tmp_path / "r", "--device", "cuda")) == 2
-        assert "--device cuda: CUDA is not available on this machine" in _one_line_error(capsys)
+        assert "--device cuda: CUDA is not available on this machine" in one_line_error(capsys)
     assert train.main(_tiny_run(tmp_path / "r", "--device", "bogus")) == 2
-    assert "--device bogus: not a torch device" in _one_line_error(capsys)
+    assert "--device bogus: not a torch device" in one_line_error(capsys)
     assert not (tmp_path / "r").exists()
 
 
@@ -275,7 +258,7 @@ def test_horizon_too_long_for_memory_is_refused(capsys):
 )
 def test_evaluate_refuses_flags_it_would_ignore_or_crash_on(argv, msg, tmp_path, capsys):
     assert evaluate.main([*argv, "--controllers", "direct", "--no-plots", "--out", str(tmp_path)]) == 2
-    assert msg in _one_line_error(capsys)
+    assert msg in one_line_error(capsys)
     assert not (tmp_path / "metrics.json").exists()
 
 

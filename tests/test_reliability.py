@@ -22,8 +22,7 @@ import evaluate
 import train
 from agents import rl
 from crane_env import DEFAULT_PARAMS, SlewCraneEnv, SlewCraneVectorEnv
-
-PPO_SMOKE = ["n_steps:64", "batch_size:64", "n_epochs:1"]
+from tiny_runs import tiny_run
 
 
 def _same(a, b) -> None:
@@ -125,32 +124,10 @@ def test_evaluate_refuses_a_model_without_its_statistics(raw_model, tmp_path, ca
 
 
 # --------------------------------------------------------------------------- train.py: runs and resume
-def _tiny_run(out: Path, *extra: str) -> list[str]:
-    return [
-        "--algo",
-        "ppo",
-        "-n",
-        "128",
-        "--n-envs",
-        "2",
-        "--eval-freq",
-        "0",
-        "--save-freq",
-        "64",
-        "--no-final-eval",
-        "--no-progress-bar",
-        "--out",
-        str(out),
-        *extra,
-        "--hyperparams",
-        *PPO_SMOKE,
-    ]
-
-
 @pytest.fixture(scope="module")
 def finished_run(tmp_path_factory):
     out = tmp_path_factory.mktemp("runs") / "run"
-    assert train.main(_tiny_run(out)) == 0
+    assert train.main(tiny_run(out)) == 0
     return out
 
 
@@ -219,7 +196,7 @@ def test_ctrl_c_prints_a_resume_command_that_needs_only_the_run_folder(
 
     monkeypatch.setattr(PPO, "learn", interrupted_learn)
     out = tmp_path / "run"
-    assert train.main(_tiny_run(out)) == 130 and calls
+    assert train.main(tiny_run(out)) == 130 and calls
     assert f"resume with: python train.py --resume {out}\n" in capsys.readouterr().err
 
 
@@ -229,14 +206,14 @@ def test_one_run_owns_its_folder(finished_run, tmp_path, capsys):
     from agents.runs import LOCK_NAME
 
     # a new run into a finished run's folder: refused (it would report that run's best model)
-    assert train.main(_tiny_run(finished_run)) == 2
+    assert train.main(tiny_run(finished_run)) == 2
     err = capsys.readouterr().err
     assert "already holds a run" in err and "--overwrite" in err and f"--resume {finished_run}" in err
     # a folder another run is writing: refused, saying why
     busy = tmp_path / "busy"
     busy.mkdir()
     with FileLock(str(busy / LOCK_NAME)):
-        assert train.main(_tiny_run(busy)) == 2
+        assert train.main(tiny_run(busy)) == 2
         assert "in use by another run" in capsys.readouterr().err
     # --overwrite replaces the old run
     import shutil
@@ -244,31 +221,11 @@ def test_one_run_owns_its_folder(finished_run, tmp_path, capsys):
     run = tmp_path / "old"
     shutil.copytree(finished_run, run)
     (run / "best_model.zip").write_bytes(b"stale")
-    assert train.main(_tiny_run(run, "--overwrite")) == 0
+    assert train.main(tiny_run(run, "--overwrite")) == 0
     assert (run / "best_model.zip").read_bytes() != b"stale"
 
 
 # --------------------------------------------------------------------------- validation
-@pytest.mark.parametrize(
-    "bad, msg",
-    [
-        (["gamma:2"], "gamma must be in (0.0, 1.0]"),
-        (["gama:0.9"], "unknown hyperparameter 'gama'"),
-        (["n_steps:abc"], "n_steps must be an integer"),
-        (["learning_rate:-1"], "learning_rate must be in"),
-        (["seed:3"], "set it with --seed"),
-        (["normalize:yes please"], "normalize must be a mapping"),
-        (["policy_kwargs.bogus:1"], "rejects the hyperparameters"),
-    ],
-)
-def test_bad_hyperparameters_are_one_line_errors_and_leave_no_folder(bad, msg, tmp_path, capsys):
-    out = tmp_path / "run"
-    assert train.main(["--algo", "ppo", "-n", "64", "--out", str(out), "--hyperparams", *bad]) == 2
-    err = capsys.readouterr().err
-    assert msg in err and len(err.strip().splitlines()) == 1 and "Traceback" not in err
-    assert not out.exists()
-
-
 @pytest.mark.parametrize(
     "argv, msg",
     [
@@ -324,9 +281,9 @@ def test_unwritable_folders_are_refused_before_the_work(tmp_path, capsys):
     blocker.write_text("x")
     assert evaluate.main(["--no-model", "--controllers", "direct", "--out", str(blocker / "out")]) == 2
     assert "--out" in capsys.readouterr().err
-    assert train.main(_tiny_run(blocker / "run")) == 2
+    assert train.main(tiny_run(blocker / "run")) == 2
     assert "--out" in capsys.readouterr().err and not (tmp_path / "run").exists()
-    assert train.main(_tiny_run(tmp_path / "run", "--tensorboard", str(blocker / "tb"))) == 2
+    assert train.main(tiny_run(tmp_path / "run", "--tensorboard", str(blocker / "tb"))) == 2
     assert "--tensorboard" in capsys.readouterr().err and not (tmp_path / "run").exists()
 
 

@@ -7,6 +7,7 @@ Trainings are a few hundred steps.
 
 from __future__ import annotations
 
+import functools
 import io
 import os
 import shutil
@@ -21,30 +22,10 @@ import train
 from agents import rl
 from agents.rl.callbacks import progress_line
 from agents.runs import LOCK_NAME, own_run_dir
+from tiny_runs import tiny_run
 
 ROOT = Path(__file__).resolve().parents[1]
-PPO_SMOKE = ["n_steps:64", "batch_size:64", "n_epochs:1"]
-
-
-def _tiny_run(out: Path | None, *extra: str) -> list[str]:
-    return [
-        "-n",
-        "256",
-        "--n-envs",
-        "2",
-        "--eval-freq",
-        "128",
-        "--eval-horizon",
-        "2",
-        "--save-freq",
-        "128",
-        "--no-final-eval",
-        "--no-progress-bar",
-        *(["--out", str(out)] if out is not None else []),
-        *extra,
-        "--hyperparams",
-        *PPO_SMOKE,
-    ]
+_tiny_run = functools.partial(tiny_run, n=256, eval_freq=128, save_freq=128)
 
 
 @pytest.fixture(scope="module")
