@@ -92,7 +92,8 @@ class Case:
 
 def env_id(task: str, version: str) -> str:
     """The nominal env id of ``task`` in ``version`` (``"v0"``, ``"v1"``, ...)."""
-    return make_task(task).env_id.replace("-v0", f"-{version}")
+    t = make_task(task)
+    return t.in_version(t.env_id, version)
 
 
 def all_cases(fast: bool = False) -> list[Case]:

@@ -64,7 +64,8 @@ def nominal_env_id(env_id: str) -> str:
     """The nominal env of ``env_id``'s task in ``env_id``'s version (``SlewCraneRandom-v1`` ->
     ``SlewCrane-v1``: the env that runs a given plant)."""
     version = env_id.rsplit("-", 1)[-1]
-    return env_task(env_id).env_id.replace("-v0", f"-{version}")
+    task = env_task(env_id)
+    return task.in_version(task.env_id, version)
 
 
 def env_ids() -> list[str]:

@@ -184,6 +184,11 @@ class Task:
         of spec §11, :mod:`crane_env.core.account`) and ``v0`` (deprecated: the first reward)."""
         return {"v0": {"reward": "v0"}, "v1": dict(cls.v1_kwargs)}
 
+    @staticmethod
+    def in_version(env_id: str, version: str) -> str:
+        """``env_id`` (a ``-v0`` id) in ``version`` (``"v1"``, ...): the one rule of the ids' versions."""
+        return env_id.replace("-v0", f"-{version}")
+
     @classmethod
     def versioned_ids(cls, version: str) -> dict[str, dict[str, Any]]:
         """The registered ids of ``version`` (``"v1"``, ...) with their constructor arguments (the
@@ -191,7 +196,7 @@ class Task:
         if version not in cls.env_versions():
             return {}
         extra = cls.env_versions()[version]
-        return {i.replace("-v0", f"-{version}"): {**extra, **kw} for i, kw in cls.env_variants().items()}
+        return {cls.in_version(i, version): {**extra, **kw} for i, kw in cls.env_variants().items()}
 
     @classmethod
     def env_variants(cls) -> dict[str, dict[str, bool]]:
