@@ -91,16 +91,23 @@ class Case:
 
 
 def env_id(task: str, version: str) -> str:
-    """The nominal env id of ``task`` in ``version`` (``"v0"``, ``"v1"``, ...)."""
+    """The nominal env id of ``task`` in ``version`` (``"v0"``, ``"v1"``, ...: the versions of
+    :data:`VERSIONED_TASKS`); a task that came with the aligned reward (manual mode) has only
+    ``v1``'s reward, in its own first id (``SlewCraneManual-v0``): ``ValueError`` for ``v0``."""
     t = make_task(task)
-    return t.in_version(t.env_id, version)
+    if t.name in VERSIONED_TASKS:
+        return t.in_version(t.env_id, version)
+    if version != "v1":
+        raise ValueError(f"the {t.name} task has the aligned reward only (version v1's): {t.env_id}")
+    return t.env_id
 
 
-def all_cases(fast: bool = False) -> list[Case]:
-    """The start-up, the stop and the move at :data:`MOVE_ANGLES` (``fast``: the start-up and the
-    move at 90 degrees)."""
+def all_cases(fast: bool = False, version: str = "v1") -> list[Case]:
+    """The start-up, the stop, the move at :data:`MOVE_ANGLES` and (``v1``) manual mode (``fast``: the
+    start-up and the move at 90 degrees)."""
     angles = (90.0,) if fast else MOVE_ANGLES
-    return ([Case("start")] if fast else [Case("start"), Case("stop")]) + [Case("move", a) for a in angles]
+    cases = ([Case("start")] if fast else [Case("start"), Case("stop")]) + [Case("move", a) for a in angles]
+    return cases + ([Case("manual")] if version == "v1" and not fast else [])
 
 
 def is_registered(version: str) -> bool:
@@ -134,7 +141,7 @@ def case_plant(case: Case, seed: int | None = None) -> Plant:
     """The nominal plant (``seed=None``; index -1) or the one the task's random env draws at the
     reset ``seed`` (spec §9), with the case's horizon and LP limit on it."""
     task = make_task(case.task)
-    if seed is None:
+    if seed is None:  # (manual mode: the profile the reset at seed 0 draws; its limits per segment)
         p = DEFAULT_PARAMS
         w = p.omega_star
         h = task.horizon(p, w, case.theta)
@@ -197,6 +204,11 @@ class Episode:
         terminated: whether the episode ended early.
         steps: the control steps run.
         peak_speed: the largest ``beta' / omega*``.
+        segment_returns: manual mode: each segment's return (its steps' rewards, its settlement
+            included; an episode cut short: the rest of the return, its charge, for the segment it
+            ended in and every later one), else ``None``.
+        segment_settle: manual mode: each segment's ``settle_time`` [s] (``inf``: never settled),
+            else ``None``.
     """
 
     ret: float
@@ -206,6 +218,8 @@ class Episode:
     terminated: bool
     steps: int
     peak_speed: float
+    segment_returns: list[float] | None = None
+    segment_settle: list[float] | None = None
 
 
 def run_episode(controller: Any, env_id: str, plant: Plant, case: Case) -> Episode:
@@ -236,6 +250,7 @@ def run_episode(controller: Any, env_id: str, plant: Plant, case: Case) -> Episo
             done = terminated or truncated
     finally:
         env.close()
+    segments = _segments(base, rewards) if base.task.rows.segment_end is not None else (None, None)
     ys = info["yardsticks"]
     raw = float(ys["time_to_usable"])
     raw = math.inf if raw != raw else raw
@@ -249,7 +264,29 @@ def run_episode(controller: Any, env_id: str, plant: Plant, case: Case) -> Episo
         terminated=bool(terminated),
         steps=len(rewards),
         peak_speed=peak,
+        segment_returns=segments[0],
+        segment_settle=segments[1],
     )
+
+
+def _segments(env: Any, rewards: Sequence[float]) -> tuple[list[float], list[float]]:
+    """Each segment's return and settle time of a finished manual-mode episode of ``env`` (the
+    unwrapped env; :class:`Episode`'s fields): segment ``i`` is settled at the step into its end's
+    sample, so its steps are ``k = start_i + 1 .. end_i``; an episode cut short charges the rest of
+    its horizon in its last step, which stands for the segment it ended in and every later one."""
+    profile = env._ep.courses[0]
+    task = env.task.for_episode(profile)
+    table = task.segments(env.rollout(), env.params, env.target_speed, env.target_angle)
+    r = np.asarray(rewards, dtype=np.float64)
+    last = profile.segment_of(len(r) - 1)  # (the segment of the last step's start: the one cut short)
+    returns, settle = [], []
+    for i, row in enumerate(table):
+        a, b = profile.starts[i], profile.starts[i + 1]
+        cut = len(r) < b  # (the episode ended inside this segment or before it)
+        returns.append(float(r[profile.starts[last] :].sum() if cut else r[a:b].sum()))
+        s = row["settle_time_s"]
+        settle.append(math.inf if cut or s != s else float(s))
+    return returns, settle
 
 
 # --------------------------------------------------------------------------- the score
@@ -356,6 +393,9 @@ def evaluate_unit(
             continue
         rows[name] = {**run_episode(ctrl, eid, plant, case).__dict__, "seconds": time.perf_counter() - t1}
     ttu = {n: r["time_to_usable"] for n, r in rows.items()}
+    if make_task(case.task).rows.segment_end is not None:  # manual mode: each segment is a ranking
+        segment_score = score_segments(rows, tie)
+        return {**_unit_fields(case, eid, plant, seed, rows, failures, t0), **segment_score}
     return {
         "case": case.name,
         "env_id": eid,
@@ -370,6 +410,61 @@ def evaluate_unit(
         "score_env": score({n: r["ret_env"] for n, r in rows.items()}, ttu, tie=tie),
         "seconds": time.perf_counter() - t0,
     }
+
+
+def _unit_fields(case, eid, plant, seed, rows, failures, t0) -> dict[str, Any]:
+    """A manual-mode unit's fields besides its scores (:func:`evaluate_unit`)."""
+    return {
+        "case": case.name,
+        "env_id": eid,
+        "plant": "nominal" if seed is None else f"seed {seed}",
+        "seed": seed,
+        "params": {k: getattr(plant.params, k) for k in ("m", "m1", "l", "l1", "rho", "c")},
+        "lp_limit_s": plant.limit,
+        "horizon_s": plant.horizon,
+        "rows": rows,
+        "design_failures": failures,
+        "seconds": time.perf_counter() - t0,
+    }
+
+
+def score_segments(rows: Mapping[str, Mapping[str, Any]], tie: float = TIE) -> dict[str, Any]:
+    """Manual mode's scores (spec §10-11: the per-segment settle time in place of ``time_to_usable``):
+    :func:`score` of every segment's returns against its settle times, then the unit's: ``tau``,
+    ``tau_max`` the median over the segments, ``lp_rank`` the worst, ``lp_on_top`` and ``aligned``
+    all of them, the pairs against (each tagged with its segment) pooled; ``segments``: each
+    segment's :func:`score`. ``score_env`` is the same (the registered episode is the profile's)."""
+    n = min(len(r["segment_returns"]) for r in rows.values())
+    per = [
+        score(
+            {k: r["segment_returns"][j] for k, r in rows.items()},
+            {k: r["segment_settle"][j] for k, r in rows.items()},
+            tie=tie,
+        )
+        for j in range(n)
+    ]
+
+    def median(key: str) -> float | None:
+        vals = [p[key] for p in per if p[key] is not None]
+        return float(np.median(vals)) if vals else None
+
+    tagged = {k: [[*pair, f"segment {j}"] for j, p in enumerate(per) for pair in p[k]] for k in _PAIR_KEYS}
+    ranks = [p["lp_rank"] for p in per if p["lp_rank"] is not None]
+    top = [p["lp_on_top"] for p in per if p["lp_on_top"] is not None]
+    out = {
+        "tau": median("tau"),
+        "tau_max": median("tau_max"),
+        "lp_rank": max(ranks) if ranks else None,
+        "lp_on_top": all(top) if top else None,
+        **tagged,
+        **{f"n_{k}": len(v) for k, v in tagged.items()},
+        "aligned": all(p["aligned"] for p in per),
+        "segments": per,
+    }
+    return {"score": out, "score_env": out}
+
+
+_PAIR_KEYS = ("against", "never_above_usable", "adversary_above")
 
 
 def _unit(args: tuple) -> dict[str, Any]:
@@ -454,5 +549,6 @@ __all__ = [
     "run_alignment",
     "run_episode",
     "score",
+    "score_segments",
     "select_names",
 ]

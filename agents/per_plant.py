@@ -37,6 +37,7 @@ import numpy as np
 
 from crane_env import DEFAULT_PARAMS, CraneParams
 from crane_env.limit import episode_limit
+from crane_env.tasks import make_task
 
 from .baselines import ALL_BASELINES, PER_PLANT_BASELINES, design_kwargs, make_baseline, supports
 from .reporting import RATIO_KEYS, json_row, ratio_summary
@@ -108,7 +109,10 @@ class Plant:
 def plant_limit(p: CraneParams, target_speed: float | None = None, task=None, theta: float = 0.0) -> float:
     """The LP limit of ``task`` on the plant ``p`` [s] (spec §4, §8: the length of the shortest
     zero-residual plan, :func:`crane_env.limit.episode_limit`, cached; ``theta`` the move's
-    target angle [rad])."""
+    target angle [rad]); NaN for a task whose episode is a run of segments (manual mode: each
+    segment has its own, :func:`crane_env.limit.segment_limit`)."""
+    if make_task(task).rows.segment_end is not None:
+        return math.nan
     return episode_limit(p, task, target_speed, theta)
 
 

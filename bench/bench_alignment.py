@@ -67,9 +67,10 @@ def build_parser() -> argparse.ArgumentParser:
 
 def select_cases(args: argparse.Namespace) -> list:
     """The cases of ``--cases`` / ``--fast`` (``ValueError`` naming unknown ones)."""
+    version = args.version or al.default_version()
     if args.cases is None:
-        return al.all_cases(args.fast)
-    known = {c.name: c for c in al.all_cases()}
+        return al.all_cases(args.fast, version)
+    known = {c.name: c for c in al.all_cases(version=version)}
     names = [n.strip() for n in args.cases.split(",") if n.strip()]
     unknown = [n for n in names if n not in known]
     if unknown or not names:

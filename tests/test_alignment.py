@@ -26,7 +26,12 @@ def start_plant():
 
 def test_cases_and_env_ids():
     names = [c.name for c in al.all_cases()]
-    assert names == ["start", "stop", "move_15", "move_30", "move_60", "move_90", "move_135", "move_180"]
+    moves = ["move_15", "move_30", "move_60", "move_90", "move_135", "move_180"]
+    assert names == ["start", "stop", *moves, "manual"]
+    assert [c.name for c in al.all_cases(version="v0")] == ["start", "stop", *moves]  # (manual: aligned only)
+    assert al.env_id("manual", "v1") == "SlewCraneManual-v0"
+    with pytest.raises(ValueError, match="aligned reward only"):
+        al.env_id("manual", "v0")
     assert [c.name for c in al.all_cases(fast=True)] == ["start", "move_90"]
     assert al.Case("move", 90.0).env_id("v1") == "SlewCraneMove-v1"
     assert al.Case("move", 90.0).env_kwargs == {"target_angle": 90.0}

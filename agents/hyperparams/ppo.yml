@@ -38,6 +38,13 @@ SlewCraneMove-v1:
   n_steps: 512
   gamma: 0.998
 
+# Manual mode (spec §10; aligned from its v0 on), from scratch as the -v1 envs: one policy for
+# every profile (drawn per episode); episodes of 40-75 s, each segment settled where it ends.
+SlewCraneManual-v0:
+  <<: *v1
+  n_timesteps: !!float 1e7
+  n_steps: 512
+
 # The -v0 envs (the first reward; deprecated): the configurations shipped with teachers.
 SlewCrane-v0: &slewcrane
   n_envs: 16
