@@ -140,10 +140,37 @@ def unit_table(unit: Mapping[str, Any]) -> str:
             f"| {r['peak_speed']:.3f} |"
         )
     s = unit["score"]
-    against = ", ".join(f"{a} > {b}" for a, b in s["against"]) or "none"
+    against = ", ".join(_pair(p) for p in s["against"]) or "none"
     return (
         "\n".join(lines)
         + f"\n\ntau {_f(s['tau'])}, LP rank {s['lp_rank']}, pairs against (higher > lower): {against}."
+    )
+
+
+def _pair(pair: Sequence[str]) -> str:
+    """``higher > lower`` (and the segment, for manual mode's)."""
+    return f"{pair[0]} > {pair[1]}" + (f" ({pair[2]})" if len(pair) > 2 else "")
+
+
+def segment_table(unit: Mapping[str, Any]) -> str:
+    """A manual-mode unit's controllers by return, best first: the return, each segment's return and
+    settle time (``never``: not settled); adversaries marked ``*``."""
+    rows = sorted(unit["rows"].items(), key=lambda kv: -kv[1]["ret"])
+    lines = [
+        "| rank | controller | return | segments' returns | segments' settle times [s] |",
+        "|---:|---|---:|---|---|",
+    ]
+    for k, (name, r) in enumerate(rows, 1):
+        label = f"**{name}**" if name == LP else f"{name}*" if name in ADVERSARY_NAMES else name
+        rets = ", ".join(f"{x:.2f}" for x in r["segment_returns"])
+        settle = ", ".join("never" if x == float("inf") else f"{x:.2f}" for x in r["segment_settle"])
+        lines.append(f"| {k} | {label} | {r['ret']:.2f} | {rets} | {settle} |")
+    s = unit["score"]
+    against = ", ".join(_pair(p) for p in s["against"]) or "none"
+    return (
+        "\n".join(lines)
+        + f"\n\ntau (median over the segments) {_f(s['tau'])}, LP rank (worst segment) {s['lp_rank']}, "
+        f"pairs against (higher > lower): {against}."
     )
 
 
@@ -175,7 +202,10 @@ def markdown(version: str, units: Sequence[Mapping[str, Any]], meta: Mapping[str
         "Each case on the nominal plant, controllers by return (adversaries \\*, the LP plan in bold):",
     ]
     for u in units:
-        if u["seed"] is None:
+        if u["seed"] is None and "segments" in u["score"]:  # (manual mode: each segment is ranked)
+            parts.append(f"### {u['case']} (nominal, every segment ranked, horizon {u['horizon_s']:g} s)")
+            parts.append(segment_table(u))
+        elif u["seed"] is None:
             parts.append(
                 f"### {u['case']} (nominal, LP limit {u['lp_limit_s']:.2f} s, horizon {u['horizon_s']:g} s)"
             )
