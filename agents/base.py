@@ -105,6 +105,19 @@ class Controller:
         """
         raise NotImplementedError
 
+    def command(
+        self, k: np.ndarray, obs: np.ndarray, x: np.ndarray, memory: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """The torque law of one control period given the observations too: :meth:`torque` by default;
+        a controller that reads a task's signal off the observation (manual mode's set-point, spec §10)
+        overrides this instead.
+
+        Args:
+            k, x, memory: as :meth:`torque`'s.
+            obs: the observations ``(n, obs_dim)`` (float64) ``x`` was read from.
+        """
+        return self.torque(k, x, memory)
+
     def rollout(self, params: CraneParams, horizon: float) -> Rollout | None:
         """A rollout that does not go through the torque-drive env (``None``: use the env loop)."""
         return None
@@ -150,11 +163,11 @@ class Controller:
         n = obs.shape[0]
         k = mem[:, 0].astype(np.int64)
         if ob is None:
-            M_cmd, memory = self.torque(k, self.state_of(obs), mem[:, 1:])
+            M_cmd, memory = self.command(k, obs, self.state_of(obs), mem[:, 1:])
         else:
             split = mem.shape[1] - ob.n_memory
             x, post = ob.estimate(k, obs, mem[:, split:], self.state_of(obs))
-            M_cmd, memory = self.torque(k, x, mem[:, 1:split])
+            M_cmd, memory = self.command(k, obs, x, mem[:, 1:split])
         action = np.clip(np.asarray(M_cmd, dtype=np.float64) / self.params.M_max, -1.0, 1.0)
         action = action.astype(np.float32).reshape(n, 1)
         parts = [mem[:, 0] + 1.0, np.asarray(memory, dtype=np.float64).reshape(n, -1)]

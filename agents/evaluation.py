@@ -139,9 +139,10 @@ def evaluate_controller(
                 start = np.zeros((1,), dtype=bool)
                 done = terminated or truncated
             rollout = base.rollout()
+        task = base.task.for_episode(base._ep.courses[0])  # (manual mode's: the episode's profile)
     finally:
         env.close()
-    m = mt.yardsticks(rollout, plant, target, task=base.task, theta=base.target_angle)
+    m = mt.yardsticks(rollout, plant, target, task=task, theta=base.target_angle)
     # the env's optimality gap (spec §11), JSON-ready as the yardsticks (never usable: None)
     m.update({k: float(info[k]) if math.isfinite(info[k]) else None for k in OWN_GAP_KEYS if k in info})
     return rollout, m

@@ -378,24 +378,34 @@ def test_bad_designs_raise_value_errors():
         LQRController(target_speed=0.0)
     with pytest.raises(ValueError, match="params"):
         Controller(params={"m": 1.0})
-    assert set(BASELINES) == {"direct", "ramp", "zv", "zvd", "ei", "lqr", "optimal"}
+    assert set(BASELINES) == {"direct", "ramp", "zv", "zvd", "ei", "lqr", "optimal", "replan"}
 
 
 def test_the_controller_table_gives_every_list_of_baselines():
-    from agents.baselines import CONTROLLER_TABLE, EXTRA_BASELINES, PER_PLANT_BASELINES, teachers
+    from agents.baselines import (
+        CONTROLLER_SPECS,
+        CONTROLLER_TABLE,
+        EXTRA_BASELINES,
+        PER_PLANT_BASELINES,
+        teachers,
+    )
     from agents.baselines.direct import DirectMove, DirectStart, DirectStop
     from agents.cli.evaluate import CONTROLLERS
 
     names = [s.name for s in CONTROLLER_TABLE]
     assert list(BASELINES) + list(EXTRA_BASELINES) == names
-    assert CONTROLLERS == tuple(BASELINES) == ("direct", "ramp", "zv", "zvd", "ei", "lqr", "optimal")
+    assert CONTROLLERS == tuple(BASELINES)
+    assert CONTROLLERS == ("direct", "ramp", "zv", "zvd", "ei", "lqr", "optimal", "replan")
     assert PER_PLANT_BASELINES == tuple(names)
     assert teachers() == tuple(n for n in names if n != "direct")
-    assert teachers(feedback=True) == ("zv", "zvd", "ei", "lqr", "tracking", "robust", "adaptive")
+    assert teachers(feedback=True) == ("zv", "zvd", "ei", "lqr", "replan", "tracking", "robust", "adaptive")
     for spec in CONTROLLER_TABLE:  # the table's tasks are those the controller's classes take
         classes = (DirectStart, DirectStop, DirectMove) if spec.name == "direct" else (spec.controller_class,)
+        classes += () if spec.manual_class is None else (spec.manual_class,)  # (manual mode's, spec §10)
         declared = {t for cls in classes for t in (cls.tasks or ("start", "stop", "move"))}
         assert set(spec.tasks) == declared, spec.name
+    manual = [n for n in names if "manual" in CONTROLLER_SPECS[n].tasks]
+    assert manual == ["direct", "zv", "zvd", "lqr", "replan"]  # spec §10's baselines
 
 
 def test_lqr_tuning_search_returns_a_usable_design():

@@ -16,7 +16,14 @@ tracking    the task's LP plan (under swing/load limits) with LQR feedback aroun
 robust      ``tracking`` with a plan that stands the unmeasured stiffness (+-20 %), :class:`RobustTracking`
 adaptive    identifies the plant while it moves, re-plans and tracks (start, stop; spec §9),
             :class:`AdaptiveTracking`
+replan      manual mode only: at each change of the operator's set-point the LP from the current
+            state to the new steady state, tracked with LQR feedback, :class:`Replan`
 ==========  ==========================================================================
+
+Manual mode (spec §10, :mod:`~agents.baselines.manual`) has its own designs of ``direct`` (the
+set-point ramped at full torque through the motor-speed PI, :class:`SetPointSpeed`), ``zv``/``zvd``
+(the same, input-shaped), ``lqr`` (the LQR around steady slewing at the set-point,
+:class:`SetPointLQR`) and ``replan``: ``make_baseline(name, task="manual")`` builds them.
 
 Each is built for *design* parameters (nominal by default) and a task (``task=``, the start-up by
 default; ``theta=`` the move's target angle [rad]) and may be evaluated on another plant. A
@@ -39,6 +46,7 @@ from ..base import Controller, ScheduleController
 from .adaptive import AdaptiveTracking, fit_plant
 from .direct import DirectMove, DirectStart, DirectStop, make_direct
 from .lqr import LQRController, lqr_gain, tune_lqr
+from .manual import RampedSetPoint, Replan, SetPointLQR, SetPointSpeed
 from .observer import KalmanObserver, ProcessNoise
 from .optimal import LPPlan, OptimalPlan, lp_limit, lp_plan, lp_steps
 from .ramp import Ramp, RampStart, s_curve_commands, tune_ramp
@@ -79,8 +87,12 @@ __all__ = [
     "ProcessNoise",
     "Ramp",
     "RampStart",
+    "RampedSetPoint",
+    "Replan",
     "RobustTracking",
     "ScheduleController",
+    "SetPointLQR",
+    "SetPointSpeed",
     "ShapedSpeedController",
     "TrackingPlan",
     "convolve",

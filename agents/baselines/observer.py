@@ -177,14 +177,16 @@ def measurement_noise(
 def measured_entries(task: Task, rates: bool = False) -> tuple[np.ndarray, np.ndarray]:
     """The observation entries the filter measures and their output rows
     (:func:`crane_env.core.layout.outputs`): the speeds, torques and rope angles (0-5), the rope
-    rates (6-7) with ``rates``, then the task's linear extra entries (the move's remaining arc length)."""
+    rates (6-7) with ``rates``, then the task's linear extra entries that read the plant (the move's
+    remaining arc length; not a signal's: manual mode's set-point, spec §10)."""
     last = O_NUD if rates else O_NU
     obs = list(range(O_SPEED, last + 1))
     rows = list(obs)  # (observation entries 0-7 are output rows 0-7)
     for i, entry in enumerate(task.extra_obs):
-        if not entry.zoom:
+        row = i if entry.row is None else entry.row
+        if not entry.zoom and row < task.n_extra:  # (rows from n_extra on are the signals')
             obs.append(OBS_DIM + i)
-            rows.append(N_OUT + i)
+            rows.append(N_OUT + row)
     return np.array(obs, dtype=np.intp), np.array(rows, dtype=np.intp)
 
 

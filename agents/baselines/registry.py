@@ -10,7 +10,10 @@ Every list of baselines elsewhere is derived from :data:`CONTROLLER_TABLE`, in i
                              (``teaches``) and the kick-start's DAgger teachers (``feedback`` too)
 ===========================  ====================================================================
 
-A new controller is one row here (and its class); nothing else lists it by hand.
+A new controller is one row here (and its class); nothing else lists it by hand. A row whose
+manual-mode design (spec §10, :mod:`~agents.baselines.manual`) is another class than its cycles' names
+that class's factory in ``manual``; :meth:`ControllerSpec.build` (what :func:`make_baseline` calls)
+picks the factory of the task.
 """
 
 from __future__ import annotations
@@ -25,6 +28,7 @@ from ..base import Controller
 from .adaptive import AdaptiveTracking
 from .direct import make_direct
 from .lqr import LQRController
+from .manual import Replan, SetPointLQR, SetPointSpeed
 from .optimal import OptimalPlan
 from .ramp import Ramp
 from .shapers import ShapedSpeedController
@@ -37,6 +41,10 @@ REPORTS = ("default", "per_plant", "extra")
 ALL_TASKS = tuple(TASKS)
 #: The automatic cycles (spec §4, §8): a controller's tasks by default (manual mode's controllers say so).
 CYCLE_TASKS = ("start", "stop", "move")
+#: Manual mode (spec §10).
+MANUAL = "manual"
+#: The cycles and manual mode: the tasks of a row with a ``manual`` design.
+WITH_MANUAL = (*CYCLE_TASKS, MANUAL)
 
 
 @dataclass(frozen=True)
@@ -54,6 +62,8 @@ class ControllerSpec:
             its commands drive the env's torque (not ``direct``'s induction-motor start).
         feedback: whether it is a state feedback (a label for any visited state): a kick-start's
             DAgger teacher (:mod:`agents.kickstart`) if it also ``teaches``.
+        manual: the factory of its manual-mode design (spec §10) when that is another class than
+            ``factory``'s (``None``: none, or ``factory`` builds it); ``tasks`` then names ``"manual"``.
     """
 
     name: str
@@ -62,6 +72,7 @@ class ControllerSpec:
     report: str = "default"
     teaches: bool = True
     feedback: bool = True
+    manual: Callable[..., Controller] | None = None
 
     def __post_init__(self) -> None:
         if self.report not in REPORTS:
@@ -69,6 +80,19 @@ class ControllerSpec:
         unknown = sorted(set(self.tasks) - set(ALL_TASKS))
         if unknown:
             raise ValueError(f"{self.name}: unknown tasks {unknown}")
+        if self.manual is not None and MANUAL not in self.tasks:
+            raise ValueError(f"{self.name}: a manual design without {MANUAL!r} among its tasks")
+
+    def build(self, params: CraneParams | None = None, **kwargs) -> Controller:
+        """The controller of the task in ``kwargs`` (the start-up's by default), designed for ``params``:
+        ``manual``'s for manual mode where the row has one, else ``factory``'s."""
+        manual = self.manual is not None and make_task(kwargs.get("task")).name == MANUAL
+        return (self.manual if manual else self.factory)(params, **kwargs)
+
+    @property
+    def manual_class(self) -> type | None:
+        """The class ``manual`` builds (``None``: no separate manual-mode design)."""
+        return None if self.manual is None else getattr(self.manual, "controller_class", self.manual)
 
     @property
     def controller_class(self) -> type:
@@ -76,23 +100,31 @@ class ControllerSpec:
         return getattr(self.factory, "controller_class", self.factory)
 
 
-def _shaped(kind: str) -> Callable[..., Controller]:
+def _shaped(kind: str, cls: type = ShapedSpeedController) -> Callable[..., Controller]:
     def make(params: CraneParams | None = None, **kwargs) -> Controller:
-        return ShapedSpeedController(kind, params, **kwargs)
+        return cls(kind, params, **kwargs)
 
-    make.controller_class = ShapedSpeedController  # type: ignore[attr-defined]
+    make.controller_class = cls  # type: ignore[attr-defined]
     return make
 
 
 #: Every classical controller, in reporting order.
 CONTROLLER_TABLE: tuple[ControllerSpec, ...] = (
-    ControllerSpec("direct", make_direct, teaches=False, feedback=False),
+    ControllerSpec(
+        "direct",
+        make_direct,
+        WITH_MANUAL,
+        teaches=False,
+        feedback=False,
+        manual=_shaped("direct", SetPointSpeed),
+    ),
     ControllerSpec("ramp", Ramp, feedback=False),
-    ControllerSpec("zv", _shaped("zv")),
-    ControllerSpec("zvd", _shaped("zvd")),
+    ControllerSpec("zv", _shaped("zv"), WITH_MANUAL, manual=_shaped("zv", SetPointSpeed)),
+    ControllerSpec("zvd", _shaped("zvd"), WITH_MANUAL, manual=_shaped("zvd", SetPointSpeed)),
     ControllerSpec("ei", _shaped("ei")),
-    ControllerSpec("lqr", LQRController),
+    ControllerSpec("lqr", LQRController, WITH_MANUAL, manual=SetPointLQR),
     ControllerSpec("optimal", OptimalPlan, feedback=False),
+    ControllerSpec("replan", Replan, (MANUAL,)),
     ControllerSpec("tracking", TrackingPlan, report="per_plant"),
     ControllerSpec("robust", RobustTracking, report="per_plant"),
     ControllerSpec("adaptive", AdaptiveTracking, tasks=("start", "stop"), report="per_plant"),
@@ -100,13 +132,14 @@ CONTROLLER_TABLE: tuple[ControllerSpec, ...] = (
 #: The table by name.
 CONTROLLER_SPECS: dict[str, ControllerSpec] = {s.name: s for s in CONTROLLER_TABLE}
 
-#: Baseline names in reporting order, with their factories ``(design params, **kwargs) -> controller``.
+#: Baseline names in reporting order, with their factories ``(design params, **kwargs) -> controller``
+#: (:meth:`ControllerSpec.build`: the task's design).
 BASELINES: dict[str, Callable[..., Controller]] = {
-    s.name: s.factory for s in CONTROLLER_TABLE if s.report == "default"
+    s.name: s.build for s in CONTROLLER_TABLE if s.report == "default"
 }
 #: Baselines that are built on request (``make_baseline``) but not part of the default reports.
 EXTRA_BASELINES: dict[str, Callable[..., Controller]] = {
-    s.name: s.factory for s in CONTROLLER_TABLE if s.report != "default"
+    s.name: s.build for s in CONTROLLER_TABLE if s.report != "default"
 }
 #: Every baseline ``make_baseline`` builds: the default ones, then the extra ones.
 ALL_BASELINES: dict[str, Callable[..., Controller]] = {**BASELINES, **EXTRA_BASELINES}
@@ -132,11 +165,14 @@ def make_baseline(name: str, params: CraneParams | None = None, **kwargs) -> Con
         **kwargs: the controller's (``task``, ``theta``, ``sensors``, ...).
 
     Raises:
-        ValueError: for an unknown name.
+        ValueError: for an unknown name, or a task the controller has no design for.
     """
     if name not in ALL_BASELINES:
         raise ValueError(f"unknown controller {name!r}; choose from {', '.join(ALL_BASELINES)}")
-    return ALL_BASELINES[name](params, **kwargs)
+    spec, task = CONTROLLER_SPECS[name], make_task(kwargs.get("task")).name
+    if task not in spec.tasks:  # (before a design that would fail on the task less clearly)
+        raise ValueError(f"controller {name!r} supports the tasks {', '.join(spec.tasks)}, not {task!r}")
+    return spec.build(params, **kwargs)
 
 
 def design_kwargs(name: str, measured: bool) -> dict:

@@ -210,6 +210,32 @@ def pendulum_modes(p: CraneParams, kp: float, ki: float, dt: float) -> list[tupl
     return [(float(wn[i]), float(max(zeta[i], 0.0))) for i in pick]
 
 
+def pi_law(
+    p: CraneParams,
+    J_tot: float,
+    kp: float,
+    ki: float,
+    dt: float,
+    w_ref: np.ndarray,
+    a_ref: np.ndarray,
+    alpha_d: np.ndarray,
+    integ: np.ndarray,
+) -> tuple[np.ndarray, np.ndarray]:
+    """The motor-speed PI with feedforward (:class:`ShapedSpeedController`'s, and manual mode's,
+    :mod:`~agents.baselines.manual`): ``M_cmd = M0 + J_tot a_ref + kp (w_ref - alpha') + ki I``, clipped to
+    ``M_max``, with anti-windup by conditional integration (``I`` integrates the speed error unless the
+    command is saturated and the error pushes it further).
+
+    Returns:
+        ``M_cmd`` ``(n,)`` [N m] and the new integral ``I`` ``(n,)``.
+    """
+    e = w_ref - alpha_d  # motor-speed error
+    u = p.M0 + J_tot * a_ref + kp * e + ki * integ
+    u_sat = np.clip(u, -p.M_max, p.M_max)
+    grow = (u == u_sat) | (np.sign(e) != np.sign(u - u_sat))
+    return u_sat, integ + np.where(grow, dt * e, 0.0)
+
+
 class ShapedSpeedController(Controller):
     """Input-shaped speed reference followed by a motor-speed PI with feedforward (``zv``/``zvd``/``ei``).
 
@@ -304,16 +330,9 @@ class ShapedSpeedController(Controller):
         return np.where(inside, self.w_ref[kk], self.final_ref), np.where(inside, self.a_ref[kk], 0.0)
 
     def torque(self, k, x, memory):
-        p = self.params
         w, a = self.reference(k)
-        e = w - x[:, 4]  # motor-speed error
-        integ = memory[:, 0]
-        u = p.M0 + self.J_tot * a + self.kp * e + self.ki * integ
-        u_sat = np.clip(u, -p.M_max, p.M_max)
-        # anti-windup (conditional integration): integrate unless saturated and the error pushes further
-        grow = (u == u_sat) | (np.sign(e) != np.sign(u - u_sat))
-        integ = integ + np.where(grow, self.dt * e, 0.0)
-        return u_sat, integ[:, None]
+        u, integ = pi_law(self.params, self.J_tot, self.kp, self.ki, self.dt, w, a, x[:, 4], memory[:, 0])
+        return u, integ[:, None]
 
     def describe(self):
         return {

@@ -12,6 +12,7 @@ Examples::
     python evaluate.py --env SlewCraneMove-v0 --target-angle 30 90 180   # the move, one report per angle
     python evaluate.py --env SlewCraneRandom-v0 --episodes 100 --seed 1000000 --sensors realistic
                                                         # per-plant report: 100 held-out plants (spec §9)
+    python evaluate.py --env SlewCraneManual-v0 --episodes 20 --seed 0   # manual mode: 20 profiles (spec §10)
 """
 
 from __future__ import annotations
@@ -76,7 +77,8 @@ def build_parser() -> argparse.ArgumentParser:
         default=None,
         choices=env_ids(),
         help="SlewCrane-v0 (start-up), SlewCraneStop-v0, SlewCraneMove-v0, "
-        "or their ...Random-v0 / ...Informed-v0 versions (plant drawn per episode: the per-plant report); "
+        "or their ...Random-v0 / ...Informed-v0 versions (plant drawn per episode: the per-plant report), "
+        "SlewCraneManual-v0 (manual mode: --episodes operator profiles, segments.csv); "
         f"default: the env on --model's card, else {DEFAULT_ENV}",
     )
     ap.add_argument(
@@ -99,7 +101,8 @@ def build_parser() -> argparse.ArgumentParser:
         type=positive_int,
         default=1,
         help="a random or informed env: the number of held-out plants "
-        "of the per-plant report (reset seeds --seed, --seed+1, ...); a nominal env: one episode is run",
+        "of the per-plant report (reset seeds --seed, --seed+1, ...); manual mode: the number of operator "
+        "profiles (drawn at those reset seeds); another nominal env: one episode is run",
     )
     ap.add_argument(
         "--seed",
@@ -332,6 +335,8 @@ def _evaluate(args) -> int:
     t0 = time.perf_counter()
     model = model_and_env(args)
     task = env_task(args.env)
+    if task.name == "manual":
+        return _manual(args, task, t0, model)
     if is_per_plant(args.env):
         return _per_plant(args, task, t0, model)
     names = parse_controllers(args.controllers, task, CONTROLLERS, ALL_BASELINES)
@@ -457,6 +462,57 @@ def parse_controllers(text: str | None, task, default, allowed) -> list[str]:
     if unsupported:
         raise ValueError(f"--controllers: {', '.join(unsupported)} have no design for the {task.name} task")
     return names
+
+
+def _manual(args, task, t0: float, model: Path | None) -> int:
+    """Manual mode's report (spec §10, :mod:`agents.manual_report`): ``--episodes`` operator profiles."""
+    from agents.manual_report import format_manual_table, run_manual_evaluation
+    from agents.per_plant import is_per_plant, sensor_kwargs
+    from crane_env import DEFAULT_PARAMS
+
+    if is_per_plant(args.env):
+        raise ValueError(f"{args.env}: manual mode has no per-plant report yet; use SlewCraneManual-v0")
+    given = (("--sweep", args.sweep), ("--sweep-factors", args.sweep_factors), ("--horizon", args.horizon))
+    given += (("--target-angle", args.target_angle),)
+    unused = [flag for flag, value in given if value not in (None, False)]
+    if unused:
+        raise ValueError(
+            f"{', '.join(unused)} not for manual mode ({args.env}: each episode lasts its profile)"
+        )
+    names = parse_controllers(args.controllers, task, CONTROLLERS, ALL_BASELINES)
+    video, plant = video_settings(args), make_plant(args.param)
+    design = plant if args.redesign else DEFAULT_PARAMS
+    if model is None and not args.no_model:
+        print(f"note: no shipped model agents/models/ppo_{args.env}.zip; evaluating the baselines only")
+    kw = {"target_speed": plant.omega_star, "task": task, "sensors": args.sensors}
+    controllers = make_baselines(design, names, **kw)
+    if model is not None:
+        controllers["policy"] = load_checked_policy(args, model)
+    note = (
+        f"Plant: {'nominal' if plant == DEFAULT_PARAMS else ', '.join(args.param)}; baselines designed for "
+        f"the {'overridden' if args.redesign else 'nominal'} plant; sensors: {args.sensors}."
+    )
+    env_kwargs = sensor_kwargs(args.sensors)
+    summary, _ = run_manual_evaluation(
+        controllers, plant, args.out, env_id=args.env, episodes=args.episodes, seed=args.seed,
+        plots=not args.no_plots, note=note, progress=lambda s: print(s, file=sys.stderr), **env_kwargs,
+    )  # fmt: skip
+    print(format_manual_table(summary))
+    if args.video:
+        from agents.manual_report import episode_profiles
+        from agents.video import video_rollouts, write_videos
+
+        ref = {} if "direct" in controllers else make_baselines(design, ["direct"], **kw)
+        options = {"profile": episode_profiles(1, args.seed, plant, args.env)[0].pairs()}
+        rollouts = video_rollouts(
+            {**controllers, **ref}, plant, task.episode_seconds, env_id=args.env, options=options,
+            seed=args.seed, **env_kwargs,
+        )  # fmt: skip
+        paths = write_videos(rollouts, plant, args.out, **video)
+        print(f"wrote {', '.join(p.name for p in paths)} to {args.out}")
+    wrote = "metrics.json, metrics.md, segments.csv" + ("" if args.no_plots else " and plots")
+    print(f"\nwrote {wrote} to {args.out} in {time.perf_counter() - t0:.1f} s")
+    return 0
 
 
 def _per_plant(args, task, t0: float, model: Path | None) -> int:
