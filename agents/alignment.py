@@ -46,8 +46,10 @@ from .per_plant import Plant, design_baseline, draw_plants, plant_limit
 MOVE_ANGLES = (15.0, 30.0, 60.0, 90.0, 135.0, 180.0)
 #: The controllers counted as adversaries (spec §11): ``direct`` and :mod:`agents.adversaries`'.
 ADVERSARY_NAMES = ("direct", "full_torque", "pump", "optimal_overspeed")
-#: The LP plan's row (the physical limit, spec §4 / §8).
+#: The LP plan's row (the physical limit, spec §4 / §8); manual mode's: each segment's LP replanned at
+#: its change and tracked (:data:`LP_MANUAL`, spec §10's ``replan``).
 LP = "optimal"
+LP_MANUAL = "replan"
 #: Speed above which a move is scored as never usable, in units of ``omega*`` (spec §11).
 OVERSPEED_BAR = 1.0 + metrics.SPEED_TOL
 #: Two ``time_to_usable`` closer than this [s] are a tie when violations are counted: one control
@@ -274,7 +276,7 @@ def _segments(env: Any, rewards: Sequence[float]) -> tuple[list[float], list[flo
     unwrapped env; :class:`Episode`'s fields): segment ``i`` is settled at the step into its end's
     sample, so its steps are ``k = start_i + 1 .. end_i``; an episode cut short charges the rest of
     its horizon in its last step, which stands for the segment it ended in and every later one."""
-    profile = env._ep.courses[0]
+    profile = env.course
     task = env.task.for_episode(profile)
     table = task.segments(env.rollout(), env.params, env.target_speed, env.target_angle)
     r = np.asarray(rewards, dtype=np.float64)
@@ -439,6 +441,7 @@ def score_segments(rows: Mapping[str, Mapping[str, Any]], tie: float = TIE) -> d
         score(
             {k: r["segment_returns"][j] for k, r in rows.items()},
             {k: r["segment_settle"][j] for k, r in rows.items()},
+            lp=LP_MANUAL,
             tie=tie,
         )
         for j in range(n)
@@ -529,6 +532,7 @@ __all__ = [
     "ADVERSARY_NAMES",
     "DEFAULT_SEED",
     "LP",
+    "LP_MANUAL",
     "MOVE_ANGLES",
     "OVERSPEED_BAR",
     "TIE",

@@ -13,7 +13,7 @@ from typing import Any
 
 import numpy as np
 
-from .alignment import ADVERSARY_NAMES, LP, TIE
+from .alignment import ADVERSARY_NAMES, LP, LP_MANUAL, TIE
 from .reporting import json_row
 
 #: The markers around a version's section of ``docs/alignment.md`` (``{v}``: the version).
@@ -161,7 +161,7 @@ def segment_table(unit: Mapping[str, Any]) -> str:
         "|---:|---|---:|---|---|",
     ]
     for k, (name, r) in enumerate(rows, 1):
-        label = f"**{name}**" if name == LP else f"{name}*" if name in ADVERSARY_NAMES else name
+        label = f"**{name}**" if name == LP_MANUAL else f"{name}*" if name in ADVERSARY_NAMES else name
         rets = ", ".join(f"{x:.2f}" for x in r["segment_returns"])
         settle = ", ".join("never" if x == float("inf") else f"{x:.2f}" for x in r["segment_settle"])
         lines.append(f"| {k} | {label} | {r['ret']:.2f} | {rets} | {settle} |")

@@ -139,7 +139,7 @@ def evaluate_controller(
                 start = np.zeros((1,), dtype=bool)
                 done = terminated or truncated
             rollout = base.rollout()
-        task = base.task.for_episode(base._ep.courses[0])  # (manual mode's: the episode's profile)
+        task = base.task.for_episode(base.course)  # (manual mode's: the episode's profile)
     finally:
         env.close()
     m = mt.yardsticks(rollout, plant, target, task=task, theta=base.target_angle)

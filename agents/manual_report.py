@@ -89,7 +89,7 @@ def episode_profiles(
         out = []
         for e in range(episodes):
             env.reset(seed=seed + e)
-            out.append(env.unwrapped._ep.courses[0])
+            out.append(env.unwrapped.course)
         return out
     finally:
         env.close()

@@ -504,6 +504,12 @@ class SlewCraneEnv(gym.Env[np.ndarray, np.ndarray]):
         return self.task.to_absolute(self._z[:_N].copy(), self.target_angle)
 
     @property
+    def course(self) -> Any:
+        """The current episode's signals' course (manual mode: its
+        :class:`~crane_env.tasks.manual.Profile`), ``None`` for a task without signals."""
+        return self._ep.courses[0]
+
+    @property
     def frame_state(self) -> np.ndarray:
         """The current plant state in the task frame (the move's angles from its target; a copy)."""
         return self._z[:_N].copy()

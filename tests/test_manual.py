@@ -58,11 +58,11 @@ def test_profiles_are_reproducible_from_the_seed_whole_and_never_repeat_a_level(
         assert 40.0 - 0.125 <= a.seconds <= 75.0 + 0.125
     env = gym.make("SlewCraneManual-v0")
     env.reset(seed=7)
-    first = env.unwrapped._ep.courses[0]
+    first = env.unwrapped.course
     env.reset(seed=7)
-    assert env.unwrapped._ep.courses[0] == first
+    assert env.unwrapped.course == first
     env.reset(seed=8)
-    assert env.unwrapped._ep.courses[0] != first
+    assert env.unwrapped.course != first
 
 
 def test_a_given_profile_is_followed_and_ends_the_episode():
@@ -80,7 +80,7 @@ def test_a_given_profile_is_followed_and_ends_the_episode():
     assert seen[:119] == [0.5] * 119 and seen[119:219] == [1.0] * 100  # from step 120 (6 s) on: 1.0
     fixed = gym.make("SlewCraneManual-v0", profile=[(5.0, 0.25), (5.0, 0.0)])
     fixed.reset(seed=1)
-    assert fixed.unwrapped._ep.courses[0].pairs() == [(5.0, 0.25), (5.0, 0.0)]
+    assert fixed.unwrapped.course.pairs() == [(5.0, 0.25), (5.0, 0.0)]
 
 
 @pytest.mark.parametrize(
@@ -129,7 +129,7 @@ def test_the_limit_played_per_segment_returns_minus_its_settle_times_and_every_s
     env = gym.make("SlewCraneManual-v0")
     env.reset(seed=0, options={"profile": NOMINAL_PROFILE})
     u = env.unwrapped
-    profile = u._ep.courses[0]
+    profile = u.course
     total, info, terminated = run(env, lp_commands(profile))
     assert not terminated
     segments = u.task.for_episode(profile).segments(u.rollout(), P, P.omega_star, 0.0)
@@ -148,7 +148,7 @@ def test_the_limit_played_per_segment_returns_minus_its_settle_times_and_every_s
 def test_a_segment_never_settled_costs_more_than_any_settled_one():
     env = gym.make("SlewCraneManual-v0")
     env.reset(seed=0, options={"profile": NOMINAL_PROFILE})
-    profile = env.unwrapped._ep.courses[0]
+    profile = env.unwrapped.course
     good, _, _ = run(env, lp_commands(profile))
     hold_first = [HOLD] * profile.steps[0] + lp_commands(profile)[
         profile.steps[0] :

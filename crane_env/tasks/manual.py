@@ -71,7 +71,7 @@ segment never settled) and ``residual_sway`` [m] (the largest ``|d_g|``, ``|d_p|
 last second). With ``limit`` (on by default for the nominal plant) the info adds ``limit_s`` (the sum of
 the segments' limits), ``ratio`` (``sum(settle_time) / limit_s``, inf if a segment never settled),
 ``settle_ratio_median`` and ``settle_ratio_p90`` (``settle_time / limit`` over the segments, a segment
-never settled counting as infinitely slow). ``env.unwrapped.profile`` is the episode's profile.
+never settled counting as infinitely slow). ``env.unwrapped.course`` is the episode's :class:`Profile`.
 
 ## Arguments
 
