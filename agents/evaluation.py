@@ -26,6 +26,7 @@ import numpy as np
 
 from crane_env import CONTROL_DT, DEFAULT_PARAMS, CraneParams, Rollout
 from crane_env import metrics as mt
+from crane_env.core.step import SEGMENT_GAP_KEYS
 
 #: The plant parameters of the robustness sweep and the default factors on their nominal values.
 SWEEP_PARAMS = ("m", "l", "l1", "rho")
@@ -41,7 +42,7 @@ PLOT_CHANNELS = (
 )
 DEFAULT_ENV_ID = "SlewCrane-v1"
 #: The last ``info``'s keys an env may state its optimality gap by (spec §11: the ``-v1`` ids).
-OWN_GAP_KEYS = ("limit_s", "ratio")
+OWN_GAP_KEYS = SEGMENT_GAP_KEYS  # (limit_s, ratio; manual mode's settle_ratio_median, _p90 too)
 
 
 def env_task(env_id: str):

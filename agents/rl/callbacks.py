@@ -140,6 +140,7 @@ def _callbacks():
             from agents.evaluation import evaluate_controller
 
             self.references = []
+            segments = self.task.rows.segment_end is not None  # (manual mode: the limits are per segment)
             for c in self.cases:
                 _, direct = evaluate_controller(
                     make_baseline("direct", c.plant, task=self.task, theta=c.theta),
@@ -148,7 +149,7 @@ def _callbacks():
                     env_id=self.env_id,
                     options=c.options,
                 )
-                limit = lp_limit(c.plant, task=self.task, theta=c.theta)[0]
+                limit = math.nan if segments else lp_limit(c.plant, task=self.task, theta=c.theta)[0]
                 self.references.append((direct, TARGET_OVER_LP * limit, limit))
 
         def _on_training_start(self) -> None:
@@ -192,7 +193,7 @@ def _callbacks():
                     seed=EVAL_NOISE_SEED + k,
                     **self.sensing,
                 )
-                t = m["time_to_usable"]
+                t = case_time(m, self.task)
                 reached.append(t is not None)
                 ttu.append(t if t is not None else self.horizon)
                 on_target.append(on_target_case(m, target, self.task, c.plant.omega_star))
@@ -306,9 +307,22 @@ def progress_line(done: int, total: int, steps: int, elapsed: float, summary: di
     return line
 
 
+def case_time(yardsticks: dict[str, Any], task) -> float | None:
+    """One evaluation case's headline time [s]: ``time_to_usable`` (``None``: never usable); manual
+    mode's (spec §10): the slowest segment's settle time (``None``: a segment never settled)."""
+    if task.rows.segment_end is not None:
+        return yardsticks["settle_time_max"]
+    return yardsticks["time_to_usable"]
+
+
 def on_target_case(yardsticks: dict[str, Any], target: float, task, omega: float) -> bool:
     """Whether one evaluation case is on target for the best-model selection: usable within
-    ``target`` seconds and, for a task with a speed limit, never faster than :data:`SPEED_BAR` times it."""
+    ``target`` seconds and, for a task with a speed limit, never faster than :data:`SPEED_BAR` times it;
+    manual mode's: every segment settled and the median ``settle_time / limit`` within
+    :data:`TARGET_OVER_LP`."""
+    if task.rows.segment_end is not None:
+        r = yardsticks.get("settle_ratio_median")
+        return yardsticks["settle_time_max"] is not None and r is not None and r <= TARGET_OVER_LP
     t = yardsticks["time_to_usable"]
     keeps = task.speed_limit is None or yardsticks["peak_speed"] <= SPEED_BAR * task.speed_limit * omega
     return t is not None and t <= target and keeps

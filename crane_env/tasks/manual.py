@@ -300,7 +300,11 @@ class ManualTask(Task):
         ObsEntry("set_point_error_zoom", 1.0, True, "tanh((beta' - w_op) / (0.02 w))", row=2),
     )
     rows: ClassVar[TaskRows] = TaskRows(position_lin=5, speed_band=2, segment_end=3, horizon=4)
-    reported_only: ClassVar[tuple[str, ...]] = ("time_to_usable", "energy")
+    reported_only: ClassVar[tuple[str, ...]] = (
+        "time_to_usable",
+        "energy",
+        "settled_fraction",
+    )  # (higher is better)
     report_units: ClassVar[dict[str, str]] = {
         "settled_fraction": "-",
         "settle_time_median": "s",
