@@ -473,13 +473,10 @@ class SlewCraneEnv(gym.Env[np.ndarray, np.ndarray]):
                 r += acct.settle(self._carry, k, terminated, k == self._horizon)
         info = step_info(f, self._M_max, self.target_speed, self._final_speed, k * self._dt, sway, not finite)
         if terminated or truncated:
-            task, rollout = self.task.for_episode(self._ep.courses[0]), self.rollout()
-            p, w, theta = self.params, self.target_speed, self.target_angle
-            ys = metrics.to_info(
-                metrics.yardsticks(rollout, p, w, task=task, theta=theta)
-            )  # numeric: NaN, not None
-            info["yardsticks"] = ys
+            rollout = self.rollout()
+            info["yardsticks"] = ys = metrics.to_info(self.yardsticks(rollout))  # numeric: NaN, not None
             if self.config.limit:  # the optimality gap (spec §11)
+                task, p, w, theta = self.task.for_episode(self.course), *self._episode
                 segments = task.segments(rollout, p, w, theta)
                 info.update(gap_info(ys["time_to_usable"], p, task, w, theta, self.config, segments))
         if self.render_mode == "human":
@@ -502,6 +499,10 @@ class SlewCraneEnv(gym.Env[np.ndarray, np.ndarray]):
         """The current plant state ``(alpha, beta, phi, psi, alpha', beta', phi', psi', M)`` (a copy;
         absolute angles)."""
         return self.task.to_absolute(self._z[:_N].copy(), self.target_angle)
+
+    @property
+    def _episode(self) -> tuple[CraneParams, float, float]:
+        return self.params, self.target_speed, self.target_angle
 
     @property
     def course(self) -> Any:
@@ -527,13 +528,12 @@ class SlewCraneEnv(gym.Env[np.ndarray, np.ndarray]):
         x = self._Y[:rows, a : a + _N].copy()
         return Rollout.from_states(t, self.task.to_absolute(x, self.target_angle), self.params)
 
-    def yardsticks(self) -> dict[str, float | None]:
-        """The task's yardsticks of the episode so far (:func:`crane_env.metrics.yardsticks`, spec §4
-        / §8)."""
-        task = self.task.for_episode(self._ep.courses[0])
-        return metrics.yardsticks(
-            self.rollout(), self.params, self.target_speed, task=task, theta=self.target_angle
-        )
+    def yardsticks(self, rollout: Rollout | None = None) -> dict[str, float | None]:
+        """The task's yardsticks of the episode so far (:func:`crane_env.metrics.yardsticks`, spec §4,
+        §8, §10; ``rollout``: :meth:`rollout`'s, if already made)."""
+        task = self.task.for_episode(self.course)
+        rollout = self.rollout() if rollout is None else rollout
+        return metrics.yardsticks(rollout, self.params, self.target_speed, task=task, theta=self.target_angle)
 
     # ------------------------------------------------------------------ rendering
     def render(self) -> np.ndarray | None:

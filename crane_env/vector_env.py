@@ -194,9 +194,7 @@ class SlewCraneVectorEnv(VectorEnv):
         self._accounts = Accounts.of(self.config, n)  # the aligned reward's part (spec §11), or None
         self._bind()
         self._steps = np.zeros(n)  # (float: the info's time is steps * dt)
-        self._max_steps = np.full(
-            n, float(self.max_episode_steps)
-        )  # (each episode's: the task's for its signals)
+        self._max_steps = np.full(n, float(self.max_episode_steps))  # (each episode's own)
         self._dt = np.array(self.config.dt)
         self._prev_done = np.zeros(n, dtype=bool)
         self._pending = False  # NEXT_STEP: some envs ended on the last step
