@@ -220,3 +220,19 @@ def test_the_vector_env_ends_each_episode_with_its_own_profile():
 def test_profile_value_accepts_its_own_pairs():
     p = profile_value(NOMINAL_PROFILE, 0.05)
     assert profile_value(p, 0.05) == p and p.n_steps == 1000
+
+
+def test_the_sb3_vec_env_and_rendering_run_manual_mode():
+    from crane_env.vector_env import SlewCraneSB3VecEnv
+
+    venv = SlewCraneSB3VecEnv(2, seed=0, task="manual")
+    assert venv.reset().shape == (2, 14)
+    lengths = [c.n_steps for c in venv.venv._ep.courses]
+    for k in range(1, 1600):
+        _, _, dones, _ = venv.step(np.full((2, 1), HOLD, np.float32))
+        if dones.any():
+            break
+    assert k == min(lengths) and dones[lengths.index(k)]
+    env = gym.make("SlewCraneManual-v0", render_mode="rgb_array")
+    env.reset(seed=0)
+    assert env.render().shape == (400, 600, 3)
