@@ -228,10 +228,10 @@ def test_the_sb3_vec_env_and_rendering_run_manual_mode():
     venv = SlewCraneSB3VecEnv(2, seed=0, task="manual")
     assert venv.reset().shape == (2, 14)
     lengths = [c.n_steps for c in venv.venv._ep.courses]
-    for k in range(1, 1600):
+    k, dones = 0, np.zeros(2, dtype=bool)
+    while not dones.any() and k < 1600:
         _, _, dones, _ = venv.step(np.full((2, 1), HOLD, np.float32))
-        if dones.any():
-            break
+        k += 1
     assert k == min(lengths) and dones[lengths.index(k)]
     env = gym.make("SlewCraneManual-v0", render_mode="rgb_array")
     env.reset(seed=0)
