@@ -220,3 +220,23 @@ def test_a_graded_charge_keeps_the_return_exact():
     assert R_hold <= -20.0
     with pytest.raises(ValueError, match="graded"):
         RewardConfig(graded=1)
+
+
+def test_a_scaled_potential_with_its_linear_oscillation_term_keeps_the_return_exact():
+    """A potential 50-100 times the default with ``potential_oscillation_lin`` (the learner's variant of
+    docs/experiments.md): it telescopes, so a usable episode still returns ``-time_to_usable`` and a
+    never-usable one less than every usable one; the swinging hold costs more than the still one."""
+    big = {
+        "potential": 100,
+        "potential_band": 50,
+        "potential_oscillation": 50,
+        "potential_oscillation_lin": 50,
+    }
+    for name in ("optimal", "lqr"):
+        R, info, _, _ = baseline("SlewCrane-v1", name, reward_config=big)
+        assert R == pytest.approx(-info["yardsticks"]["time_to_usable"], abs=1e-9)
+    R_hold, _, _, _ = episode("SlewCrane-v1", lambda k, o: HOLD, reward_config=big)
+    R_kick, _, _, _ = episode("SlewCrane-v1", [1.0] * 40, reward_config=big)  # 2 s of full torque: swinging
+    assert R_hold <= -20.0 and R_kick <= -20.0
+    with pytest.raises(ValueError, match="potential_oscillation_lin"):
+        RewardConfig(potential_oscillation_lin=-1.0)
