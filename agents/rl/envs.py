@@ -50,3 +50,23 @@ def make_vec_env(
     # "crane_env:<id>": gym.make imports crane_env (which registers the envs) in a subprocess worker too
     qualified = env_id if ":" in env_id else f"crane_env:{env_id}"
     return sb3_make_vec_env(qualified, n_envs=int(n_envs), seed=seed, vec_env_cls=cls, env_kwargs=env_kwargs)
+
+
+def horizon_terminal(venv):
+    """``venv`` with the episodes' horizon marked terminal for the learner (the ``horizon_terminal``
+    hyperparameter): SB3's on-policy algorithms add ``gamma V(terminal observation)`` to the last
+    reward of a truncated episode (``TimeLimit.truncated``); the aligned reward's settlement closes
+    the account at the horizon (its return is ``-time_to_usable``), so nothing comes after it."""
+    from stable_baselines3.common.vec_env import VecEnvWrapper
+
+    class HorizonIsTerminal(VecEnvWrapper):
+        def reset(self):
+            return self.venv.reset()
+
+        def step_wait(self):
+            obs, rewards, dones, infos = self.venv.step_wait()
+            for info in infos:
+                info["TimeLimit.truncated"] = False
+            return obs, rewards, dones, infos
+
+    return HorizonIsTerminal(venv)
