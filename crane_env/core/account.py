@@ -23,10 +23,7 @@ account, so that the undiscounted return *is* the yardstick:
   the oscillation amplitude over a 5 cm payload swing
   (:func:`~crane_env.core.layout.oscillation_coordinates`), ``L(z) = log(1 + max(z - 1, 0)) / log(50)``
   (0 inside the band), ``tau_b = potential_band`` and ``tau_o = potential_oscillation`` [s] (0.5);
-  ``potential`` (1) scales ``T_r``. An optional linear oscillation term (``potential_oscillation_lin``
-  ``= tau_ol`` [s per 1 m payload swing], 0 by default) adds ``- tau_ol min(max(z_o - 1, 0) / 20, 5)``
-  (``OSC_LIN_SCALE`` = 20: a 1 m swing; capped at a 5 m swing, about the sway limit): ``L`` gives
-  little gradient for damping a large swing.
+  ``potential`` (1) scales ``T_r``.
 * **the end** (``settle``): an episode cut short (the sway limit, an overspeed trip, a non-finite
   state) is charged as if it stayed outside the band to the horizon and were never usable, its
   potential dropped to its lowest; at the horizon a usable episode is charged the time it spent
@@ -57,7 +54,7 @@ import numpy as np
 from ..metrics import SPEED_TOL, TAIL
 from ..params import CraneParams
 from ..tasks import Task
-from .layout import N_OSC, N_OUT, O_OSC, O_VCM, OSC_LIN_SCALE
+from .layout import N_OSC, N_OUT, O_OSC, O_VCM
 from .ops import ROWS, SCALAR
 from .reward import RewardConfig
 from .step import band_function, band_rows
@@ -67,8 +64,6 @@ from .step import band_function, band_rows
 _CAP = 2.0
 #: ``L``'s normaliser: ``log(1 + 49)``, 1 for the start-up's speed error at standstill (50 band units).
 _LOG_NORM = math.log(50.0)
-#: The cap of the optional linear oscillation term, in 1 m payload swings (about the sway limit).
-_CAP_LIN = 5.0
 
 
 class Account:
@@ -86,7 +81,6 @@ class Account:
         self.task = task
         self.charge = cfg.w_outside * dt
         self.progress, self.t_band, self.t_osc = cfg.potential, cfg.potential_band, cfg.potential_oscillation
-        self.t_osc_lin = cfg.potential_oscillation_lin
         self.gamma = cfg.gamma
         self.settles = cfg.settle
         self.graded = cfg.graded
@@ -109,9 +103,7 @@ class Account:
     @staticmethod
     def shaped(cfg: RewardConfig) -> bool:
         """Whether ``cfg`` has a potential."""
-        return bool(
-            cfg.potential or cfg.potential_band or cfg.potential_oscillation or cfg.potential_oscillation_lin
-        )
+        return bool(cfg.potential or cfg.potential_band or cfg.potential_oscillation)
 
     @staticmethod
     def rows_read(cfg: RewardConfig, task: Task) -> tuple[int, ...]:
@@ -136,7 +128,7 @@ class Account:
 
     def lowest(self, t_r: Any) -> Any:
         """The lowest potential of an episode of progress scale ``t_r``."""
-        return -_CAP * (t_r + self.t_band + self.t_osc) - _CAP_LIN * self.t_osc_lin
+        return -_CAP * (t_r + self.t_band + self.t_osc)
 
     def potential(self, y: Any, t_r: Any) -> Any:
         """``Phi(y)`` (module docstring) of an episode of progress scale ``t_r``."""
@@ -147,13 +139,7 @@ class Account:
         log = xp.minimum(xp.log1p(xp.maximum(z - 1.0, 0.0)) * (1.0 / _LOG_NORM), _CAP)
         z_o = xp.norm(y[O_OSC : O_OSC + N_OSC])
         osc = xp.minimum(xp.log1p(xp.maximum(z_o - 1.0, 0.0)) * (1.0 / _LOG_NORM), _CAP)
-        phi = lin * t_r + log * self.t_band + osc * self.t_osc
-        if self.t_osc_lin:
-            phi = (
-                phi
-                + xp.minimum(xp.maximum(z_o - 1.0, 0.0) * (1.0 / OSC_LIN_SCALE), _CAP_LIN) * self.t_osc_lin
-            )
-        return phi * -1.0
+        return (lin * t_r + log * self.t_band + osc * self.t_osc) * -1.0
 
     def outside(self, level: Any) -> Any:
         """The charge, in steps, of a step that starts at the band level ``level`` (the largest error in

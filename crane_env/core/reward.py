@@ -62,9 +62,6 @@ class RewardConfig:
             rigid crane's shortest time for the task (:mod:`crane_env.core.account`; 0: none).
         potential_band: the potential's band term [s] (the last of the progress, in band units).
         potential_oscillation: the potential's oscillation term [s].
-        potential_oscillation_lin: the potential's linear oscillation term [s per 1 m payload swing]:
-            ``min(max(z_o - 1, 0) / OSC_LIN_SCALE, 5)`` (0 by default; a gradient where ``L`` of a
-            large swing flattens out).
         gamma: the shaping's discount (1: the return is exactly ``-time_to_usable``; the learner's
             own ``gamma``: the shaping is exactly policy-invariant), in ``(0, 1]``.
         graded: whether a step's charge grows with the distance to the band (``log``-graded, full 1
@@ -97,7 +94,6 @@ class RewardConfig:
     potential: float = 0.0
     potential_band: float = 0.0
     potential_oscillation: float = 0.0
-    potential_oscillation_lin: float = 0.0
     gamma: float = 1.0
     settle: bool = False
     graded: bool = False
