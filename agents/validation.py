@@ -204,10 +204,9 @@ def check_hyperparams(
     if pk.get("net_arch") is not None:
         _check_net_arch("policy_kwargs.net_arch", pk["net_arch"])
     check_env_kwargs(out.get("env_kwargs"))
-    if "hold_load_init" in out and not isinstance(out["hold_load_init"], bool):
-        raise ValueError(
-            f"hyperparameter hold_load_init must be true or false, got {out['hold_load_init']!r}"
-        )
+    for key in ("hold_load_init", "horizon_terminal"):
+        if key in out and not isinstance(out[key], bool):
+            raise ValueError(f"hyperparameter {key} must be true or false, got {out[key]!r}")
     demo_config(out.get("demo_starts"))
     kick_config(out.get("kickstart"))
     return out

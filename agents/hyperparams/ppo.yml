@@ -1,23 +1,31 @@
 # PPO hyperparameters, keyed by env id (RL Baselines3 Zoo's style).
 # Special keys (not PPO arguments): n_envs, n_timesteps, policy, normalize, hold_load_init,
-# env_kwargs, demo_starts, kickstart, frame_stack, residual (agents/rl/config.py SPECIAL_KEYS).
+# env_kwargs, demo_starts, kickstart, frame_stack, residual, horizon_terminal (agents/rl/config.py SPECIAL_KEYS).
 # Override any of them with `python train.py --algo ppo --hyperparams key:value ...`.
 
 # The -v1 envs (the aligned reward, spec §11), trained from scratch: the algorithm and the env
 # alone, no residual base, demonstration starts, kick-start or teacher, and the env's own reward
 # (no reward_config). The algorithm's own set-up (spec §11): normalised observations and rewards,
 # the initial action bias (hold_load_init: the mean action holds M0).
+# The learner's returns (docs/experiments.md, "PPO from scratch ... what made it usable"): whole
+# episodes per rollout (n_steps 400 = the 20 s horizon), Monte-Carlo advantages (gae_lambda 1: the
+# critic, which cannot see the time and so cannot predict the horizon's settlement, is only a
+# baseline), and the horizon terminal for the learner (horizon_terminal: no bootstrap past the
+# settlement, which closes the account). With n_steps 256 / gae_lambda 0.95, or with SB3's bootstrap
+# at the horizon, no run became usable (13 runs before, 17 of bench/bench_ppo_explore.py's). From
+# scratch this one is usable with some seeds, not all (seed 0: 1.31x the LP limit; seed 1: never).
 SlewCrane-v1: &v1
   n_envs: 16
   n_timesteps: !!float 5e6
   policy: MlpPolicy
   normalize: {norm_obs: true, norm_reward: true}
   hold_load_init: true
-  n_steps: 256
-  batch_size: 1024
+  horizon_terminal: true
+  n_steps: 400
+  batch_size: 1600
   n_epochs: 10
   gamma: 0.995
-  gae_lambda: 0.95
+  gae_lambda: 1.0
   learning_rate: !!float 3e-4
   clip_range: 0.2
   ent_coef: 0.0
@@ -37,6 +45,10 @@ SlewCraneMove-v1:
   n_timesteps: !!float 1e7
   n_steps: 512
   gamma: 0.998
+  # (the earlier learner's returns: not re-tried on the move)
+  horizon_terminal: false
+  batch_size: 1024
+  gae_lambda: 0.95
 
 # The -v0 envs (the first reward; deprecated): the configurations shipped with teachers.
 SlewCrane-v0: &slewcrane

@@ -38,6 +38,7 @@ SPECIAL_KEYS = (
     "kickstart",
     "frame_stack",
     "residual",
+    "horizon_terminal",
 )
 VEC_ENV_KINDS = ("native", "dummy", "subproc")
 #: The env arguments that set what a policy observes (crane_env.sensors), kept by its evaluations.
