@@ -13,7 +13,8 @@
 # baseline), and the horizon terminal for the learner (horizon_terminal: no bootstrap past the
 # settlement, which closes the account). With n_steps 256 / gae_lambda 0.95, or with SB3's bootstrap
 # at the horizon, no run became usable (13 runs before, 17 of bench/bench_ppo_explore.py's). From
-# scratch this one is usable with some seeds, not all (seed 0: 1.31x the LP limit; seed 1: never).
+# scratch this one is usable with some seeds, not all: the start-up's seed 0 1.31x the LP limit,
+# seeds 1 and 2 never usable in 5 M steps; the stop's seed 0 never usable.
 SlewCrane-v1: &v1
   n_envs: 16
   n_timesteps: !!float 5e6
