@@ -12,7 +12,7 @@ import dataclasses
 import math
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, ClassVar
 
 import numpy as np
 
@@ -133,6 +133,25 @@ class RewardConfig:
             **off, w_outside=1.0, potential=1.0, potential_band=0.5, potential_oscillation=0.5, settle=True
         )
         return dataclasses.replace(aligned, **overrides)
+
+    #: The fields of :meth:`scaled` (docs/experiments.md, run m10): the potential 100 times the default's
+    #: progress term, 100 times its band and oscillation terms, and a linear oscillation term.
+    SCALED_POTENTIAL: ClassVar[dict[str, float]] = {
+        "potential": 100.0,
+        "potential_band": 50.0,
+        "potential_oscillation": 50.0,
+        "potential_oscillation_lin": 50.0,
+    }
+
+    @classmethod
+    def scaled(cls, **overrides: float) -> RewardConfig:
+        """:meth:`aligned` with its potential scaled for a discounted learner (docs/experiments.md):
+        with the shaping's ``gamma = 1`` a learner discounting at ``gamma`` gains only ``(1 - gamma) Phi``
+        per step from the potential, so the default's few seconds give it little gradient. The same
+        undiscounted returns (the potential telescopes: a usable episode still returns
+        ``-time_to_usable``); an env argument, ``reward_config=RewardConfig.scaled()`` (or its fields),
+        not the ``-v1`` default."""
+        return cls.aligned(**{**cls.SCALED_POTENTIAL, **overrides})
 
     @property
     def legacy(self) -> bool:
