@@ -226,12 +226,10 @@ def test_a_scaled_potential_with_its_linear_oscillation_term_keeps_the_return_ex
     """A potential 50-100 times the default with ``potential_oscillation_lin`` (the learner's variant of
     docs/experiments.md): it telescopes, so a usable episode still returns ``-time_to_usable`` and a
     never-usable one less than every usable one; the swinging hold costs more than the still one."""
-    big = {
-        "potential": 100,
-        "potential_band": 50,
-        "potential_oscillation": 50,
-        "potential_oscillation_lin": 50,
-    }
+    big = RewardConfig.scaled()
+    assert (
+        big.potential == 100 and big.potential_oscillation_lin == 50 and RewardConfig.aligned().potential == 1
+    )
     for name in ("optimal", "lqr"):
         R, info, _, _ = baseline("SlewCrane-v1", name, reward_config=big)
         assert R == pytest.approx(-info["yardsticks"]["time_to_usable"], abs=1e-9)
