@@ -267,8 +267,11 @@ def test_a_study_fits_the_files_batch_size_to_its_rollout():
     from agents.rl.trainer import resolve
     from agents.rl.tune import _batch_fitted
 
-    cfg = TrainConfig(algo="ppo", n_envs=2)  # the file's batch_size 1024 > 256 x 2
+    from agents.rl.config import load_hyperparams
+
+    cfg = TrainConfig(algo="ppo", n_envs=2)  # the file's batch_size (1600) > n_steps (400) x 2
+    n_steps = load_hyperparams("ppo", cfg.env_id, {})["n_steps"]
     with pytest.raises(ValueError, match="larger than a rollout"):
         resolve(cfg)
-    assert resolve(_batch_fitted(cfg))[0]["batch_size"] == 512
+    assert resolve(_batch_fitted(cfg))[0]["batch_size"] == 2 * n_steps
     assert _batch_fitted(TrainConfig(algo="ppo")) == TrainConfig(algo="ppo")

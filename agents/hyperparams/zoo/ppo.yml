@@ -19,11 +19,12 @@ SlewCrane-v1:
   n_timesteps: 5000000.0
   policy: MlpPolicy
   normalize: {norm_obs: true, norm_reward: true}
-  n_steps: 256
-  batch_size: 1024
+  horizon_terminal: true
+  n_steps: 400
+  batch_size: 1600
   n_epochs: 10
   gamma: 0.995
-  gae_lambda: 0.95
+  gae_lambda: 1.0
   learning_rate: 0.0003
   clip_range: 0.2
   ent_coef: 0.0
@@ -34,11 +35,12 @@ SlewCraneStop-v1:
   n_timesteps: 5000000.0
   policy: MlpPolicy
   normalize: {norm_obs: true, norm_reward: true}
-  n_steps: 256
-  batch_size: 1024
+  horizon_terminal: true
+  n_steps: 400
+  batch_size: 1600
   n_epochs: 10
   gamma: 0.995
-  gae_lambda: 0.95
+  gae_lambda: 1.0
   learning_rate: 0.0003
   clip_range: 0.2
   ent_coef: 0.0
@@ -49,6 +51,7 @@ SlewCraneMove-v1:
   n_timesteps: 10000000.0
   policy: MlpPolicy
   normalize: {norm_obs: true, norm_reward: true}
+  horizon_terminal: false
   n_steps: 512
   batch_size: 1024
   n_epochs: 10
@@ -64,11 +67,12 @@ SlewCraneManual-v0:
   n_timesteps: 10000000.0
   policy: MlpPolicy
   normalize: {norm_obs: true, norm_reward: true}
-  n_steps: 512
-  batch_size: 1024
+  horizon_terminal: true
+  n_steps: 1500
+  batch_size: 2000
   n_epochs: 10
   gamma: 0.995
-  gae_lambda: 0.95
+  gae_lambda: 1.0
   learning_rate: 0.0003
   clip_range: 0.2
   ent_coef: 0.0
