@@ -263,11 +263,9 @@ def test_evaluate_refuses_flags_it_would_ignore_or_crash_on(argv, msg, tmp_path,
 
 
 def test_a_study_fits_the_files_batch_size_to_its_rollout():
-    from agents.rl.config import TrainConfig
+    from agents.rl.config import TrainConfig, load_hyperparams
     from agents.rl.trainer import resolve
     from agents.rl.tune import _batch_fitted
-
-    from agents.rl.config import load_hyperparams
 
     cfg = TrainConfig(algo="ppo", n_envs=2)  # the file's batch_size (1600) > n_steps (400) x 2
     n_steps = load_hyperparams("ppo", cfg.env_id, {})["n_steps"]
