@@ -396,26 +396,17 @@ def evaluate_unit(
         rows[name] = {**run_episode(ctrl, eid, plant, case).__dict__, "seconds": time.perf_counter() - t1}
     ttu = {n: r["time_to_usable"] for n, r in rows.items()}
     if make_task(case.task).rows.segment_end is not None:  # manual mode: each segment is a ranking
-        segment_score = score_segments(rows, tie)
-        return {**_unit_fields(case, eid, plant, seed, rows, failures, t0), **segment_score}
-    return {
-        "case": case.name,
-        "env_id": eid,
-        "plant": "nominal" if seed is None else f"seed {seed}",
-        "seed": seed,
-        "params": {k: getattr(plant.params, k) for k in ("m", "m1", "l", "l1", "rho", "c")},
-        "lp_limit_s": plant.limit,
-        "horizon_s": plant.horizon,
-        "rows": rows,
-        "design_failures": failures,
-        "score": score({n: r["ret"] for n, r in rows.items()}, ttu, tie=tie),
-        "score_env": score({n: r["ret_env"] for n, r in rows.items()}, ttu, tie=tie),
-        "seconds": time.perf_counter() - t0,
-    }
+        scores = score_segments(rows, tie)
+    else:
+        scores = {
+            "score": score({n: r["ret"] for n, r in rows.items()}, ttu, tie=tie),
+            "score_env": score({n: r["ret_env"] for n, r in rows.items()}, ttu, tie=tie),
+        }
+    return {**_unit_fields(case, eid, plant, seed, rows, failures, t0), **scores}
 
 
 def _unit_fields(case, eid, plant, seed, rows, failures, t0) -> dict[str, Any]:
-    """A manual-mode unit's fields besides its scores (:func:`evaluate_unit`)."""
+    """A unit's fields besides its scores (:func:`evaluate_unit`)."""
     return {
         "case": case.name,
         "env_id": eid,
