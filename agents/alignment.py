@@ -252,7 +252,7 @@ def run_episode(controller: Any, env_id: str, plant: Plant, case: Case) -> Episo
             done = terminated or truncated
     finally:
         env.close()
-    segments = _segments(base, rewards) if base.task.rows.segment_end is not None else (None, None)
+    segments = _segments(base, rewards) if base.task.segmented else (None, None)
     ys = info["yardsticks"]
     raw = float(ys["time_to_usable"])
     raw = math.inf if raw != raw else raw
@@ -395,7 +395,7 @@ def evaluate_unit(
             continue
         rows[name] = {**run_episode(ctrl, eid, plant, case).__dict__, "seconds": time.perf_counter() - t1}
     ttu = {n: r["time_to_usable"] for n, r in rows.items()}
-    if make_task(case.task).rows.segment_end is not None:  # manual mode: each segment is a ranking
+    if make_task(case.task).segmented:  # manual mode: each segment is a ranking
         scores = score_segments(rows, tie)
     else:
         scores = {

@@ -111,7 +111,7 @@ def plant_limit(p: CraneParams, target_speed: float | None = None, task=None, th
     zero-residual plan, :func:`crane_env.limit.episode_limit`, cached; ``theta`` the move's
     target angle [rad]); NaN for a task whose episode is a run of segments (manual mode: each
     segment has its own, :func:`crane_env.limit.segment_limit`)."""
-    if make_task(task).rows.segment_end is not None:
+    if make_task(task).segmented:
         return math.nan
     return episode_limit(p, task, target_speed, theta)
 

@@ -29,7 +29,13 @@ sys.path.insert(0, str(ROOT))
 
 from agents.alignment import DEFAULT_SEED  # noqa: E402 (the held-out plants' seeds)
 from agents.baselines import make_baseline  # noqa: E402
-from agents.manual_report import ManualRun, evaluate_manual, format_manual_table, summarise  # noqa: E402
+from agents.manual_report import (  # noqa: E402
+    ManualRun,
+    episode_profiles,
+    evaluate_manual,
+    format_manual_table,
+    summarise,
+)
 from agents.per_plant import draw_plants  # noqa: E402
 from agents.reporting import json_row  # noqa: E402
 from crane_env import DEFAULT_PARAMS  # noqa: E402
@@ -51,6 +57,9 @@ def main(argv: list[str] | None = None) -> int:
         ap.error(f"--plants must be >= 1, got {args.plants}")
     t0, load = time.perf_counter(), os.getloadavg()
     plants = draw_plants(RANDOM_ID, args.plants, args.seed)
+    # the operator profile the nominal manual env draws at each plant's reset seed (the same for every
+    # controller; the plant itself is the drawn one, given to the env)
+    profiles = episode_profiles(args.plants, args.seed)
     runs: dict[str, ManualRun] = {}
     policy = None
     if args.model is not None:
@@ -60,16 +69,14 @@ def main(argv: list[str] | None = None) -> int:
     names = [*BLIND, *(f"{n}_informed" for n in INFORMED), *(["policy"] if policy is not None else [])]
     for name in names:
         run = runs[name] = ManualRun()
-        for plant in plants:
+        for plant, profile in zip(plants, profiles, strict=True):
             if name == "policy":
                 ctrl = policy
             else:
                 base, informed = name.removesuffix("_informed"), name.endswith("_informed")
                 design = plant.params if informed else DEFAULT_PARAMS
                 ctrl = make_baseline(base, design, task="manual", sensors=args.sensors)
-            one = evaluate_manual(
-                ctrl, [_profile(plant)], plant.seed, plant.params, ENV_ID, sensors=args.sensors
-            )
+            one = evaluate_manual(ctrl, [profile], plant.seed, plant.params, ENV_ID, sensors=args.sensors)
             run.segments += [{**s, "plant": plant.index} for s in one.segments]
             run.yardsticks += one.yardsticks
         print(f"{name}: {time.perf_counter() - t0:.0f} s", file=sys.stderr, flush=True)
@@ -89,14 +96,6 @@ def main(argv: list[str] | None = None) -> int:
     print(json.dumps(meta))
     print(format_manual_table(summary))
     return 0
-
-
-def _profile(plant):
-    """The operator profile the nominal manual env draws at the plant's reset seed (the same for every
-    controller; the plant itself is the drawn one, given to the env)."""
-    from agents.manual_report import episode_profiles
-
-    return episode_profiles(1, plant.seed, plant.params, ENV_ID)[0]
 
 
 if __name__ == "__main__":

@@ -519,13 +519,14 @@ class SlewCraneVectorEnv(VectorEnv):
         if self._shared and segments is None:  # one batched computation per episode length
             args = (self._P[0], self._maps[0], self.task, self._theta, self.config.dt)
             self._ring.shared_yardsticks(table, idx, self._steps, self._t, *args)
-        for i in idx.tolist() if not self._shared or segments is not None else ():
-            maps, theta, task = self._maps[i], self._theta[i], self.task.for_episode(self._ep.courses[i])
-            roll, p, w = self.episode_rollout(i), maps.params, maps.target_speed
-            for name, v in metrics.rollout_metrics(roll, p, w, task=task, theta=theta).items():
-                table[name][i] = v
-            if segments is not None:
-                segments[i] = task.segments(roll, p, w, theta)
+        else:
+            for i in idx.tolist():
+                maps, theta, task = self._maps[i], self._theta[i], self.task.for_episode(self._ep.courses[i])
+                roll, p, w = self.episode_rollout(i), maps.params, maps.target_speed
+                for name, v in metrics.rollout_metrics(roll, p, w, task=task, theta=theta).items():
+                    table[name][i] = v
+                if segments is not None:
+                    segments[i] = task.segments(roll, p, w, theta)
         for col in table.values():
             np.copyto(col, np.inf, where=np.isnan(col))
         mask = np.zeros(self.num_envs, dtype=bool)

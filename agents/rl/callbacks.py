@@ -140,7 +140,7 @@ def _callbacks():
             from agents.evaluation import evaluate_controller
 
             self.references = []
-            segments = self.task.rows.segment_end is not None  # (manual mode: the limits are per segment)
+            segments = self.task.segmented  # (manual mode: the limits are per segment)
             for c in self.cases:
                 _, direct = evaluate_controller(
                     make_baseline("direct", c.plant, task=self.task, theta=c.theta),
@@ -310,7 +310,7 @@ def progress_line(done: int, total: int, steps: int, elapsed: float, summary: di
 def case_time(yardsticks: dict[str, Any], task) -> float | None:
     """One evaluation case's headline time [s]: ``time_to_usable`` (``None``: never usable); manual
     mode's (spec §10): the slowest segment's settle time (``None``: a segment never settled)."""
-    if task.rows.segment_end is not None:
+    if task.segmented:
         return yardsticks["settle_time_max"]
     return yardsticks["time_to_usable"]
 
@@ -320,7 +320,7 @@ def on_target_case(yardsticks: dict[str, Any], target: float, task, omega: float
     ``target`` seconds and, for a task with a speed limit, never faster than :data:`SPEED_BAR` times it;
     manual mode's: every segment settled and the median ``settle_time / limit`` within
     :data:`TARGET_OVER_LP`."""
-    if task.rows.segment_end is not None:
+    if task.segmented:
         r = yardsticks.get("settle_ratio_median")
         return yardsticks["settle_time_max"] is not None and r is not None and r <= TARGET_OVER_LP
     t = yardsticks["time_to_usable"]

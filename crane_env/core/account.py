@@ -81,6 +81,9 @@ class Account:
     one env, arrays of ``N`` for ``N`` envs).
     """
 
+    #: The carry's length.
+    CARRY = 5
+
     def __init__(self, cfg: RewardConfig, task: Task, dt: float, n_steps: int, xp: Any = SCALAR) -> None:
         self.xp = xp
         self.task = task
@@ -229,6 +232,8 @@ class SegmentAccount(Account):
     length [steps] (the task's ``horizon`` signal row); ``charged`` counts from the segment's start.
     """
 
+    CARRY = 7
+
     def __init__(self, cfg: RewardConfig, task: Task, dt: float, n_steps: int, xp: Any = SCALAR) -> None:
         super().__init__(cfg, task, dt, n_steps, xp)
         self._end = N_OUT + task.rows.segment_end
@@ -244,23 +249,18 @@ class SegmentAccount(Account):
         phi = self.potential(y, t_r)
         charged = charged + out_prev
         c, g = self.charge, self.gamma
-        # the segment that ends here (samples seg .. k-1): usable at its last sample, or never settled
-        settled = last_out < k - 1.0
-        ended = -c * (last_out + 1.0 - seg - charged) if self.settles else 0.0
-        never = -c * (k - seg) if self.settles else 0.0
         inside = level <= 1.0
         out = self.outside(level)
         if self.xp is SCALAR:
             if y[self._end] > 0.5:  # a new segment starts at sample k: settle the last, potential 0
-                r = -phi_prev - out_prev * c + (ended if settled else never)
+                r = -phi_prev - out_prev * c + self._settled(last_out, seg, charged, k)
                 return r, (out, 0.0, 0.0, k - 1.0 if inside else float(k), t_r, float(k), horizon)
             r = phi * g - phi_prev - out_prev * c
             return r, (out, phi, charged, last_out if inside else float(k), t_r, seg, horizon)
         where = ROWS.where
         end = y[self._end] > 0.5
-        r = where(
-            end, -phi_prev - out_prev * c + where(settled, ended, never), phi * g - phi_prev - out_prev * c
-        )
+        ended = self._settled(last_out, seg, charged, k)
+        r = where(end, -phi_prev - out_prev * c + ended, phi * g - phi_prev - out_prev * c)
         last = where(inside, where(end, k - 1.0, last_out), k)
         return r, (
             out,
@@ -271,6 +271,19 @@ class SegmentAccount(Account):
             where(end, k, seg),
             horizon,
         )
+
+    def _settled(self, last_out: Any, seg: Any, charged: Any, k: Any) -> Any:
+        """The settlement of the segment that ends at step ``k`` (its samples ``seg .. k-1``, ``charged``
+        of them charged, ``last_out`` the last outside the band): usable at its last sample, its in-band
+        time before its final entry (so that it has cost ``c settle_time``); else its duration (never
+        settled)."""
+        if not self.settles:
+            return 0.0
+        usable = last_out < k - 1.0
+        ended, never = -self.charge * (last_out + 1.0 - seg - charged), -self.charge * (k - seg)
+        if self.xp is SCALAR:
+            return ended if usable else never
+        return ROWS.where(usable, ended, never)
 
     def settle(self, carry: tuple[Any, ...], k: Any, cut: Any, at_horizon: Any) -> Any:
         """What the last step adds: for an episode cut short at step ``k`` the rest of its horizon
@@ -288,7 +301,7 @@ class SegmentAccount(Account):
 
 def make_account(cfg: RewardConfig, task: Task, dt: float, n_steps: int, xp: Any = SCALAR) -> Account:
     """The :class:`Account` of ``task`` (a :class:`SegmentAccount` if its episodes are runs of segments)."""
-    cls = SegmentAccount if task.rows.segment_end is not None else Account
+    cls = SegmentAccount if task.segmented else Account
     return cls(cfg, task, dt, n_steps, xp)
 
 
@@ -299,7 +312,7 @@ class Accounts:
     def __init__(self, config: Any, n: int) -> None:
         self.config = config
         self.account: Account = config.account(ROWS)
-        self.carry = tuple(np.zeros(n) for _ in range(7 if config.task.rows.segment_end is not None else 5))
+        self.carry = tuple(np.zeros(n) for _ in range(self.account.CARRY))
         self._scales: dict[tuple[Any, float], float] = {}
 
     @classmethod

@@ -42,9 +42,7 @@ def band_function(task: Task, xp: Any = SCALAR, yardstick: bool = False) -> Call
     (:func:`crane_env.metrics.in_band` of its
     :meth:`~crane_env.tasks.base.Task.band`, spec §4, §8: the move's holds no offsets); else the
     ``v0`` reward's usable bonus (always the offsets too)."""
-    offsets = not yardstick or task.rows.offsets_usable
-    extra = tuple(N_OUT + i for i in task.rows.bands)
-    speed = O_ZS if task.rows.speed_band is None else N_OUT + task.rows.speed_band
+    speed, offsets, extra = _band_parts(task, yardstick)
     absolute, maximum, max_abs = xp.abs, xp.maximum, xp.max_abs
 
     def band(y: Any) -> Any:
@@ -58,11 +56,16 @@ def band_function(task: Task, xp: Any = SCALAR, yardstick: bool = False) -> Call
     return band
 
 
+def _band_parts(task: Task, yardstick: bool) -> tuple[int, bool, tuple[int, ...]]:
+    """The band's speed row, whether it holds the offsets, and the task's band rows."""
+    speed = O_ZS if task.rows.speed_band is None else N_OUT + task.rows.speed_band
+    return speed, not yardstick or task.rows.offsets_usable, tuple(N_OUT + i for i in task.rows.bands)
+
+
 def band_rows(task: Task, yardstick: bool = False) -> tuple[int, ...]:
     """The output rows :func:`band_function` reads."""
-    offsets = (O_ZG, O_ZP) if not yardstick or task.rows.offsets_usable else ()
-    speed = O_ZS if task.rows.speed_band is None else N_OUT + task.rows.speed_band
-    return (speed, *offsets, *(N_OUT + i for i in task.rows.bands))
+    speed, offsets, extra = _band_parts(task, yardstick)
+    return (speed, *((O_ZG, O_ZP) if offsets else ()), *extra)
 
 
 def gap_info(
@@ -78,10 +81,8 @@ def gap_info(
     spec §10): ``limit_s`` the sum of the segments' limits (:func:`crane_env.limit.segment_limit`),
     ``ratio`` the sum of their settle times over it, and ``settle_ratio_median``, ``settle_ratio_p90``
     of ``settle_time / limit`` over the segments (``inf`` for one never settled, NaN for one cut short)."""
-    from ..limit import (
-        episode_limit,
-        segment_limit,
-    )  # (SciPy's optimize: loaded by the first episode that reports it)
+    # (SciPy's optimize: loaded by the first episode that reports it)
+    from ..limit import episode_limit, segment_limit
 
     if segments is None:
         limit = episode_limit(params, task, w, theta, dt=cfg.dt, n_sub=cfg.n_substeps)
@@ -108,18 +109,24 @@ SEGMENT_GAP_KEYS = (*GAP_KEYS, "settle_ratio_median", "settle_ratio_p90")
 
 
 def gap_rows(
-    yardsticks: Any, idx: np.ndarray, maps: Any, theta: np.ndarray, task: Task, cfg: Any, segments: Any = None
+    time_to_usable: np.ndarray,
+    idx: np.ndarray,
+    maps: Any,
+    theta: np.ndarray,
+    task: Task,
+    cfg: Any,
+    segments: Any = None,
 ):
     """:func:`gap_info` of the finished envs ``idx`` of a vector env (their maps ``maps[i]``, target
-    angles ``theta[i]``, ``time_to_usable`` ``yardsticks[i]``; ``segments[i]`` their segments for an
-    episode of segments): arrays of all envs, 0 and masked out (``_limit_s``, ...) for the others."""
-    n = len(yardsticks)
+    angles ``theta[i]``; ``segments[i]`` their segments for an episode of segments): arrays of all envs,
+    0 and masked out (``_limit_s``, ...) for the others."""
+    n = len(time_to_usable)
     keys = GAP_KEYS if segments is None else SEGMENT_GAP_KEYS
     gap = {k: np.zeros(n) for k in keys}
     for i in idx.tolist():
         m = maps[i]
         segs = None if segments is None else segments[i]
-        for k, v in gap_info(yardsticks[i], m.params, task, m.target_speed, theta[i], cfg, segs).items():
+        for k, v in gap_info(time_to_usable[i], m.params, task, m.target_speed, theta[i], cfg, segs).items():
             gap[k][i] = v
     mask = np.zeros(n, dtype=bool)
     mask[idx] = True

@@ -228,8 +228,9 @@ def episode_limit(
         ValueError: if no plan of at most :data:`~crane_env.limit.lp.MAX_PLAN_SECONDS` exists, or for a
             task whose episode is a run of segments (manual mode: :func:`segment_limit`).
     """
-    if make_task(task).rows.segment_end is not None:
-        raise ValueError(f"the {make_task(task).name} task's limit is per segment: segment_limit")
+    task = make_task(task)
+    if task.segmented:
+        raise ValueError(f"the {task.name} task's limit is per segment: segment_limit")
     return lp_steps(params, target_speed, dt, n_sub, task=task, theta=theta) * dt
 
 

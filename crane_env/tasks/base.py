@@ -208,6 +208,12 @@ class Task:
         }
 
     @property
+    def segmented(self) -> bool:
+        """Whether an episode is a run of segments, each settled and judged on its own (manual mode:
+        :attr:`TaskRows.segment_end`)."""
+        return self.rows.segment_end is not None
+
+    @property
     def draws_target(self) -> bool:
         """Whether each episode draws its target angle (the move without a fixed ``target_angle``)."""
         return False
