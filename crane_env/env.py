@@ -101,14 +101,14 @@ class SlewCraneEnv(gym.Env[np.ndarray, np.ndarray]):
 
     ``-v1`` (``reward="aligned"``, the default; spec §11, :mod:`crane_env.core.account`): the return
     is the task's yardstick. A control step that starts outside the usable band (``|beta'/w - 1| <=
-    2 %``, ``|d_g|, |d_p| <= 5 cm``) costs ``dt``; a potential ``Phi <= 0`` (minus a lower bound on the
-    time to go: the rigid crane's time for the speed error left, 0.5 s each for the band's last part
-    and the oscillation) shapes it, ``r = -dt [outside] + Phi(s') - Phi(s)``; the last step settles
-    the account. So, undiscounted:
+    2 %``, ``|d_g|, |d_p| <= 5 cm``) costs ``dt``; a potential ``Phi <= 0`` (minus 100 times a lower
+    bound on the time to go, the rigid crane's time for the speed error left, and 50 s terms for the
+    band's last part and the oscillation: scaled so that a discounted learner feels it) shapes it,
+    ``r = -dt [outside] + Phi(s') - Phi(s)``; the last step settles the account. So, undiscounted:
 
         usable:        return = -time_to_usable            (the LP plan: -3.75; lqr -5.0; ramp -7.5)
-        never usable:  return <= -20 (the horizon)         (the direct start: -40.7)
-        cut short:     at least what staying outside to the horizon costs (the sway limit: -46.2)
+        never usable:  return <= -20 (the horizon)         (the direct start: -134.5; holding M0: -301.7)
+        cut short:     at least what staying outside to the horizon costs (the sway limit: -953.4)
 
     and every controller ranks as its ``time_to_usable`` does. ``reward_config`` overrides fields of
     :class:`~crane_env.core.reward.RewardConfig` (``{"potential": 2.0}``: twice the progress term; ``{"gamma":

@@ -222,19 +222,22 @@ def test_a_graded_charge_keeps_the_return_exact():
         RewardConfig(graded=1)
 
 
-def test_a_scaled_potential_with_its_linear_oscillation_term_keeps_the_return_exact():
-    """A potential 50-100 times the default with ``potential_oscillation_lin`` (the learner's variant of
-    docs/experiments.md): it telescopes, so a usable episode still returns ``-time_to_usable`` and a
-    never-usable one less than every usable one; the swinging hold costs more than the still one."""
-    big = RewardConfig.scaled()
-    assert (
-        big.potential == 100 and big.potential_oscillation_lin == 50 and RewardConfig.aligned().potential == 1
+def test_the_potential_at_either_scale_keeps_the_return_exact():
+    """The aligned preset's potential (100 times the rigid crane's time, 50 s terms, the linear
+    oscillation term: docs/experiments.md) and the 100 times smaller one it replaced: each telescopes,
+    so a usable episode returns ``-time_to_usable`` and a never-usable one less than every usable one;
+    holding still and a swinging kick are both never usable."""
+    preset = RewardConfig.aligned()
+    assert preset.potential == 100 and preset.potential_band == 50 and preset.potential_oscillation_lin == 50
+    small = RewardConfig.aligned(
+        potential=1.0, potential_band=0.5, potential_oscillation=0.5, potential_oscillation_lin=0.0
     )
-    for name in ("optimal", "lqr"):
-        R, info, _, _ = baseline("SlewCrane-v1", name, reward_config=big)
-        assert R == pytest.approx(-info["yardsticks"]["time_to_usable"], abs=1e-9)
-    R_hold, _, _, _ = episode("SlewCrane-v1", lambda k, o: HOLD, reward_config=big)
-    R_kick, _, _, _ = episode("SlewCrane-v1", [1.0] * 40, reward_config=big)  # 2 s of full torque: swinging
-    assert R_hold <= -20.0 and R_kick <= -20.0
+    for cfg in (preset, small):
+        for name in ("optimal", "lqr"):
+            R, info, _, _ = baseline("SlewCrane-v1", name, reward_config=cfg)
+            assert R == pytest.approx(-info["yardsticks"]["time_to_usable"], abs=1e-9)
+        R_hold, _, _, _ = episode("SlewCrane-v1", lambda k, o: HOLD, reward_config=cfg)
+        R_kick, _, _, _ = episode("SlewCrane-v1", [1.0] * 40, reward_config=cfg)  # 2 s of full torque
+        assert R_hold <= -20.0 and R_kick <= -20.0
     with pytest.raises(ValueError, match="potential_oscillation_lin"):
         RewardConfig(potential_oscillation_lin=-1.0)

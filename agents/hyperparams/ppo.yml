@@ -25,11 +25,11 @@ SlewCrane-v1: &v1
   n_steps: 400
   batch_size: 1600
   n_epochs: 10
-  gamma: 0.995
+  gamma: 0.999
   gae_lambda: 1.0
   learning_rate: !!float 3e-4
   clip_range: 0.2
-  ent_coef: 0.0
+  ent_coef: 0.01
   max_grad_norm: 0.5
   policy_kwargs:
     net_arch: {pi: [64, 64], vf: [64, 64]}

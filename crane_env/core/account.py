@@ -22,11 +22,15 @@ account, so that the undiscounted return *is* the yardstick:
   ``p_log`` the same in band units (over 2 %; the move: the jib head's distance over 5 cm), ``z_o``
   the oscillation amplitude over a 5 cm payload swing
   (:func:`~crane_env.core.layout.oscillation_coordinates`), ``L(z) = log(1 + max(z - 1, 0)) / log(50)``
-  (0 inside the band), ``tau_b = potential_band`` and ``tau_o = potential_oscillation`` [s] (0.5);
-  ``potential`` (1) scales ``T_r``. An optional linear oscillation term (``potential_oscillation_lin``
-  ``= tau_ol`` [s per 1 m payload swing], 0 by default) adds ``- tau_ol min(max(z_o - 1, 0) / 20, 5)``
+  (0 inside the band), ``tau_b = potential_band`` and ``tau_o = potential_oscillation`` [s];
+  ``potential`` scales ``T_r``. A linear oscillation term (``potential_oscillation_lin``
+  ``= tau_ol`` [s per 1 m payload swing]) adds ``- tau_ol min(max(z_o - 1, 0) / 20, 5)``
   (``OSC_LIN_SCALE`` = 20: a 1 m swing; capped at a 5 m swing, about the sway limit): ``L`` gives
-  little gradient for damping a large swing.
+  little gradient for damping a large swing. The aligned preset
+  (:attr:`~crane_env.core.reward.RewardConfig.ALIGNED_POTENTIAL`) has ``potential`` 100,
+  ``tau_b = tau_o`` = 50 s and ``tau_ol`` = 50 s: scaled for a discounted learner, which gains only
+  ``(1 - gamma) Phi`` a step from it (docs/experiments.md); the undiscounted return does not depend
+  on the scale.
 * **the end** (``settle``): an episode cut short (the sway limit, an overspeed trip, a non-finite
   state) is charged as if it stayed outside the band to the horizon and were never usable, its
   potential dropped to its lowest; at the horizon a usable episode is charged the time it spent

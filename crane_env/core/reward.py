@@ -122,21 +122,13 @@ class RewardConfig:
         if not 0.0 < self.torque_reserve < 1.0:
             raise ValueError(f"RewardConfig.torque_reserve must be in (0, 1), got {self.torque_reserve!r}")
 
-    @classmethod
-    def aligned(cls, **overrides: float) -> RewardConfig:
-        """The aligned reward (spec §11, :mod:`crane_env.core.account`): a second outside the usable
-        band costs 1, a potential (minus a lower bound on the time to go, and 0.5 s each for the
-        band's last part and the oscillation) shapes it, the last step settles the account; none of
-        the ``v0`` terms. ``overrides``: fields to change."""
-        off = dict.fromkeys(LEGACY_TERMS, 0.0)
-        aligned = cls(
-            **off, w_outside=1.0, potential=1.0, potential_band=0.5, potential_oscillation=0.5, settle=True
-        )
-        return dataclasses.replace(aligned, **overrides)
-
-    #: The fields of :meth:`scaled` (docs/experiments.md, run m10): the potential 100 times the default's
-    #: progress term, 100 times its band and oscillation terms, and a linear oscillation term.
-    SCALED_POTENTIAL: ClassVar[dict[str, float]] = {
+    #: The aligned preset's potential (docs/experiments.md, runs m04-m10): the progress term 100 times
+    #: the rigid crane's shortest time, the band's and the oscillation's terms 50 s each, and a linear
+    #: oscillation term of 50 s per metre of payload swing. A learner discounting at ``gamma`` gains only
+    #: ``(1 - gamma) Phi`` per step from a potential shaped at ``gamma = 1``; at a few seconds (the scale
+    #: of the return itself) that was too little gradient for PPO to leave the rest state, at this scale
+    #: it learns from scratch. The undiscounted return does not depend on it (the potential telescopes).
+    ALIGNED_POTENTIAL: ClassVar[dict[str, float]] = {
         "potential": 100.0,
         "potential_band": 50.0,
         "potential_oscillation": 50.0,
@@ -144,14 +136,14 @@ class RewardConfig:
     }
 
     @classmethod
-    def scaled(cls, **overrides: float) -> RewardConfig:
-        """:meth:`aligned` with its potential scaled for a discounted learner (docs/experiments.md):
-        with the shaping's ``gamma = 1`` a learner discounting at ``gamma`` gains only ``(1 - gamma) Phi``
-        per step from the potential, so the default's few seconds give it little gradient. The same
-        undiscounted returns (the potential telescopes: a usable episode still returns
-        ``-time_to_usable``); an env argument, ``reward_config=RewardConfig.scaled()`` (or its fields),
-        not the ``-v1`` default."""
-        return cls.aligned(**{**cls.SCALED_POTENTIAL, **overrides})
+    def aligned(cls, **overrides: float) -> RewardConfig:
+        """The aligned reward (spec §11, :mod:`crane_env.core.account`), the ``-v1`` envs' default: a
+        second outside the usable band costs 1, a potential (:attr:`ALIGNED_POTENTIAL`: minus a
+        multiple of a lower bound on the time to go, the band's last part and the oscillation) shapes
+        it, the last step settles the account; none of the ``v0`` terms. ``overrides``: fields to change."""
+        off = dict.fromkeys(LEGACY_TERMS, 0.0)
+        aligned = cls(**off, w_outside=1.0, **cls.ALIGNED_POTENTIAL, settle=True)
+        return dataclasses.replace(aligned, **overrides)
 
     @property
     def legacy(self) -> bool:
