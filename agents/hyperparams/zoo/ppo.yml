@@ -23,11 +23,11 @@ SlewCrane-v1:
   n_steps: 400
   batch_size: 1600
   n_epochs: 10
-  gamma: 0.995
+  gamma: 0.999
   gae_lambda: 1.0
   learning_rate: 0.0003
   clip_range: 0.2
-  ent_coef: 0.0
+  ent_coef: 0.01
   max_grad_norm: 0.5
   policy_kwargs: dict(net_arch=dict(pi=[64, 64], vf=[64, 64]), activation_fn=nn.Tanh, log_std_init=-1.0)
 SlewCraneStop-v1:
@@ -39,11 +39,11 @@ SlewCraneStop-v1:
   n_steps: 400
   batch_size: 1600
   n_epochs: 10
-  gamma: 0.995
+  gamma: 0.999
   gae_lambda: 1.0
   learning_rate: 0.0003
   clip_range: 0.2
-  ent_coef: 0.0
+  ent_coef: 0.01
   max_grad_norm: 0.5
   policy_kwargs: dict(net_arch=dict(pi=[64, 64], vf=[64, 64]), activation_fn=nn.Tanh, log_std_init=-1.0)
 SlewCraneMove-v1:
@@ -59,7 +59,7 @@ SlewCraneMove-v1:
   gae_lambda: 0.95
   learning_rate: 0.0003
   clip_range: 0.2
-  ent_coef: 0.0
+  ent_coef: 0.01
   max_grad_norm: 0.5
   policy_kwargs: dict(net_arch=dict(pi=[64, 64], vf=[64, 64]), activation_fn=nn.Tanh, log_std_init=-1.0)
 SlewCraneManual-v0:
@@ -71,11 +71,11 @@ SlewCraneManual-v0:
   n_steps: 1500
   batch_size: 2000
   n_epochs: 10
-  gamma: 0.995
+  gamma: 0.999
   gae_lambda: 1.0
   learning_rate: 0.0003
   clip_range: 0.2
-  ent_coef: 0.0
+  ent_coef: 0.01
   max_grad_norm: 0.5
   policy_kwargs: dict(net_arch=dict(pi=[64, 64], vf=[64, 64]), activation_fn=nn.Tanh, log_std_init=-1.0)
 SlewCrane-v0:
