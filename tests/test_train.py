@@ -96,6 +96,18 @@ def test_overrides_parse_numbers_lists_and_nested_keys():
         rl.load_hyperparams("ppo", "CartPole-v1")
 
 
+def test_a_linear_schedule_in_rl_zoo_format_reaches_sb3_and_a_bad_one_is_named():
+    from agents.rl.model import _algo_kwargs
+
+    kw = _algo_kwargs("ppo", {"learning_rate": "lin_3e-4", "clip_range": 0.2, "n_envs": 4}, 1)
+    lr = kw["learning_rate"]
+    assert lr(1.0) == pytest.approx(3e-4) and lr(0.5) == pytest.approx(1.5e-4) and lr(0.0) == 0.0
+    assert kw["clip_range"] == 0.2 and "n_envs" not in kw
+    for bad in ("cos_3e-4", "lin_x", "lin_-1"):
+        with pytest.raises(ValueError, match="learning_rate: expected a number or lin_"):
+            _algo_kwargs("ppo", {"learning_rate": bad}, 1)
+
+
 @pytest.mark.parametrize("algo", sorted(SMOKE))
 def test_smoke_training_saves_a_model_that_evaluate_loads(algo, tmp_path):
     summary = rl.train(smoke_config(algo, tmp_path / algo))

@@ -31,8 +31,34 @@ def _activation(name: str):
     return table[name]
 
 
+#: The hyperparameters that may be a schedule, ``lin_<value>`` (RL Zoo's format: ``value`` times the
+#: progress remaining, from ``value`` at the start to 0 at the end).
+SCHEDULED = ("learning_rate", "clip_range")
+
+
+def schedule(key: str, value: Any) -> Any:
+    """``value``, or the linear schedule ``lin_<float>`` names (RL Zoo's format), for SB3."""
+    if not isinstance(value, str):
+        return value
+    head, _, number = value.partition("_")
+    try:
+        initial = float(number) if head == "lin" else math.nan
+    except ValueError:
+        initial = math.nan
+    if not math.isfinite(initial) or initial <= 0:
+        raise ValueError(
+            f"{key}: expected a number or lin_<positive number> (RL Zoo's linear schedule), got {value!r}"
+        )
+    from stable_baselines3.common.utils import LinearSchedule
+
+    return LinearSchedule(initial, 0.0, 1.0)
+
+
 def _algo_kwargs(algo: str, hp: dict[str, Any], n_actions: int) -> dict[str, Any]:
     kwargs = {k: v for k, v in hp.items() if k not in SPECIAL_KEYS}
+    for key in SCHEDULED:
+        if key in kwargs:
+            kwargs[key] = schedule(key, kwargs[key])
     pk = dict(kwargs.get("policy_kwargs") or {})
     if isinstance(pk.get("activation_fn"), str):
         pk["activation_fn"] = _activation(pk["activation_fn"])
