@@ -174,3 +174,39 @@ def own_run_dir(
         with contextlib.suppress(OSError):  # (Windows: filelock removes it on release)
             (run_dir / LOCK_NAME).unlink()
         lock.release()
+
+
+def ship(run_dir: Path, models_dir: Path, source: str) -> Path:
+    """Copy a finished run's ``best_model.zip`` and its statistics to ``models_dir/<algo>_<env id>.zip``
+    (``_vecnormalize.pkl`` beside it) with its card ``<algo>_<env id>.yml``: the command that made it
+    (``source``), its best evaluation, the training's wall time and steps, and the run's configuration.
+
+    Raises:
+        ValueError: naming the file, if the run has no best model or no ``summary.yml``.
+    """
+    from agents.policy import VECNORM_SUFFIX
+
+    run_dir = Path(run_dir)
+    cfg = read_run_config(run_dir)
+    best, summary_path = run_dir / "best_model.zip", run_dir / "summary.yml"
+    for path in (best, summary_path):
+        if not path.is_file():
+            raise ValueError(f"{path}: missing; ship needs a finished run")
+    summary = yaml.safe_load(summary_path.read_text())
+    stem = Path(models_dir) / f"{cfg['algo']}_{cfg['env_id']}"
+    stem.parent.mkdir(parents=True, exist_ok=True)
+    shutil.copyfile(best, stem.with_suffix(".zip"))
+    stats = run_dir / ("best_model" + VECNORM_SUFFIX)
+    if stats.is_file():
+        shutil.copyfile(stats, str(stem) + VECNORM_SUFFIX)
+    card = {
+        "algo": cfg["algo"],
+        "env_id": cfg["env_id"],
+        "source": source,
+        "best_eval": summary.get("best_eval"),
+        "training_wall_time_s": summary.get("wall_time_s"),
+        "training_steps": summary.get("timesteps"),
+        "config": cfg,
+    }
+    stem.with_suffix(".yml").write_text(yaml.safe_dump(card, sort_keys=False))
+    return stem.with_suffix(".zip")

@@ -151,6 +151,23 @@ def test_smoke_training_saves_a_model_that_evaluate_loads(algo, tmp_path):
     metrics = json.loads((out / "metrics.json").read_text())
     assert set(metrics) == {"lqr", "policy"}
     assert np.isfinite(metrics["policy"]["peak_drive_torque"])
+    # shipped as agents/models/ holds its models: the zip, its statistics and its card
+    from agents.runs import ship
+
+    zipped = ship(run, tmp_path / "models", source="a smoke run")
+    shipped = yaml.safe_load(zipped.with_suffix(".yml").read_text())
+    assert (
+        zipped.name == f"{algo}_{cfg['env_id']}.zip"
+        and zipped.with_name(zipped.stem + "_vecnormalize.pkl").is_file()
+    )
+    assert (
+        shipped["source"] == "a smoke run" and shipped["config"] == cfg and shipped["training_steps"] == 2048
+    )
+    bare = tmp_path / "bare"
+    bare.mkdir()
+    (bare / "config.yml").write_text((run / "config.yml").read_text())
+    with pytest.raises(ValueError, match=r"best_model\.zip: missing"):
+        ship(bare, tmp_path / "models", source="x")
 
 
 def test_best_model_order_puts_fast_starts_first_then_yardsticks_beaten():
