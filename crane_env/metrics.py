@@ -57,7 +57,8 @@ def metric_units(task=None) -> dict[str, str]:
 
 
 def beats(values: dict[str, float | None], reference: dict[str, float | None], task=None) -> dict[str, bool]:
-    """Per yardstick both dicts hold: is ``values`` better than ``reference``? Lower is better for every one.
+    """Per yardstick (:func:`metric_units`) both dicts hold: is ``values`` better than ``reference``? Lower
+    is better for every one.
 
     With a ``task``, its reported-only figures are left out (spec §4: ``t95``; §8: the stop's
     energy and stopping angle, :attr:`~crane_env.tasks.base.Task.reported_only`).
@@ -67,7 +68,8 @@ def beats(values: dict[str, float | None], reference: dict[str, float | None], t
     """
     out = {}
     skip = () if task is None else task.reported_only
-    for key in [k for k in values if k in reference and k not in skip]:
+    names = metric_units(task)  # (not the optimality gap beside them: limit_s, ratio)
+    for key in [k for k in values if k in reference and k in names and k not in skip]:
         v, r = values.get(key), reference.get(key)
         out[key] = v is not None and (r is None or v < r)
     return out
