@@ -114,6 +114,29 @@ def check_batch_size(hp: Mapping[str, Any], n_envs: int) -> None:
         )
 
 
+#: The hyperparameters that may be a schedule, ``lin_<value>`` (RL Zoo's format: ``value`` times the
+#: progress remaining, from ``value`` at the start to 0 at the end).
+SCHEDULED = ("learning_rate", "clip_range")
+
+
+def schedule(key: str, value: Any) -> Any:
+    """``value``, or the linear schedule ``lin_<float>`` names (RL Zoo's format), for SB3."""
+    if not isinstance(value, str):
+        return value
+    head, _, number = value.partition("_")
+    try:
+        initial = float(number) if head == "lin" else math.nan
+    except ValueError:
+        initial = math.nan
+    if not math.isfinite(initial) or initial <= 0:
+        raise ValueError(
+            f"{key}: expected a number or lin_<positive number> (RL Zoo's linear schedule), got {value!r}"
+        )
+    from stable_baselines3.common.utils import LinearSchedule
+
+    return LinearSchedule(initial, 0.0, 1.0)
+
+
 def _constructor_defaults(algo_cls: type) -> dict[str, Any]:
     """The algorithm's constructor arguments and their defaults (``inspect.Parameter.empty`` if none)."""
     params = inspect.signature(algo_cls.__init__).parameters
@@ -122,7 +145,11 @@ def _constructor_defaults(algo_cls: type) -> dict[str, Any]:
 
 
 def _typed(key: str, value: Any, default: Any) -> Any:
-    """``value`` checked against the type of ``default`` (bool, int, float; others unchecked)."""
+    """``value`` checked against the type of ``default`` (bool, int, float; others unchecked; a schedule,
+    ``lin_<value>``, where :data:`SCHEDULED` allows one)."""
+    if key in SCHEDULED and isinstance(value, str):
+        schedule(key, value)
+        return value
     if isinstance(default, bool):
         if not isinstance(value, bool):
             raise ValueError(f"hyperparameter {key} must be true or false, got {value!r}")

@@ -106,6 +106,13 @@ def test_a_linear_schedule_in_rl_zoo_format_reaches_sb3_and_a_bad_one_is_named()
     for bad in ("cos_3e-4", "lin_x", "lin_-1"):
         with pytest.raises(ValueError, match="learning_rate: expected a number or lin_"):
             _algo_kwargs("ppo", {"learning_rate": bad}, 1)
+    from stable_baselines3 import PPO
+
+    from agents.validation import check_hyperparams
+
+    assert check_hyperparams("ppo", PPO, {"learning_rate": "lin_3e-4"}, ())["learning_rate"] == "lin_3e-4"
+    with pytest.raises(ValueError, match="clip_range: expected a number or lin_"):
+        check_hyperparams("ppo", PPO, {"clip_range": "lin_0"}, ())
 
 
 @pytest.mark.parametrize("algo", sorted(SMOKE))

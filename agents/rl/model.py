@@ -17,6 +17,7 @@ import numpy as np
 
 from agents.policy import VECNORM_SUFFIX
 from agents.rl.config import SPECIAL_KEYS, env_kwargs_of
+from agents.validation import SCHEDULED, schedule
 
 #: Suffix of the replay buffer saved beside a checkpoint (statistics: agents.policy.VECNORM_SUFFIX).
 REPLAY_SUFFIX = "_replay_buffer.pkl"
@@ -29,29 +30,6 @@ def _activation(name: str):
     if name not in table:
         raise ValueError(f"policy_kwargs.activation_fn must be one of {sorted(table)}, got {name!r}")
     return table[name]
-
-
-#: The hyperparameters that may be a schedule, ``lin_<value>`` (RL Zoo's format: ``value`` times the
-#: progress remaining, from ``value`` at the start to 0 at the end).
-SCHEDULED = ("learning_rate", "clip_range")
-
-
-def schedule(key: str, value: Any) -> Any:
-    """``value``, or the linear schedule ``lin_<float>`` names (RL Zoo's format), for SB3."""
-    if not isinstance(value, str):
-        return value
-    head, _, number = value.partition("_")
-    try:
-        initial = float(number) if head == "lin" else math.nan
-    except ValueError:
-        initial = math.nan
-    if not math.isfinite(initial) or initial <= 0:
-        raise ValueError(
-            f"{key}: expected a number or lin_<positive number> (RL Zoo's linear schedule), got {value!r}"
-        )
-    from stable_baselines3.common.utils import LinearSchedule
-
-    return LinearSchedule(initial, 0.0, 1.0)
 
 
 def _algo_kwargs(algo: str, hp: dict[str, Any], n_actions: int) -> dict[str, Any]:
