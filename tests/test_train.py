@@ -193,6 +193,9 @@ def test_best_model_order_puts_fast_starts_first_then_yardsticks_beaten():
     never = summary(40.0, 0.0, 0, usable=0.0, reward=1e9)
     ranked = sorted([never, slow_gentle, fast_kick, fast_clean], key=rl.selection_score, reverse=True)
     assert ranked == [fast_clean, fast_kick, slow_gentle, never]
+    # the aligned reward's envs: the time is the task, the yardsticks beaten only break a tie
+    by_time = sorted(ranked, key=lambda s: rl.selection_score(s, by_time=True), reverse=True)
+    assert by_time == [fast_kick, fast_clean, slow_gentle, never]
 
 
 def test_a_move_that_breaks_the_speed_limit_is_not_on_target():

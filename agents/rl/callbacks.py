@@ -65,6 +65,9 @@ def _callbacks():
            but gentle start never outranks a fast one);
         4. the smallest mean ``time_to_usable``; 5. the highest mean reward.
 
+        With the aligned reward (``by_time``: the ``-v1`` envs, manual mode; spec §11) the task is the
+        time itself, so 4 comes before 3 (the yardsticks beaten only break a tie).
+
         Each summary also has the ``ratio`` of ``time_to_usable`` to the case's LP limit (the IQM
         over the cases, :func:`agents.reporting.episode_ratio`; ``inf`` never usable) and the
         ``wall_time_s`` since training started (evaluations included): a learning curve against env
@@ -85,6 +88,7 @@ def _callbacks():
             env_id: str = "SlewCrane-v1",
             sensing: dict[str, Any] | None = None,
             residual=None,
+            by_time: bool = False,
             **kwargs,
         ):
             super().__init__(eval_env, best_model_save_path=None, log_path=str(run_dir), **kwargs)
@@ -96,6 +100,7 @@ def _callbacks():
             # the training env's sensors and plant measurement (sensing_kwargs)
             self.sensing = dict(sensing or {})
             self.resumed = resumed
+            self.by_time = by_time
             self.residual = residual  # (a residual policy's base: agents.residual.ResidualBase)
             self.best_score: tuple = (-math.inf,)
             self.best_summary: dict[str, Any] = {}
@@ -108,7 +113,7 @@ def _callbacks():
                 self._load_history()
                 # a resumed run's best so far is the bar to beat (and its best evaluation until beaten)
                 if (run_dir / "best_model.zip").exists():
-                    self.best_score, self.best_summary = best_logged(self._csv)
+                    self.best_score, self.best_summary = best_logged(self._csv, by_time)
 
         def _load_history(self) -> None:
             """Continue the run folder's ``evaluations.npz`` (SB3's lists, appended to at each evaluation)."""
@@ -161,7 +166,7 @@ def _callbacks():
             keep_going = super()._on_step()
             if eval_now:
                 summary = self.yardstick_summary()
-                score = selection_score(summary)
+                score = selection_score(summary, self.by_time)
                 for k, v in summary.items():
                     self.logger.record(f"eval/{k}", v)
                 self._append_csv(summary)
@@ -328,21 +333,18 @@ def on_target_case(yardsticks: dict[str, Any], target: float, task, omega: float
     return t is not None and t <= target and keeps
 
 
-def selection_score(summary: dict[str, float]) -> tuple[float, ...]:
-    """The best-model order of :class:`YardstickEvalCallback` (higher is better), from its summary."""
-    return (
-        summary["usable_fraction"],
-        summary["within_target"],
-        summary["beats_direct"],
-        -summary["time_to_usable"],
-        summary["mean_reward"],
-    )
+def selection_score(summary: dict[str, float], by_time: bool = False) -> tuple[float, ...]:
+    """The best-model order of :class:`YardstickEvalCallback` (higher is better), from its summary;
+    ``by_time`` (the aligned reward's envs): the time before the yardsticks beaten."""
+    time, beaten = -summary["time_to_usable"], summary["beats_direct"]
+    ranked = (time, beaten) if by_time else (beaten, time)
+    return (summary["usable_fraction"], summary["within_target"], *ranked, summary["mean_reward"])
 
 
-def best_logged(path: Path) -> tuple[tuple[float, ...], dict[str, float]]:
-    """The best :func:`selection_score` among the evaluations logged in ``eval_yardsticks.csv``, and
-    that evaluation's row (``(-inf,)`` and ``{}`` without any; rows of an older format, without the
-    score's columns, are skipped)."""
+def best_logged(path: Path, by_time: bool = False) -> tuple[tuple[float, ...], dict[str, float]]:
+    """The best :func:`selection_score` (``by_time`` as there) among the evaluations logged in
+    ``eval_yardsticks.csv``, and that evaluation's row (``(-inf,)`` and ``{}`` without any; rows of
+    an older format, without the score's columns, are skipped)."""
     best: tuple[float, ...] = (-math.inf,)
     best_row: dict[str, float] = {}
     if path.exists():
@@ -350,7 +352,7 @@ def best_logged(path: Path) -> tuple[tuple[float, ...], dict[str, float]]:
             for row in csv.DictReader(fh):
                 try:
                     values = {k: float(v) for k, v in row.items()}
-                    score = selection_score(values)
+                    score = selection_score(values, by_time)
                 except (KeyError, TypeError, ValueError):
                     continue
                 if score > best:

@@ -32,6 +32,7 @@ from agents.rl.config import (
     TrainConfig,
     _to_yaml,
     default_eval_episodes,
+    env_kwargs_of,
     eval_cases,
     eval_horizon,
     eval_plants,
@@ -169,6 +170,7 @@ def build(cfg: TrainConfig, trial=None):
             env_id=cfg.env_id,
             sensing=sensing_kwargs(cfg.env_id, env_kwargs),
             residual=eval_base,  # (the eval env's base: each evaluation restarts it at every episode)
+            by_time=env_kwargs_of(cfg.env_id, env_kwargs).get("reward", "aligned") == "aligned",
             eval_freq=max(1, cfg.eval_freq // n_envs) if cfg.eval_freq > 0 else 0,  # 0: never
             n_eval_episodes=eval_episodes,
             deterministic=True,
