@@ -58,12 +58,17 @@ def _step_ok(env, obs_space, action, vector: bool):
 
 def reward_bounds(cfg) -> tuple[float, float]:
     """The per-step reward's bounds: ``[0, 1]`` for the ``v0`` reward; for the aligned one (spec §11)
-    a step's charge ``dt`` and potential change ``+-2 tau``, and an end's settlement (the rest of the
-    horizon and the never-usable charge, ``2 T``, and the potential's drop)."""
+    a step's charge ``dt`` and the potential's change (at most its range, ``-lowest``), and an end's
+    settlement (the rest of the horizon and the never-usable charge, ``2 T``, and the potential's drop)."""
     if cfg.reward == "v0":
         return 0.0, 1.0
-    c, tau, T = cfg.reward_config.w_outside, cfg.reward_config.potential, cfg.episode_seconds
-    return -(2.0 * T + cfg.dt) * c - 4.0 * tau - 1e-9, 2.0 * tau + 1e-9
+    from crane_env.core.ops import SCALAR
+
+    acct, p = cfg.account(SCALAR), cfg.params
+    w = p.omega_star if cfg.target_speed is None else cfg.target_speed
+    span = -acct.lowest(acct.time_scale(p, w))
+    c, T = cfg.reward_config.w_outside, cfg.episode_seconds
+    return -(2.0 * T + cfg.dt) * c - 2.0 * span - 1e-9, span + 1e-9
 
 
 #: Every task (crane_env.tasks): the properties hold for each.

@@ -160,7 +160,9 @@ def test_vector_env_equals_single_envs_step_for_step(vec_cls, single, kwargs):
         ov, rv, tv, trv, iv = vec.step(a)
         for i, env in enumerate(singles):
             o, r, term, trunc, info = env.step(a[i])
-            assert r == pytest.approx(rv[i], abs=1e-12) and term == tv[i] and trunc == trv[i]
+            assert (
+                r == pytest.approx(rv[i], rel=1e-12, abs=1e-10) and term == tv[i] and trunc == trv[i]
+            )  # (potentials of hundreds of s cancel)
             if term or trunc:
                 np.testing.assert_allclose(iv["final_obs"][i], o, atol=1e-6)
                 want = info["yardsticks"]

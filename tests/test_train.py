@@ -399,7 +399,7 @@ def test_training_reward_keeps_the_anti_sway_optimum_and_punishes_swinging_at_sp
     }
     R = {}
     for name, actions in starts.items():
-        env = SlewCraneEnv(reward_config=weights)
+        env = SlewCraneEnv(reward="v0", reward_config=weights)  # (the -v0 envs' weights)
         env.reset()
         R[name] = run(env, actions, 400)[0].sum()
     assert R["fast"] > R["slow"] > R["hold"] > R["direct"]

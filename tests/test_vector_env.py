@@ -23,7 +23,7 @@ def actions_for(rng, n: int) -> np.ndarray:
 def compare(vec_out, singles_out, i):
     (obs, r, term, trunc, info), (o1, r1, te1, tr1, in1) = vec_out, singles_out
     np.testing.assert_allclose(obs[i], o1, rtol=2e-6, atol=2e-7)
-    assert r[i] == pytest.approx(r1, abs=1e-12)
+    assert r[i] == pytest.approx(r1, rel=1e-12, abs=1e-10)  # (potentials of hundreds of s cancel)
     assert term[i] == te1 and trunc[i] == tr1
     for k in ("d_g", "d_p", "M", "Mc", "crane_speed", "time"):
         assert info[k][i] == pytest.approx(in1[k], rel=1e-10, abs=1e-12)
