@@ -46,7 +46,7 @@ __all__ = [
 ]
 
 _N = dyn.N_TORQUE  # 9 state entries; the step map's input is (x, M_cmd, 1)
-_dot = np.dot  # (into the recording: np.dot(G, z, row))
+_dot = np.ndarray.dot  # (into the recording: G.dot(z, row); np.dot's dispatch costs a quarter more)
 _ONE_ENV = np.zeros(1, np.intp)  # (the env's index among the episodes' one)
 _ONE_ENV.setflags(write=False)
 

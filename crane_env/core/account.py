@@ -71,6 +71,7 @@ from .step import band_function, band_rows
 _CAP = 2.0
 #: ``L``'s normaliser: ``log(1 + 49)``, 1 for the start-up's speed error at standstill (50 band units).
 _LOG_NORM = math.log(50.0)
+_INV_LOG_NORM = 1.0 / _LOG_NORM
 #: The cap of the optional linear oscillation term, in 1 m payload swings (about the sway limit).
 _CAP_LIN = 5.0
 
@@ -150,18 +151,24 @@ class Account:
         """``Phi(y)`` (module docstring) of an episode of progress scale ``t_r``."""
         xp = self.xp
         a_lin = xp.abs(y[self._lin])
-        lin = xp.minimum(a_lin, _CAP)
         z = a_lin * (1.0 / SPEED_TOL) if self._log is None else xp.abs(y[self._log])
-        log = xp.minimum(xp.log1p(xp.maximum(z - 1.0, 0.0)) * (1.0 / _LOG_NORM), _CAP)
         z_o = xp.norm(y[O_OSC : O_OSC + N_OSC])
-        osc = xp.minimum(xp.log1p(xp.maximum(z_o - 1.0, 0.0)) * (1.0 / _LOG_NORM), _CAP)
-        phi = lin * t_r + log * self.t_band + osc * self.t_osc
+        # phi = min(a_lin, cap) t_r + L(z) t_band + L(z_o) t_osc (rows: each term new, summed in place)
+        phi = xp.minimum(a_lin, _CAP)
+        phi *= t_r
+        log = xp.excess_log(z, _INV_LOG_NORM, _CAP)
+        log *= self.t_band
+        phi += log
+        osc = xp.excess_log(z_o, _INV_LOG_NORM, _CAP)
+        osc *= self.t_osc
+        phi += osc
         if self.t_osc_lin:
             phi = (
                 phi
                 + xp.minimum(xp.maximum(z_o - 1.0, 0.0) * (1.0 / OSC_LIN_SCALE), _CAP_LIN) * self.t_osc_lin
             )
-        return phi * -1.0
+        phi *= -1.0
+        return phi
 
     def outside(self, level: Any) -> Any:
         """The charge, in steps, of a step that starts at the band level ``level`` (the largest error in
@@ -169,7 +176,7 @@ class Account:
         the band costs little of it; the settlement still makes the return ``-time_to_usable``)."""
         xp = self.xp
         if self.graded:
-            return xp.minimum(xp.log1p(xp.maximum(level - 1.0, 0.0)) * (1.0 / _LOG_NORM), 1.0)
+            return xp.excess_log(level, _INV_LOG_NORM, 1.0)
         if xp is SCALAR:
             return 0.0 if level <= 1.0 else 1.0
         return (level > 1.0) * 1.0

@@ -29,23 +29,52 @@ class ScalarOps:
     flag = staticmethod({False: np.False_, True: np.True_}.__getitem__)  # (the two numpy bools)
 
     abs = staticmethod(abs)
-    minimum = staticmethod(min)
-    maximum = staticmethod(max)
     log1p = staticmethod(math.log1p)
 
+    # (min and max of two floats as the builtins' results: ``b`` only if it is below, above ``a``; a
+    # python function call costs a third of the builtin's, which parses its arguments as an iterable)
     @staticmethod
-    def weighted_log1p(terms: list[tuple[float, Any]]) -> float:
-        """``sum(w log(1 + x))`` over the ``(w, x)`` of ``terms`` (``x >= 0``)."""
-        total = 0.0
-        for w, x in terms:
-            total += w * math.log1p(x)
+    def minimum(a: Any, b: Any) -> Any:
+        return b if b < a else a
+
+    @staticmethod
+    def maximum(a: Any, b: Any) -> Any:
+        return b if b > a else a
+
+    @staticmethod
+    def weighted_log1p(weights: tuple[float, ...], xs: list[Any]) -> float:
+        """``sum(w log(1 + x))`` over the weights ``w`` and the values ``x >= 0`` (paired in order)."""
+        total, i, log1p = 0.0, 0, math.log1p
+        for x in xs:  # (an index, not zip's tuples: a third faster)
+            total += weights[i] * log1p(x)
+            i += 1
         return total
+
+    @staticmethod
+    def excess_log(z: float, scale: float, cap: float) -> float:
+        """``min(log(1 + max(z - 1, 0)) scale, cap)``: the log of the excess over 1, scaled and capped."""
+        m = z - 1.0
+        if 0.0 > m:  # (max(m, 0.0), min(., cap) as the builtins': inline)
+            m = 0.0
+        v = math.log1p(m) * scale
+        return cap if cap < v else v
+
+    @staticmethod
+    def largest_abs(rows: tuple[int, ...], y: list[float]) -> float:
+        """The largest ``|y[i]|`` of the rows ``rows`` (at least one)."""
+        level = abs(y[rows[0]])
+        for i in rows[1:]:
+            v = abs(y[i])
+            if v > level:
+                level = v
+        return level
 
     @staticmethod
     def max_abs(y: list[float], a: int, b: int) -> float:
         """The largest ``|y[i]|`` of rows ``a..b-1``."""
-        if b - a == 2:  # (the pair the sway check reads: no slice)
-            return max(abs(y[a]), abs(y[a + 1]))
+        if b - a == 2:  # (a pair, as the sway check and the offsets read: no slice, no builtin max)
+            u, v = abs(y[a]), abs(y[a + 1])
+            return v if v > u else u
         return max(map(abs, y[a:b]))
 
     @staticmethod
@@ -94,12 +123,11 @@ class RowsOps:
     where = staticmethod(np.where)
     zeros = staticmethod(np.zeros)
 
-    def weighted_log1p(self, terms: list[tuple[float, np.ndarray]]) -> np.ndarray:
-        """``sum(w log(1 + x))`` over the ``(w, x)`` of ``terms`` (``x >= 0``), with one logarithm per
-        group of weights that are 1-4 times the group's smallest: ``w1 log(1 + x1) + k w1 log(1 + x2)
-        = w1 log((1 + x1) (1 + x2)^k)`` (a logarithm of ``N`` values costs as much as ten products;
-        the grouping is made once per set of weights)."""
-        weights = tuple(w for w, _ in terms)
+    def weighted_log1p(self, weights: tuple[float, ...], xs: list[np.ndarray]) -> np.ndarray:
+        """``sum(w log(1 + x))`` over the weights ``w`` and the rows ``x >= 0`` (paired in order), with
+        one logarithm per group of weights that are 1-4 times the group's smallest: ``w1 log(1 + x1) +
+        k w1 log(1 + x2) = w1 log((1 + x1) (1 + x2)^k)`` (a logarithm of ``N`` values costs as much as
+        ten products; the grouping is made once per set of weights)."""
         groups = self._log_groups.get(weights)
         if groups is None:
             groups = self._log_groups[weights] = _log_groups(weights)
@@ -107,7 +135,7 @@ class RowsOps:
         for base, factors in groups:
             prod = None
             for i, k in factors:
-                f = terms[i][1] + 1.0
+                f = xs[i] + 1.0
                 if k > 1:
                     f = f**k
                 prod = f if prod is None else np.multiply(prod, f, out=prod)
@@ -119,7 +147,28 @@ class RowsOps:
     def max_abs(y: np.ndarray, a: int, b: int) -> np.ndarray:
         """The largest ``|y[i]|`` of rows ``a..b-1``, per env."""
         block = np.absolute(y[a:b])
-        return np.maximum.reduce(block, axis=0) if b - a > 2 else np.maximum(block[0], block[1])
+        return np.maximum.reduce(block, axis=0) if b - a > 2 else np.maximum(block[0], block[1], out=block[0])
+
+    @staticmethod
+    def excess_log(z: np.ndarray, scale: float, cap: float) -> np.ndarray:
+        """``min(log(1 + max(z - 1, 0)) scale, cap)`` per env (a new array, the steps in place)."""
+        m = np.subtract(z, 1.0)
+        np.maximum(m, 0.0, out=m)
+        np.log1p(m, out=m)
+        np.multiply(m, scale, out=m)
+        return np.minimum(m, cap, out=m)
+
+    @staticmethod
+    def largest_abs(rows: tuple[int, ...], y: np.ndarray) -> np.ndarray:
+        """The largest ``|y[i]|`` of the rows ``rows`` (at least one), per env (a new array)."""
+        a, n = rows[0], len(rows)
+        if n > 1 and rows == tuple(range(a, a + n)):  # (a block of rows: one absolute)
+            block = np.absolute(y[a : a + n])
+            return np.maximum.reduce(block, axis=0) if n > 2 else np.maximum(block[0], block[1], out=block[0])
+        level = np.absolute(y[a])
+        for i in rows[1:]:
+            np.maximum(level, np.absolute(y[i]), out=level)
+        return level
 
     def norm(self, block: np.ndarray) -> np.ndarray:
         """The Euclidean norm of a block of rows ``(k, N)``, per env (a sum of squares by BLAS)."""

@@ -273,19 +273,20 @@ def _reward_function(cfg: RewardConfig, task: Task, xp: Any) -> Callable[[Any, A
     band_of = band_function(task, xp)
     absolute, minimum, maximum, max_abs = xp.abs, xp.minimum, xp.maximum, xp.max_abs
     norm_of, weighted_log1p = xp.norm, xp.weighted_log1p
+    log_weights = tuple(w for w in (w_s, w_g, w_g, w_o, w_j) if w)  # (the L terms', in order)
 
     def fn(y: Any, m_prev: Any) -> Any:
         a_s = absolute(y[O_ZS])
-        logs = [(w_s, a_s)] if w_s else []
+        logs = [a_s] if w_s else []
         if w_g:
-            logs += [(w_g, absolute(y[O_ZG])), (w_g, absolute(y[O_ZP]))]
+            logs += (absolute(y[O_ZG]), absolute(y[O_ZP]))
         if osc:
             z_o = norm_of(y[O_OSC : O_OSC + N_OSC])
             if w_o:
-                logs.append((w_o, z_o))
+                logs.append(z_o)
         if w_j:
-            logs.append((w_j, absolute(y[r_j])))
-        cost = weighted_log1p(logs) if logs else 0.0
+            logs.append(absolute(y[r_j]))
+        cost = weighted_log1p(log_weights, logs) if logs else 0.0
         if need_e:
             e = absolute(y[O_SPEED])
             if w_e:

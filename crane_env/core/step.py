@@ -20,6 +20,7 @@ evaluate the same formulas:
 from __future__ import annotations
 
 from collections.abc import Callable
+from functools import partial
 from typing import Any
 
 import numpy as np
@@ -42,18 +43,7 @@ def band_function(task: Task, xp: Any = SCALAR, yardstick: bool = False) -> Call
     (:func:`crane_env.metrics.in_band` of its
     :meth:`~crane_env.tasks.base.Task.band`, spec §4, §8: the move's holds no offsets); else the
     ``v0`` reward's usable bonus (always the offsets too)."""
-    speed, offsets, extra = _band_parts(task, yardstick)
-    absolute, maximum, max_abs = xp.abs, xp.maximum, xp.max_abs
-
-    def band(y: Any) -> Any:
-        level = absolute(y[speed])
-        if offsets:  # (the offsets' pair read as a block)
-            level = maximum(level, max_abs(y, O_ZG, O_ZP + 1))
-        for i in extra:
-            level = maximum(level, absolute(y[i]))
-        return level
-
-    return band
+    return partial(xp.largest_abs, band_rows(task, yardstick))  # (no frame of its own)
 
 
 def _band_parts(task: Task, yardstick: bool) -> tuple[int, bool, tuple[int, ...]]:
