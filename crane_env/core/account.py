@@ -163,10 +163,9 @@ class Account:
         osc *= self.t_osc
         phi += osc
         if self.t_osc_lin:
-            phi = (
-                phi
-                + xp.minimum(xp.maximum(z_o - 1.0, 0.0) * (1.0 / OSC_LIN_SCALE), _CAP_LIN) * self.t_osc_lin
-            )
+            osc_lin = xp.excess(z_o, 1.0 / OSC_LIN_SCALE, _CAP_LIN)
+            osc_lin *= self.t_osc_lin
+            phi += osc_lin
         phi *= -1.0
         return phi
 
@@ -359,11 +358,12 @@ class Accounts:
         """The step's aligned rewards at rows ``R`` after ``steps``; a blown-up env's account stays at its
         last finite step (its reward here 0, as the single env's), ``restarting`` envs' open anew."""
         a, carry = self.account.step(R, self.carry, steps)
-        bad = non_finite if non_finite.any() else None
-        for part, value in zip(self.carry, carry, strict=True):
-            np.copyto(part, value, where=True if bad is None else ~bad)
-        if bad is not None:
-            a[bad] = 0.0
+        if not non_finite.any():  # (the step's carry, new arrays or the old ones passed on: taken as it is)
+            self.carry = carry
+        else:
+            for part, value in zip(self.carry, carry, strict=True):
+                np.copyto(part, value, where=~non_finite)
+            a[non_finite] = 0.0
         if restarting is not None:
             self.open(restarting, R[:, restarting], maps)
         return a

@@ -60,6 +60,15 @@ class ScalarOps:
         return cap if cap < v else v
 
     @staticmethod
+    def excess(z: float, scale: float, cap: float) -> float:
+        """``min(max(z - 1, 0) scale, cap)``: the excess over 1, scaled and capped."""
+        m = z - 1.0
+        if 0.0 > m:
+            m = 0.0
+        v = m * scale
+        return cap if cap < v else v
+
+    @staticmethod
     def largest_abs(rows: tuple[int, ...], y: list[float]) -> float:
         """The largest ``|y[i]|`` of the rows ``rows`` (at least one)."""
         level = abs(y[rows[0]])
@@ -117,11 +126,30 @@ class RowsOps:
     flag = staticmethod(_same)
 
     abs = staticmethod(np.absolute)
-    minimum = staticmethod(np.minimum)
-    maximum = staticmethod(np.maximum)
     log1p = staticmethod(np.log1p)
     where = staticmethod(np.where)
     zeros = staticmethod(np.zeros)
+
+    # (np.minimum and np.maximum of a row and a number broadcast it at twice the cost of a full row of it:
+    # the number as a cached full row, the same results)
+    def minimum(self, a: Any, b: Any) -> Any:
+        return np.minimum(a, self._full(b, a) if type(b) is float else b)
+
+    def maximum(self, a: Any, b: Any) -> Any:
+        return np.maximum(a, self._full(b, a) if type(b) is float else b)
+
+    def _full(self, value: float, like: Any) -> Any:
+        """``value`` as a read-only row of ``like``'s length, if ``like`` is a float64 row (else itself)."""
+        if type(like) is not np.ndarray or like.ndim != 1 or like.dtype.char != "d":
+            return value
+        key = (value, len(like))
+        row = self._rows.get(key)
+        if row is None:
+            if len(self._rows) > 64:
+                self._rows.clear()
+            row = self._rows[key] = np.full(len(like), value)
+            row.setflags(write=False)
+        return row
 
     def weighted_log1p(self, weights: tuple[float, ...], xs: list[np.ndarray]) -> np.ndarray:
         """``sum(w log(1 + x))`` over the weights ``w`` and the rows ``x >= 0`` (paired in order), with
@@ -149,14 +177,20 @@ class RowsOps:
         block = np.absolute(y[a:b])
         return np.maximum.reduce(block, axis=0) if b - a > 2 else np.maximum(block[0], block[1], out=block[0])
 
-    @staticmethod
-    def excess_log(z: np.ndarray, scale: float, cap: float) -> np.ndarray:
+    def excess_log(self, z: np.ndarray, scale: float, cap: float) -> np.ndarray:
         """``min(log(1 + max(z - 1, 0)) scale, cap)`` per env (a new array, the steps in place)."""
         m = np.subtract(z, 1.0)
-        np.maximum(m, 0.0, out=m)
+        np.maximum(m, self._full(0.0, m), out=m)
         np.log1p(m, out=m)
         np.multiply(m, scale, out=m)
-        return np.minimum(m, cap, out=m)
+        return np.minimum(m, self._full(cap, m), out=m)
+
+    def excess(self, z: np.ndarray, scale: float, cap: float) -> np.ndarray:
+        """``min(max(z - 1, 0) scale, cap)`` per env (a new array, the steps in place)."""
+        m = np.subtract(z, 1.0)
+        np.maximum(m, self._full(0.0, m), out=m)
+        np.multiply(m, scale, out=m)
+        return np.minimum(m, self._full(cap, m), out=m)
 
     @staticmethod
     def largest_abs(rows: tuple[int, ...], y: np.ndarray) -> np.ndarray:
@@ -181,6 +215,7 @@ class RowsOps:
         self._bounds: dict[tuple[Any, int, int, int], tuple[np.ndarray, np.ndarray]] = {}
         self._log_groups: dict[tuple[float, ...], tuple[tuple[float, tuple[tuple[int, int], ...]], ...]] = {}
         self._ones: dict[int, np.ndarray] = {}
+        self._rows: dict[tuple[float, int], np.ndarray] = {}
 
     def observation(self, y: np.ndarray, spec: Any) -> np.ndarray:
         """An :class:`~crane_env.core.observation.ObservationSpec`'s entries of rows ``y`` ``(k, N)``:

@@ -286,31 +286,33 @@ def _reward_function(cfg: RewardConfig, task: Task, xp: Any) -> Callable[[Any, A
                 logs.append(z_o)
         if w_j:
             logs.append(absolute(y[r_j]))
+        # (the sums in place: cost and r are the step's new rows, or floats)
         cost = weighted_log1p(log_weights, logs) if logs else 0.0
         if need_e:
             e = absolute(y[O_SPEED])
             if w_e:
-                cost = cost + w_e * e
+                cost += w_e * e
         if w_ol:
-            cost = cost + w_ol * z_o
+            cost += w_ol * z_o
         if w_dm:
-            cost = cost + w_dm * absolute(y[O_M] - m_prev)
+            cost += w_dm * absolute(y[O_M] - m_prev)
         if w_c:
-            cost = cost + w_c * y[O_ZC] * y[O_ZC]
+            cost += w_c * y[O_ZC] * y[O_ZC]
         if w_tr:
-            cost = cost + w_tr * maximum(absolute(y[O_M]) - level, 0.0)
+            cost += w_tr * maximum(absolute(y[O_M]) - level, 0.0)
         if w_lin:
-            cost = cost + w_lin * absolute(y[r_lin])
+            cost += w_lin * absolute(y[r_lin])
         if w_os:
-            cost = cost + w_os * maximum(y[O_SPEED] - over, 0.0)
+            cost += w_os * maximum(y[O_SPEED] - over, 0.0)
         r = cap - minimum(cost, cap)
         if b_speed:
-            r = r + b_speed * (a_s <= 1.0)
+            r += b_speed * (a_s <= 1.0)
         if b_still:  # (both offsets in their band: the largest <= 1)
-            r = r + b_still * (max_abs(y, O_ZG, O_ZP + 1) <= 1.0) * (1.0 - minimum(e, 1.0))
+            r += b_still * (max_abs(y, O_ZG, O_ZP + 1) <= 1.0) * (1.0 - minimum(e, 1.0))
         if b_usable:  # speed, offsets and the task's bands: the largest |z| <= 1
-            r = r + b_usable * (band_of(y) <= 1.0)
-        return r / scale
+            r += b_usable * (band_of(y) <= 1.0)
+        r /= scale
+        return r
 
     return fn
 
