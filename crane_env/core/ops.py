@@ -179,7 +179,7 @@ class RowsOps:
 
     def excess_log(self, z: np.ndarray, scale: float, cap: float) -> np.ndarray:
         """``min(log(1 + max(z - 1, 0)) scale, cap)`` per env (a new array, the steps in place)."""
-        m = np.subtract(z, 1.0)
+        m = np.subtract(z, 1.0, out=np.empty_like(z))  # (an array, also of a 0-d z)
         np.maximum(m, self._full(0.0, m), out=m)
         np.log1p(m, out=m)
         np.multiply(m, scale, out=m)
@@ -187,7 +187,7 @@ class RowsOps:
 
     def excess(self, z: np.ndarray, scale: float, cap: float) -> np.ndarray:
         """``min(max(z - 1, 0) scale, cap)`` per env (a new array, the steps in place)."""
-        m = np.subtract(z, 1.0)
+        m = np.subtract(z, 1.0, out=np.empty_like(z))  # (an array, also of a 0-d z)
         np.maximum(m, self._full(0.0, m), out=m)
         np.multiply(m, scale, out=m)
         return np.minimum(m, self._full(cap, m), out=m)
