@@ -10,7 +10,8 @@ written once, against an *ops* namespace, and evaluated by both shells:
   values, the layout the vector env keeps).
 
 Only the elementwise operations differ; python's arithmetic and comparison operators, and ``&``
-and ``|`` on the resulting flags, work on both.
+and ``|`` on the resulting flags, work on both. A definition sums into a value it made itself with
+``+=`` (``*=``): in place on rows (no temporary row), a new float for one env, the same result.
 """
 
 from __future__ import annotations
