@@ -12,9 +12,11 @@
 # critic, which cannot see the time and so cannot predict the horizon's settlement, is only a
 # baseline), and the horizon terminal for the learner (horizon_terminal: no bootstrap past the
 # settlement, which closes the account). With n_steps 256 / gae_lambda 0.95, or with SB3's bootstrap
-# at the horizon, no run became usable (13 runs before, 17 of bench/bench_ppo_explore.py's). From
-# scratch this one is usable with some seeds, not all: the start-up's seed 0 1.31x the LP limit,
-# seeds 1 and 2 never usable in 5 M steps; the stop's seed 0 never usable.
+# at the horizon, no run became usable (13 runs before, 17 of bench/bench_ppo_explore.py's). The
+# env's own potential is scaled for a discounted learner (RewardConfig.ALIGNED_POTENTIAL), and
+# gamma 0.999 with entropy 0.01 lets it damp the swing at speed (docs/experiments.md, run m10).
+# From scratch, 5 M steps: the start-up 1.27 / 1.21 / 1.29x the LP limit (seeds 0 / 1 / 2), the
+# stop 1.33 / 1.31x (seeds 0 / 1).
 SlewCrane-v1: &v1
   n_envs: 16
   n_timesteps: !!float 5e6
