@@ -39,6 +39,7 @@ SPECIAL_KEYS = (
     "frame_stack",
     "residual",
     "horizon_terminal",
+    "segment_terminal",
 )
 VEC_ENV_KINDS = ("native", "dummy", "subproc")
 #: The env arguments that set what a policy observes (crane_env.sensors), kept by its evaluations.

@@ -70,3 +70,48 @@ def horizon_terminal(venv):
             return obs, rewards, dones, infos
 
     return HorizonIsTerminal(venv)
+
+
+def set_point_entry(env_id: str, env_kwargs: dict | None = None) -> int:
+    """The observation entry of ``env_id``'s set-point (manual mode, spec §10: ``set_point``).
+
+    Raises:
+        ValueError: for an env whose task has no set-point in its observation.
+    """
+    from crane_env.core.layout import OBS_DIM
+
+    task = task_of(env_id, env_kwargs_of(env_id, env_kwargs))
+    names = [e.name for e in getattr(task, "extra_obs", ())]
+    if not task.segmented or "set_point" not in names:
+        raise ValueError(f"segment_terminal: {env_id} has no segments (only manual mode has; spec §10)")
+    return OBS_DIM + names.index("set_point")
+
+
+def segment_terminal(venv, entry: int):
+    """``venv`` with each segment's end marked terminal for the learner (the ``segment_terminal``
+    hyperparameter; manual mode, spec §10): the aligned reward settles a segment at the step where it
+    ends (its return is ``-settle_time``), and the next segment's set-point is a draw the policy never
+    sees coming, so a return that runs on past the end only adds that draw's jump in the potential.
+    The step after which the observation's set-point (entry ``entry``) changes ends the learner's
+    episode there (``dones`` true, no bootstrap); the env itself runs on."""
+    import numpy as np
+    from stable_baselines3.common.vec_env import VecEnvWrapper
+
+    class SegmentIsTerminal(VecEnvWrapper):
+        def reset(self):
+            obs = self.venv.reset()
+            self._level = np.array(obs[:, entry], copy=True)
+            return obs
+
+        def step_wait(self):
+            obs, rewards, dones, infos = self.venv.step_wait()
+            level = obs[:, entry]
+            ended = (level != self._level) & ~dones
+            self._level = np.array(level, copy=True)
+            for i in np.flatnonzero(dones):  # (a new episode's first set-point, after the autoreset)
+                self._level[i] = obs[i, entry]
+            for i in np.flatnonzero(ended):
+                infos[i]["TimeLimit.truncated"] = False
+            return obs, rewards, dones | ended, infos
+
+    return SegmentIsTerminal(venv)

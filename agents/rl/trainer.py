@@ -40,7 +40,7 @@ from agents.rl.config import (
     load_hyperparams,
     sensing_kwargs,
 )
-from agents.rl.envs import horizon_terminal, make_vec_env
+from agents.rl.envs import horizon_terminal, make_vec_env, segment_terminal, set_point_entry
 from agents.rl.model import (
     REPLAY_SUFFIX,
     _algo_kwargs,
@@ -86,6 +86,8 @@ def build(cfg: TrainConfig, trial=None):
     venv = make_vec_env(cfg.env_id, n_envs, cfg.vec_env, cfg.seed, env_kwargs, hp.get("demo_starts"))
     if hp.get("horizon_terminal"):  # (the learner's view of the horizon: no bootstrap past it)
         venv = horizon_terminal(venv)
+    if hp.get("segment_terminal"):  # (manual mode: nor past a segment's end)
+        venv = segment_terminal(venv, set_point_entry(cfg.env_id, env_kwargs))
     residual = residual_config(hp.get("residual"))
     if residual is not None:  # (under VecNormalize and the frame stack: they see the base's action too)
         venv = residual_vec_env(venv, ResidualBase(cfg.env_id, env_kwargs, **residual))
@@ -148,6 +150,8 @@ def build(cfg: TrainConfig, trial=None):
     eval_env = make_vec_env(cfg.env_id, 1, eval_kind, cfg.seed + 1000, env_kwargs)
     if hp.get("horizon_terminal"):  # (the same wrappers as the training env: sync_envs_normalization)
         eval_env = horizon_terminal(eval_env)
+    if hp.get("segment_terminal"):
+        eval_env = segment_terminal(eval_env, set_point_entry(cfg.env_id, env_kwargs))
     eval_base = None if residual is None else ResidualBase(cfg.env_id, env_kwargs, **residual)
     if eval_base is not None:
         eval_env = residual_vec_env(eval_env, eval_base)
