@@ -236,3 +236,31 @@ def test_the_sb3_vec_env_and_rendering_run_manual_mode():
     env = gym.make("SlewCraneManual-v0", render_mode="rgb_array")
     env.reset(seed=0)
     assert env.render().shape == (400, 600, 3)
+
+
+def test_segment_terminal_ends_the_learners_episode_where_each_segment_is_settled():
+    """``segment_terminal`` (agents.rl.envs): the learner's episode ends at each segment's last step
+    (the step whose reward settles it), the env runs on with the same observations and rewards, and
+    a task without segments is refused by name."""
+    from agents.rl.envs import make_vec_env, segment_terminal, set_point_entry
+
+    profile = [(5.0, 0.5), (6.0, 1.0), (5.0, 0.0)]  # 100, 120 and 100 steps
+    entry = set_point_entry("SlewCraneManual-v0")
+    plain = make_vec_env("SlewCraneManual-v0", 2, seed=3, env_kwargs={"profile": profile})
+    cut = segment_terminal(
+        make_vec_env("SlewCraneManual-v0", 2, seed=3, env_kwargs={"profile": profile}), entry
+    )
+    o1, o2 = plain.reset(), cut.reset()
+    ends = []
+    for k in range(320):
+        a = np.full((2, 1), HOLD, dtype=np.float32)
+        o1, r1, d1, _ = plain.step(a)
+        o2, r2, d2, _ = cut.step(a)
+        np.testing.assert_array_equal(o1, o2)
+        np.testing.assert_array_equal(r1, r2)
+        assert (d2 >= d1).all()
+        if d2[0]:
+            ends.append(k)
+    assert ends == [99, 219, 319]  # each segment's last step; the last is the episode's own end
+    with pytest.raises(ValueError, match="SlewCrane-v1 has no segments"):
+        set_point_entry("SlewCrane-v1")

@@ -1,6 +1,6 @@
 # PPO hyperparameters, keyed by env id (RL Baselines3 Zoo's style).
 # Special keys (not PPO arguments): n_envs, n_timesteps, policy, normalize, hold_load_init,
-# env_kwargs, demo_starts, kickstart, frame_stack, residual, horizon_terminal (agents/rl/config.py SPECIAL_KEYS).
+# env_kwargs, demo_starts, kickstart, frame_stack, residual, horizon_terminal, segment_terminal (agents/rl/config.py SPECIAL_KEYS).
 # Override any of them with `python train.py --algo ppo --hyperparams key:value ...`.
 
 # The -v1 envs (the aligned reward, spec §11), trained from scratch: the algorithm and the env
