@@ -126,13 +126,13 @@ def episode_ratio(yardsticks: Mapping[str, Any], limit: float) -> float:
     """One episode's ratio ``time_to_usable / limit`` (``inf`` when never usable).
 
     An env that states its own (the ``-v1`` ids' last ``info``: ``ratio``, kept in the yardsticks by
-    :func:`agents.evaluation.evaluate_controller`) is taken as it is; else it is computed from the
-    yardsticks' ``time_to_usable`` and ``limit``, the episode's LP limit [s]
+    :func:`agents.evaluation.evaluate_controller`, ``None`` if never usable) is taken as it is; else it
+    is computed from the yardsticks' ``time_to_usable`` and ``limit``, the episode's LP limit [s]
     (:func:`agents.baselines.lp_limit`).
     """
-    own = yardsticks.get("ratio")
-    if own is not None:
-        return float(own)
+    if "ratio" in yardsticks:  # (None: never usable; manual mode's ratio is its segments', spec §10)
+        own = yardsticks["ratio"]
+        return math.inf if own is None else float(own)
     t = yardsticks.get("time_to_usable")
     return math.inf if t is None else float(t) / float(limit)
 

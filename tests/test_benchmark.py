@@ -63,6 +63,9 @@ def test_episode_ratio_takes_the_envs_own_else_the_lp_limit():
     assert episode_ratio({"time_to_usable": 3.95}, 3.95) == pytest.approx(1.0)
     assert episode_ratio({"time_to_usable": None}, 3.95) == math.inf
     assert episode_ratio({"time_to_usable": 5.0, "ratio": 1.1}, 3.95) == 1.1  # a -v1 env's info
+    # the env's own says never (manual mode: a segment never settled), whatever the whole episode's
+    # time_to_usable and a limit the task has none of
+    assert episode_ratio({"time_to_usable": 60.0, "ratio": None}, math.nan) == math.inf
 
 
 # ----------------------------------------------------------------------------- the run list
