@@ -31,6 +31,8 @@ DROPPED = {
     ),
     "demo_starts": "every training episode starts from rest (none part-way through the LP plan)",
     "kickstart": "no imitation of a baseline before RL",
+    "horizon_terminal": "SB3's bootstrap gamma V(s_T) at the horizon stays (the aligned reward settles it)",
+    "segment_terminal": "a return runs on past a segment's end into the next set-point's draw",
 }
 #: Keys that make an env's agent something the Zoo cannot train; such env ids are left out.
 OMITTED = {"residual": "a residual policy on a classical baseline (agents/residual.py)"}

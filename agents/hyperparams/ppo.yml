@@ -60,6 +60,9 @@ SlewCraneManual-v0:
   n_timesteps: !!float 1e7
   n_steps: 1500               # (an episode is 800-1500 steps: about one per rollout)
   batch_size: 2000
+  # each segment's end terminal for the learner (the account settles it there; the next set-point
+  # is a draw the policy never sees coming): without it no segment settled in 3-6 M steps
+  segment_terminal: true
 
 # The -v0 envs (the first reward; deprecated): the configurations shipped with teachers.
 SlewCrane-v0: &slewcrane

@@ -6,6 +6,8 @@
 #   hold_load_init: the fresh policy's mean action does not start at the torque that holds the load (spec §6)
 #   demo_starts: every training episode starts from rest (none part-way through the LP plan)
 #   kickstart: no imitation of a baseline before RL
+#   horizon_terminal: SB3's bootstrap gamma V(s_T) at the horizon stays (the aligned reward settles it)
+#   segment_terminal: a return runs on past a segment's end into the next set-point's draw
 # The Zoo also selects its best model by the evaluation reward, not by train.py's yardsticks.
 # Left out (train.py only):
 #   SlewCraneRandom-v0: a residual policy on a classical baseline (agents/residual.py)
@@ -19,7 +21,6 @@ SlewCrane-v1:
   n_timesteps: 5000000.0
   policy: MlpPolicy
   normalize: {norm_obs: true, norm_reward: true}
-  horizon_terminal: true
   n_steps: 400
   batch_size: 1600
   n_epochs: 10
@@ -35,7 +36,6 @@ SlewCraneStop-v1:
   n_timesteps: 5000000.0
   policy: MlpPolicy
   normalize: {norm_obs: true, norm_reward: true}
-  horizon_terminal: true
   n_steps: 400
   batch_size: 1600
   n_epochs: 10
@@ -51,7 +51,6 @@ SlewCraneMove-v1:
   n_timesteps: 10000000.0
   policy: MlpPolicy
   normalize: {norm_obs: true, norm_reward: true}
-  horizon_terminal: false
   n_steps: 512
   batch_size: 1024
   n_epochs: 10
@@ -67,7 +66,6 @@ SlewCraneManual-v0:
   n_timesteps: 10000000.0
   policy: MlpPolicy
   normalize: {norm_obs: true, norm_reward: true}
-  horizon_terminal: true
   n_steps: 1500
   batch_size: 2000
   n_epochs: 10

@@ -6,6 +6,8 @@
 #   hold_load_init: the fresh policy's mean action does not start at the torque that holds the load (spec §6)
 #   demo_starts: every training episode starts from rest (none part-way through the LP plan)
 #   kickstart: no imitation of a baseline before RL
+#   horizon_terminal: SB3's bootstrap gamma V(s_T) at the horizon stays (the aligned reward settles it)
+#   segment_terminal: a return runs on past a segment's end into the next set-point's draw
 # The Zoo also selects its best model by the evaluation reward, not by train.py's yardsticks.
 SlewCrane-v0:
   n_envs: 16
