@@ -129,16 +129,17 @@ def test_cli_writes_segments_csv_for_every_controller(tmp_path, capsys):
     argv = ["--env", "SlewCraneManual-v0", "--episodes", "2", "--seed", "3", "--controllers", "direct,replan"]
     assert evaluate.main([*argv, "--out", str(out)]) == 0
     printed = capsys.readouterr().out
-    assert "no shipped model" in printed and "replan" in printed
+    assert "replan" in printed
     with (out / "segments.csv").open() as fh:
         rows = list(csv.DictReader(fh))
     assert tuple(rows[0]) == SEGMENT_COLUMNS
-    assert [r["controller"] for r in rows] == ["direct"] * 10 + ["replan"] * 10
+    # the shipped model (agents/models/ppo_SlewCraneManual-v0.zip) under `policy`
+    assert [r["controller"] for r in rows] == ["direct"] * 10 + ["replan"] * 10 + ["policy"] * 10
     assert [(r["episode"], r["segment"]) for r in rows[:10]] == [
         (str(e), str(s)) for e in (0, 1) for s in range(5)
     ]
     assert all(r["settle_time_s"] == "" for r in rows[:10])  # the direct crane never settles
-    for r in rows[10:]:
+    for r in rows[10:20]:  # replan's
         assert float(r["settle_time_s"]) <= 1.05 * float(r["limit_s"])
         assert float(r["level_from"]) != float(r["level_to"]) and 2.9 <= float(r["limit_s"]) <= 4.0
     import json
