@@ -16,7 +16,7 @@
 # env's own potential is scaled for a discounted learner (RewardConfig.ALIGNED_POTENTIAL), and
 # gamma 0.999 with entropy 0.01 lets it damp the swing at speed (docs/experiments.md, run m10).
 # From scratch, 5 M steps: the start-up 1.27 / 1.21 / 1.29x the LP limit (seeds 0 / 1 / 2), the
-# stop 1.33 / 1.31x (seeds 0 / 1).
+# stop 1.33 / 1.31 / 1.31x.
 SlewCrane-v1: &v1
   n_envs: 16
   n_timesteps: !!float 5e6
