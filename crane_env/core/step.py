@@ -46,16 +46,11 @@ def band_function(task: Task, xp: Any = SCALAR, yardstick: bool = False) -> Call
     return partial(xp.largest_abs, band_rows(task, yardstick))  # (no frame of its own)
 
 
-def _band_parts(task: Task, yardstick: bool) -> tuple[int, bool, tuple[int, ...]]:
-    """The band's speed row, whether it holds the offsets, and the task's band rows."""
-    speed = O_ZS if task.rows.speed_band is None else N_OUT + task.rows.speed_band
-    return speed, not yardstick or task.rows.offsets_usable, tuple(N_OUT + i for i in task.rows.bands)
-
-
 def band_rows(task: Task, yardstick: bool = False) -> tuple[int, ...]:
     """The output rows :func:`band_function` reads."""
-    speed, offsets, extra = _band_parts(task, yardstick)
-    return (speed, *((O_ZG, O_ZP) if offsets else ()), *extra)
+    speed = O_ZS if task.rows.speed_band is None else N_OUT + task.rows.speed_band
+    offsets = (O_ZG, O_ZP) if not yardstick or task.rows.offsets_usable else ()
+    return (speed, *offsets, *(N_OUT + i for i in task.rows.bands))
 
 
 def gap_info(
