@@ -231,7 +231,7 @@ def check_hyperparams(
     if pk.get("net_arch") is not None:
         _check_net_arch("policy_kwargs.net_arch", pk["net_arch"])
     check_env_kwargs(out.get("env_kwargs"))
-    for key in ("hold_load_init", "horizon_terminal"):
+    for key in ("hold_load_init", "horizon_terminal", "segment_terminal"):
         if key in out and not isinstance(out[key], bool):
             raise ValueError(f"hyperparameter {key} must be true or false, got {out[key]!r}")
     demo_config(out.get("demo_starts"))

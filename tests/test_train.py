@@ -113,6 +113,9 @@ def test_a_linear_schedule_in_rl_zoo_format_reaches_sb3_and_a_bad_one_is_named()
     assert check_hyperparams("ppo", PPO, {"learning_rate": "lin_3e-4"}, ())["learning_rate"] == "lin_3e-4"
     with pytest.raises(ValueError, match="clip_range: expected a number or lin_"):
         check_hyperparams("ppo", PPO, {"clip_range": "lin_0"}, ())
+    for key in ("hold_load_init", "horizon_terminal", "segment_terminal"):  # the flags: true or false
+        with pytest.raises(ValueError, match=f"hyperparameter {key} must be true or false"):
+            check_hyperparams("ppo", PPO, {key: "yes"}, rl.SPECIAL_KEYS)
 
 
 @pytest.mark.parametrize("algo", sorted(SMOKE))

@@ -105,13 +105,20 @@ def segment_terminal(venv, entry: int):
 
         def step_wait(self):
             obs, rewards, dones, infos = self.venv.step_wait()
-            level = obs[:, entry]
+            level = obs[:, entry]  # (a finished env's: its next episode's first, after the autoreset)
             ended = (level != self._level) & ~dones
             self._level = np.array(level, copy=True)
-            for i in np.flatnonzero(dones):  # (a new episode's first set-point, after the autoreset)
-                self._level[i] = obs[i, entry]
-            for i in np.flatnonzero(ended):
-                infos[i]["TimeLimit.truncated"] = False
-            return obs, rewards, dones | ended, infos
+            return obs, rewards, dones | ended, infos  # (no terminal_observation: SB3 bootstraps nothing)
 
     return SegmentIsTerminal(venv)
+
+
+def learner_view(venv, hp: dict[str, Any], env_id: str, env_kwargs: dict | None = None):
+    """``venv`` as the learner sees it: :func:`horizon_terminal` and :func:`segment_terminal` where the
+    hyperparameters ``hp`` ask for them (the training env and its eval env alike, so that
+    ``sync_envs_normalization`` finds the same wrappers)."""
+    if hp.get("horizon_terminal"):
+        venv = horizon_terminal(venv)
+    if hp.get("segment_terminal"):
+        venv = segment_terminal(venv, set_point_entry(env_id, env_kwargs))
+    return venv

@@ -40,7 +40,7 @@ from agents.rl.config import (
     load_hyperparams,
     sensing_kwargs,
 )
-from agents.rl.envs import horizon_terminal, make_vec_env, segment_terminal, set_point_entry
+from agents.rl.envs import learner_view, make_vec_env
 from agents.rl.model import (
     REPLAY_SUFFIX,
     _algo_kwargs,
@@ -84,10 +84,7 @@ def build(cfg: TrainConfig, trial=None):
     run_dir.mkdir(parents=True, exist_ok=True)
     env_kwargs = hp.get("env_kwargs") or {}
     venv = make_vec_env(cfg.env_id, n_envs, cfg.vec_env, cfg.seed, env_kwargs, hp.get("demo_starts"))
-    if hp.get("horizon_terminal"):  # (the learner's view of the horizon: no bootstrap past it)
-        venv = horizon_terminal(venv)
-    if hp.get("segment_terminal"):  # (manual mode: nor past a segment's end)
-        venv = segment_terminal(venv, set_point_entry(cfg.env_id, env_kwargs))
+    venv = learner_view(venv, hp, cfg.env_id, env_kwargs)  # (no bootstrap past a horizon or segment end)
     residual = residual_config(hp.get("residual"))
     if residual is not None:  # (under VecNormalize and the frame stack: they see the base's action too)
         venv = residual_vec_env(venv, ResidualBase(cfg.env_id, env_kwargs, **residual))
@@ -148,10 +145,7 @@ def build(cfg: TrainConfig, trial=None):
     # the eval env must be wrapped like the training env for sync_envs_normalization
     eval_kind = "native" if cfg.vec_env == "native" else "dummy"
     eval_env = make_vec_env(cfg.env_id, 1, eval_kind, cfg.seed + 1000, env_kwargs)
-    if hp.get("horizon_terminal"):  # (the same wrappers as the training env: sync_envs_normalization)
-        eval_env = horizon_terminal(eval_env)
-    if hp.get("segment_terminal"):
-        eval_env = segment_terminal(eval_env, set_point_entry(cfg.env_id, env_kwargs))
+    eval_env = learner_view(eval_env, hp, cfg.env_id, env_kwargs)
     eval_base = None if residual is None else ResidualBase(cfg.env_id, env_kwargs, **residual)
     if eval_base is not None:
         eval_env = residual_vec_env(eval_env, eval_base)
