@@ -115,8 +115,11 @@ def check_batch_size(hp: Mapping[str, Any], n_envs: int) -> None:
 
 
 #: The hyperparameters that may be a schedule, ``lin_<value>`` (RL Zoo's format: ``value`` times the
-#: progress remaining, from ``value`` at the start to 0 at the end).
+#: progress remaining, from ``value`` at the start to 0 at the end): SB3 takes these as callables.
 SCHEDULED = ("learning_rate", "clip_range")
+#: The same for an on-policy algorithm's entropy coefficient (a float in SB3, set before each update
+#: by :func:`agents.rl.callbacks.entropy_schedule`; SAC's own ``auto`` strings are not schedules).
+CALLBACK_SCHEDULED = ("ent_coef",)
 
 
 def schedule(key: str, value: Any) -> Any:
@@ -147,9 +150,14 @@ def _constructor_defaults(algo_cls: type) -> dict[str, Any]:
 def _typed(key: str, value: Any, default: Any) -> Any:
     """``value`` checked against the type of ``default`` (bool, int, float; others unchecked; a schedule,
     ``lin_<value>``, where :data:`SCHEDULED` allows one)."""
-    if key in SCHEDULED and isinstance(value, str):
+    if isinstance(value, str) and (key in SCHEDULED or (key in CALLBACK_SCHEDULED and isinstance(default, float))):
         schedule(key, value)
         return value
+    if key in CALLBACK_SCHEDULED and isinstance(value, str) and value.startswith("lin_"):
+        raise ValueError(
+            f"hyperparameter {key}: a schedule ({value!r}) is for the on-policy algorithms, whose {key} is a "
+            f"number; this one's is {default!r} or a number"
+        )
     if isinstance(default, bool):
         if not isinstance(value, bool):
             raise ValueError(f"hyperparameter {key} must be true or false, got {value!r}")

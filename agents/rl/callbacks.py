@@ -232,6 +232,36 @@ def _callbacks():
     return CheckpointSaver, YardstickEvalCallback
 
 
+def entropy_schedule(value: str):
+    """An SB3 callback that sets an on-policy model's ``ent_coef`` from the schedule ``value``
+    (``lin_<c>``: ``c`` times the progress remaining, :func:`agents.validation.schedule`) before each
+    update (``ent_coef: lin_0.01`` in a hyperparameter file). The entropy bonus keeps the policy's
+    exploration noise up; decayed, the noise may shrink as the return asks, and the noisy return PPO
+    climbs comes closer to the deterministic policy's (docs/experiments.md, "The smoothed return")."""
+    from stable_baselines3.common.callbacks import BaseCallback
+
+    from agents.validation import schedule
+
+    class EntropySchedule(BaseCallback):
+        def __init__(self):
+            super().__init__()
+            self.schedule = schedule("ent_coef", value)
+
+        def _set(self) -> None:
+            self.model.ent_coef = float(self.schedule(self.model._current_progress_remaining))
+
+        def _on_training_start(self) -> None:
+            self._set()
+
+        def _on_rollout_end(self) -> None:  # (SB3 updates the progress after the rollout: one behind)
+            self._set()
+
+        def _on_step(self) -> bool:
+            return True
+
+    return EntropySchedule()
+
+
 #: The plain progress lines: one every this fraction of the run's steps, at least ``min_interval`` s apart.
 PROGRESS_FRACTION = 0.1
 

@@ -24,7 +24,7 @@ from agents.residual import (
     zero_action_head,
 )
 from agents.rl.algos import algorithms
-from agents.rl.callbacks import _callbacks, _progress_log
+from agents.rl.callbacks import _callbacks, _progress_log, entropy_schedule
 from agents.rl.config import (
     EVAL_NOISE_SEED,
     SPECIAL_KEYS,
@@ -177,6 +177,8 @@ def build(cfg: TrainConfig, trial=None):
     ]
     if residual is not None and residual["warmup"]:
         callbacks.append(critic_warmup(residual["warmup"]))
+    if str(hp.get("ent_coef")).startswith("lin_"):  # (a schedule: validated for on-policy algorithms only)
+        callbacks.append(entropy_schedule(hp["ent_coef"]))
     if cfg.progress_log is not None and trial is None:  # (after the evaluation: its latest headline)
         callbacks.append(_progress_log()(n_timesteps, cfg.progress_log, evaluation=callbacks[1]))
     resolved = {

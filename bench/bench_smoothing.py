@@ -1,0 +1,122 @@
+"""Why a residual policy walks away from its base (issue 20, item 6): the return PPO climbs is the
+return under its own exploration noise, and at the time-optimal plan that return ranks slower plans
+higher.
+
+PPO's objective is the expected return of its *stochastic* policy, ``E_eps[R(mu + sigma eps)]``
+(the Gaussian-smoothed return), while the product judges the *deterministic* policy ``R(mu)``. The
+two have the same maximiser only where the return is smooth and symmetric around it. The LP plan
+is not such a point: it holds the drive at its limit (noise there is clipped on one side) and reaches
+the usable band on its edge, so the noise costs it more than it costs a slower plan with margins.
+This benchmark rolls out the LP plan and slower plans (the smoothest plan of a longer duration; a
+lower torque limit) through a residual policy's composition, ``a = clip(a_base + scale a_res)``,
+with the residual drawn as PPO draws it (``a_res = clip(sigma eps, -1, 1)``, ``eps ~ N(0, 1)`` per
+step) and prints, per plan and noise level, the mean undiscounted return of the aligned reward
+(``-time_to_usable`` for a usable episode), the usable fraction and the median ``time_to_usable``.
+Where a slower plan's noisy mean return is above the LP plan's, PPO's gradient points away from the
+LP plan, whatever the reward's deterministic ranking.
+
+    python bench/bench_smoothing.py                         # the start-up, 256 episodes per cell
+    python bench/bench_smoothing.py --env SlewCraneStop-v1 --episodes 512
+    python bench/bench_smoothing.py --sigmas 0 0.02 0.1 0.2 --durations 4.2 4.6 --json out.json
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+
+
+def plans(durations: list[float], commands: list[float]) -> list[tuple[str, dict]]:
+    """The plans compared: the LP plan (the time-optimal start), then slower ones."""
+    out = [("LP plan", {})]
+    out += [(f"smoothest {d:g} s", {"limits": {"duration": d}}) for d in durations]
+    out += [(f"LP at {c:g} M_max", {"limits": {"command": c}}) for c in commands]
+    return out
+
+
+def noisy_returns(
+    env_id: str, base_kwargs: dict, sigma: float, episodes: int, scale: float, seed: int
+) -> dict[str, float]:
+    """The plan of ``base_kwargs`` (the ``tracking`` base) with PPO-style residual noise ``sigma``:
+    mean return, usable fraction, median ``time_to_usable`` over ``episodes`` episodes."""
+    from agents.residual import ResidualBase, residual_vec_env
+    from agents.rl.envs import make_vec_env
+
+    base = ResidualBase(env_id, base="tracking", base_kwargs=base_kwargs, scale=scale)
+    venv = residual_vec_env(
+        make_vec_env(env_id, episodes, seed=seed, env_kwargs={"episode_yardsticks": True}), base
+    )
+    rng = np.random.default_rng(seed)
+    obs = venv.reset()
+    ret = np.zeros(episodes)
+    done_at = np.zeros(episodes, dtype=bool)
+    ttu = np.full(episodes, math.inf)
+    while not done_at.all():
+        act = np.clip(sigma * rng.standard_normal((episodes, 1)), -1.0, 1.0).astype(np.float32)
+        obs, r, dones, infos = venv.step(act)
+        live = ~done_at
+        ret[live] += r[live]
+        for i in np.flatnonzero(dones & live):
+            t = infos[i].get("yardsticks", {}).get("time_to_usable", math.nan)
+            ttu[i] = t if math.isfinite(t) else math.inf
+        done_at |= dones
+    venv.close()
+    usable = np.isfinite(ttu)
+    return {
+        "mean_return": float(ret.mean()),
+        "usable": float(usable.mean()),
+        "median_ttu": float(np.median(ttu)),
+    }
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--env", default="SlewCrane-v1", help="an aligned env id (default SlewCrane-v1)")
+    ap.add_argument("--episodes", type=int, default=256, help="episodes per plan and noise level")
+    ap.add_argument(
+        "--sigmas",
+        type=float,
+        nargs="+",
+        default=[0.0, 0.02, 0.05, 0.1, 0.2],
+        help="residual noise std (the policy's exp(log_std); 0.1 = the residual default, log_std -2.3)",
+    )
+    ap.add_argument("--scale", type=float, default=0.5, help="the residual's authority (default 0.5)")
+    ap.add_argument("--durations", type=float, nargs="*", default=[4.2, 4.6, 5.0], help="slower plans' lengths [s]")
+    ap.add_argument("--commands", type=float, nargs="*", default=[0.9], help="lower torque limits (x M_max)")
+    ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--json", type=Path, help="write the table here too")
+    args = ap.parse_args(argv)
+    if args.episodes < 1 or any(s < 0 for s in args.sigmas):
+        ap.error("--episodes must be >= 1 and --sigmas >= 0")
+    t0 = time.perf_counter()
+    rows = []
+    for name, kw in plans(args.durations, args.commands):
+        for s in args.sigmas:
+            res = noisy_returns(args.env, kw, s, args.episodes, args.scale, args.seed)
+            rows.append({"plan": name, "sigma": s, "noise_M_max": s * args.scale, **res})
+            print(
+                f"{name:22s} sigma {s:5.3f} (noise {100 * s * args.scale:4.1f} % M_max): return"
+                f" {res['mean_return']:9.3f}  usable {res['usable']:5.3f}  median ttu {res['median_ttu']:.3f} s",
+                flush=True,
+            )
+    print(f"{args.env}: {time.perf_counter() - t0:.0f} s")
+    print("\nRank of each plan by mean return, per noise level (1 = top):")
+    for s in args.sigmas:
+        cell = sorted((r for r in rows if r["sigma"] == s), key=lambda r: -r["mean_return"])
+        print(f"  sigma {s:5.3f}: " + " > ".join(f"{r['plan']} ({r['mean_return']:.2f})" for r in cell))
+    if args.json:
+        args.json.write_text(json.dumps({"env": args.env, "episodes": args.episodes, "rows": rows}, indent=1))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
