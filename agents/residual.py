@@ -475,3 +475,54 @@ def critic_warmup(steps: int):
 def residual_vec_env(venv, base: ResidualBase):
     """``venv`` (an SB3 VecEnv of the base's env) driven through ``base`` (:class:`ResidualVecEnv`)."""
     return _vec_env_wrapper()(venv, base)
+
+
+def explored_returns(
+    env_id: str,
+    base: str = "tracking",
+    base_kwargs: dict[str, Any] | None = None,
+    sigma: float = 0.1,
+    episodes: int = 256,
+    scale: float = DEFAULTS["scale"],
+    seed: int = 0,
+) -> dict[str, float]:
+    """A zero residual policy on ``base`` as PPO explores it: the residual drawn ``clip(sigma eps, -1,
+    1)``, ``eps ~ N(0, 1)`` per step (``sigma`` the policy's ``exp(log_std)``), composed with the base
+    (:meth:`ResidualBase.compose`), over ``episodes`` episodes of ``env_id`` at once. The expected
+    return of the stochastic policy is what PPO climbs; the deterministic one's is what is judged
+    (``bench/bench_smoothing.py``, docs/experiments.md "Why a residual policy walked away").
+
+    Returns:
+        ``mean_return`` (undiscounted), ``usable`` (the fraction of usable episodes) and
+        ``median_ttu`` (the median ``time_to_usable`` [s], ``inf`` if most never were).
+
+    Raises:
+        ValueError: for ``sigma < 0`` or ``episodes < 1``.
+    """
+    from agents.rl.envs import make_vec_env
+
+    if not (math.isfinite(sigma) and sigma >= 0) or int(episodes) < 1:
+        raise ValueError(
+            f"explored_returns: sigma must be >= 0 and episodes >= 1, got {sigma!r} and {episodes!r}"
+        )
+    n = int(episodes)
+    rb = ResidualBase(env_id, base=base, base_kwargs=base_kwargs, scale=scale)
+    venv = residual_vec_env(make_vec_env(env_id, n, seed=seed, env_kwargs={"episode_yardsticks": True}), rb)
+    rng = np.random.default_rng(seed)
+    venv.reset()
+    ret, ended, ttu = np.zeros(n), np.zeros(n, dtype=bool), np.full(n, math.inf)
+    while not ended.all():
+        act = np.clip(sigma * rng.standard_normal((n, 1)), -1.0, 1.0).astype(np.float32)
+        _, r, dones, infos = venv.step(act)
+        live = ~ended
+        ret[live] += r[live]
+        for i in np.flatnonzero(dones & live):
+            t = infos[i]["yardsticks"]["time_to_usable"]
+            ttu[i] = t if math.isfinite(t) else math.inf
+        ended |= dones
+    venv.close()
+    return {
+        "mean_return": float(ret.mean()),
+        "usable": float(np.isfinite(ttu).mean()),
+        "median_ttu": float(np.median(ttu)),
+    }

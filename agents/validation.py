@@ -150,7 +150,8 @@ def _constructor_defaults(algo_cls: type) -> dict[str, Any]:
 def _typed(key: str, value: Any, default: Any) -> Any:
     """``value`` checked against the type of ``default`` (bool, int, float; others unchecked; a schedule,
     ``lin_<value>``, where :data:`SCHEDULED` allows one)."""
-    if isinstance(value, str) and (key in SCHEDULED or (key in CALLBACK_SCHEDULED and isinstance(default, float))):
+    on_policy = key in CALLBACK_SCHEDULED and isinstance(default, float)
+    if isinstance(value, str) and (key in SCHEDULED or on_policy):
         schedule(key, value)
         return value
     if key in CALLBACK_SCHEDULED and isinstance(value, str) and value.startswith("lin_"):

@@ -24,12 +24,9 @@ from __future__ import annotations
 
 import argparse
 import json
-import math
 import sys
 import time
 from pathlib import Path
-
-import numpy as np
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
@@ -41,41 +38,6 @@ def plans(durations: list[float], commands: list[float]) -> list[tuple[str, dict
     out += [(f"smoothest {d:g} s", {"limits": {"duration": d}}) for d in durations]
     out += [(f"LP at {c:g} M_max", {"limits": {"command": c}}) for c in commands]
     return out
-
-
-def noisy_returns(
-    env_id: str, base_kwargs: dict, sigma: float, episodes: int, scale: float, seed: int
-) -> dict[str, float]:
-    """The plan of ``base_kwargs`` (the ``tracking`` base) with PPO-style residual noise ``sigma``:
-    mean return, usable fraction, median ``time_to_usable`` over ``episodes`` episodes."""
-    from agents.residual import ResidualBase, residual_vec_env
-    from agents.rl.envs import make_vec_env
-
-    base = ResidualBase(env_id, base="tracking", base_kwargs=base_kwargs, scale=scale)
-    venv = residual_vec_env(
-        make_vec_env(env_id, episodes, seed=seed, env_kwargs={"episode_yardsticks": True}), base
-    )
-    rng = np.random.default_rng(seed)
-    obs = venv.reset()
-    ret = np.zeros(episodes)
-    done_at = np.zeros(episodes, dtype=bool)
-    ttu = np.full(episodes, math.inf)
-    while not done_at.all():
-        act = np.clip(sigma * rng.standard_normal((episodes, 1)), -1.0, 1.0).astype(np.float32)
-        obs, r, dones, infos = venv.step(act)
-        live = ~done_at
-        ret[live] += r[live]
-        for i in np.flatnonzero(dones & live):
-            t = infos[i].get("yardsticks", {}).get("time_to_usable", math.nan)
-            ttu[i] = t if math.isfinite(t) else math.inf
-        done_at |= dones
-    venv.close()
-    usable = np.isfinite(ttu)
-    return {
-        "mean_return": float(ret.mean()),
-        "usable": float(usable.mean()),
-        "median_ttu": float(np.median(ttu)),
-    }
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -90,22 +52,26 @@ def main(argv: list[str] | None = None) -> int:
         help="residual noise std (the policy's exp(log_std); 0.1 = the residual default, log_std -2.3)",
     )
     ap.add_argument("--scale", type=float, default=0.5, help="the residual's authority (default 0.5)")
-    ap.add_argument("--durations", type=float, nargs="*", default=[4.2, 4.6, 5.0], help="slower plans' lengths [s]")
+    ap.add_argument(
+        "--durations", type=float, nargs="*", default=[4.0, 4.2, 4.6, 5.0], help="slower plans' lengths [s]"
+    )
     ap.add_argument("--commands", type=float, nargs="*", default=[0.9], help="lower torque limits (x M_max)")
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--json", type=Path, help="write the table here too")
     args = ap.parse_args(argv)
+    from agents.residual import explored_returns
+
     if args.episodes < 1 or any(s < 0 for s in args.sigmas):
         ap.error("--episodes must be >= 1 and --sigmas >= 0")
     t0 = time.perf_counter()
     rows = []
     for name, kw in plans(args.durations, args.commands):
         for s in args.sigmas:
-            res = noisy_returns(args.env, kw, s, args.episodes, args.scale, args.seed)
+            res = explored_returns(args.env, "tracking", kw, s, args.episodes, args.scale, args.seed)
             rows.append({"plan": name, "sigma": s, "noise_M_max": s * args.scale, **res})
             print(
-                f"{name:22s} sigma {s:5.3f} (noise {100 * s * args.scale:4.1f} % M_max): return"
-                f" {res['mean_return']:9.3f}  usable {res['usable']:5.3f}  median ttu {res['median_ttu']:.3f} s",
+                f"{name:22s} sigma {s:5.3f} (noise {100 * s * args.scale:4.1f} % M_max): return "
+                f"{res['mean_return']:9.3f}  usable {res['usable']:5.3f}  median ttu {res['median_ttu']:.3f}",
                 flush=True,
             )
     print(f"{args.env}: {time.perf_counter() - t0:.0f} s")

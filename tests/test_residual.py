@@ -292,3 +292,21 @@ def test_critic_warmup_freezes_the_actor_only(tmp_path):
         residual_config({"warmup": -1})
     with pytest.raises(ValueError, match=r"residual\.zero_init"):
         residual_config({"zero_init": "yes"})
+
+
+def test_exploration_noise_costs_the_lp_plan_more_than_a_slower_plan():
+    """PPO climbs the return of its noisy policy (agents.residual.explored_returns): without noise the
+    aligned return is -time_to_usable and the LP plan beats the smoothest 4.6 s start; with a residual
+    policy's noise (5 % of M_max) the LP plan loses more than the slower plan does (the whole table:
+    bench/bench_smoothing.py)."""
+    from agents.residual import explored_returns
+
+    lp0 = explored_returns("SlewCrane-v1", sigma=0.0, episodes=1)
+    slow0 = explored_returns("SlewCrane-v1", base_kwargs={"limits": {"duration": 4.6}}, sigma=0.0, episodes=1)
+    assert lp0["usable"] == 1.0 and lp0["mean_return"] == pytest.approx(-lp0["median_ttu"], abs=0.02)
+    assert lp0["mean_return"] > slow0["mean_return"]
+    lp = explored_returns("SlewCrane-v1", sigma=0.1, episodes=32)
+    slow = explored_returns("SlewCrane-v1", base_kwargs={"limits": {"duration": 4.6}}, sigma=0.1, episodes=32)
+    assert lp0["mean_return"] - lp["mean_return"] > 5 * (slow0["mean_return"] - slow["mean_return"]) > 0
+    with pytest.raises(ValueError, match="sigma must be >= 0"):
+        explored_returns("SlewCrane-v1", sigma=-0.1, episodes=1)

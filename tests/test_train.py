@@ -118,6 +118,24 @@ def test_a_linear_schedule_in_rl_zoo_format_reaches_sb3_and_a_bad_one_is_named()
             check_hyperparams("ppo", PPO, {key: "yes"}, rl.SPECIAL_KEYS)
 
 
+def test_an_entropy_schedule_decays_ppo_ent_coef_and_sac_refuses_one(tmp_path):
+    from stable_baselines3 import PPO, SAC
+
+    from agents.rl.model import _algo_kwargs
+    from agents.validation import check_hyperparams
+
+    assert check_hyperparams("ppo", PPO, {"ent_coef": "lin_0.01"}, ())["ent_coef"] == "lin_0.01"
+    assert _algo_kwargs("ppo", {"ent_coef": "lin_0.01"}, 1)["ent_coef"] == pytest.approx(0.01)
+    with pytest.raises(ValueError, match=r"ent_coef: a schedule .* on-policy"):
+        check_hyperparams("sac", SAC, {"ent_coef": "lin_0.1"}, ())
+    assert check_hyperparams("sac", SAC, {"ent_coef": "auto_0.1"}, ())["ent_coef"] == "auto_0.1"
+    hp = {**SMOKE["ppo"], "ent_coef": "lin_0.01"}  # 8 rollouts: the last update set 1/8 left (one behind)
+    summary = rl.train(smoke_config("ppo", tmp_path / "ent", hyperparams=hp, save_freq=0))
+    model = PPO.load(Path(summary["run_dir"]) / "model.zip")
+    rollout = SMOKE["ppo"]["n_steps"] * 4
+    assert model.ent_coef == pytest.approx(0.01 * (1 - (2048 - rollout) / 2048))
+
+
 @pytest.mark.parametrize("algo", sorted(SMOKE))
 def test_smoke_training_saves_a_model_that_evaluate_loads(algo, tmp_path):
     summary = rl.train(smoke_config(algo, tmp_path / algo))
