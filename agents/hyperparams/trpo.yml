@@ -26,9 +26,16 @@ SlewCraneRandom-v0:
   <<: *slewcrane
 
 # The -v1 start-up (the aligned reward, spec §11), from scratch: the -v0 settings without the
-# demonstration starts and the reward override, rewards normalised (not tuned for -v1 yet).
+# demonstration starts and the reward override, rewards normalised, and PPO's learner's returns
+# (ppo.yml's -v1 entry: whole episodes per rollout, Monte-Carlo advantages, the horizon terminal for
+# the learner, gamma 0.999; not tuned for TRPO beyond that).
 SlewCrane-v1:
   <<: *slewcrane
   env_kwargs: {}
   demo_starts: null
   normalize: {norm_obs: true, norm_reward: true}
+  horizon_terminal: true
+  n_steps: 400
+  batch_size: 1600
+  gamma: 0.999
+  gae_lambda: 1.0
