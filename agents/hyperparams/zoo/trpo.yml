@@ -43,10 +43,10 @@ SlewCrane-v1:
   policy: MlpPolicy
   normalize: {norm_obs: true, norm_reward: true}
   env_kwargs: {}
-  n_steps: 256
-  batch_size: 1024
-  gamma: 0.995
-  gae_lambda: 0.95
+  n_steps: 400
+  batch_size: 1600
+  gamma: 0.999
+  gae_lambda: 1.0
   learning_rate: 0.001
   target_kl: 0.01
   policy_kwargs: dict(net_arch=dict(pi=[64, 64], vf=[64, 64]), activation_fn=nn.Tanh, log_std_init=-1.0)
