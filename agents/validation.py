@@ -122,6 +122,11 @@ SCHEDULED = ("learning_rate", "clip_range")
 CALLBACK_SCHEDULED = ("ent_coef",)
 
 
+def callback_schedules(hp: Mapping[str, Any]) -> dict[str, str]:
+    """The keys of :data:`CALLBACK_SCHEDULED` that ``hp`` sets to a schedule (``lin_<value>``), with it."""
+    return {k: hp[k] for k in CALLBACK_SCHEDULED if isinstance(hp.get(k), str) and hp[k].startswith("lin_")}
+
+
 def schedule(key: str, value: Any) -> Any:
     """``value``, or the linear schedule ``lin_<float>`` names (RL Zoo's format), for SB3."""
     if not isinstance(value, str):

@@ -40,29 +40,43 @@ def plans(durations: list[float], commands: list[float]) -> list[tuple[str, dict
     return out
 
 
-def main(argv: list[str] | None = None) -> int:
+def build_parser() -> argparse.ArgumentParser:
+    """The command line."""
+    from agents.cli import finite_float, positive_float, positive_int, seed
+    from agents.evaluation import env_ids
+
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--env", default="SlewCrane-v1", help="an aligned env id (default SlewCrane-v1)")
-    ap.add_argument("--episodes", type=int, default=256, help="episodes per plan and noise level")
+    ap.add_argument("--env", default="SlewCrane-v1", choices=env_ids(), help="env id (default SlewCrane-v1)")
+    ap.add_argument("--episodes", type=positive_int, default=256, help="episodes per plan and noise level")
     ap.add_argument(
         "--sigmas",
-        type=float,
+        type=finite_float,
         nargs="+",
         default=[0.0, 0.02, 0.05, 0.1, 0.2],
         help="residual noise std (the policy's exp(log_std); 0.1 = the residual default, log_std -2.3)",
     )
-    ap.add_argument("--scale", type=float, default=0.5, help="the residual's authority (default 0.5)")
     ap.add_argument(
-        "--durations", type=float, nargs="*", default=[4.0, 4.2, 4.6, 5.0], help="slower plans' lengths [s]"
+        "--scale", type=positive_float, default=0.5, help="the residual's authority (default 0.5)"
     )
-    ap.add_argument("--commands", type=float, nargs="*", default=[0.9], help="lower torque limits (x M_max)")
-    ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument(
+        "--durations",
+        type=positive_float,
+        nargs="*",
+        default=[4.0, 4.2, 4.6, 5.0],
+        help="slower plans' lengths [s]",
+    )
+    ap.add_argument(
+        "--commands", type=positive_float, nargs="*", default=[0.9], help="lower torque limits (x M_max)"
+    )
+    ap.add_argument("--seed", type=seed, default=0)
     ap.add_argument("--json", type=Path, help="write the table here too")
-    args = ap.parse_args(argv)
+    return ap
+
+
+def run(args: argparse.Namespace) -> int:
+    """The table of ``args`` (a bad env id or noise level: ``ValueError``)."""
     from agents.residual import explored_returns
 
-    if args.episodes < 1 or any(s < 0 for s in args.sigmas):
-        ap.error("--episodes must be >= 1 and --sigmas >= 0")
     t0 = time.perf_counter()
     rows = []
     for name, kw in plans(args.durations, args.commands):
@@ -82,6 +96,16 @@ def main(argv: list[str] | None = None) -> int:
     if args.json:
         args.json.write_text(json.dumps({"env": args.env, "episodes": args.episodes, "rows": rows}, indent=1))
     return 0
+
+
+def main(argv: list[str] | None = None) -> int:
+    """The CLI: errors as one line and exit 2 (:func:`agents.cli.run_main`)."""
+    from agents.cli import run_main
+
+    args = build_parser().parse_args(argv)
+    if any(s < 0 for s in args.sigmas):
+        build_parser().error("--sigmas must be >= 0")
+    return run_main("bench_smoothing.py", lambda: run(args))
 
 
 if __name__ == "__main__":

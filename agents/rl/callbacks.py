@@ -236,8 +236,8 @@ def entropy_schedule(value: str):
     """An SB3 callback that sets an on-policy model's ``ent_coef`` from the schedule ``value``
     (``lin_<c>``: ``c`` times the progress remaining, :func:`agents.validation.schedule`) before each
     update (``ent_coef: lin_0.01`` in a hyperparameter file). The entropy bonus keeps the policy's
-    exploration noise up; decayed, the noise may shrink as the return asks, and the noisy return PPO
-    climbs comes closer to the deterministic policy's (docs/experiments.md, "The smoothed return")."""
+    exploration noise up; decayed, the noise may shrink as the return asks (on the stop from scratch it
+    did worse than the constant bonus: docs/experiments.md, "Probes on the stop, manual mode and SAC")."""
     from stable_baselines3.common.callbacks import BaseCallback
 
     from agents.validation import schedule

@@ -17,7 +17,7 @@ import numpy as np
 
 from agents.policy import VECNORM_SUFFIX
 from agents.rl.config import SPECIAL_KEYS, env_kwargs_of
-from agents.validation import CALLBACK_SCHEDULED, SCHEDULED, schedule
+from agents.validation import SCHEDULED, callback_schedules, schedule
 
 #: Suffix of the replay buffer saved beside a checkpoint (statistics: agents.policy.VECNORM_SUFFIX).
 REPLAY_SUFFIX = "_replay_buffer.pkl"
@@ -37,9 +37,8 @@ def _algo_kwargs(algo: str, hp: dict[str, Any], n_actions: int) -> dict[str, Any
     for key in SCHEDULED:
         if key in kwargs:
             kwargs[key] = schedule(key, kwargs[key])
-    for key in CALLBACK_SCHEDULED:  # (its start value; agents.rl.callbacks.entropy_schedule sets the rest)
-        if str(kwargs.get(key)).startswith("lin_"):
-            kwargs[key] = float(schedule(key, kwargs[key])(1.0))
+    for key, value in callback_schedules(kwargs).items():  # (the start; agents.rl.callbacks.entropy_schedule)
+        kwargs[key] = float(schedule(key, value)(1.0))
     pk = dict(kwargs.get("policy_kwargs") or {})
     if isinstance(pk.get("activation_fn"), str):
         pk["activation_fn"] = _activation(pk["activation_fn"])

@@ -51,7 +51,7 @@ from agents.rl.model import (
     save_model,
 )
 from agents.runs import own_run_dir
-from agents.validation import check_batch_size, check_device, check_hyperparams
+from agents.validation import callback_schedules, check_batch_size, check_device, check_hyperparams
 
 
 def resolve(cfg: TrainConfig) -> tuple[dict[str, Any], int, int]:
@@ -177,7 +177,7 @@ def build(cfg: TrainConfig, trial=None):
     ]
     if residual is not None and residual["warmup"]:
         callbacks.append(critic_warmup(residual["warmup"]))
-    if str(hp.get("ent_coef")).startswith("lin_"):  # (a schedule: validated for on-policy algorithms only)
+    if "ent_coef" in callback_schedules(hp):  # (a schedule: validated for on-policy algorithms only)
         callbacks.append(entropy_schedule(hp["ent_coef"]))
     if cfg.progress_log is not None and trial is None:  # (after the evaluation: its latest headline)
         callbacks.append(_progress_log()(n_timesteps, cfg.progress_log, evaluation=callbacks[1]))
