@@ -125,6 +125,23 @@ def test_limited_plan_keeps_its_limits_and_is_no_shorter():
     assert ctrl.limits == PlanLimits(offset=1.2) and ctrl.describe()["limits"]["offset"] == 1.2
 
 
+def test_one_signed_plans_keep_their_command_range_and_take_longer():
+    """PlanLimits.command_range: a start-up that never brakes and a stop that never drives forward
+    past 0.17 M_max keep their bounds, still end at rest (zero residual), and are longer than the LP
+    limit by bench/bench_one_signed.py's figures (4.20 s and 4.25 s against 3.95 s and 3.70 s)."""
+    for task, bounds, seconds in (("start", (0.0, 1.0), 4.20), ("stop", (-1.0, 0.17), 4.25)):
+        plan = lp_plan(P, task=task, limits=PlanLimits(command_range=bounds))
+        u = plan.commands / P.M_max
+        assert u.min() >= bounds[0] - 1e-12 and u.max() <= bounds[1] + 1e-12
+        assert plan.terminal_error < 1e-6 and plan.seconds == pytest.approx(seconds)
+        assert plan.seconds > lp_plan(P, task=task).seconds
+    # within the symmetric bound; the bounds checked
+    assert PlanLimits(command=0.5, command_range=[-1, 0.8]).command_bounds() == (-0.5, 0.5)
+    for bad in ((0.5, 0.5), (-2.0, 1.0), (0.0,), "01", (True, 1.0)):
+        with pytest.raises(ValueError, match="command_range"):
+            PlanLimits(command_range=bad)
+
+
 def test_keeping_95_percent_speed_from_the_direct_starts_t95_costs_the_most_time():
     """spec §4 vs the issue's bar: a start that reaches 95 % speed as soon as the direct start
     (2.46 s) and stays there needs 7.6 s to end at rest: 1.9x the LP limit, beyond the 1.5x

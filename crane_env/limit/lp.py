@@ -153,19 +153,19 @@ def _solve(
     limits = NO_LIMITS if limits is None else limits
     A, b, L, l, D, d, held = _system(p, omega, K, dt, n_sub, limits, task, theta)
     if smooth:  # the least total variation
-        res = _tv_linprog(np.zeros(A.shape[1]), 1.0, A, b, L, l, D, d, limits.command)
+        res = _tv_linprog(np.zeros(A.shape[1]), 1.0, A, b, L, l, D, d, limits.command_bounds())
     else:
         ub = {"A_ub": L, "b_ub": l} if len(l) else {}
-        bounds = [(-limits.command, limits.command)] * A.shape[1]
+        bounds = [limits.command_bounds()] * A.shape[1]
         res = linprog(np.zeros(A.shape[1]), A_eq=A, b_eq=b, bounds=bounds, method="highs", **ub)
     if res.status == 0:
         res.x = _with_held(res.x[: A.shape[1]], held, p)
     return res
 
 
-def _tv_linprog(cost, weight: float, A, b, L, l, D, d, command: float):
+def _tv_linprog(cost, weight: float, A, b, L, l, D, d, bounds: tuple[float, float]):
     """``linprog`` of ``min cost u + weight sum_k s_k``, ``s_k >= |(D u - d)_k|`` (the commands' total
-    variation), ``A u = b``, ``L u <= l``, ``|u| <= command``: its ``x`` is ``(u, s)``."""
+    variation), ``A u = b``, ``L u <= l``, ``low <= u <= high`` (``bounds``): its ``x`` is ``(u, s)``."""
     n, m = A.shape[1], D.shape[0]
     I = np.eye(m)
     return linprog(
@@ -174,7 +174,7 @@ def _tv_linprog(cost, weight: float, A, b, L, l, D, d, command: float):
         b_ub=np.r_[d, -d, l],
         A_eq=np.c_[A, np.zeros((A.shape[0], m))],
         b_eq=b,
-        bounds=[(-command, command)] * n + [(0.0, None)] * m,
+        bounds=[bounds] * n + [(0.0, None)] * m,
         method="highs",
     )
 
@@ -251,10 +251,10 @@ def _farthest(p: CraneParams, omega: float, dt: float, n_sub: int, limits: PlanL
     A, b, L, l, D, d, held = _system(p, omega, K, dt, n_sub, limits, task, 0.0)
     # in the task frame of theta = 0 the end angle is beta_K = (A[0] u - b[0]) OFFSET_TOL / rho:
     # maximise it (free in the LP: A's other rows only), less REACH_SMOOTHING per unit of total variation
-    res = _tv_linprog(-A[0], REACH_SMOOTHING, A[1:], b[1:], L, l, D, d, limits.command)
+    res = _tv_linprog(-A[0], REACH_SMOOTHING, A[1:], b[1:], L, l, D, d, limits.command_bounds())
     if res.status != 0:
         return -math.inf, None
-    x = np.clip(res.x[: A.shape[1]], -limits.command, limits.command)
+    x = np.clip(res.x[: A.shape[1]], *limits.command_bounds())
     return float((A[0] @ x - b[0]) * metrics.OFFSET_TOL / p.rho), _with_held(x, held, p)
 
 

@@ -17,6 +17,11 @@ class PlanLimits:
 
     Attributes:
         command: ``|M_cmd| <= command * M_max`` (1: the drive's limit).
+        command_range: ``(low, high)``: ``low <= M_cmd / M_max <= high`` as well (within
+            ``[-command, command]``; ``None``: no more than ``command``). A one-signed plan, e.g.
+            ``(0, 1)``: a start-up that never brakes, ``(-1, M0 / M_max)``: a stop that never drives
+            forward beyond the resisting torque (``bench/bench_one_signed.py``). The plan's commands
+            only: a tracking controller's feedback is bounded by ``command``.
         offset: ``|d_p| <= offset`` [m], the payload's swing (spec §1).
         elastic: ``|Mc| <= elastic`` [N m], the transmission's load.
         reach: ``beta' >= 0.95 omega*`` from this time on [s] (the ``t95`` of spec §4, kept).
@@ -58,12 +63,26 @@ class PlanLimits:
     stiffness: float | None = None
     stiffness_band: float = 0.5
     free_ends: float | None = None
+    command_range: tuple[float, float] | None = None
 
     def __post_init__(self) -> None:
         if isinstance(self.command, bool) or not (
             isinstance(self.command, (int, float)) and 0.0 < self.command <= 1.0
         ):
             raise ValueError(f"PlanLimits.command must be in (0, 1], got {self.command!r}")
+        if self.command_range is not None:
+            r = self.command_range
+            ok = (
+                isinstance(r, (tuple, list))
+                and len(r) == 2
+                and all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in r)
+                and -1.0 <= r[0] < r[1] <= 1.0
+            )
+            if not ok:
+                raise ValueError(
+                    f"PlanLimits.command_range must be (low, high) with -1 <= low < high <= 1, got {r!r}"
+                )
+            object.__setattr__(self, "command_range", (float(r[0]), float(r[1])))  # (hashable)
         for name in (
             "offset",
             "elastic",
@@ -89,6 +108,14 @@ class PlanLimits:
                 f"PlanLimits.floor must be in (0, 1] and needs touch, got floor={self.floor!r}, "
                 f"touch={self.touch!r}"
             )
+
+    def command_bounds(self) -> tuple[float, float]:
+        """The plan's commands' bounds ``(low, high)`` [units of ``M_max``], of ``command`` and
+        ``command_range``."""
+        if self.command_range is None:
+            return -self.command, self.command
+        low, high = self.command_range
+        return max(low, -self.command), min(high, self.command)
 
     @classmethod
     def coerce(cls, value: PlanLimits | dict | None) -> PlanLimits:

@@ -116,7 +116,7 @@ def _lp_plan(
     res = _solve(p, omega, hi, dt, n_sub, True, limits, task, theta)
     if res.status != 0:  # the smoothing LP should never fail where the feasibility LP did not
         res = _solve(p, omega, hi, dt, n_sub, False, limits, task, theta)
-    u = np.clip(res.x, -limits.command, limits.command) * p.M_max
+    u = np.clip(res.x, *limits.command_bounds()) * p.M_max
     A, b = _terminal_system(p, omega, hi, dt, n_sub, task, theta)
     return LPPlan(
         commands=u, seconds=hi * dt, steps=hi, terminal_error=float(np.abs(A @ (u / p.M_max) - b).max())

@@ -1,0 +1,128 @@
+"""Where the single env's step spends its time (issue 21's speed bar; not a test).
+
+Times ``gymnasium.make(ENV).step`` (its wrappers included) against ``CartPole-v1``'s, then again with
+one of the step's definitions replaced by a constant of its kind (the action's check, the reward, the
+observation, the info, the sway check), and prints what each costs: the step's time less the time
+without it. The replacements are made on the module names :mod:`crane_env.env` calls, so the step's
+code is the shipped one; the numbers are microseconds per step, the best of ``--repeats`` runs.
+
+    taskset -c 1 python bench/bench_step_cost.py [--env SlewCrane-v0] [--steps 50000] [--repeats 5]
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import timeit
+import warnings
+from pathlib import Path
+
+import gymnasium as gym
+import numpy as np
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+
+import crane_env  # noqa: F401  (registers the envs)
+import crane_env.core.reward as reward_module
+import crane_env.env as env_module
+from crane_env.core.config import EnvConfig
+from crane_env.core.ops import SCALAR
+
+
+def step_time(env_id: str, action, steps: int, repeats: int) -> float:
+    """Microseconds per ``step`` of ``gymnasium.make(env_id)`` (resets included), the best of ``repeats``."""
+    env = gym.make(env_id)
+    env.reset(seed=0)
+
+    def one() -> None:
+        _, _, terminated, truncated, _ = env.step(action)
+        if terminated or truncated:
+            env.reset()
+
+    return min(timeit.repeat(one, number=steps, repeat=repeats)) / steps * 1e6
+
+
+def without(name: str):
+    """A context of the step with the definition ``name`` replaced by a constant of its kind."""
+    obs = np.zeros(11, np.float32)
+    info = {"d_g": np.float64(0.0)}
+    patches = {
+        "action check": (env_module, "action_value", lambda a: 0.3),
+        "info": (env_module, "step_info", lambda *a: dict(info)),
+        "sway check": (env_module, "sway_exceeded", lambda f: False),
+        "observation": (SCALAR, "observation", lambda *a: obs.copy()),
+        "reward (-v0's terms)": (reward_module, "_reward_function", lambda *a: lambda y, m: 0.5),
+        "reward (-v1's account)": (EnvConfig, "account", lambda self, xp: None),
+    }
+    owner, attr, value = patches[name]
+
+    class Patch:
+        def __enter__(self):
+            self.old = getattr(owner, attr)
+            setattr(owner, attr, value)
+            reward_module._FUNCTIONS.clear()  # (the reward is bound at the env's construction)
+
+        def __exit__(self, *exc):
+            setattr(owner, attr, self.old)
+            reward_module._FUNCTIONS.clear()
+
+    return Patch()
+
+
+PARTS = (
+    "reward (-v0's terms)",
+    "reward (-v1's account)",
+    "observation",
+    "info",
+    "action check",
+    "sway check",
+)
+
+
+def applies(name: str, env_id: str) -> bool:
+    """Whether the part ``name`` is in ``env_id``'s step (the -v0 reward's terms, the -v1 account)."""
+    env = gym.make(env_id).unwrapped
+    if name == "reward (-v0's terms)":
+        return env.config.reward_config.legacy
+    if name == "reward (-v1's account)":
+        return env._account is not None
+    return True
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Print the table."""
+    from agents.cli import positive_int
+    from agents.evaluation import env_ids
+
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--env", default="SlewCrane-v0", choices=env_ids(), help="env id (default SlewCrane-v0)")
+    ap.add_argument("--steps", type=positive_int, default=50_000, help="steps per run")
+    ap.add_argument("--repeats", type=positive_int, default=5, help="runs of each, in turns; the best counts")
+    args = ap.parse_args(argv)
+    warnings.filterwarnings("ignore")
+    action = np.array([0.3], np.float32)
+    timed = lambda env_id, act: step_time(env_id, act, args.steps, 1)  # noqa: E731
+    full = cart = float("inf")
+    parts = [name for name in PARTS if applies(name, args.env)]
+    best = dict.fromkeys(parts, float("inf"))
+    for _ in range(args.repeats):  # (in turns: each sees the same load)
+        full, cart = min(full, timed(args.env, action)), min(cart, timed("CartPole-v1", np.int64(1)))
+        for name in parts:
+            with without(name):
+                best[name] = min(best[name], timed(args.env, action))
+    print(f"| part of {args.env}'s step | us per step |\n|---|---:|")
+    print(f"| the whole step (gymnasium.make, wrappers included) | {full:.2f} |")
+    rest = full
+    for name in parts:
+        rest -= full - best[name]
+        print(f"| {name} | {full - best[name]:.2f} |")
+    print(f"| the rest (RK4 map product, conversions, termination, wrappers) | {rest:.2f} |")
+    print(f"| CartPole-v1's whole step | {cart:.2f} |")
+    print(f"ratio (CartPole's time / the env's): {cart / full:.2f}")
+    return 0
+
+
+if __name__ == "__main__":
+    from agents.cli import run_main
+
+    raise SystemExit(run_main("bench_step_cost.py", main))
