@@ -33,15 +33,21 @@ SlewCraneRandom-v0:
     sensors: realistic
 
 # The -v1 start-up (the aligned reward, spec §11), from scratch: the -v0 settings without the
-# demonstration starts and the reward override, rewards normalised (not tuned for -v1 yet).
-SlewCrane-v1:
+# demonstration starts and the reward override, with PPO's learner's returns on -v1 (ppo.yml: whole
+# episodes per rollout, Monte-Carlo advantages, the horizon terminal, gamma 0.999, entropy 0.01).
+SlewCrane-v1: &v1
   <<: *slewcrane
   env_kwargs: {}
   demo_starts: null
   normalize: {norm_obs: true, norm_reward: true}
+  horizon_terminal: true
+  n_steps: 400
+  batch_size: 1600
+  gamma: 0.999
+  gae_lambda: 1.0
+  ent_coef: 0.01
 
 SlewCraneRandom-v1:
-  <<: *slewcrane
+  <<: *v1
   env_kwargs:
     sensors: realistic
-  normalize: {norm_obs: true, norm_reward: true}

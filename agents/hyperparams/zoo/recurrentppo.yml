@@ -50,14 +50,14 @@ SlewCrane-v1:
   policy: MlpLstmPolicy
   normalize: {norm_obs: true, norm_reward: true}
   env_kwargs: {}
-  n_steps: 128
-  batch_size: 512
+  n_steps: 400
+  batch_size: 1600
   n_epochs: 10
-  gamma: 0.995
-  gae_lambda: 0.95
+  gamma: 0.999
+  gae_lambda: 1.0
   learning_rate: 0.0003
   clip_range: 0.2
-  ent_coef: 0.0
+  ent_coef: 0.01
   max_grad_norm: 0.5
   policy_kwargs: dict(net_arch=dict(pi=[64], vf=[64]), lstm_hidden_size=64, activation_fn=nn.Tanh, log_std_init=-1.0)
 SlewCraneRandom-v1:
@@ -66,13 +66,13 @@ SlewCraneRandom-v1:
   policy: MlpLstmPolicy
   normalize: {norm_obs: true, norm_reward: true}
   env_kwargs: {sensors: realistic}
-  n_steps: 128
-  batch_size: 512
+  n_steps: 400
+  batch_size: 1600
   n_epochs: 10
-  gamma: 0.995
-  gae_lambda: 0.95
+  gamma: 0.999
+  gae_lambda: 1.0
   learning_rate: 0.0003
   clip_range: 0.2
-  ent_coef: 0.0
+  ent_coef: 0.01
   max_grad_norm: 0.5
   policy_kwargs: dict(net_arch=dict(pi=[64], vf=[64]), lstm_hidden_size=64, activation_fn=nn.Tanh, log_std_init=-1.0)
