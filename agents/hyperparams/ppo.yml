@@ -41,6 +41,12 @@ SlewCrane-v1: &v1
 SlewCraneStop-v1:
   <<: *v1
 
+# The blind start-up (spec §9) from scratch: the plant drawn at each reset, realistic sensors; the
+# start-up's settings (bench/bench_algorithms.py's row beside RecurrentPPO and `adaptive`).
+SlewCraneRandom-v1:
+  <<: *v1
+  env_kwargs: {sensors: realistic}
+
 # The move: one policy for every target angle (drawn per episode, 15-180 degrees); the env trips
 # past 1.02 omega* (its -v1 default).
 SlewCraneMove-v1:

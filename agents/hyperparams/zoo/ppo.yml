@@ -46,6 +46,22 @@ SlewCraneStop-v1:
   ent_coef: 0.01
   max_grad_norm: 0.5
   policy_kwargs: dict(net_arch=dict(pi=[64, 64], vf=[64, 64]), activation_fn=nn.Tanh, log_std_init=-1.0)
+SlewCraneRandom-v1:
+  n_envs: 16
+  n_timesteps: 5000000.0
+  policy: MlpPolicy
+  normalize: {norm_obs: true, norm_reward: true}
+  n_steps: 400
+  batch_size: 1600
+  n_epochs: 10
+  gamma: 0.999
+  gae_lambda: 1.0
+  learning_rate: 0.0003
+  clip_range: 0.2
+  ent_coef: 0.01
+  max_grad_norm: 0.5
+  policy_kwargs: dict(net_arch=dict(pi=[64, 64], vf=[64, 64]), activation_fn=nn.Tanh, log_std_init=-1.0)
+  env_kwargs: {sensors: realistic}
 SlewCraneMove-v1:
   n_envs: 16
   n_timesteps: 10000000.0
