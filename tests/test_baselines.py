@@ -140,6 +140,8 @@ def test_one_signed_plans_keep_their_command_range_and_take_longer():
     for bad in ((0.5, 0.5), (-2.0, 1.0), (0.0,), "01", (True, 1.0)):
         with pytest.raises(ValueError, match="command_range"):
             PlanLimits(command_range=bad)
+    with pytest.raises(ValueError, match="leaves no command"):
+        PlanLimits(command=0.5, command_range=(0.6, 1.0))
 
 
 def test_keeping_95_percent_speed_from_the_direct_starts_t95_costs_the_most_time():
