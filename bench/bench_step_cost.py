@@ -12,10 +12,13 @@ code is the shipped one; the numbers are microseconds per step, the best of ``--
 from __future__ import annotations
 
 import argparse
+import contextlib
 import sys
 import timeit
 import warnings
+from collections.abc import Iterator
 from pathlib import Path
+from unittest import mock
 
 import gymnasium as gym
 import numpy as np
@@ -42,8 +45,11 @@ def step_time(env_id: str, action, steps: int, repeats: int) -> float:
     return min(timeit.repeat(one, number=steps, repeat=repeats)) / steps * 1e6
 
 
-def without(name: str):
-    """A context of the step with the definition ``name`` replaced by a constant of its kind."""
+@contextlib.contextmanager
+def without(name: str) -> Iterator[None]:
+    """A context of the step with the definition ``name`` replaced by a constant of its kind
+    (:func:`unittest.mock.patch.object`; the bound reward functions' cache emptied on both sides, since
+    the reward is bound at the env's construction)."""
     obs = np.zeros(11, np.float32)
     info = {"d_g": np.float64(0.0)}
     patches = {
@@ -55,18 +61,12 @@ def without(name: str):
         "reward (-v1's account)": (EnvConfig, "account", lambda self, xp: None),
     }
     owner, attr, value = patches[name]
-
-    class Patch:
-        def __enter__(self):
-            self.old = getattr(owner, attr)
-            setattr(owner, attr, value)
-            reward_module._FUNCTIONS.clear()  # (the reward is bound at the env's construction)
-
-        def __exit__(self, *exc):
-            setattr(owner, attr, self.old)
+    with mock.patch.object(owner, attr, value):
+        reward_module._FUNCTIONS.clear()
+        try:
+            yield
+        finally:
             reward_module._FUNCTIONS.clear()
-
-    return Patch()
 
 
 PARTS = (
@@ -79,9 +79,8 @@ PARTS = (
 )
 
 
-def applies(name: str, env_id: str) -> bool:
-    """Whether the part ``name`` is in ``env_id``'s step (the -v0 reward's terms, the -v1 account)."""
-    env = gym.make(env_id).unwrapped
+def applies(name: str, env: gym.Env) -> bool:
+    """Whether the part ``name`` is in ``env``'s step (the -v0 reward's terms, the -v1 account)."""
     if name == "reward (-v0's terms)":
         return env.config.reward_config.legacy
     if name == "reward (-v1's account)":
@@ -103,7 +102,8 @@ def main(argv: list[str] | None = None) -> int:
     action = np.array([0.3], np.float32)
     timed = lambda env_id, act: step_time(env_id, act, args.steps, 1)  # noqa: E731
     full = cart = float("inf")
-    parts = [name for name in PARTS if applies(name, args.env)]
+    env = gym.make(args.env).unwrapped
+    parts = [name for name in PARTS if applies(name, env)]
     best = dict.fromkeys(parts, float("inf"))
     for _ in range(args.repeats):  # (in turns: each sees the same load)
         full, cart = min(full, timed(args.env, action)), min(cart, timed("CartPole-v1", np.int64(1)))

@@ -251,10 +251,11 @@ def _farthest(p: CraneParams, omega: float, dt: float, n_sub: int, limits: PlanL
     A, b, L, l, D, d, held = _system(p, omega, K, dt, n_sub, limits, task, 0.0)
     # in the task frame of theta = 0 the end angle is beta_K = (A[0] u - b[0]) OFFSET_TOL / rho:
     # maximise it (free in the LP: A's other rows only), less REACH_SMOOTHING per unit of total variation
-    res = _tv_linprog(-A[0], REACH_SMOOTHING, A[1:], b[1:], L, l, D, d, limits.command_bounds())
+    bounds = limits.command_bounds()
+    res = _tv_linprog(-A[0], REACH_SMOOTHING, A[1:], b[1:], L, l, D, d, bounds)
     if res.status != 0:
         return -math.inf, None
-    x = np.clip(res.x[: A.shape[1]], *limits.command_bounds())
+    x = np.clip(res.x[: A.shape[1]], *bounds)
     return float((A[0] @ x - b[0]) * metrics.OFFSET_TOL / p.rho), _with_held(x, held, p)
 
 

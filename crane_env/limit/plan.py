@@ -83,7 +83,8 @@ class PlanLimits:
                     f"PlanLimits.command_range must be (low, high) with -1 <= low < high <= 1, got {r!r}"
                 )
             object.__setattr__(self, "command_range", (float(r[0]), float(r[1])))  # (hashable)
-            if max(r[0], -self.command) >= min(r[1], self.command):
+            low, high = self.command_bounds()
+            if low >= high:
                 raise ValueError(
                     f"PlanLimits.command_range {r!r} leaves no command within |M_cmd| <= {self.command} M_max"
                 )
