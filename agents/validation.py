@@ -114,35 +114,73 @@ def check_batch_size(hp: Mapping[str, Any], n_envs: int) -> None:
         )
 
 
-#: The hyperparameters that may be a schedule, ``lin_<value>`` (RL Zoo's format: ``value`` times the
-#: progress remaining, from ``value`` at the start to 0 at the end): SB3 takes these as callables.
+#: The hyperparameters that may be a schedule (:func:`schedule`): ``lin_<value>`` (RL Zoo's format:
+#: ``value`` times the progress remaining, from ``value`` at the start to 0 at the end) or
+#: ``step_<value>_<fraction>`` (``value`` for the first ``fraction`` of the run's steps, 0 after):
+#: SB3 takes these as callables.
 SCHEDULED = ("learning_rate", "clip_range")
+#: The schedules' names (the part before the first ``_``).
+SCHEDULES = ("lin", "step")
 #: The same for an on-policy algorithm's entropy coefficient (a float in SB3, set before each update
 #: by :func:`agents.rl.callbacks.entropy_schedule`; SAC's own ``auto`` strings are not schedules).
 CALLBACK_SCHEDULED = ("ent_coef",)
 
 
+def _is_schedule(value: Any) -> bool:
+    return isinstance(value, str) and value.partition("_")[0] in SCHEDULES
+
+
 def callback_schedules(hp: Mapping[str, Any]) -> dict[str, str]:
-    """The keys of :data:`CALLBACK_SCHEDULED` that ``hp`` sets to a schedule (``lin_<value>``), with it."""
-    return {k: hp[k] for k in CALLBACK_SCHEDULED if isinstance(hp.get(k), str) and hp[k].startswith("lin_")}
+    """The keys of :data:`CALLBACK_SCHEDULED` that ``hp`` sets to a schedule (:func:`schedule`), with it."""
+    return {k: hp[k] for k in CALLBACK_SCHEDULED if _is_schedule(hp.get(k))}
+
+
+class StepSchedule:
+    """``value`` for the first ``fraction`` of the run, 0 after: SB3's schedule of the progress
+    remaining (1 at the start, 0 at the end), as ``step_<value>_<fraction>`` names it."""
+
+    def __init__(self, value: float, fraction: float):
+        self.value, self.fraction = float(value), float(fraction)
+
+    def __call__(self, progress_remaining: float) -> float:
+        return self.value if self.fraction >= 1.0 or 1.0 - float(progress_remaining) < self.fraction else 0.0
+
+    def __repr__(self) -> str:
+        return f"StepSchedule(value={self.value}, fraction={self.fraction})"
+
+
+def _numbers(text: str, count: int) -> list[float]:
+    parts = text.split("_")
+    try:
+        numbers = [float(x) for x in parts] if len(parts) == count else []
+    except ValueError:
+        numbers = []
+    return numbers if all(math.isfinite(x) for x in numbers) else []
 
 
 def schedule(key: str, value: Any) -> Any:
-    """``value``, or the linear schedule ``lin_<float>`` names (RL Zoo's format), for SB3."""
+    """``value``, or the schedule it names, for SB3: ``lin_<c>`` (RL Zoo's linear schedule, from ``c`` at
+    the start to 0 at the end) or ``step_<c>_<f>`` (``c`` for the first fraction ``f`` of the run's
+    steps, 0 after: a learner's exploration bonus switched off for the run's end, docs/experiments.md).
+
+    Raises:
+        ValueError: naming ``key``, if ``value`` is a string that is neither, or ``c`` is not positive,
+            or ``f`` not in ``(0, 1]``.
+    """
     if not isinstance(value, str):
         return value
-    head, _, number = value.partition("_")
-    try:
-        initial = float(number) if head == "lin" else math.nan
-    except ValueError:
-        initial = math.nan
-    if not math.isfinite(initial) or initial <= 0:
-        raise ValueError(
-            f"{key}: expected a number or lin_<positive number> (RL Zoo's linear schedule), got {value!r}"
-        )
-    from stable_baselines3.common.utils import LinearSchedule
+    head, _, rest = value.partition("_")
+    if head == "lin" and (numbers := _numbers(rest, 1)) and numbers[0] > 0:
+        from stable_baselines3.common.utils import LinearSchedule
 
-    return LinearSchedule(initial, 0.0, 1.0)
+        return LinearSchedule(numbers[0], 0.0, 1.0)
+    if head == "step" and (numbers := _numbers(rest, 2)) and numbers[0] > 0 and 0 < numbers[1] <= 1:
+        return StepSchedule(*numbers)
+    raise ValueError(
+        f"{key}: expected a number, lin_<positive number> (RL Zoo's linear schedule) or "
+        f"step_<positive number>_<fraction in (0, 1]> (the number for that fraction of the run, 0 after), "
+        f"got {value!r}"
+    )
 
 
 def _constructor_defaults(algo_cls: type) -> dict[str, Any]:
@@ -154,12 +192,12 @@ def _constructor_defaults(algo_cls: type) -> dict[str, Any]:
 
 def _typed(key: str, value: Any, default: Any) -> Any:
     """``value`` checked against the type of ``default`` (bool, int, float; others unchecked; a schedule,
-    ``lin_<value>``, where :data:`SCHEDULED` allows one)."""
+    :func:`schedule`'s ``lin_`` or ``step_``, where :data:`SCHEDULED` allows one)."""
     on_policy = key in CALLBACK_SCHEDULED and isinstance(default, float)
     if isinstance(value, str) and (key in SCHEDULED or on_policy):
         schedule(key, value)
         return value
-    if key in CALLBACK_SCHEDULED and isinstance(value, str) and value.startswith("lin_"):
+    if key in CALLBACK_SCHEDULED and _is_schedule(value):
         raise ValueError(
             f"hyperparameter {key}: a schedule ({value!r}) is for the on-policy algorithms, whose {key} is a "
             f"number; this one's is {default!r} or a number"

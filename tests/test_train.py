@@ -104,14 +104,14 @@ def test_a_linear_schedule_in_rl_zoo_format_reaches_sb3_and_a_bad_one_is_named()
     assert lr(1.0) == pytest.approx(3e-4) and lr(0.5) == pytest.approx(1.5e-4) and lr(0.0) == 0.0
     assert kw["clip_range"] == 0.2 and "n_envs" not in kw
     for bad in ("cos_3e-4", "lin_x", "lin_-1"):
-        with pytest.raises(ValueError, match="learning_rate: expected a number or lin_"):
+        with pytest.raises(ValueError, match="learning_rate: expected a number, lin_"):
             _algo_kwargs("ppo", {"learning_rate": bad}, 1)
     from stable_baselines3 import PPO
 
     from agents.validation import check_hyperparams
 
     assert check_hyperparams("ppo", PPO, {"learning_rate": "lin_3e-4"}, ())["learning_rate"] == "lin_3e-4"
-    with pytest.raises(ValueError, match="clip_range: expected a number or lin_"):
+    with pytest.raises(ValueError, match="clip_range: expected a number, lin_"):
         check_hyperparams("ppo", PPO, {"clip_range": "lin_0"}, ())
     for key in ("hold_load_init", "horizon_terminal", "segment_terminal"):  # the flags: true or false
         with pytest.raises(ValueError, match=f"hyperparameter {key} must be true or false"):
@@ -134,6 +134,24 @@ def test_an_entropy_schedule_decays_ppo_ent_coef_and_sac_refuses_one(tmp_path):
     model = PPO.load(Path(summary["run_dir"]) / "model.zip")
     rollout = SMOKE["ppo"]["n_steps"] * 4
     assert model.ent_coef == pytest.approx(0.01 * (1 - (2048 - rollout) / 2048))
+
+
+def test_a_step_schedule_holds_its_value_then_zero_and_switches_ppo_entropy_bonus_off(tmp_path):
+    from stable_baselines3 import PPO
+
+    from agents.rl.model import _algo_kwargs
+    from agents.validation import check_hyperparams, schedule
+
+    step = schedule("ent_coef", "step_0.01_0.6")  # progress remaining: 1 at the start, 0 at the end
+    assert [step(p) for p in (1.0, 0.5, 0.41, 0.4, 0.0)] == [0.01, 0.01, 0.01, 0.0, 0.0]
+    assert _algo_kwargs("ppo", {"learning_rate": "step_3e-4_1"}, 1)["learning_rate"](0.0) == 3e-4
+    assert check_hyperparams("ppo", PPO, {"ent_coef": "step_0.01_0.6"}, ())["ent_coef"] == "step_0.01_0.6"
+    for bad in ("step_0.01", "step_0.01_0", "step_0.01_1.5", "step_-1_0.5", "step_x_0.5", "step_0.01_0.5_1"):
+        with pytest.raises(ValueError, match=r"ent_coef: expected a number, lin_.* or step_"):
+            schedule("ent_coef", bad)
+    hp = {**SMOKE["ppo"], "ent_coef": "step_0.01_0.5"}  # 8 rollouts: the bonus on for the first 4 updates
+    summary = rl.train(smoke_config("ppo", tmp_path / "ent", hyperparams=hp, save_freq=0))
+    assert PPO.load(Path(summary["run_dir"]) / "model.zip").ent_coef == 0.0
 
 
 @pytest.mark.parametrize("algo", sorted(SMOKE))

@@ -234,10 +234,12 @@ def _callbacks():
 
 def entropy_schedule(value: str):
     """An SB3 callback that sets an on-policy model's ``ent_coef`` from the schedule ``value``
-    (``lin_<c>``: ``c`` times the progress remaining, :func:`agents.validation.schedule`) before each
-    update (``ent_coef: lin_0.01`` in a hyperparameter file). The entropy bonus keeps the policy's
-    exploration noise up; decayed, the noise may shrink as the return asks (on the stop from scratch it
-    did worse than the constant bonus: docs/experiments.md, "Probes on the stop, manual mode and SAC")."""
+    (``lin_<c>``: ``c`` times the progress remaining; ``step_<c>_<f>``: ``c`` for the first fraction ``f``
+    of the run, 0 after; :func:`agents.validation.schedule`) before each update (``ent_coef: lin_0.01``
+    in a hyperparameter file). The entropy bonus keeps the policy's exploration noise up; decayed, the
+    noise may shrink as the return asks (the linear decay did worse than the constant bonus on the stop
+    from scratch; the bonus switched off for the run's end, docs/experiments.md, "The exploration
+    noise at the end")."""
     from stable_baselines3.common.callbacks import BaseCallback
 
     from agents.validation import schedule
