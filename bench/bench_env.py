@@ -41,11 +41,12 @@ SINGLE = ("SlewCrane-v0", "SlewCrane-v1", "Acrobot-v1", "CartPole-v1")
 VECTOR_SIZES = (1024, 4096)
 
 
-def single_rate(env_id: str, steps: int, repeats: int) -> float:
-    """Steps/s of ``gymnasium.make(env_id)`` with pre-drawn random actions (resets included)."""
+def single_rate(env_id: str, steps: int, repeats: int, action=None) -> float:
+    """Steps/s of ``gymnasium.make(env_id)`` with pre-drawn random actions, or ``action`` held
+    (resets included), the best of ``repeats``."""
     env = gym.make(env_id)
     env.action_space.seed(0)
-    actions = [env.action_space.sample() for _ in range(1000)]
+    actions = [env.action_space.sample() if action is None else action for _ in range(1000)]
     env.reset(seed=0)
     best = 0.0
     for _ in range(repeats):

@@ -14,7 +14,6 @@ from __future__ import annotations
 import argparse
 import contextlib
 import sys
-import timeit
 import warnings
 from collections.abc import Iterator
 from pathlib import Path
@@ -28,21 +27,15 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 import crane_env  # noqa: F401  (registers the envs)
 import crane_env.core.reward as reward_module
 import crane_env.env as env_module
+from bench_env import single_rate  # (bench/ is the script's folder, on sys.path)
 from crane_env.core.config import EnvConfig
 from crane_env.core.ops import SCALAR
 
 
 def step_time(env_id: str, action, steps: int, repeats: int) -> float:
-    """Microseconds per ``step`` of ``gymnasium.make(env_id)`` (resets included), the best of ``repeats``."""
-    env = gym.make(env_id)
-    env.reset(seed=0)
-
-    def one() -> None:
-        _, _, terminated, truncated, _ = env.step(action)
-        if terminated or truncated:
-            env.reset()
-
-    return min(timeit.repeat(one, number=steps, repeat=repeats)) / steps * 1e6
+    """Microseconds per ``step`` of ``gymnasium.make(env_id)`` holding ``action`` (resets included), the
+    best of ``repeats`` (:func:`bench_env.single_rate`)."""
+    return 1e6 / single_rate(env_id, steps, repeats, action=action)
 
 
 @contextlib.contextmanager
