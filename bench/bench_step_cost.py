@@ -1,10 +1,11 @@
 """Where the single env's step spends its time (issue 21's speed bar; not a test).
 
 Times ``gymnasium.make(ENV).step`` (its wrappers included) against ``CartPole-v1``'s, then again with
-one of the step's definitions replaced by a constant of its kind (the action's check, the reward, the
-observation, the info, the sway check), and prints what each costs: the step's time less the time
-without it. The replacements are made on the module names :mod:`crane_env.env` calls, so the step's
-code is the shipped one; the numbers are microseconds per step, the best of ``--repeats`` runs.
+one of the step's parts replaced by a constant of its kind (the compiled call of the step's
+definitions, :func:`crane_env.core.kernels.step_env`: reward, account, observation, ends; the info;
+the action's check), and prints what each costs: the step's time less the time without it. The
+replacements are made on the module names :mod:`crane_env.env` calls, so the step's code is the
+shipped one; the numbers are microseconds per step, the best of ``--repeats`` runs.
 
     taskset -c 1 python bench/bench_step_cost.py [--env SlewCrane-v0] [--steps 50000] [--repeats 5]
 """
@@ -19,17 +20,14 @@ from collections.abc import Iterator
 from pathlib import Path
 from unittest import mock
 
-import gymnasium as gym
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 import crane_env  # noqa: F401  (registers the envs)
-import crane_env.core.reward as reward_module
 import crane_env.env as env_module
 from bench_env import single_rate  # (bench/ is the script's folder, on sys.path)
-from crane_env.core.config import EnvConfig
-from crane_env.core.ops import SCALAR
+from crane_env.core import kernels
 
 
 def step_time(env_id: str, action, steps: int, repeats: int) -> float:
@@ -40,45 +38,24 @@ def step_time(env_id: str, action, steps: int, repeats: int) -> float:
 
 @contextlib.contextmanager
 def without(name: str) -> Iterator[None]:
-    """A context of the step with the definition ``name`` replaced by a constant of its kind
-    (:func:`unittest.mock.patch.object`; the bound reward functions' cache emptied on both sides, since
-    the reward is bound at the env's construction)."""
-    obs = np.zeros(11, np.float32)
+    """A context of the step with the part ``name`` replaced by a constant of its kind
+    (:func:`unittest.mock.patch.object` on the names :mod:`crane_env.env` calls)."""
     info = {"d_g": np.float64(0.0)}
     patches = {
-        "action check": (env_module, "action_value", lambda a: 0.3),
+        "compiled step (reward, account, observation, ends)": (
+            kernels,
+            "step_env",
+            lambda row, prog, c, k, obs: (0.5, False, False, True),
+        ),
         "info": (env_module, "step_info", lambda *a: dict(info)),
-        "sway check": (env_module, "sway_exceeded", lambda f: False),
-        "observation": (SCALAR, "observation", lambda *a: obs.copy()),
-        "reward (-v0's terms)": (reward_module, "_reward_function", lambda *a: lambda y, m: 0.5),
-        "reward (-v1's account)": (EnvConfig, "account", lambda self, xp: None),
+        "action check": (env_module, "action_value", lambda a: 0.3),
     }
     owner, attr, value = patches[name]
     with mock.patch.object(owner, attr, value):
-        reward_module._FUNCTIONS.clear()
-        try:
-            yield
-        finally:
-            reward_module._FUNCTIONS.clear()
+        yield
 
 
-PARTS = (
-    "reward (-v0's terms)",
-    "reward (-v1's account)",
-    "observation",
-    "info",
-    "action check",
-    "sway check",
-)
-
-
-def applies(name: str, env: gym.Env) -> bool:
-    """Whether the part ``name`` is in ``env``'s step (the -v0 reward's terms, the -v1 account)."""
-    if name == "reward (-v0's terms)":
-        return env.config.reward_config.legacy
-    if name == "reward (-v1's account)":
-        return env._account is not None
-    return True
+PARTS = ("compiled step (reward, account, observation, ends)", "info", "action check")
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -95,8 +72,7 @@ def main(argv: list[str] | None = None) -> int:
     action = np.array([0.3], np.float32)
     timed = lambda env_id, act: step_time(env_id, act, args.steps, 1)  # noqa: E731
     full = cart = float("inf")
-    env = gym.make(args.env).unwrapped
-    parts = [name for name in PARTS if applies(name, env)]
+    parts = list(PARTS)
     best = dict.fromkeys(parts, float("inf"))
     for _ in range(args.repeats):  # (in turns: each sees the same load)
         full, cart = min(full, timed(args.env, action)), min(cart, timed("CartPole-v1", np.int64(1)))
@@ -109,7 +85,7 @@ def main(argv: list[str] | None = None) -> int:
     for name in parts:
         rest -= full - best[name]
         print(f"| {name} | {full - best[name]:.2f} |")
-    print(f"| the rest (RK4 map product, conversions, termination, wrappers) | {rest:.2f} |")
+    print(f"| the rest (RK4 map product, recording, wrappers) | {rest:.2f} |")
     print(f"| CartPole-v1's whole step | {cart:.2f} |")
     print(f"ratio (CartPole's time / the env's): {cart / full:.2f}")
     return 0

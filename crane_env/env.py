@@ -6,14 +6,14 @@ variant: ``SlewCrane-v0`` (the anti-sway start-up, nominal parameters), ``SlewCr
 the same for the stop (``SlewCraneStop-v0``, ...) and the move (``SlewCraneMove-v0``, ...). Every id
 is :class:`SlewCraneEnv` with its task's name and arguments (``task="move", target_angle=90``).
 The step's definitions (observation, reward, termination, info) are :mod:`crane_env.core`'s, which
-the vector env :mod:`crane_env.vector_env` evaluates on rows of ``N`` envs; this env evaluates them
-on one env's python floats. :class:`SlewCraneEnv`'s docstring is ``SlewCrane-v0``'s card; each
-task's module opens with its own (:mod:`crane_env.tasks.stop`, :mod:`crane_env.tasks.move`).
+the vector env :mod:`crane_env.vector_env` evaluates on rows of ``N`` envs; this env calls them
+compiled, once a step (:func:`crane_env.core.kernels.step_env`). :class:`SlewCraneEnv`'s docstring
+is ``SlewCrane-v0``'s card; each task's module opens with its own (:mod:`crane_env.tasks.stop`,
+:mod:`crane_env.tasks.move`).
 """
 
 from __future__ import annotations
 
-import math
 from collections.abc import Mapping
 from typing import Any, ClassVar, SupportsFloat
 
@@ -23,14 +23,16 @@ from gymnasium import spaces
 
 from . import dynamics as dyn
 from . import metrics
+from .core import kernels
 from .core.config import RENDER_MODES, EnvConfig
 from .core.episode import INITIAL_STATE, Episodes, action_value, initial_state_value
+from .core.kernels import C_M, CARRY
 from .core.layout import O_M, n_outputs
-from .core.maps import TaskMaps, observation_checks, record_map
+from .core.maps import TaskMaps, record_map
 from .core.observation import check_observable, observe, state_from_observation
 from .core.ops import SCALAR
-from .core.reward import RewardConfig, reward_function
-from .core.step import gap_info, step_info, sway_exceeded, tripped
+from .core.reward import RewardConfig
+from .core.step import gap_info, step_info
 from .params import CraneParams
 from .sensors import SensorConfig
 from .simulate import Rollout
@@ -298,24 +300,21 @@ class SlewCraneEnv(gym.Env[np.ndarray, np.ndarray]):
         cfg = self.config
         self._ep = Episodes(cfg, 1)  # the episode's plant, angle, start and sensing
         self._ideal = self._ep.sensors is None and not cfg.informed  # the observation is the state's
-        self._trip = self.task.trip_level()  # (the move's overspeed trip, if set)
         #: The plant as measured at the episode's start (``informed`` envs, spec §9), else ``None``.
         self.measured_params: CraneParams | None = None
         self._spec = cfg.observation_spec
-        self._reward_cfg = self.config.reward_config
-        self._reward = reward_function(self._reward_cfg, self.task)
-        self._account = cfg.account(SCALAR)  # the aligned reward's part (spec §11), or None
+        self._account = cfg.account()  # the aligned reward's part (spec §11), or None
+        # the step's program (core.kernels: reward, account, observation, trip) and the carry it updates
+        self._prog = cfg.program(observe=self._ideal, f_col=_N + 2)
+        self._carry = np.zeros(CARRY + 1)
         self._final_speed = float(self.task.final_speed)
         self._signals = bool(self.task.signal_names)  # (the task's signal rows follow the outputs)
         self._n_steps, self._dt = self.config.n_steps, self.config.dt
         self._horizon = self._n_steps  # (the episode's length: the task's for its signals, else n_steps)
         self._n_rec = self.config.n_substeps if self.config.record_substeps else 1  # recorded rows per step
         self._viewer = None
-        # the recording's rows (core.maps.record_map): the observation's checks, x, M_cmd, 1, the outputs
-        self._checks = observation_checks(self._spec, n_outputs(self.task)) if self._ideal else ()
-        self._x_col = 2 * len(self._checks)
-        self._f_col = self._x_col + _N + 2
-        self._obs_cols = slice(self._f_col, self._f_col + self._spec.dim)  # (the observation's rows)
+        # the recording's rows (core.maps.record_map): x, M_cmd, 1, the outputs
+        self._f_col = _N + 2
         self._maps: TaskMaps | None = None
         self._k = 0
         self._alloc(self._n_steps)
@@ -327,23 +326,21 @@ class SlewCraneEnv(gym.Env[np.ndarray, np.ndarray]):
         )
 
     def __getstate__(self) -> dict[str, Any]:
-        """The state without the bound reward functions and the recording's views (a copy binds its own)."""
+        """The state without the recording's views (a copy makes its own)."""
         state = self.__dict__.copy()
-        for key in ("_reward", "_account", "_rows", "_inputs", "_z"):
+        for key in ("_rows", "_inputs", "_z"):
             state.pop(key, None)
         return state
 
     def __setstate__(self, state: dict[str, Any]) -> None:
         self.__dict__.update(state)
-        self._reward = reward_function(self._reward_cfg, self.task)
-        self._account = self.config.account(SCALAR)
         self._views()
 
     # ------------------------------------------------------------------ episode
     def _begin(self, maps: TaskMaps, theta: float = 0.0) -> None:
         """Start an episode at the task's start with the given (cached) maps and target angle."""
         if maps is not self._maps:
-            self._G = record_map(maps, self._checks)
+            self._G = record_map(maps)
         self._maps = maps
         self.params: CraneParams = maps.params
         self.target_speed: float = maps.target_speed
@@ -361,22 +358,23 @@ class SlewCraneEnv(gym.Env[np.ndarray, np.ndarray]):
         """Put the episode at the (task-frame) rows ``y = (x, outputs(x))``; returns nothing."""
         self._z = self._inputs[0]
         self._z[:_N] = y[:_N]  # (the recording's first row: the start's state; the step reads no more)
-        self._m = float(y[_N + O_M])
+        self._carry[C_M] = y[_N + O_M]
         self._y0 = y
         if not self._signals:  # (a task with signals opens its account at the reset, with their rows)
-            self._open(y[_N:].tolist())
+            self._open(y[_N:])
 
-    def _open(self, f: list[float]) -> None:
+    def _open(self, f: np.ndarray) -> None:
         """Open the aligned reward's account at the episode's first outputs ``f`` (with the signal rows)."""
         if (acct := self._account) is not None:
-            self._carry = acct.begin(f, acct.time_scale(self.params, self.target_speed))
+            t_r = acct.time_scale(self.params, self.target_speed)
+            kernels.begin_env(np.ascontiguousarray(f), t_r, self._prog, self._carry)
 
     def _alloc(self, n_steps: int) -> None:
         """The recording for ``n_steps`` steps (allocated once, grown by stepping past the episode's end):
         :func:`~crane_env.core.maps.record_map`'s rows, every RK4 substep's with ``record_substeps`` (only
         their state entries)."""
         Y = np.zeros((n_steps * self._n_rec + 1, self._f_col + n_outputs(self.task)))
-        Y[:, self._x_col + _N + 1] = 1.0  # (the input's 1)
+        Y[:, _N + 1] = 1.0  # (the input's 1)
         if self._k:  # growing: keep what is recorded
             rows = self._k * self._n_rec + 1
             Y[:rows] = self._Y[:rows]
@@ -385,9 +383,8 @@ class SlewCraneEnv(gym.Env[np.ndarray, np.ndarray]):
 
     def _views(self) -> None:
         """The recording's views: each step's row and its input ``(x, M_cmd, 1)``."""
-        a = self._x_col
         self._rows = list(self._Y[:: self._n_rec])
-        self._inputs = [row[a : a + _N + 2] for row in self._rows]
+        self._inputs = [row[: _N + 2] for row in self._rows]
         self._z = self._inputs[self._k]
 
     def reset(
@@ -418,9 +415,9 @@ class SlewCraneEnv(gym.Env[np.ndarray, np.ndarray]):
         ep.sense(idx, [self._maps])
         self.measured_params = ep.measured[0]
         self._horizon = int(ep.horizons[0])
-        f = self._y0.tolist()[_N:]
+        f = self._y0[_N:]
         if self._signals:
-            f += ep.signal_rows(f, 0, 0, SCALAR)
+            f = np.concatenate([f, ep.signal_rows(f.tolist(), 0, 0, SCALAR)])
             self._open(f)
         obs = observe(f, self._spec) if self._ideal else self._sense(f, start=True)
         info = step_info(f, self._M_max, self.target_speed, self._final_speed, 0.0, False, False)
@@ -437,40 +434,27 @@ class SlewCraneEnv(gym.Env[np.ndarray, np.ndarray]):
         z = self._z  # the input (x, M_cmd, 1): a view of the recording's last row
         z[_N] = u
         if self._n_rec > 1:  # record_substeps: every RK4 substep but the last (the step map gives it)
-            a = self._x_col
-            self._Y[(k - 1) * self._n_rec + 1 : k * self._n_rec, a : a + _N] = (
-                self._maps.plant.affine.substeps(z[:_N], u)[:-1]
-            )
+            self._Y[(k - 1) * self._n_rec + 1 : k * self._n_rec, :_N] = self._maps.plant.affine.substeps(
+                z[:_N], u
+            )[:-1]
         y = self._rows[k]
-        _dot(self._G, z, y)  # the next row: (checks, x_next, 0, 1, outputs(x_next)) (core.maps.record_map)
+        _dot(self._G, z, y)  # the next row: (x_next, 0, 1, outputs(x_next)) (core.maps.record_map)
         self._z = self._inputs[k]
         self._k = k
-        yl = y.tolist()
-        f = yl[self._f_col :]
-        if self._signals:
-            f += self._ep.signal_rows(f, 0, k, SCALAR)
-        m_prev, self._m = self._m, f[O_M]
-        finite = math.isfinite(sum(yl))
-        sway = sway_exceeded(f)
-        trip = self._trip is not None and tripped(f, self._trip)
-        if finite:
-            r = self._reward(f, m_prev)
-            if self._ideal:  # (no entry clipped: the largest of the checks and their negatives <= 1)
-                within = self._x_col > 0 and max(yl[: self._x_col]) <= 1.0
-                obs = SCALAR.observation(f, self._spec, within, y[self._obs_cols])
-            else:
-                obs = self._sense(f)
-        else:  # the state blew up: a valid observation, the lowest reward
-            r, obs = 0.0, np.zeros(self.observation_space.shape, np.float32)
+        if self._signals:  # the row with the task's signal rows after it
+            y = np.concatenate([y, self._ep.signal_rows(y[self._f_col :].tolist(), 0, k, SCALAR)])
+        # the step's definitions, compiled (core.kernels.step_env): reward, account, observation, ends
+        obs = np.empty(self._spec.dim, np.float32)
+        r, sway, trip, finite = kernels.step_env(y, self._prog, self._carry, k, obs)
+        f = y[self._f_col :]
+        if not finite:  # the state blew up: a valid observation, the lowest reward
+            obs = np.zeros(self.observation_space.shape, np.float32)
+        elif not self._ideal:
+            obs = self._sense(f)
         terminated = sway or trip or not finite
         truncated = k >= self._horizon
-        acct = self._account
-        if acct is not None:  # the aligned reward: the step's charge and shaping, the end's settlement
-            if finite:
-                a, self._carry = acct.step(f, self._carry, k)
-                r += a
-            if terminated or truncated:
-                r += acct.settle(self._carry, k, terminated, k == self._horizon)
+        if (terminated or truncated) and self._account is not None:  # the end settles the account
+            r += kernels.settle_env(self._prog, self._carry, k, terminated, k == self._horizon)
         info = step_info(f, self._M_max, self.target_speed, self._final_speed, k * self._dt, sway, not finite)
         if terminated or truncated:
             rollout = self.rollout()
@@ -483,13 +467,13 @@ class SlewCraneEnv(gym.Env[np.ndarray, np.ndarray]):
             self.render()
         return obs, r, terminated, truncated, info
 
-    def _sense(self, f: list[float], start: bool = False) -> np.ndarray:
+    def _sense(self, f: np.ndarray, start: bool = False) -> np.ndarray:
         """The observation of the true outputs ``f`` through the env's sensors, with the measured plant's
         entries when informed (:class:`~crane_env.core.episode.Episodes`; ``start``: the episode's first)."""
         ep = self._ep
         if ep.sensors is not None:
             R = np.array(f[: ep.sensors.n_rows])[:, None]
-            f = ep.sensed(_ONE_ENV, R, start)[:, 0].tolist()
+            f = ep.sensed(_ONE_ENV, R, start)[:, 0]
         obs = observe(f, self._spec)
         return np.concatenate([obs, ep.plant_obs[0]]) if self.config.informed else obs
 
@@ -518,14 +502,14 @@ class SlewCraneEnv(gym.Env[np.ndarray, np.ndarray]):
     @property
     def commands(self) -> np.ndarray:
         """The clipped torque commands ``M_cmd`` of the episode so far, one per step [N m]."""
-        return self._Y[: self._k * self._n_rec : self._n_rec, self._x_col + _N].copy()
+        return self._Y[: self._k * self._n_rec : self._n_rec, _N].copy()
 
     def rollout(self) -> Rollout:
         """The episode so far as a :class:`~crane_env.simulate.Rollout` (every RK4 substep if
         ``record_substeps``, else every control step)."""
-        rows, a = self._k * self._n_rec + 1, self._x_col
+        rows = self._k * self._n_rec + 1
         t = np.arange(rows) * (self._dt / self._n_rec)
-        x = self._Y[:rows, a : a + _N].copy()
+        x = self._Y[:rows, :_N].copy()
         return Rollout.from_states(t, self.task.to_absolute(x, self.target_angle), self.params)
 
     def yardsticks(self, rollout: Rollout | None = None) -> dict[str, float | None]:

@@ -58,7 +58,6 @@ from .core.layout import (  # noqa: F401
 )
 from .core.maps import TaskMaps, task_maps  # noqa: F401
 from .core.observation import observation, state_from_observation  # noqa: F401
-from .core.ops import ROWS as _ROWS
 from .core.reward import RewardConfig, reward, reward_from_outputs, reward_rows_read  # noqa: F401
 from .core.step import sway_exceeded as _sway_exceeded
 
@@ -68,4 +67,4 @@ def sway_exceeded(y):
     (batched, as the old ``crane_env.task.sway_exceeded``; :func:`crane_env.core.step.sway_exceeded`
     on their rows)."""
     y = np.asarray(y, dtype=np.float64)
-    return np.asarray(_sway_exceeded(output_rows(y[..., : O_NU + 1]), _ROWS)).reshape(y.shape[:-1])
+    return np.asarray(_sway_exceeded(output_rows(y[..., : O_NU + 1]))).reshape(y.shape[:-1])

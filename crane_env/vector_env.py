@@ -4,7 +4,7 @@
 vectorization_mode="vector_entry_point")``) with Gymnasium 1.x autoreset (``NEXT_STEP`` by default,
 ``SAME_STEP`` on request); ``SlewCraneSB3VecEnv`` (:mod:`crane_env.sb3_vec_env`, importable from here
 on first access) is SB3's ``VecEnv`` on it. The step's definitions and an episode's start are the
-single env's (:mod:`crane_env.core`), evaluated on rows of ``N`` envs (:data:`~crane_env.core.ops.ROWS`):
+single env's (:mod:`crane_env.core`, :mod:`crane_env.core.kernels`), evaluated on rows of ``N`` envs:
 a step is one product of the step map (:mod:`crane_env.core.rows`) with the inputs of all envs, one
 shared map for nominal parameters, a stacked product for per-env ones (``SlewCraneRandom-v0``).
 """
@@ -29,7 +29,7 @@ from .core.layout import N_OSC, O_M, O_OSC, O_SPEED, n_outputs
 from .core.maps import TaskMaps
 from .core.observation import observe
 from .core.ops import ROWS
-from .core.reward import reward_function
+from .core.program import Rows
 from .core.rows import (
     _BIAS,
     _BLAS_SINGLE_THREAD,
@@ -172,7 +172,9 @@ class SlewCraneVectorEnv(VectorEnv):
         self._M_max: np.ndarray = np.empty(n)  # per env, or one (0-d) value while the map is shared
         self._w: np.ndarray = np.empty(n)  # the target speeds, likewise
         self._P = np.empty((n, _N, _S + 1))  # the state maps (_state_map) of the envs
-        self._reward_cfg = self.config.reward_config
+        program = self.config.program()  # the step's definitions (core.kernels), on _OSC_RANK rotated rows
+        program["n_osc"] = _OSC_RANK
+        self._rows = Rows(program, n)
         # the output rows a step computes: the observation's, the reward's (the info's are among them)
         read = set(self._spec.rows) | set(self.config.reward_rows())
         out_rows = sorted(i for i in read if i < self._n_out)  # (the signal rows are not the map's)
@@ -191,7 +193,7 @@ class SlewCraneVectorEnv(VectorEnv):
         self._cur = 0
         self._theta = self._ep.theta  # the episodes' target angles [rad] (the task frame's origins)
         self._finite_actions = np.empty(n, dtype=bool)  # (the actions' finite check)
-        self._accounts = Accounts.of(self.config, n)  # the aligned reward's part (spec §11), or None
+        self._accounts = Accounts.of(self.config, n, self._rows)  # the aligned reward (spec §11), or None
         self._bind()
         self._steps = np.zeros(n)  # (float: the info's time is steps * dt)
         self._max_steps = np.full(n, float(self.max_episode_steps))  # (each episode's own)
@@ -210,17 +212,16 @@ class SlewCraneVectorEnv(VectorEnv):
         self._write_reset(np.arange(n), self._setup(np.arange(n), None))
 
     def _bind(self) -> None:
-        """The calls bound to the buffers: per buffer c (the step's input), the reward's bound calls
-        and the chunks of the state rows it writes (finite check); the shared products (:meth:`_share`)."""
+        """The calls bound to the buffers: per buffer c (the step's input), the chunks of the state rows
+        it writes (finite check); the shared products (:meth:`_share`)."""
         self._state_chunks = [chunks(self._W[1 - c][_X:_Z].ravel()) for c in (0, 1)]
-        self._reward = reward_function(self._reward_cfg, self.task, ROWS)
         if getattr(self, "_shared", False):
             self._share(self._maps[0])
 
     def __getstate__(self) -> dict[str, Any]:
         """The state without the bound calls and views (a copy rebinds them to its own buffers)."""
         state = self.__dict__.copy()
-        for key in ("_state_chunks", "_products", "_reward"):
+        for key in ("_state_chunks", "_products"):
             state.pop(key, None)
         return state
 
@@ -256,9 +257,7 @@ class SlewCraneVectorEnv(VectorEnv):
         """The first observations ``(len(idx), obs_dim)`` of envs ``idx`` from their true output rows ``R``
         ``(rows, len(idx))``: through the sensors (which start their episodes) and with the plant entries
         (unless not ``plant``: a step adds them to every env's)."""
-        obs = np.ascontiguousarray(
-            observe(self._ep.sensed(idx, R[: self._n_sensed], start=True), self._spec, ROWS)
-        )
+        obs = np.ascontiguousarray(observe(self._ep.sensed(idx, R[: self._n_sensed], start=True), self._spec))
         if plant and self.config.informed:
             obs = np.concatenate([obs, self._ep.plant_obs[idx]], axis=1)
         return obs
@@ -403,9 +402,9 @@ class SlewCraneVectorEnv(VectorEnv):
             if resetting is not None:
                 k[resetting] = 0
             R[self._n_out :] = self._ep.signal_rows(R, range(self.num_envs), k, ROWS)
-        r = self._reward(R, W_in[_Y + O_M])  # (resetting envs: set to 0 below)
-        sway = sway_exceeded(R, ROWS)
-        obs = observe(self._ep.sensed(None, R[: self._n_sensed]), self._spec, ROWS)
+        r = self._rows.reward(R, W_in[_Y + O_M])  # the v0 terms (resetting envs: set to 0 below)
+        sway = sway_exceeded(R)
+        obs = self._rows.observation(self._ep.sensed(None, R[: self._n_sensed]))
         if (
             resetting is not None and self._ep.sensors is not None
         ):  # their episodes start: their first measurement
@@ -446,9 +445,9 @@ class SlewCraneVectorEnv(VectorEnv):
             return obs, r, terminated, truncated, info
         done = terminated | truncated
         if np.count_nonzero(done):
-            if accounts is not None:  # the ends' settlement (before a same-step reset opens new accounts)
-                r += accounts.settle(steps, terminated, truncated)
             idx = np.flatnonzero(done)
+            if accounts is not None:  # the ends' settlement (before a same-step reset opens new accounts)
+                r[idx] += accounts.settle(idx, steps, terminated, truncated)
             if self._ring is not None:
                 info = self._add_yardsticks(info, idx)
             if self.autoreset_mode == AutoresetMode.SAME_STEP:

@@ -14,11 +14,14 @@ from scipy.integrate import solve_ivp
 import crane_env  # noqa: F401  (registers the envs)
 from crane_env import DEFAULT_PARAMS as P
 from crane_env import dynamics as dyn
-from crane_env.core.layout import O_SPEED, outputs
+from crane_env.core import kernels, program
+from crane_env.core.config import EnvConfig
+from crane_env.core.layout import N_OUT, O_SPEED, outputs
 from crane_env.core.maps import task_maps
 from crane_env.core.observation import ObservationSpec, observe
-from crane_env.core.ops import ROWS, SCALAR
+from crane_env.core.ops import ROWS
 from crane_env.core.plant import Plant
+from crane_env.core.reward import reward
 from crane_env.core.step import step_info, sway_exceeded
 from crane_env.env import SlewCraneEnv
 from crane_env.tasks import TASKS, ObsEntry, make_task
@@ -58,22 +61,67 @@ def test_every_id_is_one_env_class_with_its_task_and_task_arguments_go_through_t
         SlewCraneEnv(target_angle=45)
 
 
-@pytest.mark.parametrize("task", ["start", "move"])
-def test_the_two_evaluations_of_each_definition_agree(task):
+@pytest.mark.parametrize("kind", ["aligned", "v0"])
+@pytest.mark.parametrize("task", ["start", "move", "manual"])
+def test_the_evaluations_of_each_definition_agree(task, kind):
+    """core.kernels: each definition compiled for one env, compiled env by env (few envs) and in numpy on
+    rows (many envs) gives the same observation, reward, account and ends, to a rounding."""
     t = make_task(task)
+    cfg = EnvConfig.of(task=task, reward=kind)
     spec = ObservationSpec.of(t)
     rng = np.random.default_rng(1)
-    y = rng.normal(size=(500, 23 + t.n_extra)) * 3
+    n_rows = N_OUT + t.n_extra + cfg.n_signal_rows
+    y = rng.normal(size=(300, n_rows)) * 3
     y[::3] *= 30  # past the bounds too
+    y[::4, :11] *= 0.1  # some inside the band
+    if task == "manual":  # its signal rows: a segment ends at some steps, the horizon
+        y[:, N_OUT + t.rows.segment_end] = rng.random(300) < 0.3
+        y[:, N_OUT + t.rows.horizon] = 400.0
     rows = np.ascontiguousarray(y.T)
-    one = np.stack([observe(list(r), spec, SCALAR) for r in y])  # (the rows' tanh in float32: to a rounding)
-    np.testing.assert_allclose(observe(rows, spec, ROWS), one, rtol=0, atol=1.2e-7)
-    np.testing.assert_array_equal(sway_exceeded(rows, ROWS), [sway_exceeded(list(r)) for r in y])
+    m_prev, steps = rng.normal(size=300), rng.integers(1, 400, 300).astype(float)
+    cut, end = rng.random(300) < 0.3, rng.random(300) < 0.5
+    # one env at a time: the single env's compiled functions
+    one = np.stack([observe(r, spec) for r in y])
+    r_one = np.array([reward(r, m, cfg.reward_config, t) for r, m in zip(y, m_prev, strict=True)])
+    acct = cfg.account()
+    if acct is not None:
+        t_r = acct.time_scale(P, P.omega_star)
+        carries = [acct.begin(r, t_r) for r in y]
+        begins = np.array(carries)  # (a copy: the steps update the carries in place)
+        a_one = [acct.step(r, c, k)[0] for r, c, k in zip(y, carries, steps, strict=True)]
+        s_one = [acct.settle(c, k, x, e) for c, k, x, e in zip(carries, steps, cut, end, strict=True)]
+    for n in (300, program.Rows.LOOP_MAX):  # numpy on rows; compiled env by env
+        ev = program.Rows(cfg.program(), n)
+        assert ev.loop == (n <= program.Rows.LOOP_MAX)
+        np.testing.assert_allclose(ev.observation(rows), one, rtol=0, atol=1.2e-7)  # (tanh in float32)
+        np.testing.assert_allclose(ev.reward(rows, m_prev), r_one, rtol=1e-12, atol=1e-12)
+        if acct is not None:
+            C, idx = np.zeros((kernels.CARRY, 300)), np.arange(300)
+            ev.account_begin(rows, np.full(300, t_r), C, idx)
+            np.testing.assert_allclose(C.T, begins, rtol=1e-12, atol=1e-12)
+            skip = np.zeros(300, bool)
+            skip[::7] = True  # a blown-up state keeps its carry, reward 0
+            before = C.copy()
+            r = ev.account_step(rows, C, steps, skip)
+            np.testing.assert_allclose(r, np.where(skip, 0.0, a_one), atol=1e-9)
+            np.testing.assert_array_equal(C[:, skip], before[:, skip])
+            np.testing.assert_allclose(C[:, ~skip].T, np.array(carries)[~skip], rtol=1e-12, atol=1e-9)
+            settled = ev.account_settle(C, idx, steps, cut, end)
+            np.testing.assert_allclose(settled[~skip], np.array(s_one)[~skip], atol=1e-9)
+    np.testing.assert_array_equal(sway_exceeded(rows), [sway_exceeded(r) for r in y])
     info = step_info(rows, P.M_max, P.omega_star, t.final_speed, 0.5, False, False, ROWS)
     for i in (0, 7, 99):
         one = step_info(list(y[i]), P.M_max, P.omega_star, t.final_speed, 0.5, False, False)
         for key in ("d_g", "d_p", "M", "Mc", "crane_speed"):
             assert info[key][i] == pytest.approx(one[key], rel=1e-15)
+
+
+def test_the_compiled_definitions_warm_up_and_mirror_the_layout():
+    program.warm_up()  # (every compiled function, for the argument types the envs pass)
+    from crane_env.core import layout
+
+    assert all(a == b for a, b in kernels._MIRRORED)  # (the rows the compiled code embeds)
+    assert kernels.O_OSC == layout.O_OSC and kernels.SWAY_BOUND == layout.SWAY_LIMIT / layout.NU_SCALE
 
 
 @dataclass(frozen=True)

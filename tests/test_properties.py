@@ -62,9 +62,7 @@ def reward_bounds(cfg) -> tuple[float, float]:
     settlement (the rest of the horizon and the never-usable charge, ``2 T``, and the potential's drop)."""
     if cfg.reward == "v0":
         return 0.0, 1.0
-    from crane_env.core.ops import SCALAR
-
-    acct, p = cfg.account(SCALAR), cfg.params
+    acct, p = cfg.account(), cfg.params
     w = p.omega_star if cfg.target_speed is None else cfg.target_speed
     span = -acct.lowest(acct.time_scale(p, w))
     c, T = cfg.reward_config.w_outside, cfg.episode_seconds

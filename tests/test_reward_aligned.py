@@ -12,7 +12,6 @@ import pytest
 import crane_env
 from crane_env import DEFAULT_PARAMS, RewardConfig
 from crane_env.core.account import Account
-from crane_env.core.ops import ROWS, SCALAR
 from crane_env.env import SlewCraneEnv
 
 P = DEFAULT_PARAMS
@@ -102,7 +101,7 @@ def test_never_usable_episodes_and_early_ends_rank_below_every_usable_one():
 
 def test_an_early_end_costs_at_least_the_rest_of_the_horizon_outside_the_band():
     cfg = RewardConfig.aligned()
-    acct = Account(cfg, crane_env.make_task("start"), 0.05, 400, SCALAR)
+    acct = Account(cfg, crane_env.make_task("start"), 0.05, 400)
     y = [0.0] * 40
     y[0] = -1.0  # standing still: speed error -1 (50 band units)
     y[8] = -50.0
@@ -143,25 +142,6 @@ def test_the_single_env_equals_the_vector_env():
             R[-1] += float(r)
             done = te or tr
         assert len(R) >= 2 and np.allclose(R, R_vec[i], atol=1e-9)  # (an end and a restart each)
-
-
-def test_rows_and_scalar_evaluations_agree():
-    task = crane_env.make_task("move", target_angle=45.0)
-    cfg = RewardConfig.aligned()
-    a1, an = Account(cfg, task, 0.05, 1200, SCALAR), Account(cfg, task, 0.05, 1200, ROWS)
-    rng = np.random.default_rng(1)
-    Y = rng.normal(0, 3, (40, 5))
-    Y[8:11] *= 0.3  # some inside the band
-    t_r = a1.time_scale(DEFAULT_PARAMS, DEFAULT_PARAMS.omega_star)
-    c_rows = an.begin(Y, np.full(5, t_r))
-    r_rows, c_rows = an.step(Y, c_rows, np.full(5, 1.0))
-    for j in range(5):
-        c = a1.begin(Y[:, j].tolist(), t_r)
-        r, c = a1.step(Y[:, j].tolist(), c, 1)
-        assert r == pytest.approx(r_rows[j], abs=1e-12)
-        assert a1.potential(Y[:, j].tolist(), t_r) == pytest.approx(
-            an.potential(Y, np.full(5, t_r))[j], abs=1e-12
-        )
 
 
 def test_the_reward_argument_and_the_versions():

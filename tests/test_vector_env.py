@@ -366,3 +366,33 @@ def test_sb3_ppo_trains_on_the_native_vecenv():
     assert len(model.ep_info_buffer) >= 4  # episodes ended and were monitored
     action, _ = model.predict(venv.reset(), deterministic=True)
     assert action.shape == (4, 1)
+
+
+@pytest.mark.parametrize(
+    "env_id, kwargs",
+    [("SlewCrane-v0", {}), ("SlewCraneMove-v1", {"target_angle": 60.0}), ("SlewCraneManual-v0", {})],
+)
+def test_many_envs_in_numpy_equal_the_compiled_loop(env_id, kwargs, monkeypatch):
+    """More envs than core.program.Rows.LOOP_MAX: the step's definitions in numpy on rows give what the
+    compiled loop env by env gives (rewards to a rounding, observations to float32's tanh, ends exactly),
+    autoresets included."""
+    from crane_env.core.program import Rows
+
+    n = Rows.LOOP_MAX + 2
+    actions = np.random.default_rng(0).uniform(-1, 1, (500, n, 1)).astype(np.float32)
+    runs = []
+    for loop_max in (Rows.LOOP_MAX, 10 * n):  # (numpy on rows; the compiled loop)
+        monkeypatch.setattr(Rows, "LOOP_MAX", loop_max)
+        vec = gym.make_vec(env_id, num_envs=n, vectorization_mode="vector_entry_point", **kwargs)
+        assert vec.unwrapped._rows.loop == (loop_max > n)
+        obs, _ = vec.reset(seed=3)
+        run = [obs]
+        for a in actions:
+            obs, r, te, tr, _ = vec.step(a)
+            run += [obs, r, te, tr]
+        runs.append(run)
+    for x, y in zip(*runs, strict=True):
+        if x.dtype == bool:
+            np.testing.assert_array_equal(x, y)
+        else:
+            np.testing.assert_allclose(x, y, rtol=1e-9, atol=1.2e-7)

@@ -6,7 +6,9 @@ module             what it defines
 ``layout``         the output rows every env reads from the plant (affine in the state); the observation table
 ``maps``           a control step and the outputs folded into one matrix (:class:`~.maps.TaskMaps`)
 ``plant``          the plant interface, batched ``step(x, u)``, and its folded affine implementation
-``ops``            the two evaluations: one env on python floats, ``N`` envs on rows
+``kernels``        the step's per-env definitions (reward, account, observation, ends): compiled for one env,
+                   in numpy for rows of ``N`` envs; the step's program
+``ops``            the info's two evaluations: one env (numpy scalars), ``N`` envs (rows)
 ``observation``    the observation and its inverse (:func:`~.observation.state_from_observation`)
 ``reward``         :class:`~.reward.RewardConfig` and :func:`~.reward.reward` (the ``-v0`` reward's terms)
 ``account``        the aligned reward (spec §11, the ``-v1`` ids): the charge, the potential, the settlement

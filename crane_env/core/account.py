@@ -46,9 +46,12 @@ account, so that the undiscounted return *is* the yardstick:
   With ``gamma < 1`` (the learner's own discount: the shaping is then exactly policy-invariant
   for the discounted objective) the return differs from that by ``(gamma - 1) sum Phi``.
 
-:class:`Account` evaluates it on one env's floats (:data:`~crane_env.core.ops.SCALAR`) and on rows
-of ``N`` envs (:data:`~crane_env.core.ops.ROWS`), with a carry per env: the previous step's
-inside flag and potential, the steps charged and the last step outside the band.
+:class:`Account` holds its constants and writes them into the step's program
+(:data:`~crane_env.core.program.PROGRAM`); the compiled :func:`crane_env.core.kernels.account_step`
+and :func:`~crane_env.core.kernels.account_settle` evaluate it (once for both shells: one env, or
+each of ``N`` envs), with a carry per env (:data:`~crane_env.core.kernels.CARRY` entries: the
+previous step's charge and potential, the steps charged, the last step outside the band, the
+progress scale, and a segment account's segment start and horizon).
 """
 
 from __future__ import annotations
@@ -58,39 +61,31 @@ from typing import Any
 
 import numpy as np
 
-from ..metrics import SPEED_TOL, TAIL
+from ..metrics import TAIL
 from ..params import CraneParams
 from ..tasks import Task
-from .layout import N_OSC, N_OUT, O_OSC, O_VCM, OSC_LIN_SCALE
-from .ops import ROWS, SCALAR
+from . import kernels
+from .kernels import CARRY, EPISODE_ACCOUNT, SEGMENT_ACCOUNT
+from .layout import N_OSC, N_OUT, O_OSC, O_VCM
+from .program import MAX_BAND, Rows, new_program
 from .reward import RewardConfig
-from .step import band_function, band_rows
-
-#: The cap of each of the potential's terms: twice their value at the start's standstill (a cap
-#: reached at rest would leave a learner there with no gradient).
-_CAP = 2.0
-#: ``L``'s normaliser: ``log(1 + 49)``, 1 for the start-up's speed error at standstill (50 band units).
-_LOG_NORM = math.log(50.0)
-_INV_LOG_NORM = 1.0 / _LOG_NORM
-#: The cap of the optional linear oscillation term, in 1 m payload swings (about the sway limit).
-_CAP_LIN = 5.0
+from .step import band_rows
 
 
 class Account:
     """The aligned part of the reward of weights ``cfg`` (module docstring) for ``task``, episodes of
-    ``n_steps`` control steps of ``dt`` seconds, evaluated with ``xp``.
+    ``n_steps`` control steps of ``dt`` seconds.
 
-    The carry of an env is ``(out, phi, charged, last_out, t_r)``: the charge of a step from the last
-    outputs (:meth:`outside`), their potential, the steps charged so far, the last step index outside the band
-    and the episode's progress scale ``T_r`` (:meth:`time_scale` of its plant) (python floats for
-    one env, arrays of ``N`` for ``N`` envs).
+    The carry of an env (:meth:`begin`) is an array of :data:`~crane_env.core.kernels.CARRY` floats
+    (one env) or ``(CARRY, N)`` (``N`` envs, one column each), updated in place by :meth:`step`.
     """
 
     #: The carry's length.
-    CARRY = 5
+    CARRY = CARRY
+    #: The kind the compiled account evaluates (:data:`~crane_env.core.kernels.EPISODE_ACCOUNT`).
+    KIND = EPISODE_ACCOUNT
 
-    def __init__(self, cfg: RewardConfig, task: Task, dt: float, n_steps: int, xp: Any = SCALAR) -> None:
-        self.xp = xp
+    def __init__(self, cfg: RewardConfig, task: Task, dt: float, n_steps: int) -> None:
         self.task = task
         self.charge = cfg.w_outside * dt
         self.progress, self.t_band, self.t_osc = cfg.potential, cfg.potential_band, cfg.potential_oscillation
@@ -102,12 +97,28 @@ class Account:
         self.never = cfg.w_outside * n_steps * dt  # the never-usable charge: the horizon
         # the final run must start at or before this step to last the last TAIL seconds (metrics.usable_from)
         self.last_start = math.floor((n_steps * dt - TAIL) / dt + 1e-9)
-        self.band = band_function(task, xp, yardstick=True)
         rows = task.rows
+        self.band = band_rows(task, yardstick=True)
         # the progress: the centre-of-momentum speed's error (the crane's own speed swings with the load),
         # in band units for the log term; the move's distance to go
         self._lin = O_VCM if rows.position_lin is None else N_OUT + rows.position_lin
         self._log = None if rows.position_log is None else N_OUT + rows.position_log
+        self.program = new_program()
+        self.fill(self.program)
+
+    def fill(self, p: np.ndarray) -> None:
+        """Write the account's constants into the step program ``p``."""
+        if len(self.band) > MAX_BAND:
+            raise ValueError(f"task {self.task.name!r} has more than {MAX_BAND} band rows")
+        p["account"] = self.KIND
+        p["charge"], p["gamma"], p["never"] = self.charge, self.gamma, self.never
+        p["t_band"], p["t_osc"], p["t_osc_lin"] = self.t_band, self.t_osc, self.t_osc_lin
+        p["settles"], p["graded"] = int(self.settles), int(self.graded)
+        p["n_steps"], p["last_start"] = self.n_steps, self.last_start
+        p["n_yband"] = len(self.band)
+        p["yband"][0, : len(self.band)] = self.band
+        p["lin_row"] = self._lin
+        p["log_row"] = -1 if self._log is None else self._log
 
     @staticmethod
     def active(cfg: RewardConfig) -> bool:
@@ -145,88 +156,57 @@ class Account:
 
     def lowest(self, t_r: Any) -> Any:
         """The lowest potential of an episode of progress scale ``t_r``."""
-        return -_CAP * (t_r + self.t_band + self.t_osc) - _CAP_LIN * self.t_osc_lin
+        return -kernels.CAP * (t_r + self.t_band + self.t_osc) - kernels.CAP_LIN * self.t_osc_lin
 
-    def potential(self, y: Any, t_r: Any) -> Any:
-        """``Phi(y)`` (module docstring) of an episode of progress scale ``t_r``."""
-        xp = self.xp
-        a_lin = xp.abs(y[self._lin])
-        z = a_lin * (1.0 / SPEED_TOL) if self._log is None else xp.abs(y[self._log])
-        z_o = xp.norm(y[O_OSC : O_OSC + N_OSC])
-        # phi = min(a_lin, cap) t_r + L(z) t_band + L(z_o) t_osc (rows: each term new, summed in place)
-        phi = xp.minimum(a_lin, _CAP)
-        phi *= t_r
-        log = xp.excess_log(z, _INV_LOG_NORM, _CAP)
-        log *= self.t_band
-        phi += log
-        osc = xp.excess_log(z_o, _INV_LOG_NORM, _CAP)
-        osc *= self.t_osc
-        phi += osc
-        if self.t_osc_lin:
-            osc_lin = xp.excess(z_o, 1.0 / OSC_LIN_SCALE, _CAP_LIN)
-            osc_lin *= self.t_osc_lin
-            phi += osc_lin
-        phi *= -1.0
-        return phi
+    def potential(self, y: Any, t_r: float) -> float:
+        """``Phi(y)`` (module docstring) of one env's outputs ``y``, an episode of progress scale ``t_r``."""
+        return kernels.potential_env(np.asarray(y, dtype=np.float64), float(t_r), self.program)
 
-    def outside(self, level: Any) -> Any:
-        """The charge, in steps, of a step that starts at the band level ``level`` (the largest error in
-        band units): 1 outside the band, 0 inside; ``graded``: ``min(L(level), 1)`` (a step just outside
-        the band costs little of it; the settlement still makes the return ``-time_to_usable``)."""
-        xp = self.xp
-        if self.graded:
-            return xp.excess_log(level, _INV_LOG_NORM, 1.0)
-        if xp is SCALAR:
-            return 0.0 if level <= 1.0 else 1.0
-        return (level > 1.0) * 1.0
+    def begin(self, y: Any, t_r: Any) -> np.ndarray:
+        """The carry at an episode's start (outputs ``y``: one env's, or rows ``(k, N)``; progress scale
+        ``t_r``, one per env for rows): ``Phi(y_0) := 0`` (the return is the yardstick, not the
+        yardstick plus the start's potential)."""
+        R = np.asarray(y, dtype=np.float64)
+        if R.ndim == 1:
+            c = np.zeros(CARRY)
+            kernels.begin_env(R, float(t_r), self.program, c)
+            return c
+        C = np.zeros((CARRY, R.shape[1]))
+        t = np.ascontiguousarray(np.broadcast_to(np.asarray(t_r, np.float64), R.shape[1]))
+        kernels.account_begin_rows(R, t, self.program, C, np.arange(R.shape[1]))
+        return C
 
-    def begin(self, y: Any, t_r: Any) -> tuple[Any, ...]:
-        """The carry at an episode's start (outputs ``y``, progress scale ``t_r``): ``Phi(y_0) := 0`` (the
-        return is the yardstick, not the yardstick plus the start's potential)."""
-        level = self.band(y)
-        out = self.outside(level)
-        if self.xp is SCALAR:
-            return out, 0.0, 0.0, -1.0 if level <= 1.0 else 0.0, t_r
-        n = level.shape[0]
-        return out, self.xp.zeros(n), self.xp.zeros(n), ROWS.where(level <= 1.0, -1.0, 0.0), t_r
+    def step(self, y: Any, carry: np.ndarray, k: Any) -> tuple[Any, np.ndarray]:
+        """The aligned reward of step ``k`` (1 on the episode's first) that ended at outputs ``y`` (one
+        env's, or rows with ``k`` per env), and the carry (updated in place)."""
+        R = np.asarray(y, dtype=np.float64)
+        if R.ndim == 1:
+            return kernels.account_env(R, self.program, carry, float(k)), carry
+        out, skip = np.zeros(R.shape[1]), np.zeros(R.shape[1], np.bool_)
+        steps = np.ascontiguousarray(np.broadcast_to(np.asarray(k, np.float64), out.shape))
+        kernels.account_step_rows(R, self.program, carry, steps, skip, out)
+        return out, carry
 
-    def step(self, y: Any, carry: tuple[Any, ...], k: Any) -> tuple[Any, tuple[Any, ...]]:
-        """The aligned reward of step ``k`` (1 on the episode's first) that ended at outputs ``y``, and
-        the new carry."""
-        out_prev, phi_prev, charged, last_out, t_r = carry
-        level = self.band(y)
-        phi = self.potential(y, t_r)
-        r = phi * self.gamma - phi_prev - out_prev * self.charge
-        if self.xp is SCALAR:
-            return r, (
-                self.outside(level),
-                phi,
-                charged + out_prev,
-                last_out if level <= 1.0 else float(k),
-                t_r,
-            )
-        return r, (self.outside(level), phi, charged + out_prev, ROWS.where(level <= 1.0, last_out, k), t_r)
-
-    def settle(self, carry: tuple[Any, ...], k: Any, cut: Any, at_horizon: Any) -> Any:
+    def settle(self, carry: np.ndarray, k: Any, cut: Any, at_horizon: Any) -> Any:
         """What the last step adds (``0`` unless ``settle``): for an episode cut short at step ``k``
         (``cut``) the rest of the horizon outside the band, the never-usable charge and the potential
         dropped to its lowest; at the horizon (``at_horizon``, not ``cut``) the in-band time before the
         final entry and the last potential's refund if usable, else the never-usable charge."""
-        if not self.settles:
-            return 0.0
-        _, phi, charged, last_out, t_r = carry
-        c, g = self.charge, self.gamma
-        crashed = -c * (self.n_steps - k) - self.never + g * (self.lowest(t_r) - phi)
-        start = last_out + 1.0
-        if self.xp is SCALAR:
-            if cut:
-                return crashed
-            if not at_horizon:
-                return 0.0
-            return -c * (start - charged) - g * phi if start <= self.last_start else -self.never
-        where = ROWS.where
-        ended = where(start <= self.last_start, -c * (start - charged) - g * phi, -self.never)
-        return where(cut, crashed, where(at_horizon, ended, 0.0))
+        if carry.ndim == 1:
+            return kernels.settle_env(self.program, carry, float(k), bool(cut), bool(at_horizon))
+        n = carry.shape[1]
+        out = np.zeros(n)
+        kernels.account_settle_rows(self.program, carry, np.arange(n), *_rows(n, k, cut, at_horizon), out)
+        return out
+
+
+def _rows(n: int, k: Any, cut: Any, at_horizon: Any) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """``k``, ``cut``, ``at_horizon`` as arrays of ``n`` (float64, bool, bool)."""
+    return (
+        np.ascontiguousarray(np.broadcast_to(np.asarray(k, np.float64), n)),
+        np.ascontiguousarray(np.broadcast_to(np.asarray(cut, np.bool_), n)),
+        np.ascontiguousarray(np.broadcast_to(np.asarray(at_horizon, np.bool_), n)),
+    )
 
 
 class SegmentAccount(Account):
@@ -239,110 +219,46 @@ class SegmentAccount(Account):
     outside the band, every segment left as never settled, and the potential dropped to its lowest.
 
     The carry adds to :class:`Account`'s the step the current segment started at and the episode's
-    length [steps] (the task's ``horizon`` signal row); ``charged`` counts from the segment's start.
+    length [steps] (the task's ``horizon`` signal row); ``charged`` counts from the segment's start
+    (:func:`crane_env.core.kernels.account_step`).
     """
 
-    CARRY = 7
+    KIND = SEGMENT_ACCOUNT
 
-    def __init__(self, cfg: RewardConfig, task: Task, dt: float, n_steps: int, xp: Any = SCALAR) -> None:
-        super().__init__(cfg, task, dt, n_steps, xp)
-        self._end = N_OUT + task.rows.segment_end
-        self._horizon = N_OUT + task.rows.horizon
-
-    def begin(self, y: Any, t_r: Any) -> tuple[Any, ...]:
-        zero = 0.0 if self.xp is SCALAR else self.xp.zeros(len(t_r))
-        return (*super().begin(y, t_r), zero, y[self._horizon] * 1.0)
-
-    def step(self, y: Any, carry: tuple[Any, ...], k: Any) -> tuple[Any, tuple[Any, ...]]:
-        out_prev, phi_prev, charged, last_out, t_r, seg, horizon = carry
-        level = self.band(y)
-        phi = self.potential(y, t_r)
-        charged = charged + out_prev
-        c, g = self.charge, self.gamma
-        inside = level <= 1.0
-        out = self.outside(level)
-        if self.xp is SCALAR:
-            if y[self._end] > 0.5:  # a new segment starts at sample k: settle the last, potential 0
-                r = -phi_prev - out_prev * c + self._settled(last_out, seg, charged, k)
-                return r, (out, 0.0, 0.0, k - 1.0 if inside else float(k), t_r, float(k), horizon)
-            r = phi * g - phi_prev - out_prev * c
-            return r, (out, phi, charged, last_out if inside else float(k), t_r, seg, horizon)
-        where = ROWS.where
-        end = y[self._end] > 0.5
-        ended = self._settled(last_out, seg, charged, k)
-        r = where(end, -phi_prev - out_prev * c + ended, phi * g - phi_prev - out_prev * c)
-        last = where(inside, where(end, k - 1.0, last_out), k)
-        return r, (
-            out,
-            where(end, 0.0, phi),
-            where(end, 0.0, charged),
-            last,
-            t_r,
-            where(end, k, seg),
-            horizon,
-        )
-
-    def _settled(self, last_out: Any, seg: Any, charged: Any, k: Any) -> Any:
-        """The settlement of the segment that ends at step ``k`` (its samples ``seg .. k-1``, ``charged``
-        of them charged, ``last_out`` the last outside the band): usable at its last sample, its in-band
-        time before its final entry (so that it has cost ``c settle_time``); else its duration (never
-        settled)."""
-        if not self.settles:
-            return 0.0
-        usable = last_out < k - 1.0
-        ended, never = -self.charge * (last_out + 1.0 - seg - charged), -self.charge * (k - seg)
-        if self.xp is SCALAR:
-            return ended if usable else never
-        return ROWS.where(usable, ended, never)
-
-    def settle(self, carry: tuple[Any, ...], k: Any, cut: Any, at_horizon: Any) -> Any:
-        """What the last step adds: for an episode cut short at step ``k`` the rest of its horizon
-        outside the band, every segment from the current one on never settled, the potential dropped
-        to its lowest; else 0 (each segment was settled where it ended)."""
-        if not self.settles:
-            return 0.0
-        _, phi, _, _, t_r, seg, horizon = carry
-        c = self.charge
-        crashed = -c * (horizon - k) - c * (horizon - seg) + self.gamma * (self.lowest(t_r) - phi)
-        if self.xp is SCALAR:
-            return crashed if cut else 0.0
-        return ROWS.where(cut, crashed, 0.0)
+    def fill(self, p: np.ndarray) -> None:
+        super().fill(p)
+        p["end_row"] = N_OUT + self.task.rows.segment_end
+        p["horizon_row"] = N_OUT + self.task.rows.horizon
 
 
-def make_account(cfg: RewardConfig, task: Task, dt: float, n_steps: int, xp: Any = SCALAR) -> Account:
+def make_account(cfg: RewardConfig, task: Task, dt: float, n_steps: int) -> Account:
     """The :class:`Account` of ``task`` (a :class:`SegmentAccount` if its episodes are runs of segments)."""
     cls = SegmentAccount if task.segmented else Account
-    return cls(cfg, task, dt, n_steps, xp)
+    return cls(cfg, task, dt, n_steps)
 
 
 class Accounts:
     """The accounts of a vector env's ``n`` envs: the :class:`Account` of its ``config`` (an
-    :class:`~crane_env.core.config.EnvConfig`) on rows, and the carry arrays."""
+    :class:`~crane_env.core.config.EnvConfig`), the env's evaluation of the step's definitions
+    ``rows`` (:class:`~crane_env.core.program.Rows`) and the carry ``(CARRY, n)``."""
 
-    def __init__(self, config: Any, n: int) -> None:
+    def __init__(self, config: Any, n: int, rows: Rows) -> None:
         self.config = config
-        self.account: Account = config.account(ROWS)
-        self.carry = tuple(np.zeros(n) for _ in range(self.account.CARRY))
+        self.account: Account = config.account()
+        self.rows = rows
+        self.carry = np.zeros((CARRY, n))
         self._scales: dict[tuple[Any, float], float] = {}
 
     @classmethod
-    def of(cls, config: Any, n: int) -> Accounts | None:
+    def of(cls, config: Any, n: int, rows: Rows) -> Accounts | None:
         """The accounts, or ``None`` if ``config``'s reward has no aligned part."""
-        return cls(config, n) if Account.active(config.reward_config) else None
-
-    def __getstate__(self) -> dict[str, Any]:  # (the account's band function is a closure)
-        return {"config": self.config, "carry": self.carry}
-
-    def __setstate__(self, state: dict[str, Any]) -> None:
-        self.config, self.carry, self._scales = state["config"], state["carry"], {}
-        self.account = self.config.account(ROWS)
+        return cls(config, n, rows) if Account.active(config.reward_config) else None
 
     def open(self, idx: np.ndarray, R: np.ndarray, maps: Any) -> None:
         """Open the accounts of envs ``idx`` at their start rows ``R`` ``(rows, len(idx))``; ``maps[i]``:
         env ``i``'s :class:`~crane_env.core.maps.TaskMaps` (its plant and speed give its progress scale)."""
         t_r = np.array([self._scale(maps[i]) for i in idx.tolist()])
-        for part, value in zip(self.carry, self.account.begin(R, t_r), strict=True):
-            part[idx] = value
+        self.rows.account_begin(np.asarray(R, np.float64), t_r, self.carry, np.asarray(idx, np.int64))
 
     def _scale(self, m: Any) -> float:
         key = (m.params, m.target_speed)
@@ -357,20 +273,16 @@ class Accounts:
     ) -> np.ndarray:
         """The step's aligned rewards at rows ``R`` after ``steps``; a blown-up env's account stays at its
         last finite step (its reward here 0, as the single env's), ``restarting`` envs' open anew."""
-        a, carry = self.account.step(R, self.carry, steps)
-        if not non_finite.any():  # (the step's carry, new arrays or the old ones passed on: taken as it is)
-            self.carry = carry
-        else:
-            for part, value in zip(self.carry, carry, strict=True):
-                np.copyto(part, value, where=~non_finite)
-            a[non_finite] = 0.0
+        a = self.rows.account_step(R, self.carry, steps, non_finite)
         if restarting is not None:
             self.open(restarting, R[:, restarting], maps)
         return a
 
-    def settle(self, steps: np.ndarray, cut: np.ndarray, at_horizon: np.ndarray) -> np.ndarray:
-        """:meth:`Account.settle` of every env."""
-        return self.account.settle(self.carry, steps, cut, at_horizon)
+    def settle(
+        self, idx: np.ndarray, steps: np.ndarray, cut: np.ndarray, at_horizon: np.ndarray
+    ) -> np.ndarray:
+        """:meth:`Account.settle` of the envs ``idx`` (``steps``, ``cut``, ``at_horizon``: of every env)."""
+        return self.rows.account_settle(self.carry, idx, steps, cut, at_horizon)
 
 
 __all__ = ["Account", "Accounts", "SegmentAccount", "make_account"]

@@ -26,7 +26,8 @@ from .layout import N_OUT, OBS_DIM, obs_high
 from .maps import TaskMaps, task_maps
 from .observation import ObservationSpec
 from .ops import SCALAR
-from .reward import RewardConfig, reward_rows_read
+from .program import new_program
+from .reward import RewardConfig, fill_program, reward_rows_read
 
 #: The longest episode an env accepts [control steps] (its recording is allocated per episode).
 MAX_EPISODE_STEPS = 10_000_000
@@ -202,12 +203,27 @@ class EnvConfig:
             return np.random.default_rng([int(seed), NOISE_STREAM])
         return current if current is not None else np.random.default_rng()
 
-    def account(self, xp: Any) -> Account | None:
-        """The aligned part of the reward evaluated with ``xp`` (:class:`~crane_env.core.account.Account`),
-        ``None`` if ``reward_config`` has none."""
+    def account(self) -> Account | None:
+        """The aligned part of the reward (:class:`~crane_env.core.account.Account`), ``None`` if
+        ``reward_config`` has none."""
         if not Account.active(self.reward_config):
             return None
-        return make_account(self.reward_config, self.task, self.dt, self.n_steps, xp)
+        return make_account(self.reward_config, self.task, self.dt, self.n_steps)
+
+    def program(self, observe: bool = False, f_col: int = 0) -> np.ndarray:
+        """The step's program (:data:`~crane_env.core.program.PROGRAM`, a new one): the reward's ``v0``
+        terms, its account, the observation's table, the task's trip; ``observe``: the single env's
+        step writes the observation (ideal, blind sensing); ``f_col``: where its outputs start in the
+        row it reads."""
+        p = new_program()
+        fill_program(self.reward_config, self.task, p)
+        if (account := self.account()) is not None:
+            account.fill(p)
+        self.observation_spec.fill(p)
+        p["observe"], p["f_col"] = int(observe), f_col
+        if (level := self.task.trip_level()) is not None:
+            p["trip"], p["trip_level"] = 1, level
+        return p
 
     def reward_rows(self) -> tuple[int, ...]:
         """The output rows the reward reads (its ``v0`` terms' and its aligned part's)."""

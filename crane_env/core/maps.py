@@ -10,7 +10,6 @@ from __future__ import annotations
 import warnings
 from dataclasses import dataclass
 from functools import lru_cache
-from typing import Any
 
 import numpy as np
 
@@ -64,24 +63,14 @@ class TaskMaps:
         return np.asarray(x, dtype=np.float64) @ self.H.T + self.h0
 
 
-def observation_checks(spec: Any, n_out: int) -> tuple[tuple[int, float], ...]:
-    """The output rows and bounds ``(row, bound)`` of the observation's clipped entries (an
-    :class:`~crane_env.core.observation.ObservationSpec`'s), if all are rows of the map's ``n_out``
-    outputs (else none: an entry that reads a task's signal row is not the map's)."""
-    checks = tuple((spec.rows[i], h) for i, h in spec.clipped)
-    return checks if all(row < n_out for row, _ in checks) else ()
-
-
-def record_map(maps: TaskMaps, checks: tuple[tuple[int, float], ...]) -> np.ndarray:
+def record_map(maps: TaskMaps) -> np.ndarray:
     """``maps.G`` in the layout of the single env's recording: with a row's input ``z = (x, M_cmd, 1)``,
-    ``record_map @ z`` is the next row ``(c, -c, x_next, 0, 1, outputs(x_next))`` (``0``: the next
-    command's place), ``c`` the outputs of ``checks`` (:func:`observation_checks`) over their bounds: no
-    observation entry is clipped if none of ``(c, -c)`` exceeds 1 (spec §8)."""
+    ``record_map @ z`` is the next row ``(x_next, 0, 1, outputs(x_next))`` (``0``: the next command's
+    place)."""
     G, n = maps.G, dyn.N_TORQUE
-    c = np.array([G[n + row] / h for row, h in checks]).reshape(len(checks), n + 2)
     unit = np.zeros((2, n + 2))
     unit[1, n + 1] = 1.0
-    R = np.ascontiguousarray(np.vstack([c, -c, G[:n], unit, G[n:]]))
+    R = np.ascontiguousarray(np.vstack([G[:n], unit, G[n:]]))
     R.setflags(write=False)
     return R
 

@@ -1,20 +1,23 @@
-"""The observation, written once for both shells (:mod:`crane_env.core.ops`), and its inverse.
+"""The observation, written once for both shells (:mod:`crane_env.core.kernels`), and its inverse.
 
 The table of the shared entries is :data:`~crane_env.core.layout.OBS_ENTRIES` (the module docstring
 of :mod:`crane_env.core.layout`); a task appends its own (:attr:`~crane_env.tasks.base.Task.extra_obs`).
-:func:`observe` evaluates it on one env's floats or on rows of ``N`` envs; :func:`observation` on
+:func:`observe` evaluates it (compiled: :func:`crane_env.core.kernels.observe_into`) on one env's
+outputs or on rows of ``N`` envs; :func:`observation` on
 outputs of any batch shape; :func:`state_from_observation` rebuilds the plant state from it.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import cached_property
 from typing import Any
 
 import numpy as np
 
 from ..params import CraneParams
 from ..tasks import START, Task
+from . import kernels
 from .layout import (
     N_LINEAR,
     N_OUT,
@@ -27,7 +30,7 @@ from .layout import (
     obs_dim,
     output_rows,
 )
-from .ops import ROWS, SCALAR
+from .program import MAX_OBS, new_program
 
 _HI = tuple(OBS_HIGH[:N_LINEAR].tolist())
 
@@ -45,21 +48,12 @@ class ObservationSpec:
         bounds: each entry's bound (1 for a zoom).
         zoom: whether each entry is ``tanh`` of its row.
         n_rows: the output rows the sensors read (the shared ones, then the task's observed extra ones).
-        runs: the entries as runs ``(first, end, zoom)`` of one kind (the rows backend's blocks).
-        sources: the entries as runs ``(first entry, first row, count)`` of consecutive rows.
-        clipped, zoomed, contiguous: the one-env backend's view: ``(entry, bound)`` of the clipped
-            entries, the zooms' entries, whether entry ``i`` is row ``i`` for all.
     """
 
     rows: tuple[int, ...]
     bounds: tuple[float, ...]
     zoom: tuple[bool, ...]
     n_rows: int
-    runs: tuple[tuple[int, int, bool], ...]
-    sources: tuple[tuple[int, int, int], ...]
-    clipped: tuple[tuple[int, float], ...] = ()
-    zoomed: tuple[int, ...] = ()
-    contiguous: bool = True
 
     @classmethod
     def of(cls, task: Task) -> ObservationSpec:
@@ -68,50 +62,52 @@ class ObservationSpec:
         bounds = list(_HI) + [1.0] * (OBS_DIM - N_LINEAR) + [float(e.bound) for e in task.extra_obs]
         zoom = [False] * N_LINEAR + [True] * (OBS_DIM - N_LINEAR) + [e.zoom for e in task.extra_obs]
         n_rows = max([N_OUT + len(task.extra_obs), *(r + 1 for r in extra)])
-        clipped = tuple((i, b) for i, (b, z) in enumerate(zip(bounds, zoom, strict=True)) if not z)
-        zoomed = tuple(i for i, z in enumerate(zoom) if z)
-        return cls(
-            tuple(rows),
-            tuple(bounds),
-            tuple(zoom),
-            n_rows,
-            _runs(zoom),
-            _sources(rows),
-            clipped,
-            zoomed,
-            rows == list(range(len(rows))),
-        )
+        return cls(tuple(rows), tuple(bounds), tuple(zoom), n_rows)
 
     @property
     def dim(self) -> int:
         return len(self.rows)
 
+    def fill(self, p: np.ndarray) -> None:
+        """Write the table into the step program ``p`` (:data:`~crane_env.core.program.PROGRAM`)."""
+        if self.dim > MAX_OBS:
+            raise ValueError(f"an observation of {self.dim} entries: more than {MAX_OBS}")
+        n, runs = self.dim, self.runs()
+        p["n_obs"], p["n_runs"] = n, len(runs)
+        p["obs_bound"][0, :n] = self.bounds
+        p["obs_runs"][0, : len(runs)] = runs
 
-def _runs(kinds: list[bool]) -> tuple[tuple[int, int, bool], ...]:
-    runs: list[list] = []
-    for i, k in enumerate(kinds):
-        if runs and runs[-1][2] == k:
-            runs[-1][1] = i + 1
-        else:
-            runs.append([i, i + 1, k])
-    return tuple(tuple(r) for r in runs)
+    def runs(self) -> list[tuple[int, int, int, bool]]:
+        """The entries as runs ``(first, end, first row, zoom)`` of one kind that read consecutive rows."""
+        runs: list[list[int]] = []
+        for i, (row, zoom) in enumerate(zip(self.rows, self.zoom, strict=True)):
+            if runs and runs[-1][3] == zoom and runs[-1][2] + (i - runs[-1][0]) == row:
+                runs[-1][1] = i + 1
+            else:
+                runs.append([i, i + 1, row, zoom])
+        return [tuple(r) for r in runs]
+
+    @cached_property
+    def program(self) -> np.ndarray:
+        """A step program holding the table alone (:func:`observe`'s; do not write to it)."""
+        p = new_program()
+        self.fill(p)
+        return p
 
 
-def _sources(rows: list[int]) -> tuple[tuple[int, int, int], ...]:
-    runs: list[list[int]] = []
-    for i, r in enumerate(rows):
-        if runs and runs[-1][1] + runs[-1][2] == r:
-            runs[-1][2] += 1
-        else:
-            runs.append([i, r, 1])
-    return tuple(tuple(r) for r in runs)
-
-
-def observe(y: Any, spec: ObservationSpec, xp: Any = SCALAR) -> np.ndarray:
+def observe(y: Any, spec: ObservationSpec) -> np.ndarray:
     """The observation (float32) of the outputs ``y`` as the table ``spec`` says (one env: ``(obs_dim,)``
-    from a list of floats; ``N`` envs: ``(N, obs_dim)``, F-ordered, from rows ``(k, N)``). Entries are
-    rounded to float32, then clipped or ``tanh``'d."""
-    return xp.observation(y, spec)
+    from its outputs; ``N`` envs: ``(N, obs_dim)``, F-ordered, from rows ``(k, N)``): each entry its row
+    clipped to its bound, or ``tanh`` of its row, rounded to float32
+    (:func:`crane_env.core.kernels.observe_into`)."""
+    R = np.asarray(y, dtype=np.float64)
+    if R.ndim == 1:
+        out = np.empty(spec.dim, np.float32)
+        kernels.observe_env(R, spec.program, out)
+        return out
+    O = np.empty((spec.dim, R.shape[1]), np.float32)
+    kernels.observe_rows(R, spec.program, O)
+    return O.T
 
 
 def check_observable(f: list[float], what: str) -> None:
@@ -134,7 +130,7 @@ def observation(y: np.ndarray, task: Task = START) -> np.ndarray:
     of :func:`~crane_env.core.layout.outputs` (batched; :func:`observe` on their rows)."""
     y = np.asarray(y, dtype=np.float64)
     spec = ObservationSpec.of(task)
-    obs = observe(output_rows(y[..., : spec.n_rows]), spec, ROWS)
+    obs = observe(output_rows(y[..., : spec.n_rows]), spec)
     return np.ascontiguousarray(obs).reshape((*y.shape[:-1], spec.dim))
 
 

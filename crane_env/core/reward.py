@@ -1,16 +1,17 @@
 """The reward (spec §6), written once for both shells (:mod:`crane_env.core.ops`).
 
-:class:`RewardConfig` holds the weights (one place to tune them); :func:`reward` is the definition,
-evaluated on one env's python floats by :class:`~crane_env.env.SlewCraneEnv` and on rows of ``N``
-envs by :class:`~crane_env.vector_env.SlewCraneVectorEnv`; :func:`reward_rows_read` says which
-output rows it reads (the vector env computes no others).
+:class:`RewardConfig` holds the weights (one place to tune them); :func:`reward` states the
+definition, which :func:`crane_env.core.kernels.legacy_reward` evaluates (compiled, once for both
+shells: :class:`~crane_env.env.SlewCraneEnv` on its one env, :class:`~crane_env.vector_env.SlewCraneVectorEnv`
+on each of its ``N`` envs) with the weights :func:`fill_program` writes into the step's program;
+:func:`reward_rows_read` says which output rows it reads (the vector env computes no others).
 """
 
 from __future__ import annotations
 
 import dataclasses
 import math
-from collections.abc import Callable, Mapping
+from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import Any, ClassVar
 
@@ -18,9 +19,10 @@ import numpy as np
 
 from ..metrics import SPEED_TOL
 from ..tasks import START, Task
+from . import kernels
 from .layout import N_OSC, N_OUT, O_M, O_OSC, O_SPEED, O_ZC, O_ZG, O_ZP, O_ZS, OSC_LIN_SCALE, output_rows
-from .ops import ROWS, SCALAR
-from .step import band_function
+from .program import MAX_BAND, new_program
+from .step import band_rows
 
 
 @dataclass(frozen=True)
@@ -205,12 +207,14 @@ LEGACY_TERMS = (
 )
 
 
-def reward(y: Any, m_prev: Any, cfg: RewardConfig, task: Task = START, xp: Any = SCALAR) -> Any:
+def reward(y: Any, m_prev: Any, cfg: RewardConfig, task: Task = START) -> Any:
     """The per-step reward in ``[0, 1]`` from the outputs ``y`` after a step that started at
     ``M/M_max = m_prev``: the reward's one definition.
 
-    ``y``: the output rows of :func:`~crane_env.core.layout.outputs` (a list of floats with
-    ``xp=SCALAR``, rows ``(n_outputs, N)`` with ``xp=ROWS``). With ``z_s, z_g, z_p`` the speed
+    ``y``: the output rows of :func:`~crane_env.core.layout.outputs`, one env's (a vector) or rows
+    ``(n_outputs, N)`` of ``N`` envs (``m_prev`` then one per env). Evaluated by the compiled
+    :func:`crane_env.core.kernels.legacy_reward` (the envs call it through their step's program,
+    :func:`fill_program`). With ``z_s, z_g, z_p`` the speed
     error and offsets over their tolerances (1 = the band's edge), ``z_o`` the oscillation amplitude
     over a 5 cm payload swing (the norm of the oscillation coordinates), ``e = |beta'/w - f|``,
     ``L(z) = log(1 + |z|) / log_norm``, ``dm`` the change of ``M/M_max`` over the step,
@@ -230,91 +234,61 @@ def reward(y: Any, m_prev: Any, cfg: RewardConfig, task: Task = START, xp: Any =
     to the target), ``o = max(beta'/w - 1, 0) / SPEED_TOL`` the overspeed. Terms of zero weight
     are not computed.
     """
-    return reward_function(cfg, task, xp)(y, m_prev)
+    R = np.asarray(y, dtype=np.float64)
+    rows = R[:, None] if R.ndim == 1 else R
+    out = np.zeros(rows.shape[1])
+    if cfg.legacy:
+        m = np.ascontiguousarray(np.broadcast_to(np.asarray(m_prev, np.float64), out.shape))
+        kernels.legacy_rewards(rows, m, reward_program(cfg, task), out)
+    return float(out[0]) if R.ndim == 1 else out
 
 
-def reward_function(cfg: RewardConfig, task: Task = START, xp: Any = SCALAR) -> Callable[[Any, Any], Any]:
-    """:func:`reward` for the weights ``cfg``, ``task`` and the evaluation ``xp`` as a function
-    ``(y, m_prev)`` (cached): the weights and ``xp``'s operations bound once, the terms of zero
-    weight left out (the envs call it every step)."""
-    key = (cfg, task, id(xp))
-    fn = _FUNCTIONS.get(key)
-    if fn is None:
-        if len(_FUNCTIONS) > 256:
-            _FUNCTIONS.clear()
-        fn = _FUNCTIONS[key] = _reward_function(cfg, task, xp)
-    return fn
+def reward_program(cfg: RewardConfig, task: Task = START) -> np.ndarray:
+    """A step program (:data:`~crane_env.core.program.PROGRAM`) holding the ``v0`` terms of ``cfg``
+    for ``task`` (cached: do not write to it)."""
+    key = (cfg, task)
+    p = _PROGRAMS.get(key)
+    if p is None:
+        if len(_PROGRAMS) > 256:
+            _PROGRAMS.clear()
+        p = _PROGRAMS[key] = new_program()
+        fill_program(cfg, task, p)
+    return p
 
 
-_FUNCTIONS: dict[tuple[RewardConfig, Task, int], Callable[[Any, Any], Any]] = {}
+_PROGRAMS: dict[tuple[RewardConfig, Task], np.ndarray] = {}
 
 
-def _reward_function(cfg: RewardConfig, task: Task, xp: Any) -> Callable[[Any, Any], Any]:
-    if not cfg.legacy:  # (the aligned reward alone: crane_env.core.account)
-        if xp is SCALAR:
-            return lambda y, m_prev: 0.0
-        return lambda y, m_prev: np.zeros(y.shape[1])
+def fill_program(cfg: RewardConfig, task: Task, p: np.ndarray) -> None:
+    """Write the ``v0`` terms of ``cfg`` for ``task`` into the step program ``p``: each weight as
+    :func:`reward` applies it (the ``L`` terms' over ``log_norm``; 0 leaves a term out)."""
     c, rows, norm = cfg, task.rows, cfg.log_norm
-    # the L terms' weights over log_norm; the linear terms' weights
-    w_s, w_g, w_o, w_j = (
+    band = band_rows(task)
+    if len(band) > MAX_BAND:
+        raise ValueError(f"task {task.name!r} has {len(band)} band rows, more than {MAX_BAND}")
+    p["legacy"] = int(cfg.legacy)
+    p["w_s"], p["w_g"], p["w_o"], p["w_j"] = (
         c.w_speed_log / norm,
         c.w_offset / norm,
         c.w_oscillation / norm,
         c.w_position_log / norm,
     )
-    w_e, w_ol, w_dm, w_c = c.w_speed_lin, c.w_oscillation_lin / OSC_LIN_SCALE, c.w_torque_rate, c.w_elastic
-    w_tr, level = c.w_torque_reserve / (1.0 - c.torque_reserve), c.torque_reserve
-    w_lin, w_os, over = c.w_position_lin, c.w_overspeed / SPEED_TOL, 1.0 - task.final_speed
-    b_speed, b_still, b_usable, cap, scale = c.bonus_speed, c.bonus_still, c.bonus_usable, c.cost_cap, c.scale
-    osc = w_o or w_ol
-    need_e = w_e or b_still
-    r_j = None if rows.position_log is None else N_OUT + rows.position_log
-    r_lin = None if rows.position_lin is None else N_OUT + rows.position_lin
-    band_of = band_function(task, xp)
-    absolute, minimum, maximum, max_abs = xp.abs, xp.minimum, xp.maximum, xp.max_abs
-    norm_of, weighted_log1p = xp.norm, xp.weighted_log1p
-    log_weights = tuple(w for w in (w_s, w_g, w_g, w_o, w_j) if w)  # (the L terms', in order)
-
-    def fn(y: Any, m_prev: Any) -> Any:
-        a_s = absolute(y[O_ZS])
-        logs = [a_s] if w_s else []
-        if w_g:
-            logs += (absolute(y[O_ZG]), absolute(y[O_ZP]))
-        if osc:
-            z_o = norm_of(y[O_OSC : O_OSC + N_OSC])
-            if w_o:
-                logs.append(z_o)
-        if w_j:
-            logs.append(absolute(y[r_j]))
-        # (the sums in place: cost and r are the step's new rows, or floats)
-        cost = weighted_log1p(log_weights, logs) if logs else 0.0
-        if need_e:
-            e = absolute(y[O_SPEED])
-            if w_e:
-                cost += w_e * e
-        if w_ol:
-            cost += w_ol * z_o
-        if w_dm:
-            cost += w_dm * absolute(y[O_M] - m_prev)
-        if w_c:
-            cost += w_c * y[O_ZC] * y[O_ZC]
-        if w_tr:
-            cost += w_tr * maximum(absolute(y[O_M]) - level, 0.0)
-        if w_lin:
-            cost += w_lin * absolute(y[r_lin])
-        if w_os:
-            cost += w_os * maximum(y[O_SPEED] - over, 0.0)
-        r = cap - minimum(cost, cap)
-        if b_speed:
-            r += b_speed * (a_s <= 1.0)
-        if b_still:  # (both offsets in their band: the largest <= 1)
-            r += b_still * (max_abs(y, O_ZG, O_ZP + 1) <= 1.0) * (1.0 - minimum(e, 1.0))
-        if b_usable:  # speed, offsets and the task's bands: the largest |z| <= 1
-            r += b_usable * (band_of(y) <= 1.0)
-        r /= scale
-        return r
-
-    return fn
+    p["w_e"], p["w_ol"], p["w_dm"], p["w_c"] = (
+        c.w_speed_lin,
+        c.w_oscillation_lin / OSC_LIN_SCALE,
+        c.w_torque_rate,
+        c.w_elastic,
+    )
+    p["w_tr"], p["level"] = c.w_torque_reserve / (1.0 - c.torque_reserve), c.torque_reserve
+    p["w_lin"], p["w_os"], p["over"] = c.w_position_lin, c.w_overspeed / SPEED_TOL, 1.0 - task.final_speed
+    p["b_speed"], p["b_still"], p["b_usable"] = c.bonus_speed, c.bonus_still, c.bonus_usable
+    p["cap"], p["scale"] = c.cost_cap, c.scale
+    if rows.position_log is not None:
+        p["r_j"] = N_OUT + rows.position_log
+    if rows.position_lin is not None:
+        p["r_lin"] = N_OUT + rows.position_lin
+    p["n_band"] = len(band)
+    p["band"][0, : len(band)] = band
 
 
 def reward_rows_read(cfg: RewardConfig, task: Task = START) -> tuple[int, ...]:
@@ -350,4 +324,4 @@ def reward_from_outputs(
     y = np.asarray(y, dtype=np.float64)
     shape = y.shape[:-1]
     m = np.broadcast_to(np.asarray(m_prev, dtype=np.float64), shape).reshape(-1)
-    return np.asarray(reward(output_rows(y), m, cfg, task, ROWS), dtype=np.float64).reshape(shape)
+    return np.asarray(reward(output_rows(y), m, cfg, task), dtype=np.float64).reshape(shape)

@@ -9,8 +9,8 @@ evaluate the same formulas:
 * :func:`~crane_env.core.observation.observe`: the observation (its own module), from the
   outputs as the sensors report them;
 * :func:`~crane_env.core.reward.reward`: the reward (its own module);
-* :func:`band_function`: the usable band (spec §4, §8): the largest of the band's errors in band
-  units, ``<= 1`` inside it (the reward's usable bonus and the aligned reward's account read it);
+* :func:`band_rows`: the usable band's rows (spec §4, §8) (the reward's usable bonus and the
+  aligned reward's account read them);
 * :func:`sway_exceeded`, :func:`tripped`: the terminations (the small-angle model's limit, the
   move's overspeed trip; a non-finite state is the third);
 * :func:`step_info`: the physical quantities of every step's info (:data:`INFO_KEYS`);
@@ -19,35 +19,28 @@ evaluate the same formulas:
 
 from __future__ import annotations
 
-from collections.abc import Callable
-from functools import partial
 from typing import Any
 
 import numpy as np
 
 from ..metrics import OFFSET_TOL, percentile
 from ..tasks import Task
-from .layout import N_OUT, NU_SCALE, O_M, O_MC, O_NU, O_NU1, O_SPEED, O_ZG, O_ZP, O_ZS, SWAY_LIMIT
+from . import kernels
+from .layout import N_OUT, O_M, O_MC, O_SPEED, O_ZG, O_ZP, O_ZS
 from .ops import SCALAR
 
 #: Keys of every step's info, in order (:func:`step_info`).
 INFO_KEYS = ("d_g", "d_p", "M", "Mc", "crane_speed", "time", "sway_limit", "non_finite")
-_SWAY_BOUND = SWAY_LIMIT / NU_SCALE  # in the observation's units of the rope angles (rows O_NU1, O_NU)
-
-
-def band_function(task: Task, xp: Any = SCALAR, yardstick: bool = False) -> Callable[[Any], Any]:
-    """The usable band of ``task`` as a function of the outputs ``y``: the largest of ``|z_s|`` (the
-    speed error over 2 % of ``w``; the task's ``speed_band`` row if it has one), ``|z_g|``, ``|z_p|``
-    (the offsets over 5 cm) and the task's band rows (the move's distances to the target over 5 cm):
-    ``<= 1`` inside the band. ``yardstick``: exactly the band of the task's ``time_to_usable``
-    (:func:`crane_env.metrics.in_band` of its
-    :meth:`~crane_env.tasks.base.Task.band`, spec §4, §8: the move's holds no offsets); else the
-    ``v0`` reward's usable bonus (always the offsets too)."""
-    return partial(xp.largest_abs, band_rows(task, yardstick))  # (no frame of its own)
 
 
 def band_rows(task: Task, yardstick: bool = False) -> tuple[int, ...]:
-    """The output rows :func:`band_function` reads."""
+    """The output rows of the usable band of ``task`` (spec §4, §8), whose largest ``|.|`` is ``<= 1``
+    inside it: ``|z_s|`` (the speed error over 2 % of ``w``; the task's ``speed_band`` row if it has
+    one), ``|z_g|``, ``|z_p|`` (the offsets over 5 cm) and the task's band rows (the move's distances
+    to the target over 5 cm). ``yardstick``: exactly the band of the task's ``time_to_usable``
+    (:func:`crane_env.metrics.in_band` of its :meth:`~crane_env.tasks.base.Task.band`: the move's
+    holds no offsets); else the ``v0`` reward's usable bonus (always the offsets too). The compiled
+    step reads them (:func:`crane_env.core.kernels.largest_abs`)."""
     speed = O_ZS if task.rows.speed_band is None else N_OUT + task.rows.speed_band
     offsets = (O_ZG, O_ZP) if not yardstick or task.rows.offsets_usable else ()
     return (speed, *offsets, *(N_OUT + i for i in task.rows.bands))
@@ -118,10 +111,11 @@ def gap_rows(
     return {**gap, **{"_" + k: mask.copy() for k in keys}}
 
 
-def sway_exceeded(y: Any, xp: Any = SCALAR) -> Any:
+def sway_exceeded(y: Any) -> Any:
     """Whether ``|nu1|`` or ``|nu|`` is past :data:`~crane_env.core.layout.SWAY_LIMIT` (the small-angle
-    model no longer holds: the episode ends)."""
-    return xp.max_abs(y, O_NU1, O_NU + 1) > _SWAY_BOUND
+    model no longer holds: the episode ends), of one env's outputs ``y`` (a bool) or of rows ``(k, N)``
+    (one per env; :func:`crane_env.core.kernels.sway`)."""
+    return kernels.sway(np.asarray(y, dtype=np.float64))
 
 
 def tripped(y: Any, level: float | None) -> Any:
@@ -153,7 +147,6 @@ __all__ = [
     "GAP_KEYS",
     "INFO_KEYS",
     "SEGMENT_GAP_KEYS",
-    "band_function",
     "band_rows",
     "gap_info",
     "gap_rows",

@@ -1,0 +1,187 @@
+"""The step's program and its evaluation for ``N`` envs.
+
+The *program* (:data:`PROGRAM`) is one record of what the step's definitions
+(:mod:`crane_env.core.kernels`) read: the ``v0`` reward's weights
+(:func:`crane_env.core.reward.fill_program`), the aligned reward's account
+(:meth:`crane_env.core.account.Account.fill`), the observation's table
+(:meth:`crane_env.core.observation.ObservationSpec.fill`) and the task's trip, made once per env by
+:meth:`crane_env.core.config.EnvConfig.program`. :class:`Rows` evaluates the definitions for a
+vector env's ``N`` envs; :func:`warm_up` compiles them ahead.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from . import kernels
+from .kernels import (
+    CARRY,
+    N_OSC,
+    O_SPEED,
+    account_begin_rows,
+    account_settle_rows,
+    account_step,
+    account_step_rows,
+    legacy_reward,
+    legacy_rewards,
+    observe_into,
+    observe_rows,
+)
+
+#: The most band rows and observation entries a program holds.
+MAX_BAND, MAX_OBS = 8, 32
+#: The step's program: one record of what :func:`~crane_env.core.kernels.step_env` and the row loops read.
+PROGRAM = np.dtype(
+    [
+        # the v0 reward's terms (crane_env.core.reward.reward; 0: a term left out), in order
+        ("legacy", "i8"),
+        ("w_s", "f8"),  # w_speed_log / log_norm
+        ("w_g", "f8"),  # w_offset / log_norm
+        ("w_o", "f8"),  # w_oscillation / log_norm
+        ("w_j", "f8"),  # w_position_log / log_norm
+        ("w_e", "f8"),  # w_speed_lin
+        ("w_ol", "f8"),  # w_oscillation_lin / OSC_LIN_SCALE
+        ("w_dm", "f8"),  # w_torque_rate
+        ("w_c", "f8"),  # w_elastic
+        ("w_tr", "f8"),  # w_torque_reserve / (1 - torque_reserve)
+        ("level", "f8"),  # torque_reserve
+        ("w_lin", "f8"),  # w_position_lin
+        ("w_os", "f8"),  # w_overspeed / SPEED_TOL
+        ("over", "f8"),  # 1 - the task's final speed
+        ("b_speed", "f8"),
+        ("b_still", "f8"),
+        ("b_usable", "f8"),
+        ("cap", "f8"),
+        ("scale", "f8"),
+        ("r_j", "i8"),  # the position rows (-1: none)
+        ("r_lin", "i8"),
+        ("n_band", "i8"),  # the usable bonus's band rows (crane_env.core.step.band_rows)
+        ("band", "i8", (MAX_BAND,)),
+        # the aligned reward's account (crane_env.core.account.Account)
+        ("account", "i8"),
+        ("charge", "f8"),
+        ("t_band", "f8"),
+        ("t_osc", "f8"),
+        ("t_osc_lin", "f8"),
+        ("gamma", "f8"),
+        ("settles", "i8"),
+        ("graded", "i8"),
+        ("n_steps", "f8"),
+        ("never", "f8"),
+        ("last_start", "f8"),
+        ("n_yband", "i8"),  # the yardstick's band rows
+        ("yband", "i8", (MAX_BAND,)),
+        ("lin_row", "i8"),  # the progress rows (log_row -1: the linear one's in band units)
+        ("log_row", "i8"),
+        ("end_row", "i8"),  # a segment account's signal rows
+        ("horizon_row", "i8"),
+        # the observation (crane_env.core.observation.ObservationSpec)
+        ("observe", "i8"),  # whether step_env writes it (ideal, blind sensing)
+        ("n_obs", "i8"),
+        ("obs_bound", "f8", (MAX_OBS,)),
+        ("n_runs", "i8"),  # the entries as runs (first entry, end, first row, zoom)
+        ("obs_runs", "i8", (MAX_OBS, 4)),
+        ("n_osc", "i8"),  # the oscillation coordinates' rows (oscillation)
+        # the overspeed trip (the move's)
+        ("trip", "i8"),
+        ("trip_level", "f8"),
+        # where one env's outputs start in the row step_env reads
+        ("f_col", "i8"),
+    ],
+    align=True,
+)
+
+
+def new_program() -> np.ndarray:
+    """A program of no terms, no account and no observation entries (one record, as an array of one:
+    how the compiled functions take it); its rows ``-1`` (none), the oscillation's all :data:`N_OSC`."""
+    p = np.zeros(1, PROGRAM)
+    p["n_osc"] = N_OSC
+    for name in ("r_j", "r_lin", "lin_row", "log_row", "end_row", "horizon_row"):
+        p[name] = -1
+    return p
+
+
+class Rows:
+    """The definitions evaluated for ``N`` envs with the program ``prog``: as numpy on their rows
+    ``(k, N)`` (many envs: numpy's vectorised functions), or compiled, env by env (few envs: a numpy
+    call costs about a microsecond whatever its length) when ``N <= LOOP_MAX``. The same definitions
+    either way; the two agree to rounding (``tests/test_core.py``)."""
+
+    #: Up to this many envs the compiled loop is the faster (measured, 2026-12-25: a step of 16 envs in
+    #: 24 us compiled, 54 us in numpy; the two even at 128-256 envs; 512 envs in 158 us and 84 us).
+    LOOP_MAX = 128
+
+    def __init__(self, prog: np.ndarray, n: int) -> None:
+        self.prog = prog
+        self.loop = n <= self.LOOP_MAX
+        self.p = {name: prog[0][name] for name in PROGRAM.names}  # (a dict reads faster than a record)
+        for name in PROGRAM.names:
+            if PROGRAM[name].shape == ():
+                self.p[name] = self.p[name].item()
+
+    def reward(self, R: np.ndarray, m_prev: np.ndarray) -> np.ndarray:
+        """The ``v0`` terms of the envs' rows ``R`` after steps from ``M/M_max = m_prev`` (0 without)."""
+        if not self.p["legacy"]:
+            return np.zeros(R.shape[1])
+        if self.loop:
+            out = np.empty(R.shape[1])
+            legacy_rewards(R, m_prev, self.prog, out)
+            return out
+        return legacy_reward(R, m_prev, self.p)
+
+    def observation(self, R: np.ndarray) -> np.ndarray:
+        """The observations ``(N, obs_dim)`` of rows ``R`` (F-ordered, as CartPole's vector env's)."""
+        O = np.empty((self.p["n_obs"], R.shape[1]), np.float32)
+        if self.loop:
+            observe_rows(R, self.prog, O)
+        else:
+            observe_into(R, self.p, O)
+        return O.T
+
+    def account_begin(self, R: np.ndarray, t_r: np.ndarray, C: np.ndarray, idx: np.ndarray) -> None:
+        """Open the accounts of envs ``idx`` (starts: few at a time, compiled)."""
+        account_begin_rows(np.ascontiguousarray(R), t_r, self.prog, C, idx)
+
+    def account_step(self, R: np.ndarray, C: np.ndarray, k: np.ndarray, skip: np.ndarray) -> np.ndarray:
+        """The step's aligned rewards; the envs ``skip`` (a blown-up state) keep their carry, reward 0."""
+        if self.loop:
+            out = np.empty(R.shape[1])
+            account_step_rows(R, self.prog, C, k, skip, out)
+            return out
+        if not skip.any():
+            return account_step(R, self.p, C, k)
+        new = C.copy()
+        r = account_step(R, self.p, new, k)
+        np.copyto(C, new, where=~skip)
+        r[skip] = 0.0
+        return r
+
+    def account_settle(
+        self, C: np.ndarray, idx: np.ndarray, k: np.ndarray, cut: np.ndarray, at_horizon: np.ndarray
+    ) -> np.ndarray:
+        """The settlements of the envs ``idx`` that end (few at a time, compiled)."""
+        out = np.empty(len(idx))
+        account_settle_rows(self.prog, C, idx, k, cut, at_horizon, out)
+        return out
+
+
+def warm_up() -> None:
+    """Compile (or load from the cache) every function for the argument types the envs pass."""
+    p = new_program()
+    p["n_band"] = p["n_yband"] = 1
+    p["lin_row"], p["scale"] = O_SPEED, 1.0
+    row, c, obs = np.zeros(40), np.zeros(CARRY + 1), np.zeros(MAX_OBS, np.float32)
+    kernels.step_env(row, p, c, 1, obs)
+    kernels.begin_env(row, 0.0, p, c)
+    kernels.settle_env(p, c, 1, False, True)
+    kernels.account_env(row, p, c, 1.0)
+    kernels.potential_env(row, 0.0, p)
+    kernels.observe_env(row, p, obs)
+    R, n = np.zeros((40, 2)), np.zeros(2)
+    C, flags, idx = np.zeros((CARRY, 2)), np.zeros(2, np.bool_), np.arange(2)
+    legacy_rewards(R, n, p, n)
+    observe_rows(R, p, np.zeros((MAX_OBS, 2), np.float32))
+    account_begin_rows(R, n, p, C, idx)
+    account_step_rows(R, p, C, idx, flags, n)
+    account_settle_rows(p, C, idx, idx, flags, flags, n)
