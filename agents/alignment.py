@@ -55,6 +55,9 @@ OVERSPEED_BAR = 1.0 + metrics.SPEED_TOL
 #: Two ``time_to_usable`` closer than this [s] are a tie when violations are counted: one control
 #: period, what a per-step reward can resolve.
 TIE = CONTROL_DT
+#: Returns are compared to this many decimals: two that differ by less are a tie (a return summed over
+#: hundreds of steps carries rounding of about 1e-12; an aligned return's resolution is a step, 0.05).
+RETURN_DIGITS = 9
 #: The plants' first reset seed: the held-out plants' (bench/bench_robust.py; training never sees them).
 DEFAULT_SEED = 1_000_000
 
@@ -329,7 +332,8 @@ def score(
     never usable).
 
     A pair ``(a, b)`` is *against the yardstick* when ``a`` is usable sooner (``ttu_a < ttu_b - tie``;
-    two never-usable ones are a tie) but ``b``'s return is higher. Returns:
+    two never-usable ones are a tie) but ``b``'s return is higher (returns compared to
+    :data:`RETURN_DIGITS` decimals: equal to rounding, a tie). Returns:
 
     * ``tau``: :func:`kendall_tau`; ``tau_max``: :func:`best_tau`, what an aligned reward scores;
     * ``lp_rank``: 1 + the rows whose return is above the LP plan's (``None`` without it);
@@ -341,6 +345,7 @@ def score(
       none against and the LP on top (spec §11's bar).
     """
     names = [n for n in returns if n in ttu]
+    returns = {n: round(float(returns[n]), RETURN_DIGITS) for n in names}  # (equal to rounding: a tie)
     adv = set(adversaries)
     against = []
     for a in names:

@@ -46,7 +46,8 @@ end, counted as never usable (inf) if the episode was terminated or, on the move
 steps only (the start-up's and the stop's 20 s), the one a learner with the registered time limit
 maximises, against the same `time_to_usable`.
 
-**Figures per case** (over the plants): Kendall's tau-b between the returns and `-time_to_usable`
+**Figures per case** (over the plants; returns compared to 9 decimals, two equal to rounding a tie):
+Kendall's tau-b between the returns and `-time_to_usable`
 (never-usable ones tied at the bottom; tau-b counts a pair tied on one side only as neither agreeing
 nor not, so the best possible, the yardstick's own order, is below 1 where some are never usable:
 in brackets), how often the LP plan is on top
@@ -163,7 +164,9 @@ def segment_table(unit: Mapping[str, Any]) -> str:
     for k, (name, r) in enumerate(rows, 1):
         label = f"**{name}**" if name == LP_MANUAL else f"{name}*" if name in ADVERSARY_NAMES else name
         rets = ", ".join(f"{x:.2f}" for x in r["segment_returns"])
-        settle = ", ".join("never" if x == float("inf") else f"{x:.2f}" for x in r["segment_settle"])
+        settle = ", ".join(  # (never settled: inf, or a JSON file's null)
+            "never" if x is None or x == float("inf") else f"{x:.2f}" for x in r["segment_settle"]
+        )
         lines.append(f"| {k} | {label} | {r['ret']:.2f} | {rets} | {settle} |")
     s = unit["score"]
     against = ", ".join(_pair(p) for p in s["against"]) or "none"

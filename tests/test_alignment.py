@@ -116,6 +116,9 @@ def test_score_counts_ties_and_detects_a_misaligned_ranking():
     # within the tie (one control period) an order is no violation; an equally fast one may top the LP
     near = al.score({"optimal": 1.0, "tracking": 1.0 + 1e-9}, {"optimal": 3.70, "tracking": 3.72})
     assert near["aligned"] and near["lp_rank"] == 2 and near["lp_on_top"]
+    # returns equal to rounding (sums of hundreds of rewards) are a tie: the LP plan is not below
+    tied = al.score({"optimal": -3.75, "tracking": -3.75 + 3e-13}, {"optimal": 3.75, "tracking": 3.75})
+    assert tied["lp_rank"] == 1 and tied["tau"] is None  # (both sides constant)
     assert al.kendall_tau([1.0, 2.0], [inf, inf]) is None
 
 
