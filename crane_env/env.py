@@ -32,7 +32,7 @@ from .core.maps import TaskMaps, record_map
 from .core.observation import check_observable, observe, state_from_observation
 from .core.ops import SCALAR
 from .core.reward import RewardConfig
-from .core.step import gap_info, step_info
+from .core.step import INFO_ROWS, gap_info, step_info
 from .params import CraneParams
 from .sensors import SensorConfig
 from .simulate import Rollout
@@ -455,7 +455,15 @@ class SlewCraneEnv(gym.Env[np.ndarray, np.ndarray]):
         truncated = k >= self._horizon
         if (terminated or truncated) and self._account is not None:  # the end settles the account
             r += kernels.settle_env(self._prog, self._carry, k, terminated, k == self._horizon)
-        info = step_info(f, self._M_max, self.target_speed, self._final_speed, k * self._dt, sway, not finite)
+        info = step_info(  # (its rows as python floats: a list reads faster than an array)
+            f[:INFO_ROWS].tolist(),
+            self._M_max,
+            self.target_speed,
+            self._final_speed,
+            k * self._dt,
+            sway,
+            not finite,
+        )
         if terminated or truncated:
             rollout = self.rollout()
             info["yardsticks"] = ys = metrics.to_info(self.yardsticks(rollout))  # numeric: NaN, not None

@@ -31,6 +31,8 @@ from .ops import SCALAR
 
 #: Keys of every step's info, in order (:func:`step_info`).
 INFO_KEYS = ("d_g", "d_p", "M", "Mc", "crane_speed", "time", "sway_limit", "non_finite")
+#: The output rows :func:`step_info` reads are among the first ``INFO_ROWS``.
+INFO_ROWS = 1 + max(O_ZG, O_ZP, O_M, O_MC, O_SPEED)
 
 
 def band_rows(task: Task, yardstick: bool = False) -> tuple[int, ...]:
@@ -146,6 +148,7 @@ def step_info(
 __all__ = [
     "GAP_KEYS",
     "INFO_KEYS",
+    "INFO_ROWS",
     "SEGMENT_GAP_KEYS",
     "band_rows",
     "gap_info",
