@@ -59,7 +59,7 @@ _INFO_MASKS = tuple("_" + k for k in INFO_KEYS)
 #: Attributes of the vector env that hold one value per env (SB3's get_attr indexes them).
 _PER_ENV = ("params", "target_speeds", "target_angles", "states")
 # 0-d constants (cheaper than python floats in a ufunc call)
-_ONE, _MINUS_ONE = np.array(1.0), np.array(-1.0)
+_ONE = np.array(1.0)
 
 
 class SlewCraneVectorEnv(VectorEnv):
@@ -192,7 +192,6 @@ class SlewCraneVectorEnv(VectorEnv):
         self._W[:, _BIAS] = 1.0
         self._cur = 0
         self._theta = self._ep.theta  # the episodes' target angles [rad] (the task frame's origins)
-        self._finite_actions = np.empty(n, dtype=bool)  # (the actions' finite check)
         self._accounts = Accounts.of(self.config, n, self._rows)  # the aligned reward (spec §11), or None
         self._bind()
         self._steps = np.zeros(n)  # (float: the info's time is steps * dt)
@@ -377,7 +376,7 @@ class SlewCraneVectorEnv(VectorEnv):
         """Step every env with ``actions`` ``(N, 1)``; autoreset as ``self.autoreset_mode``."""
         c = self._cur
         W_in, W = self._W[c], self._W[1 - c]
-        actions_into(actions, self.num_envs, W_in[_U], self._finite_actions)  # (M_max is in the map)
+        actions_into(actions, self.num_envs, W_in[_U])  # (M_max is in the map)
         if self._shared:  # (see _share)
             for product in self._products[c]:
                 product()

@@ -116,6 +116,34 @@ def test_the_evaluations_of_each_definition_agree(task, kind):
             assert info[key][i] == pytest.approx(one[key], rel=1e-15)
 
 
+def test_the_row_primitives_equal_their_compiled_one_env_forms_bit_for_bit():
+    """kernels' primitives on rows (compiled loops along the rows) and compiled for one env give the
+    same values, NaN and infinities included (and np.clip's, rounded to float32 after the clip)."""
+    from numba import njit
+
+    @njit
+    def one_env(y, rows, bounds, out):
+        kernels.put_clipped(out, 1, 4, y, 2, bounds)
+        return kernels.largest_abs(y, rows, 3)
+
+    rng = np.random.default_rng(3)
+    y = rng.normal(size=(6, 500)) * 4
+    y[1, ::11], y[2, 5::13], y[0, ::17], y[3, 3::7] = np.nan, np.inf, -np.inf, np.nan
+    bounds, rows = np.array([0.5, 1.0, 2.0, 3.0, 4.0]), np.array([0, 2, 1])
+    O = np.zeros((5, 500), np.float32)
+    kernels.put_clipped(O, 1, 4, y, 2, bounds)
+    level = kernels.largest_abs(y, rows, 3)
+    out, levels = np.zeros(5, np.float32), np.zeros(500)
+    for i in range(500):
+        levels[i] = one_env(np.ascontiguousarray(y[:, i]), rows, bounds, out)
+        np.testing.assert_array_equal(O[:, i], out)
+    np.testing.assert_array_equal(levels, level)
+    np.testing.assert_array_equal(
+        O[1:4], np.clip(y[2:5], -bounds[1:4, None], bounds[1:4, None]).astype(np.float32)
+    )
+    np.testing.assert_array_equal(level, np.abs(y[rows]).max(axis=0))  # (NaN where a row is NaN)
+
+
 def test_the_compiled_definitions_warm_up_and_mirror_the_layout():
     program.warm_up()  # (every compiled function, for the argument types the envs pass)
     from crane_env.core import layout

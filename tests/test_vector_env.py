@@ -245,6 +245,7 @@ def test_reset_options_apply_to_all_envs_and_autoresets_restore_the_configuratio
         (np.zeros((2, 1)), "shape"),
         (np.array([[0.0], [np.nan], [0.0]]), "finite"),
         (np.array([[0.0], [np.inf], [0.0]], np.float32), "finite"),
+        (np.array([[0.0], [0.0], [-np.inf]], ">f8"), "finite"),
         ("x", "actions"),
     ],
 )
@@ -253,6 +254,26 @@ def test_bad_actions_raise(actions, match):
     vec.reset()
     with pytest.raises(ValueError, match=match):
         vec.step(actions)
+
+
+@pytest.mark.parametrize(
+    "actions",
+    [
+        np.array([[2.0], [-0.25], [-7.0]], np.float32),
+        np.array([[2.0], [-0.25], [-7.0]], np.float16),
+        np.array([[2.0], [-0.25], [-7.0]], ">f8"),
+        np.array([[9.0, 2.0], [9.0, -0.25], [9.0, -7.0]])[:, 1:],  # (a strided column)
+        [[2], [-0.25], [-7]],
+    ],
+)
+def test_actions_of_any_real_type_are_clipped_alike(actions):
+    vec = SlewCraneVectorEnv(3)
+    vec.reset(seed=0)
+    ref = SlewCraneVectorEnv(3)
+    ref.reset(seed=0)
+    got, want = vec.step(actions), ref.step(np.array([[1.0], [-0.25], [-1.0]]))
+    np.testing.assert_array_equal(got[0], want[0])
+    np.testing.assert_array_equal(got[1], want[1])
 
 
 @pytest.mark.parametrize(

@@ -13,6 +13,7 @@ from .. import dynamics as dyn
 from ..params import CraneParams
 from ..sensors import PLANT_ENTRIES, Sensors, measure_plant, plant_entries
 from ..tasks import START, Task
+from . import kernels
 
 N_STATE = dyn.N_TORQUE  # the plant state's entries
 
@@ -240,26 +241,20 @@ def action_value(action: Any) -> float:
     return -1.0 if v < -1.0 else (1.0 if v > 1.0 else v)
 
 
-def actions_into(actions: Any, n: int, out: np.ndarray, finite: np.ndarray) -> None:
-    """The actions ``(n, 1)`` of ``n`` envs clipped to ``[-1, 1]`` into ``out`` ``(n,)`` (``finite``: an
-    ``(n,)`` bool buffer).
+def actions_into(actions: Any, n: int, out: np.ndarray) -> None:
+    """The actions ``(n, 1)`` of ``n`` envs clipped to ``[-1, 1]`` into ``out`` ``(n,)``
+    (:func:`crane_env.core.kernels.clip_unit`).
 
     Raises:
         ValueError: if the actions are not real numbers of shape ``(n, 1)``, or one is NaN or infinite.
     """
     a = actions
-    if not (type(a) is np.ndarray and a.dtype.kind == "f"):
+    if not (type(a) is np.ndarray and a.dtype.char in "fd" and a.dtype.isnative):  # (clip_unit's types)
         a = real_array(actions, "actions", f"({n}, 1)")
     if a.shape != (n, 1):
         raise ValueError(f"actions must have shape ({n}, 1), got shape {a.shape}")
-    a = a.ravel()
-    if not np.isfinite(a, finite).all():  # (no sum or dot: they overflow, with a warning)
+    if not kernels.clip_unit(a.reshape(n), out):
         raise ValueError(f"actions must be finite; envs {np.flatnonzero(~np.isfinite(a)).tolist()} are not")
-    np.fmin(a, _ONE, out)  # (fmin/fmax: the fast ufunc calls with a positional output; no NaN here)
-    np.fmax(out, _MINUS_ONE, out)
-
-
-_ONE, _MINUS_ONE = np.array(1.0), np.array(-1.0)  # (0-d: cheaper than python floats in a ufunc call)
 
 
 class Episodes:

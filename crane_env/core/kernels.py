@@ -6,8 +6,9 @@ Each definition is a function of the step's outputs ``y`` (the rows of
 *program* ``p`` (:data:`crane_env.core.program.PROGRAM`, one record: the reward's weights, the
 account's constants, the observation's table, the trip; made by
 :meth:`crane_env.core.config.EnvConfig.program`), written in numpy's functions and a few primitives
-of this module (:func:`select`, :func:`at_most`, :func:`at_least`, :func:`norm`, :func:`put_clipped`,
-:func:`put_tanh`), with no branch on a value of the outputs. So each definition runs two ways:
+of this module (:func:`select`, :func:`at_most`, :func:`at_least`, :func:`norm`, :func:`largest_abs`,
+:func:`put_clipped`, :func:`put_tanh`; on rows, some are compiled loops along the rows), with no
+branch on a value of the outputs. So each definition runs two ways:
 
 * **compiled, for one env** (numba's ``register_jitable``; ``y`` one env's float64 vector, the
   primitives' compiled overloads): the single env (:class:`~crane_env.env.SlewCraneEnv`) calls
@@ -150,31 +151,31 @@ def _at_least_compiled(x, c):
     return impl
 
 
-_BOUNDS: dict[tuple[bytes, int, int, int], tuple[np.ndarray, np.ndarray]] = {}
+@register_jitable
+def clip(v, h):
+    """``v`` clipped to ``[-h, h]`` (a NaN stays NaN)."""
+    return h if v > h else (-h if v < -h else v)
 
 
 def put_clipped(out, a, b, y, row, bounds):
     """``out[a:b]`` = rows ``row..`` of ``y`` clipped to ``[-bounds[i], bounds[i]]``, rounded to
-    ``out``'s float32 (on rows: in place, the block at once)."""
-    o = out[a:b]
-    np.copyto(o, y[row : row + b - a], casting="unsafe")
-    key = (bounds.tobytes(), a, b, o.shape[1])
-    if key not in _BOUNDS:
-        if len(_BOUNDS) > 64:
-            _BOUNDS.clear()
-        hi = np.repeat(bounds[a:b, None].astype(np.float32), o.shape[1], axis=1)
-        _BOUNDS[key] = hi, -hi
-    hi, lo = _BOUNDS[key]  # (full-size: numpy's minimum is twice as fast without broadcasting)
-    np.minimum(o, hi, out=o)
-    np.maximum(o, lo, out=o)
+    ``out``'s float32 (on rows: a compiled loop along each row, one pass)."""
+    _clipped_rows(out, a, b, y, row, bounds)
+
+
+@njit(cache=True)
+def _clipped_rows(out, a, b, y, row, bounds):
+    for i in range(a, b):
+        h, src, dst = bounds[i], y[row + i - a], out[i]
+        for j in range(src.shape[0]):
+            dst[j] = clip(src[j], h)
 
 
 @overload(put_clipped)
 def _put_clipped_compiled(out, a, b, y, row, bounds):
     def impl(out, a, b, y, row, bounds):
         for i in range(a, b):
-            v, h = y[row + i - a], bounds[i]
-            out[i] = h if v > h else (-h if v < -h else v)
+            out[i] = clip(y[row + i - a], bounds[i])
 
     return impl
 
@@ -196,18 +197,40 @@ def _put_tanh_compiled(out, a, b, y, row):
     return impl
 
 
+def largest_abs(y, rows, n):
+    """The largest ``|y[r]|`` of the first ``n`` rows ``rows`` (the band's level: ``<= 1`` inside); on
+    rows ``(k, N)`` a compiled loop along the rows (a NaN propagates, as in ``np.maximum``)."""
+    out = np.empty(y.shape[1])
+    _largest_abs_rows(y, rows, n, out)
+    return out
+
+
+@njit(cache=True)
+def _largest_abs_rows(y, rows, n, out):
+    first = y[rows[0]]
+    for i in range(first.shape[0]):
+        out[i] = abs(first[i])
+    for k in range(1, n):
+        r = y[rows[k]]
+        for i in range(r.shape[0]):
+            v, o = abs(r[i]), out[i]
+            out[i] = v if (v > o or v != v) else o
+
+
+@overload(largest_abs)
+def _largest_abs_compiled(y, rows, n):
+    def impl(y, rows, n):
+        level = np.abs(y[rows[0]])
+        for j in range(1, n):
+            level = np.maximum(level, np.abs(y[rows[j]]))
+        return level
+
+    return impl
+
+
 # --------------------------------------------------------------------------- the definitions
 # Each is written once for one env's outputs (compiled, scalars) and for rows of N envs (numpy, rows):
 # numpy's functions, `select` for a choice per env, no branch on a value of the outputs.
-@register_jitable
-def largest_abs(y, rows, n):
-    """The largest ``|y[r]|`` of the first ``n`` rows ``rows`` (the band's level: ``<= 1`` inside)."""
-    level = np.abs(y[rows[0]])
-    for j in range(1, n):
-        level = np.maximum(level, np.abs(y[rows[j]]))
-    return level
-
-
 @register_jitable
 def oscillation(y, p):
     """``z_o``: the norm of the oscillation coordinates (rows ``O_OSC..O_OSC + p["n_osc"]``: all
@@ -442,6 +465,18 @@ def observe_env(y, prog, out):
 
 
 # --------------------------------------------------------------------------- N envs
+@njit(cache=True)
+def clip_unit(a, out):
+    """The actions ``a`` ``(N,)`` clipped to ``[-1, 1]`` into ``out`` (float64): whether all are finite
+    (one pass; a NaN or an infinite action is written, clipped, and reported)."""
+    finite = True
+    for i in range(a.shape[0]):
+        v = a[i]
+        finite &= math.isfinite(v)
+        out[i] = clip(v, 1.0)
+    return finite
+
+
 @njit(cache=True)
 def legacy_rewards(R, m_prev, prog, out):
     """:func:`legacy_reward` of each env (column) of rows ``R`` ``(k, N)`` into ``out``."""

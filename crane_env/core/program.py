@@ -185,3 +185,7 @@ def warm_up() -> None:
     account_begin_rows(R, n, p, C, idx)
     account_step_rows(R, p, C, idx, flags, n)
     account_settle_rows(p, C, idx, idx, flags, flags, n)
+    kernels.largest_abs(R, idx, 2)  # (the primitives' loops along the rows)
+    kernels.put_clipped(np.zeros((MAX_OBS, 2), np.float32), 0, 1, R, 0, np.ones(MAX_OBS))
+    for dtype in (np.float32, np.float64):  # (the actions' two types)
+        kernels.clip_unit(np.zeros(2, dtype), n)
