@@ -395,8 +395,8 @@ def test_sb3_ppo_trains_on_the_native_vecenv():
 )
 def test_many_envs_in_numpy_equal_the_compiled_loop(env_id, kwargs, monkeypatch):
     """More envs than core.program.Rows.LOOP_MAX: the step's definitions in numpy on rows give what the
-    compiled loop env by env gives (rewards to a rounding, observations to float32's tanh, ends exactly),
-    autoresets included."""
+    compiled loop env by env gives (rewards to a rounding; observations and ends exactly: the
+    observation is on rows either way), autoresets included."""
     from crane_env.core.program import Rows
 
     n = Rows.LOOP_MAX + 2
@@ -413,7 +413,7 @@ def test_many_envs_in_numpy_equal_the_compiled_loop(env_id, kwargs, monkeypatch)
             run += [obs, r, te, tr]
         runs.append(run)
     for x, y in zip(*runs, strict=True):
-        if x.dtype == bool:
-            np.testing.assert_array_equal(x, y)
+        if x.dtype == np.float64:  # (the rewards)
+            np.testing.assert_allclose(x, y, rtol=1e-9, atol=1e-12)
         else:
-            np.testing.assert_allclose(x, y, rtol=1e-9, atol=1.2e-7)
+            np.testing.assert_array_equal(x, y)

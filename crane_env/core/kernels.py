@@ -16,8 +16,9 @@ branch on a value of the outputs. So each definition runs two ways:
   about a microsecond (spec §5); the compiled step a fraction of one.
 * **in numpy, for ``N`` envs** (``y`` rows ``(k, N)``, ``p`` a dict of the record's fields): numpy's
   vectorised ``log1p`` and ``tanh`` over each row. :class:`crane_env.core.program.Rows` evaluates
-  them so for the vector env (:class:`~crane_env.vector_env.SlewCraneVectorEnv`), or compiled env by
-  env for up to ``Rows.LOOP_MAX`` envs, where numpy's per-call cost dominates.
+  them so for the vector env (:class:`~crane_env.vector_env.SlewCraneVectorEnv`); its reward and
+  account compiled env by env for up to ``Rows.LOOP_MAX`` envs, where numpy's per-call cost
+  dominates (its observation stays on rows, the vector env's float32 ``tanh`` at any ``N``).
 
 The two agree to rounding (``tests/test_core.py``; the compiled ``tanh`` in float64, numpy's in
 float32). The formulas are documented by :func:`crane_env.core.reward.reward` (the ``v0`` terms,
@@ -483,14 +484,6 @@ def legacy_rewards(R, m_prev, prog, out):
     p = prog[0]
     for i in range(R.shape[1]):
         out[i] = legacy_reward(R[:, i], m_prev[i], p)
-
-
-@njit(cache=True)
-def observe_rows(R, prog, O):
-    """:func:`observe_into` of each env of rows ``R`` into the columns of ``O`` ``(obs_dim, N)``."""
-    p = prog[0]
-    for i in range(R.shape[1]):
-        observe_into(R[:, i], p, O[:, i])
 
 
 @njit(cache=True)

@@ -30,7 +30,7 @@ from .layout import (
     obs_dim,
     output_rows,
 )
-from .program import MAX_OBS, new_program
+from .program import MAX_OBS, fields, new_program
 
 _HI = tuple(OBS_HIGH[:N_LINEAR].tolist())
 
@@ -94,19 +94,25 @@ class ObservationSpec:
         self.fill(p)
         return p
 
+    @cached_property
+    def fields(self) -> dict:
+        """:attr:`program`'s fields as a dict (how the definitions read it on rows)."""
+        return fields(self.program)
+
 
 def observe(y: Any, spec: ObservationSpec) -> np.ndarray:
     """The observation (float32) of the outputs ``y`` as the table ``spec`` says (one env: ``(obs_dim,)``
     from its outputs; ``N`` envs: ``(N, obs_dim)``, F-ordered, from rows ``(k, N)``): each entry its row
     clipped to its bound, or ``tanh`` of its row, rounded to float32
-    (:func:`crane_env.core.kernels.observe_into`)."""
+    (:func:`crane_env.core.kernels.observe_into`: compiled for one env, its ``tanh`` in float64; on
+    rows, its ``tanh`` in float32: to a rounding the same)."""
     R = np.asarray(y, dtype=np.float64)
     if R.ndim == 1:
         out = np.empty(spec.dim, np.float32)
         kernels.observe_env(R, spec.program, out)
         return out
     O = np.empty((spec.dim, R.shape[1]), np.float32)
-    kernels.observe_rows(R, spec.program, O)
+    kernels.observe_into(R, spec.fields, O)
     return O.T
 
 

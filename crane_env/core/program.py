@@ -25,7 +25,6 @@ from .kernels import (
     legacy_reward,
     legacy_rewards,
     observe_into,
-    observe_rows,
 )
 
 #: The most band rows and observation entries a program holds.
@@ -102,23 +101,30 @@ def new_program() -> np.ndarray:
     return p
 
 
+def fields(prog: np.ndarray) -> dict:
+    """The program's fields as a dict (how the definitions read it on rows: a dict reads faster than a
+    record), its numbers as python numbers."""
+    return {
+        name: prog[0][name].item() if PROGRAM[name].shape == () else prog[0][name] for name in PROGRAM.names
+    }
+
+
 class Rows:
     """The definitions evaluated for ``N`` envs with the program ``prog``: as numpy on their rows
-    ``(k, N)`` (many envs: numpy's vectorised functions), or compiled, env by env (few envs: a numpy
-    call costs about a microsecond whatever its length) when ``N <= LOOP_MAX``. The same definitions
-    either way; the two agree to rounding (``tests/test_core.py``)."""
+    ``(k, N)`` (many envs: numpy's vectorised functions), or, the reward and the account, compiled env
+    by env (few envs: a numpy call costs about a microsecond whatever its length) when
+    ``N <= LOOP_MAX``. The same definitions either way; the two agree to rounding
+    (``tests/test_core.py``); the observation is on rows for any ``N``, the same bit for bit."""
 
-    #: Up to this many envs the compiled loop is the faster (measured, 2026-12-25: a step of 16 envs in
-    #: 24 us compiled, 54 us in numpy; the two even at 128-256 envs; 512 envs in 158 us and 84 us).
+    #: Up to this many envs the compiled loop is the faster (docs/env.md, "The compiled step": a step of
+    #: 16 envs of SlewCrane-v1 in 19-29 us compiled, 44-72 us in numpy; the two even at about 128 envs;
+    #: 512 envs in 131-135 us and 59-60 us).
     LOOP_MAX = 128
 
     def __init__(self, prog: np.ndarray, n: int) -> None:
         self.prog = prog
         self.loop = n <= self.LOOP_MAX
-        self.p = {name: prog[0][name] for name in PROGRAM.names}  # (a dict reads faster than a record)
-        for name in PROGRAM.names:
-            if PROGRAM[name].shape == ():
-                self.p[name] = self.p[name].item()
+        self.p = fields(prog)
 
     def reward(self, R: np.ndarray, m_prev: np.ndarray) -> np.ndarray:
         """The ``v0`` terms of the envs' rows ``R`` after steps from ``M/M_max = m_prev`` (0 without)."""
@@ -131,12 +137,11 @@ class Rows:
         return legacy_reward(R, m_prev, self.p)
 
     def observation(self, R: np.ndarray) -> np.ndarray:
-        """The observations ``(N, obs_dim)`` of rows ``R`` (F-ordered, as CartPole's vector env's)."""
+        """The observations ``(N, obs_dim)`` of rows ``R`` (F-ordered, as CartPole's vector env's): on rows
+        for any ``N`` (its ``tanh`` in float32, as the vector env's always was; numpy's call on a few
+        envs costs about as much as the compiled loop's)."""
         O = np.empty((self.p["n_obs"], R.shape[1]), np.float32)
-        if self.loop:
-            observe_rows(R, self.prog, O)
-        else:
-            observe_into(R, self.p, O)
+        observe_into(R, self.p, O)
         return O.T
 
     def account_begin(self, R: np.ndarray, t_r: np.ndarray, C: np.ndarray, idx: np.ndarray) -> None:
@@ -181,7 +186,6 @@ def warm_up() -> None:
     R, n = np.zeros((40, 2)), np.zeros(2)
     C, flags, idx = np.zeros((CARRY, 2)), np.zeros(2, np.bool_), np.arange(2)
     legacy_rewards(R, n, p, n)
-    observe_rows(R, p, np.zeros((MAX_OBS, 2), np.float32))
     account_begin_rows(R, n, p, C, idx)
     account_step_rows(R, p, C, idx, flags, n)
     account_settle_rows(p, C, idx, idx, flags, flags, n)
