@@ -32,7 +32,7 @@ def card(path: Path) -> dict:
 
 
 def test_every_env_has_its_shipped_model():
-    assert len(MODELS) == 8
+    assert len(MODELS) == 9
     for path in MODELS:
         assert model_path(card(path)["env_id"]) == path
 

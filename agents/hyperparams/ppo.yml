@@ -16,7 +16,7 @@
 # env's own potential is scaled for a discounted learner (RewardConfig.ALIGNED_POTENTIAL), and
 # gamma 0.999 with entropy 0.01 lets it damp the swing at speed (docs/experiments.md, run m10).
 # From scratch, 5 M steps: the start-up 1.27 / 1.21 / 1.29x the LP limit (seeds 0 / 1 / 2), the
-# stop 1.33 / 1.31 / 1.31x.
+# stop 1.33 / 1.31 / 1.31x (at 14 M steps, its default below: 1.30 / 1.25 / 1.27x).
 SlewCrane-v1: &v1
   n_envs: 16
   n_timesteps: !!float 5e6
@@ -38,8 +38,12 @@ SlewCrane-v1: &v1
     activation_fn: tanh
     log_std_init: -1.0
 
+# The stop learns on past 5 M steps (docs/experiments.md, "The stop at 14 M steps"): at 14 M its
+# three seeds' final evaluations are 1.30 / 1.25 / 1.27x, 13-14 minutes a training on this 2-core
+# machine (17-19 k steps/s since the compiled step), the final evaluation included.
 SlewCraneStop-v1:
   <<: *v1
+  n_timesteps: !!float 1.4e7
 
 # The blind start-up (spec §9) from scratch: the plant drawn at each reset, realistic sensors; the
 # start-up's settings (bench/bench_algorithms.py's row beside RecurrentPPO and `adaptive`).

@@ -33,7 +33,7 @@ SlewCrane-v1:
   policy_kwargs: dict(net_arch=dict(pi=[64, 64], vf=[64, 64]), activation_fn=nn.Tanh, log_std_init=-1.0)
 SlewCraneStop-v1:
   n_envs: 16
-  n_timesteps: 5000000.0
+  n_timesteps: 14000000.0
   policy: MlpPolicy
   normalize: {norm_obs: true, norm_reward: true}
   n_steps: 400
