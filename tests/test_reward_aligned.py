@@ -160,6 +160,21 @@ def test_the_reward_argument_and_the_versions():
     assert env.config.reward_config == RewardConfig.aligned(potential=0.0)
 
 
+def test_the_move_has_its_own_potential_scale_and_a_user_may_override_it():
+    from crane_env.tasks.move import MoveTask
+
+    assert MoveTask.aligned_reward == {"potential": 2.0}
+    for env_id in ("SlewCraneMove-v1", "SlewCraneMoveRandom-v1"):
+        assert gym.make(env_id).unwrapped.config.reward_config == RewardConfig.aligned(potential=2.0)
+    vec = gym.make_vec("SlewCraneMove-v1", num_envs=2, vectorization_mode="vector_entry_point")
+    assert vec.unwrapped.config.reward_config == RewardConfig.aligned(potential=2.0)
+    moved = gym.make("SlewCraneMove-v1", reward_config={"potential": 100.0}).unwrapped
+    assert moved.config.reward_config == RewardConfig.aligned()
+    # the -v0 move keeps its own reward; the other tasks' aligned ids the preset
+    assert gym.make("SlewCraneMove-v0").unwrapped.config.reward_config.legacy
+    assert gym.make("SlewCraneStop-v1").unwrapped.config.reward_config == RewardConfig.aligned()
+
+
 def test_the_last_step_reports_the_episodes_limit_and_ratio():
     from crane_env.limit import episode_limit
 

@@ -23,10 +23,11 @@ account, so that the undiscounted return *is* the yardstick:
   the oscillation amplitude over a 5 cm payload swing
   (:func:`~crane_env.core.layout.oscillation_coordinates`), ``L(z) = log(1 + max(z - 1, 0)) / log(50)``
   (0 inside the band), ``tau_b = potential_band`` and ``tau_o = potential_oscillation`` [s];
-  ``potential`` scales ``T_r``. A linear oscillation term (``potential_oscillation_lin``
-  ``= tau_ol`` [s per 1 m payload swing]) adds ``- tau_ol min(max(z_o - 1, 0) / 20, 5)``
-  (``OSC_LIN_SCALE`` = 20: a 1 m swing; capped at a 5 m swing, about the sway limit): ``L`` gives
-  little gradient for damping a large swing. The aligned preset
+  ``potential`` scales ``T_r`` (a task may set its own scale: the move's is 2,
+  :attr:`~crane_env.tasks.base.Task.aligned_reward`, its ``T_r`` being half a turn's). A linear
+  oscillation term (``potential_oscillation_lin`` ``= tau_ol`` [s per 1 m payload swing]) adds
+  ``- tau_ol min(max(z_o - 1, 0) / 20, 5)`` (``OSC_LIN_SCALE`` = 20: a 1 m swing; capped at a 5 m
+  swing, about the sway limit): ``L`` gives little gradient for damping a large swing. The aligned preset
   (:attr:`~crane_env.core.reward.RewardConfig.ALIGNED_POTENTIAL`) has ``potential`` 100,
   ``tau_b = tau_o`` = 50 s and ``tau_ol`` = 50 s: scaled for a discounted learner, which gains only
   ``(1 - gamma) Phi`` a step from it (docs/experiments.md); the undiscounted return does not depend

@@ -117,7 +117,10 @@ class EnvConfig:
             )
         if self.reward not in REWARDS:
             raise ValueError(f"reward must be one of {list(REWARDS)}, got {self.reward!r}")
-        base = RewardConfig.aligned() if self.reward == "aligned" else RewardConfig(**task.reward_defaults)
+        if self.reward == "aligned":
+            base = RewardConfig.aligned(**task.aligned_reward)
+        else:
+            base = RewardConfig(**task.reward_defaults)
         fix("reward_config", RewardConfig.coerce(self.reward_config, base))
         self.reward_config.check(task)
         if self.start_states is not None:

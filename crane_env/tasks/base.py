@@ -108,7 +108,10 @@ class Task:
         option_keys: the ``reset(options=...)`` keys the task reads.
         episode_seconds: the default episode length [s] (training).
         reward_defaults: the task's default reward weights (overrides of
-            :class:`~crane_env.core.reward.RewardConfig`'s defaults).
+            :class:`~crane_env.core.reward.RewardConfig`'s defaults: the ``v0`` reward).
+        aligned_reward: the task's overrides of the aligned reward's preset
+            (:meth:`~crane_env.core.reward.RewardConfig.aligned`, the ``-v1`` ids'): the move's
+            potential scale.
         env_id: the registered id of its env (``SlewCrane<Name>-v0``; ``<Name>Random`` draws the plant).
     """
 
@@ -119,6 +122,7 @@ class Task:
     option_keys: ClassVar[tuple[str, ...]] = ()
     episode_seconds: ClassVar[float] = 20.0
     reward_defaults: ClassVar[dict[str, float]] = {}
+    aligned_reward: ClassVar[dict[str, float]] = {}
     #: Figures reported but not yardsticks to beat (spec §4: the start-up's ``t95``).
     reported_only: ClassVar[tuple[str, ...]] = ()
     #: Whether the task ends at a target angle (the move: its LP plan and its bands hold ``beta``).

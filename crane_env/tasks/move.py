@@ -53,6 +53,11 @@ with ``z_j = rho (beta - theta)/0.05 m`` and ``L(z) = log(1 + |z|)/log(51)``::
 ``z_o`` the oscillation left (as ``SlewCrane-v0``); the last cost term charges the speed
 above the limit.
 
+``SlewCraneMove-v1`` (the default since): the aligned reward of ``SlewCrane-v1`` (spec §11,
+:mod:`crane_env.core.account`: the return of a usable move is ``-time_to_usable``), its potential's
+progress term scaled by 2 instead of 100 (``MoveTask.aligned_reward``: ``T_r`` is half a turn's rigid
+time, 35 s, seventeen times the start-up's).
+
 ## Starting State
 
 Rest (eq. 17) at ``beta = 0``; the target ``theta`` drawn with ``np_random`` (uniformly in
@@ -89,7 +94,9 @@ angles raise ``ValueError``.
 
 ## Version History
 
-* v0: initial version.
+* v1: the aligned reward (spec §11), its potential's progress term scaled by 2; trips past
+  ``1.02 w`` (``overspeed_trip=0.02``).
+* v0: initial version (deprecated: its reward ranks slow controllers above the limit).
 """
 
 from __future__ import annotations
@@ -146,6 +153,13 @@ class MoveTask(Task):
     #: The ``-v1`` moves trip past ``1.02 w`` (spec §11: a faster move is never usable).
     v1_kwargs: ClassVar[dict[str, Any]] = {"overspeed_trip": 0.02}
     reported_only: ClassVar[tuple[str, ...]] = ()
+    #: The aligned reward's potential scale (``T_r``, half a turn's rigid time, 35 s nominal, times 2
+    #: instead of the preset's 100): a progress term of 70 s at most, beside the band and
+    #: oscillation terms' 50 s each, as the start-up's 210 s is. With the preset's 3,500 s no PPO run
+    #: from scratch was usable in 12.5 M steps; with 2 every seed was (docs/experiments.md, "The
+    #: move from scratch: the potential's depth"). The undiscounted return of a usable move is
+    #: ``-time_to_usable`` at any scale (the potential telescopes).
+    aligned_reward: ClassVar[dict[str, float]] = {"potential": 2.0}
     reward_defaults: ClassVar[dict[str, float]] = {
         "w_speed_log": 0.0,
         "w_speed_lin": 0.0,

@@ -64,14 +64,14 @@ SlewCraneRandom-v1:
   env_kwargs: {sensors: realistic}
 SlewCraneMove-v1:
   n_envs: 16
-  n_timesteps: 10000000.0
+  n_timesteps: 15000000.0
   policy: MlpPolicy
   normalize: {norm_obs: true, norm_reward: true}
-  n_steps: 512
-  batch_size: 1024
+  n_steps: 1200
+  batch_size: 4800
   n_epochs: 10
-  gamma: 0.998
-  gae_lambda: 0.95
+  gamma: 0.999
+  gae_lambda: 1.0
   learning_rate: 0.0003
   clip_range: 0.2
   ent_coef: 0.01
