@@ -53,11 +53,11 @@ SlewCraneRandom-v1:
 
 # The move: one policy for every target angle (drawn per episode, 15-180 degrees); the env trips
 # past 1.02 omega* (its -v1 default). The learner's returns as above, a whole 60 s episode per
-# rollout; 15 M steps, 25-27 minutes on this 2-core machine beside another training (9.5-9.9 k
-# steps/s). With the env's potential at its move scale (MoveTask.aligned_reward) every seed is
-# usable on 2 of the 3 evaluation angles at some evaluation (first at 4.7-8.9 M steps); at the preset's scale, or with
-# n_steps 512 / gae_lambda 0.95 / no horizon terminal (the earlier default), no evaluation was
-# (docs/experiments.md, "The move from scratch: the potential's depth").
+# rollout; 15 M steps, 26-28 minutes on this 2-core machine beside another training (8.9-9.6 k
+# steps/s). With the env's potential at its move scale (MoveTask.aligned_reward) every seed has
+# evaluations usable on 2 of the 3 evaluation angles (first at 4.7-8.9 M steps); at the preset's
+# scale, or with n_steps 512 / gae_lambda 0.95 / no horizon terminal (the earlier default), no
+# evaluation was usable (docs/experiments.md, "The move from scratch: the potential's depth").
 SlewCraneMove-v1:
   <<: *v1
   n_timesteps: !!float 1.5e7

@@ -53,10 +53,11 @@ with ``z_j = rho (beta - theta)/0.05 m`` and ``L(z) = log(1 + |z|)/log(51)``::
 ``z_o`` the oscillation left (as ``SlewCrane-v0``); the last cost term charges the speed
 above the limit.
 
-``SlewCraneMove-v1`` (the default since): the aligned reward of ``SlewCrane-v1`` (spec §11,
-:mod:`crane_env.core.account`: the return of a usable move is ``-time_to_usable``), its potential's
-progress term scaled by 2 instead of 100 (``MoveTask.aligned_reward``: ``T_r`` is half a turn's rigid
-time, 35 s, seventeen times the start-up's).
+``SlewCraneMove-v1`` and its ``Random`` / ``Informed`` versions: the aligned reward of
+``SlewCrane-v1`` (spec §11, :mod:`crane_env.core.account`: the return of a usable move is
+``-time_to_usable``), its potential's progress term scaled by 2 instead of 100
+(``MoveTask.aligned_reward``: ``T_r`` is half a turn's rigid time, 35 s, seventeen times the
+start-up's).
 
 ## Starting State
 
@@ -153,12 +154,12 @@ class MoveTask(Task):
     #: The ``-v1`` moves trip past ``1.02 w`` (spec §11: a faster move is never usable).
     v1_kwargs: ClassVar[dict[str, Any]] = {"overspeed_trip": 0.02}
     reported_only: ClassVar[tuple[str, ...]] = ()
-    #: The aligned reward's potential scale (``T_r``, half a turn's rigid time, 35 s nominal, times 2
-    #: instead of the preset's 100): a progress term of 70 s at most, beside the band and
-    #: oscillation terms' 50 s each, as the start-up's 210 s is. With the preset's 3,500 s no PPO run
-    #: from scratch was usable in 12.5 M steps; with 2 every seed was (docs/experiments.md, "The
-    #: move from scratch: the potential's depth"). The undiscounted return of a usable move is
-    #: ``-time_to_usable`` at any scale (the potential telescopes).
+    #: The aligned reward's potential scale: ``T_r`` (half a turn's rigid time, 35 s nominal) times 2
+    #: instead of the preset's 100, a progress term of at most 70 s beside the band and oscillation
+    #: terms' (up to 100 s each and 250 s), where the start-up's is 210 s. With the preset's 3,500 s
+    #: no PPO evaluation from scratch was usable in 12.5 M steps; with 2 every seed had evaluations
+    #: usable on 2 of 3 angles (docs/experiments.md, "The move from scratch: the potential's depth").
+    #: The undiscounted return of a usable move is ``-time_to_usable`` at any scale (it telescopes).
     aligned_reward: ClassVar[dict[str, float]] = {"potential": 2.0}
     reward_defaults: ClassVar[dict[str, float]] = {
         "w_speed_log": 0.0,
