@@ -64,8 +64,9 @@ def test_every_id_is_one_env_class_with_its_task_and_task_arguments_go_through_t
 @pytest.mark.parametrize("kind", ["aligned", "v0"])
 @pytest.mark.parametrize("task", ["start", "move", "manual"])
 def test_the_evaluations_of_each_definition_agree(task, kind):
-    """core.kernels: each definition compiled for one env, compiled env by env (few envs) and in numpy on
-    rows (many envs) gives the same observation, reward, account and ends, to a rounding."""
+    """core.kernels: each definition compiled for one env, compiled env by env (few envs), compiled on
+    rows (many envs) and in numpy on rows (the observation; the others' Python form) gives the same
+    observation, reward, account and ends, to a rounding."""
     t = make_task(task)
     cfg = EnvConfig.of(task=task, reward=kind)
     spec = ObservationSpec.of(t)
@@ -90,24 +91,29 @@ def test_the_evaluations_of_each_definition_agree(task, kind):
         begins = np.array(carries)  # (a copy: the steps update the carries in place)
         a_one = [acct.step(r, c, k)[0] for r, c, k in zip(y, carries, steps, strict=True)]
         s_one = [acct.settle(c, k, x, e) for c, k, x, e in zip(carries, steps, cut, end, strict=True)]
-    for n in (300, program.Rows.LOOP_MAX):  # numpy on rows; compiled env by env
+    p = program.fields(cfg.program())  # (the definitions' Python form, in numpy on rows)
+    if p["legacy"]:
+        np.testing.assert_allclose(kernels.legacy_reward(rows, m_prev, p), r_one, rtol=1e-12, atol=1e-12)
+    for n in (300, program.Rows.LOOP_MAX):  # compiled on rows; compiled env by env
         ev = program.Rows(cfg.program(), n)
         assert ev.loop == (n <= program.Rows.LOOP_MAX)
         np.testing.assert_allclose(ev.observation(rows), one, rtol=0, atol=1.2e-7)  # (tanh in float32)
         np.testing.assert_allclose(ev.reward(rows, m_prev), r_one, rtol=1e-12, atol=1e-12)
-        if acct is not None:
-            C, idx = np.zeros((kernels.CARRY, 300)), np.arange(300)
-            ev.account_begin(rows, np.full(300, t_r), C, idx)
-            np.testing.assert_allclose(C.T, begins, rtol=1e-12, atol=1e-12)
-            skip = np.zeros(300, bool)
-            skip[::7] = True  # a blown-up state keeps its carry, reward 0
-            before = C.copy()
-            r = ev.account_step(rows, C, steps, skip)
-            np.testing.assert_allclose(r, np.where(skip, 0.0, a_one), atol=1e-9)
-            np.testing.assert_array_equal(C[:, skip], before[:, skip])
-            np.testing.assert_allclose(C[:, ~skip].T, np.array(carries)[~skip], rtol=1e-12, atol=1e-9)
-            settled = ev.account_settle(C, idx, steps, cut, end)
-            np.testing.assert_allclose(settled[~skip], np.array(s_one)[~skip], atol=1e-9)
+        if acct is None:
+            continue
+        C, idx = np.zeros((kernels.CARRY, 300)), np.arange(300)
+        ev.account_begin(rows, np.full(300, t_r), C, idx)
+        np.testing.assert_allclose(C.T, begins, rtol=1e-12, atol=1e-12)
+        np.testing.assert_allclose(kernels.account_step(rows, p, C.copy(), steps), a_one, atol=1e-9)
+        skip = np.zeros(300, bool)
+        skip[::7] = True  # a blown-up state keeps its carry, reward 0
+        before = C.copy()
+        r = ev.account_step(rows, C, steps, skip)
+        np.testing.assert_allclose(r, np.where(skip, 0.0, a_one), atol=1e-9)
+        np.testing.assert_array_equal(C[:, skip], before[:, skip])
+        np.testing.assert_allclose(C[:, ~skip].T, np.array(carries)[~skip], rtol=1e-12, atol=1e-9)
+        settled = ev.account_settle(C, idx, steps, cut, end)
+        np.testing.assert_allclose(settled[~skip], np.array(s_one)[~skip], atol=1e-9)
     np.testing.assert_array_equal(sway_exceeded(rows), [sway_exceeded(r) for r in y])
     info = step_info(rows, P.M_max, P.omega_star, t.final_speed, 0.5, False, False, ROWS)
     for i in (0, 7, 99):

@@ -393,8 +393,8 @@ def test_sb3_ppo_trains_on_the_native_vecenv():
     "env_id, kwargs",
     [("SlewCrane-v0", {}), ("SlewCraneMove-v1", {"target_angle": 60.0}), ("SlewCraneManual-v0", {})],
 )
-def test_many_envs_in_numpy_equal_the_compiled_loop(env_id, kwargs, monkeypatch):
-    """More envs than core.program.Rows.LOOP_MAX: the step's definitions in numpy on rows give what the
+def test_many_envs_compiled_on_rows_equal_the_compiled_loop(env_id, kwargs, monkeypatch):
+    """More envs than core.program.Rows.LOOP_MAX: the step's definitions compiled on rows give what the
     compiled loop env by env gives (rewards to a rounding; observations and ends exactly: the
     observation is on rows either way), autoresets included."""
     from crane_env.core.program import Rows
@@ -402,7 +402,7 @@ def test_many_envs_in_numpy_equal_the_compiled_loop(env_id, kwargs, monkeypatch)
     n = Rows.LOOP_MAX + 2
     actions = np.random.default_rng(0).uniform(-1, 1, (500, n, 1)).astype(np.float32)
     runs = []
-    for loop_max in (Rows.LOOP_MAX, 10 * n):  # (numpy on rows; the compiled loop)
+    for loop_max in (Rows.LOOP_MAX, 10 * n):  # (compiled on rows; env by env)
         monkeypatch.setattr(Rows, "LOOP_MAX", loop_max)
         vec = gym.make_vec(env_id, num_envs=n, vectorization_mode="vector_entry_point", **kwargs)
         assert vec.unwrapped._rows.loop == (loop_max > n)

@@ -1,5 +1,5 @@
 """The step's per-env definitions: the reward's ``v0`` terms, the aligned reward's account, the
-observation and the terminations, written once for both shells and compiled for one env.
+observation and the terminations, written once for both shells and compiled for one env and for rows.
 
 Each definition is a function of the step's outputs ``y`` (the rows of
 :func:`~crane_env.core.layout.outputs`, then the task's extra and signal rows) and of the step's
@@ -8,19 +8,23 @@ account's constants, the observation's table, the trip; made by
 :meth:`crane_env.core.config.EnvConfig.program`), written in numpy's functions and a few primitives
 of this module (:func:`select`, :func:`at_most`, :func:`at_least`, :func:`norm`, :func:`largest_abs`,
 :func:`put_clipped`, :func:`put_tanh`; on rows, some are compiled loops along the rows), with no
-branch on a value of the outputs. So each definition runs two ways:
+branch on a value of the outputs. So each definition runs three ways:
 
 * **compiled, for one env** (numba's ``register_jitable``; ``y`` one env's float64 vector, the
   primitives' compiled overloads): the single env (:class:`~crane_env.env.SlewCraneEnv`) calls
   :func:`step_env`, its whole step's definitions in one call. A numpy call on a tiny array costs
   about a microsecond (spec §5); the compiled step a fraction of one.
-* **in numpy, for ``N`` envs** (``y`` rows ``(k, N)``, ``p`` a dict of the record's fields): numpy's
-  vectorised ``log1p`` and ``tanh`` over each row. :class:`crane_env.core.program.Rows` evaluates
-  them so for the vector env (:class:`~crane_env.vector_env.SlewCraneVectorEnv`); its reward and
-  account compiled env by env for up to ``Rows.LOOP_MAX`` envs, where numpy's per-call cost
-  dominates (its observation stays on rows, the vector env's float32 ``tanh`` at any ``N``).
+* **compiled, for ``N`` envs** (``y`` rows ``(k, N)``; the primitives' overloads for arrays): numba's
+  array expressions, a loop over all envs per operation, no Python call per operation.
+  :class:`crane_env.core.program.Rows` evaluates the reward and the account so for the vector env
+  (:class:`~crane_env.vector_env.SlewCraneVectorEnv`) above ``Rows.LOOP_MAX`` envs, and compiled env
+  by env up to it (each operation on rows allocates its array, which costs more than a few envs'
+  loop).
+* **in numpy, for ``N`` envs** (``y`` rows, ``p`` a dict of the record's fields): the observation (the
+  vector env's float32 ``tanh``, as it always was) and the sway limit; the others' Python form, which
+  the tests compare.
 
-The two agree to rounding (``tests/test_core.py``; the compiled ``tanh`` in float64, numpy's in
+They agree to rounding (``tests/test_core.py``; the compiled ``tanh`` in float64, numpy's in
 float32). The formulas are documented by :func:`crane_env.core.reward.reward` (the ``v0`` terms,
 spec §6) and :mod:`crane_env.core.account` (the aligned reward, spec §11), which also write their
 parts of the program. The functions compile at their first call and are cached on disk beside this
@@ -35,7 +39,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit
+from numba import njit, types
 from numba.extending import overload, register_jitable
 
 from .. import metrics
@@ -84,6 +88,9 @@ def select(cond, a, b):
 
 @overload(select)
 def _select_compiled(cond, a, b):
+    if isinstance(cond, types.Array):  # (rows)
+        return lambda cond, a, b: np.where(cond, a, b)
+
     def impl(cond, a, b):
         return a if cond else b
 
@@ -99,6 +106,20 @@ def norm(y, a, b):
 
 @overload(norm)
 def _norm_compiled(y, a, b):
+    if y.ndim == 2:  # (rows: one pass over each)
+
+        def rows_impl(y, a, b):
+            s = np.zeros(y.shape[1])
+            for i in range(a, b):
+                r = y[i]
+                for j in range(r.shape[0]):
+                    s[j] += r[j] * r[j]
+            for j in range(s.shape[0]):
+                s[j] = math.sqrt(s[j])
+            return s
+
+        return rows_impl
+
     def impl(y, a, b):
         s = 0.0
         for i in range(a, b):
@@ -133,6 +154,9 @@ def at_most(x, c):
 
 @overload(at_most)
 def _at_most_compiled(x, c):
+    if isinstance(x, types.Array):
+        return lambda x, c: np.minimum(x, c)
+
     def impl(x, c):
         return c if c < x else x
 
@@ -146,6 +170,9 @@ def at_least(x, c):
 
 @overload(at_least)
 def _at_least_compiled(x, c):
+    if isinstance(x, types.Array):
+        return lambda x, c: np.maximum(x, c)
+
     def impl(x, c):
         return c if c > x else x
 
@@ -230,8 +257,8 @@ def _largest_abs_compiled(y, rows, n):
 
 
 # --------------------------------------------------------------------------- the definitions
-# Each is written once for one env's outputs (compiled, scalars) and for rows of N envs (numpy, rows):
-# numpy's functions, `select` for a choice per env, no branch on a value of the outputs.
+# Each is written once for one env's outputs (compiled, scalars) and for rows of N envs (compiled or
+# numpy, rows): numpy's functions, `select` for a choice per env, no branch on a value of the outputs.
 @register_jitable
 def oscillation(y, p):
     """``z_o``: the norm of the oscillation coordinates (rows ``O_OSC..O_OSC + p["n_osc"]``: all
@@ -246,21 +273,39 @@ def sway(y):
 
 
 @register_jitable
+def log_term(cost, f, x, w, k):
+    """One ``L`` term ``w log(1 + x)`` of the ``v0`` reward: into the product ``f`` as ``(1 + x)^k`` if
+    it is in the logarithm group (``k = w / w_log``, 1-4: :func:`crane_env.core.reward.fill_program`),
+    else into ``cost`` with its own ``log1p``."""
+    if k:
+        g = 1.0 + x
+        for _ in range(k):
+            f = f * g
+    elif w:
+        cost = cost + w * np.log1p(x)
+    return cost, f
+
+
+@register_jitable
 def legacy_reward(y, m_prev, p):
     """The ``v0`` reward's terms (:func:`crane_env.core.reward.reward`) of outputs ``y`` after a step
-    that started at ``M/M_max = m_prev``; the terms of zero weight left out. (``cost`` and ``r`` are
+    that started at ``M/M_max = m_prev``; the terms of zero weight left out. The ``L`` terms whose
+    weights are 1-4 times the smallest share one logarithm: ``w log(1 + a) + 2 w log(1 + b) =
+    w log((1 + a)(1 + b)^2)`` (a logarithm costs as much as ten products). (``cost`` and ``r`` are
     values the function made: summed into in place on rows.)"""
     a_s = np.abs(y[O_ZS])
     e = np.abs(y[O_SPEED])
-    cost = p["w_s"] * np.log1p(a_s) if p["w_s"] else 0.0 * e
-    if p["w_g"]:
-        cost += p["w_g"] * np.log1p(np.abs(y[O_ZG]))
-        cost += p["w_g"] * np.log1p(np.abs(y[O_ZP]))
     z_o = oscillation(y, p) if p["w_o"] or p["w_ol"] else e
+    cost, f = log_term(0.0 * e, 1.0 + 0.0 * e, a_s, p["w_s"], p["k_s"])
+    if p["w_g"]:
+        cost, f = log_term(cost, f, np.abs(y[O_ZG]), p["w_g"], p["k_g"])
+        cost, f = log_term(cost, f, np.abs(y[O_ZP]), p["w_g"], p["k_g"])
     if p["w_o"]:
-        cost += p["w_o"] * np.log1p(z_o)
+        cost, f = log_term(cost, f, z_o, p["w_o"], p["k_o"])
     if p["w_j"]:
-        cost += p["w_j"] * np.log1p(np.abs(y[p["r_j"]]))
+        cost, f = log_term(cost, f, np.abs(y[p["r_j"]]), p["w_j"], p["k_j"])
+    if p["w_log"]:
+        cost += p["w_log"] * np.log(f)
     if p["w_e"]:
         cost += p["w_e"] * e
     if p["w_ol"]:
@@ -289,8 +334,9 @@ def legacy_reward(y, m_prev, p):
 
 @register_jitable
 def excess_log(z, cap):
-    """``min(log(1 + max(z - 1, 0)) / log(50), cap)``."""
-    return at_most(np.log1p(at_least(z - 1.0, 0.0)) * INV_LOG_NORM, cap)
+    """``min(log(1 + max(z - 1, 0)) / log(50), cap)``, as ``log(max(z, 1))`` (the same value: a
+    logarithm costs half a ``log1p``)."""
+    return at_most(np.log(at_least(z, 1.0)) * INV_LOG_NORM, cap)
 
 
 @register_jitable
@@ -480,10 +526,17 @@ def clip_unit(a, out):
 
 @njit(cache=True)
 def legacy_rewards(R, m_prev, prog, out):
-    """:func:`legacy_reward` of each env (column) of rows ``R`` ``(k, N)`` into ``out``."""
+    """:func:`legacy_reward` of each env (column) of rows ``R`` ``(k, N)`` into ``out`` (env by env)."""
     p = prog[0]
     for i in range(R.shape[1]):
         out[i] = legacy_reward(R[:, i], m_prev[i], p)
+
+
+@njit(cache=True)
+def legacy_reward_block(R, m_prev, prog, out):
+    """:func:`legacy_reward` of the envs of rows ``R`` ``(k, N)`` compiled on the rows (numba's array
+    expressions: a loop per operation over all envs) into ``out``."""
+    out[:] = legacy_reward(R, m_prev, prog[0])
 
 
 @njit(cache=True)
@@ -499,14 +552,26 @@ def account_begin_rows(R, t_r, prog, C, idx):
 
 @njit(cache=True)
 def account_step_rows(R, prog, C, k, skip, out):
-    """:func:`account_step` of each env of rows ``R`` (step ``k[i]``) into ``out``; the envs ``skip``
-    (a blown-up state) keep their carry, their reward 0."""
+    """:func:`account_step` of each env of rows ``R`` (step ``k[i]``) into ``out`` (env by env); the envs
+    ``skip`` (a blown-up state) keep their carry, their reward 0."""
     p = prog[0]
     for i in range(R.shape[1]):
         if skip[i]:
             out[i] = 0.0
         else:
             out[i] = account_step(R[:, i], p, C[:, i], float(k[i]))
+
+
+@njit(cache=True)
+def account_step_block(R, prog, C, k, skip, out):
+    """:func:`account_step_rows` compiled on the rows (as :func:`legacy_reward_block`)."""
+    skipped = np.flatnonzero(skip)
+    kept = C[:, skipped]  # (a copy)
+    out[:] = account_step(R, prog[0], C, k)
+    for j in range(skipped.shape[0]):
+        i = skipped[j]
+        C[:, i] = kept[:, j]
+        out[i] = 0.0
 
 
 @njit(cache=True)

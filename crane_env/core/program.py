@@ -20,9 +20,9 @@ from .kernels import (
     O_SPEED,
     account_begin_rows,
     account_settle_rows,
-    account_step,
+    account_step_block,
     account_step_rows,
-    legacy_reward,
+    legacy_reward_block,
     legacy_rewards,
     observe_into,
 )
@@ -38,6 +38,11 @@ PROGRAM = np.dtype(
         ("w_g", "f8"),  # w_offset / log_norm
         ("w_o", "f8"),  # w_oscillation / log_norm
         ("w_j", "f8"),  # w_position_log / log_norm
+        ("w_log", "f8"),  # the L terms' logarithm group: its base weight (0: none), each term's power of it
+        ("k_s", "i8"),  # (1-4; 0: the term's own log1p)
+        ("k_g", "i8"),
+        ("k_o", "i8"),
+        ("k_j", "i8"),
         ("w_e", "f8"),  # w_speed_lin
         ("w_ol", "f8"),  # w_oscillation_lin / OSC_LIN_SCALE
         ("w_dm", "f8"),  # w_torque_rate
@@ -110,15 +115,14 @@ def fields(prog: np.ndarray) -> dict:
 
 
 class Rows:
-    """The definitions evaluated for ``N`` envs with the program ``prog``: as numpy on their rows
-    ``(k, N)`` (many envs: numpy's vectorised functions), or, the reward and the account, compiled env
-    by env (few envs: a numpy call costs about a microsecond whatever its length) when
-    ``N <= LOOP_MAX``. The same definitions either way; the two agree to rounding
-    (``tests/test_core.py``); the observation is on rows for any ``N``, the same bit for bit."""
+    """The definitions evaluated for ``N`` envs with the program ``prog``: the reward and the account
+    compiled, env by env for up to ``LOOP_MAX`` envs, on their rows ``(k, N)`` above (numba's array
+    expressions: a loop per operation over all envs); the observation in numpy on rows (its ``tanh``
+    in float32, as the vector env's always was). The same definitions as the single env's compiled
+    step; they agree to rounding (``tests/test_core.py``)."""
 
-    #: Up to this many envs the compiled loop is the faster (docs/env.md, "The compiled step": a step of
-    #: 16 envs of SlewCrane-v1 in 19-29 us compiled, 44-72 us in numpy; the two even at about 128 envs;
-    #: 512 envs in 131-135 us and 59-60 us).
+    #: Up to this many envs the loop env by env is the faster (docs/env.md, "The compiled step": on
+    #: rows each operation allocates its array, which costs more than a few envs' loop).
     LOOP_MAX = 128
 
     def __init__(self, prog: np.ndarray, n: int) -> None:
@@ -128,13 +132,10 @@ class Rows:
 
     def reward(self, R: np.ndarray, m_prev: np.ndarray) -> np.ndarray:
         """The ``v0`` terms of the envs' rows ``R`` after steps from ``M/M_max = m_prev`` (0 without)."""
-        if not self.p["legacy"]:
-            return np.zeros(R.shape[1])
-        if self.loop:
-            out = np.empty(R.shape[1])
-            legacy_rewards(R, m_prev, self.prog, out)
-            return out
-        return legacy_reward(R, m_prev, self.p)
+        out = np.zeros(R.shape[1])
+        if self.p["legacy"]:
+            (legacy_rewards if self.loop else legacy_reward_block)(R, m_prev, self.prog, out)
+        return out
 
     def observation(self, R: np.ndarray) -> np.ndarray:
         """The observations ``(N, obs_dim)`` of rows ``R`` (F-ordered, as CartPole's vector env's): on rows
@@ -150,17 +151,9 @@ class Rows:
 
     def account_step(self, R: np.ndarray, C: np.ndarray, k: np.ndarray, skip: np.ndarray) -> np.ndarray:
         """The step's aligned rewards; the envs ``skip`` (a blown-up state) keep their carry, reward 0."""
-        if self.loop:
-            out = np.empty(R.shape[1])
-            account_step_rows(R, self.prog, C, k, skip, out)
-            return out
-        if not skip.any():
-            return account_step(R, self.p, C, k)
-        new = C.copy()
-        r = account_step(R, self.p, new, k)
-        np.copyto(C, new, where=~skip)
-        r[skip] = 0.0
-        return r
+        out = np.empty(R.shape[1])
+        (account_step_rows if self.loop else account_step_block)(R, self.prog, C, k, skip, out)
+        return out
 
     def account_settle(
         self, C: np.ndarray, idx: np.ndarray, k: np.ndarray, cut: np.ndarray, at_horizon: np.ndarray
@@ -186,8 +179,10 @@ def warm_up() -> None:
     R, n = np.zeros((40, 2)), np.zeros(2)
     C, flags, idx = np.zeros((CARRY, 2)), np.zeros(2, np.bool_), np.arange(2)
     legacy_rewards(R, n, p, n)
+    legacy_reward_block(R, n, p, n)
     account_begin_rows(R, n, p, C, idx)
-    account_step_rows(R, p, C, idx, flags, n)
+    account_step_rows(R, p, C, n, flags, n)
+    account_step_block(R, p, C, n, flags, n)
     account_settle_rows(p, C, idx, idx, flags, flags, n)
     kernels.largest_abs(R, idx, 2)  # (the primitives' loops along the rows)
     kernels.put_clipped(np.zeros((MAX_OBS, 2), np.float32), 0, 1, R, 0, np.ones(MAX_OBS))

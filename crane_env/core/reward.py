@@ -259,6 +259,18 @@ def reward_program(cfg: RewardConfig, task: Task = START) -> np.ndarray:
 _PROGRAMS: dict[tuple[RewardConfig, Task], np.ndarray] = {}
 
 
+def log_group(weights: tuple[float, ...]) -> tuple[float, tuple[int, ...]]:
+    """The ``L`` terms' logarithm group (:func:`crane_env.core.kernels.legacy_reward`) of their weights
+    ``weights``: the smallest nonzero weight ``w_log`` (0 if none) and each weight's power of it, its
+    exact multiple 1-4 (0 outside the group: a zero weight, or one of its own ``log1p``)."""
+    w_log = min((w for w in weights if w > 0.0), default=0.0)
+    powers = []
+    for w in weights:
+        k = w / w_log if w_log else 0.0
+        powers.append(int(k) if k in (1.0, 2.0, 3.0, 4.0) and k * w_log == w else 0)
+    return w_log, tuple(powers)
+
+
 def fill_program(cfg: RewardConfig, task: Task, p: np.ndarray) -> None:
     """Write the ``v0`` terms of ``cfg`` for ``task`` into the step program ``p``: each weight as
     :func:`reward` applies it (the ``L`` terms' over ``log_norm``; 0 leaves a term out)."""
@@ -273,6 +285,8 @@ def fill_program(cfg: RewardConfig, task: Task, p: np.ndarray) -> None:
         c.w_oscillation / norm,
         c.w_position_log / norm,
     )
+    p["w_log"], powers = log_group((p["w_s"][0], p["w_g"][0], p["w_o"][0], p["w_j"][0]))
+    p["k_s"], p["k_g"], p["k_o"], p["k_j"] = powers
     p["w_e"], p["w_ol"], p["w_dm"], p["w_c"] = (
         c.w_speed_lin,
         c.w_oscillation_lin / OSC_LIN_SCALE,
