@@ -121,9 +121,10 @@ class Rows:
     in float32, as the vector env's always was). The same definitions as the single env's compiled
     step; they agree to rounding (``tests/test_core.py``)."""
 
-    #: Up to this many envs the loop env by env is the faster (docs/env.md, "The compiled step": on
-    #: rows each operation allocates its array, which costs more than a few envs' loop).
-    LOOP_MAX = 128
+    #: Up to this many envs the loop env by env is the faster (docs/env.md, "The reward and the account
+    #: compiled on rows": a step of 16 envs of SlewCrane-v1 in 40.2 us env by env, 42.2 us on rows; 64
+    #: envs 48.3 and 45.8; 128 envs 58.0 and 52.9; on rows each operation allocates its array).
+    LOOP_MAX = 32
 
     def __init__(self, prog: np.ndarray, n: int) -> None:
         self.prog = prog
