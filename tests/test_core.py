@@ -122,6 +122,27 @@ def test_the_evaluations_of_each_definition_agree(task, kind):
             assert info[key][i] == pytest.approx(one[key], rel=1e-15)
 
 
+def test_the_v0_log_terms_in_one_logarithm_equal_each_its_own():
+    """core.reward.log_group: the L terms whose weights are 1-4 times the smallest share one logarithm
+    (kernels.legacy_reward); the reward equals the one with every term's own log1p, to a rounding."""
+    from crane_env.core.reward import log_group
+
+    assert log_group((0.5, 0.0, 1.0, 0.0)) == (0.5, (1, 0, 2, 0))
+    assert log_group((0.5, 0.0, 1.0, 0.3)) == (0.3, (0, 0, 0, 1))  # (5/3, 10/3: their own)
+    assert log_group((0.0, 0.0, 0.0, 0.0)) == (0.0, (0, 0, 0, 0))
+    rng = np.random.default_rng(2)
+    for weights in ({}, {"w_offset": 1.5, "w_oscillation": 0.25}, {"w_offset": 0.7, "w_speed_log": 0.2}):
+        cfg = EnvConfig.of(task="move", reward="v0", reward_config=weights)
+        grouped = cfg.program()
+        alone = grouped.copy()
+        alone["w_log"] = alone["k_s"] = alone["k_g"] = alone["k_o"] = alone["k_j"] = 0
+        n_rows = N_OUT + cfg.task.n_extra
+        rows = np.ascontiguousarray((rng.normal(size=(n_rows, 200)) * 3) ** 3)
+        m_prev = rng.normal(size=200)
+        r = [program.Rows(p, 200).reward(rows, m_prev) for p in (grouped, alone)]
+        np.testing.assert_allclose(r[0], r[1], rtol=1e-12, atol=1e-13)
+
+
 def test_the_row_primitives_equal_their_compiled_one_env_forms_bit_for_bit():
     """kernels' primitives on rows (compiled loops along the rows) and compiled for one env give the
     same values, NaN and infinities included (and np.clip's, rounded to float32 after the clip)."""
