@@ -129,27 +129,9 @@ def _norm_compiled(y, a, b):
     return impl
 
 
-_FULL: dict[tuple[float, int], np.ndarray] = {}
-
-
-def _full(value, like):
-    """``value`` as a read-only row of ``like``'s length, cached (numpy's minimum of a row and a number
-    costs twice its minimum of two rows); ``value`` itself for a number."""
-    if np.ndim(like) != 1:
-        return value
-    key = (value, len(like))
-    row = _FULL.get(key)
-    if row is None:
-        if len(_FULL) > 256:
-            _FULL.clear()
-        row = _FULL[key] = np.full(len(like), value)
-        row.setflags(write=False)
-    return row
-
-
 def at_most(x, c):
     """``min(x, c)`` of values ``x`` and a number ``c``."""
-    return np.minimum(x, _full(c, x))
+    return np.minimum(x, c)
 
 
 @overload(at_most)
@@ -165,7 +147,7 @@ def _at_most_compiled(x, c):
 
 def at_least(x, c):
     """``max(x, c)`` of values ``x`` and a number ``c``."""
-    return np.maximum(x, _full(c, x))
+    return np.maximum(x, c)
 
 
 @overload(at_least)
