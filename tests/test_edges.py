@@ -273,3 +273,14 @@ def test_a_study_fits_the_files_batch_size_to_its_rollout():
         resolve(cfg)
     assert resolve(_batch_fitted(cfg))[0]["batch_size"] == 2 * n_steps
     assert _batch_fitted(TrainConfig(algo="ppo")) == TrainConfig(algo="ppo")
+
+
+@pytest.mark.parametrize("algo", ["sac", "td3", "tqc"])
+def test_an_off_policy_n_step_return_is_not_a_rollout(algo):
+    """SAC's, TD3's and TQC's ``n_steps`` is the n-step return of their replay buffer (SB3's
+    ``NStepReplayBuffer``), not a rollout: a batch larger than ``n_steps x n_envs`` is no error."""
+    from agents.rl.config import TrainConfig
+    from agents.rl.trainer import resolve
+
+    hp = resolve(TrainConfig(algo=algo, n_envs=2, hyperparams={"n_steps": 10, "batch_size": 256}))[0]
+    assert (hp["n_steps"], hp["batch_size"]) == (10, 256)

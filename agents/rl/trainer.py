@@ -23,7 +23,7 @@ from agents.residual import (
     residual_vec_env,
     zero_action_head,
 )
-from agents.rl.algos import algorithms
+from agents.rl.algos import ALGORITHM_SPECS, algorithms
 from agents.rl.callbacks import _callbacks, _progress_log, entropy_schedule
 from agents.rl.config import (
     EVAL_NOISE_SEED,
@@ -68,7 +68,8 @@ def resolve(cfg: TrainConfig) -> tuple[dict[str, Any], int, int]:
     for name, value in (("n_timesteps", n_timesteps), ("n_envs", n_envs)):
         if value < 1:
             raise ValueError(f"{name} must be >= 1, got {value}")
-    check_batch_size(hp, n_envs)
+    if ALGORITHM_SPECS[cfg.algo].on_policy:  # (off-policy: n_steps is the n-step return, not a rollout)
+        check_batch_size(hp, n_envs)
     check_device(cfg.device)
     return hp, n_timesteps, n_envs
 
