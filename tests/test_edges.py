@@ -281,6 +281,9 @@ def test_an_off_policy_n_step_return_is_not_a_rollout(algo):
     ``NStepReplayBuffer``), not a rollout: a batch larger than ``n_steps x n_envs`` is no error."""
     from agents.rl.config import TrainConfig
     from agents.rl.trainer import resolve
+    from agents.rl.tune import _batch_fitted
 
-    hp = resolve(TrainConfig(algo=algo, n_envs=2, hyperparams={"n_steps": 10, "batch_size": 256}))[0]
+    cfg = TrainConfig(algo=algo, n_envs=2, hyperparams={"n_steps": 10, "batch_size": 256})
+    hp = resolve(cfg)[0]
     assert (hp["n_steps"], hp["batch_size"]) == (10, 256)
+    assert _batch_fitted(cfg) == cfg  # (a study does not lower the batch to a rollout either)

@@ -12,7 +12,7 @@ import warnings
 from typing import Any
 
 from agents.cli import writable_dir
-from agents.rl.algos import COMMON_SEARCH, NET_WIDTH, search_space
+from agents.rl.algos import ALGORITHM_SPECS, COMMON_SEARCH, NET_WIDTH, search_space
 from agents.rl.callbacks import trial_objective
 from agents.rl.config import TrainConfig, _merge, eval_cases, eval_horizon, load_hyperparams
 from agents.rl.trainer import resolve, train
@@ -50,8 +50,11 @@ def _put(hp: dict[str, Any], key: str, value: Any) -> None:
 def _batch_fitted(cfg: TrainConfig) -> TrainConfig:
     """``cfg`` with its ``batch_size`` lowered to one rollout (``n_steps * n_envs``) if larger: a
     trial's drawn ``n_steps`` or ``--n-envs`` may make the file's batch too large (which
-    :func:`agents.rl.trainer.resolve` refuses for a single run)."""
+    :func:`agents.rl.trainer.resolve` refuses for a single run). An off-policy algorithm has no
+    rollout (its ``n_steps`` is SB3's n-step return): its ``cfg`` as it is."""
     hp = load_hyperparams(cfg.algo, cfg.env_id, cfg.hyperparams)
+    if not ALGORITHM_SPECS[cfg.algo].on_policy:
+        return cfg
     n_envs = cfg.n_envs if cfg.n_envs is not None else hp.get("n_envs", 1)
     n_steps, batch = hp.get("n_steps"), hp.get("batch_size")
     if not all(isinstance(v, int) and not isinstance(v, bool) for v in (n_steps, batch, n_envs)):
